@@ -1,0 +1,4 @@
+# Modules, dependencies pointing downward only (docs/architecture.md).
+foreach(module core sfm features plot map)
+  add_subdirectory(${module})
+endforeach()

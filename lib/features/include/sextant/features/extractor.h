@@ -1,0 +1,48 @@
+// The SIFT extractor shared by the map builder and the tracker.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <opencv2/core/mat.hpp>
+#include <string>
+
+#include "sextant/features/features.h"
+
+namespace sextant {
+
+enum class DescriptorNormalization {
+  kSift,      // Lowe's: L2-normalised, clipped at 0.2, renormalised, scaled to bytes
+  kRootSift,  // Arandjelovic & Zisserman 2012: L1-normalise, square root (Hellinger kernel)
+};
+
+struct ExtractorOptions {
+  std::string implementation = "opencv-sift";  // the only one so far
+  int max_features = 0;               // keep the strongest N, 0 = all
+  int num_octave_layers = 3;          // scales per octave (Lowe's s)
+  double contrast_threshold = 0.04;   // DoG contrast, OpenCV's units (divided by s internally)
+  double edge_threshold = 10;         // ratio of principal curvatures
+  double sigma = 1.6;                 // blur of the first octave's base image
+  DescriptorNormalization normalization = DescriptorNormalization::kSift;
+
+  void Check() const;  // throws InputError naming the bad field
+};
+
+class FeatureExtractor {
+ public:
+  virtual ~FeatureExtractor() = default;
+  virtual ExtractorInfo Info() const = 0;
+  // Detects keypoints and computes descriptors on an 8-bit single-channel image.
+  virtual void Extract(const cv::Mat& gray, Features* features) = 0;
+};
+
+std::unique_ptr<FeatureExtractor> CreateFeatureExtractor(const ExtractorOptions& options);
+
+// Reads an image as 8-bit grey; throws InputError naming the file when it is missing or not an
+// image OpenCV can decode.
+cv::Mat ReadGrayImage(const std::filesystem::path& path);
+
+// RootSIFT from a SIFT descriptor, both as bytes (scaled so that the L2 norm is about 512, like
+// OpenCV's SIFT bytes).
+void RootSiftFromSift(const std::uint8_t* sift, std::uint8_t* root_sift);
+
+}  // namespace sextant

@@ -1,0 +1,111 @@
+#include "sextant/features/extractor.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/core/version.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "sextant/core/error.h"
+
+namespace sextant {
+namespace {
+
+std::string_view NormalizationName(DescriptorNormalization n) {
+  return n == DescriptorNormalization::kRootSift ? "rootsift" : "sift";
+}
+
+class OpenCvSiftExtractor final : public FeatureExtractor {
+ public:
+  explicit OpenCvSiftExtractor(const ExtractorOptions& options)
+      : options_(options),
+        sift_(cv::SIFT::create(options.max_features, options.num_octave_layers,
+                               options.contrast_threshold, options.edge_threshold,
+                               options.sigma)) {}
+
+  ExtractorInfo Info() const override {
+    // max_features changes which keypoints exist, not what a descriptor means: not recorded.
+    return {"opencv-sift", CV_VERSION,
+            fmt::format("layers={};contrast={};edge={};sigma={};descriptor={}",
+                        options_.num_octave_layers, options_.contrast_threshold,
+                        options_.edge_threshold, options_.sigma,
+                        NormalizationName(options_.normalization))};
+  }
+
+  void Extract(const cv::Mat& gray, Features* features) override {
+    CV_Assert(gray.type() == CV_8UC1);
+    keypoints_.clear();
+    sift_->detectAndCompute(gray, cv::noArray(), keypoints_, descriptors_);
+    const std::size_t n = keypoints_.size();
+    features->keypoints.resize(n);
+    features->descriptors.resize(n * kDescriptorSize);
+    for (std::size_t i = 0; i < n; ++i) {
+      const cv::KeyPoint& k = keypoints_[i];
+      features->keypoints[i] = {k.pt.x, k.pt.y, k.size, k.angle, k.response};
+      const float* row = descriptors_.ptr<float>(static_cast<int>(i));
+      std::uint8_t* out = features->descriptors.data() + i * kDescriptorSize;
+      for (int d = 0; d < kDescriptorSize; ++d) out[d] = cv::saturate_cast<std::uint8_t>(row[d]);
+      if (options_.normalization == DescriptorNormalization::kRootSift) {
+        std::uint8_t sift[kDescriptorSize];
+        std::copy(out, out + kDescriptorSize, sift);
+        RootSiftFromSift(sift, out);
+      }
+    }
+  }
+
+ private:
+  ExtractorOptions options_;
+  cv::Ptr<cv::SIFT> sift_;
+  std::vector<cv::KeyPoint> keypoints_;
+  cv::Mat descriptors_;
+};
+
+}  // namespace
+
+void ExtractorOptions::Check() const {
+  if (implementation != "opencv-sift") {
+    throw InputError(fmt::format("extractor.implementation: unknown extractor '{}' (known: "
+                                 "opencv-sift)",
+                                 implementation));
+  }
+  if (max_features < 0) throw InputError("extractor.max_features must be >= 0");
+  if (num_octave_layers < 1 || num_octave_layers > 10) {
+    throw InputError("extractor.num_octave_layers must be in [1, 10]");
+  }
+  if (!(contrast_threshold > 0 && contrast_threshold < 1)) {
+    throw InputError("extractor.contrast_threshold must be in (0, 1)");
+  }
+  if (!(edge_threshold > 1)) throw InputError("extractor.edge_threshold must be > 1");
+  if (!(sigma > 0 && sigma < 10)) throw InputError("extractor.sigma must be in (0, 10)");
+}
+
+std::unique_ptr<FeatureExtractor> CreateFeatureExtractor(const ExtractorOptions& options) {
+  options.Check();
+  return std::make_unique<OpenCvSiftExtractor>(options);
+}
+
+cv::Mat ReadGrayImage(const std::filesystem::path& path) {
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(path, error)) ThrowInputError(path, "image not found");
+  cv::Mat image = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
+  if (image.empty()) ThrowInputError(path, "cannot decode image");
+  return image;
+}
+
+void RootSiftFromSift(const std::uint8_t* sift, std::uint8_t* root_sift) {
+  int sum = 0;
+  for (int d = 0; d < kDescriptorSize; ++d) sum += sift[d];
+  if (sum == 0) {
+    std::fill(root_sift, root_sift + kDescriptorSize, std::uint8_t{0});
+    return;
+  }
+  // sqrt(d / sum) has unit L2 norm; 512 matches the byte scale of SIFT descriptors.
+  for (int d = 0; d < kDescriptorSize; ++d) {
+    const double v = 512.0 * std::sqrt(static_cast<double>(sift[d]) / sum);
+    root_sift[d] = static_cast<std::uint8_t>(std::min(255.0, std::round(v)));
+  }
+}
+
+}  // namespace sextant

@@ -1,0 +1,48 @@
+// Private pieces shared by the COLMAP text and binary readers.
+#pragma once
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <string>
+
+#include "sextant/core/camera.h"
+
+namespace sextant::internal {
+
+// "SIMPLE_PINHOLE, PINHOLE, ..." for messages about an unknown model.
+inline std::string SupportedCameraModels() {
+  std::string out;
+  for (CameraModel model : {CameraModel::kSimplePinhole, CameraModel::kPinhole,
+                            CameraModel::kSimpleRadial, CameraModel::kRadial, CameraModel::kOpenCV}) {
+    if (!out.empty()) out += ", ";
+    out += std::string(CameraModelName(model)) + " (id " +
+           std::to_string(CameraModelColmapId(model)) + ")";
+  }
+  return out;
+}
+
+// Normalizes COLMAP's (qw, qx, qy, qz); empty message on success, else what is wrong.
+inline std::string MakeRotation(double qw, double qx, double qy, double qz,
+                                Eigen::Quaterniond* out) {
+  const Eigen::Quaterniond q(qw, qx, qy, qz);
+  const double norm = q.norm();
+  if (!std::isfinite(norm)) return "the quaternion is not finite";
+  if (norm < 1e-12) return "the quaternion has zero norm";
+  *out = Eigen::Quaterniond(q.coeffs() / norm);
+  return {};
+}
+
+// COLMAP's "no 3D point" id in binary files.
+inline constexpr std::uint64_t kColmapInvalidPoint3D = std::numeric_limits<std::uint64_t>::max();
+// Largest point id Sextant can hold (Point2D::point3d_id is signed).
+inline constexpr std::uint64_t kMaxPoint3DId =
+    static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+
+// Creates the model folder of a writer; IoError when that fails.
+void CreateModelDir(const std::filesystem::path& dir);
+
+}  // namespace sextant::internal

@@ -1,0 +1,48 @@
+// Test helpers: the shared data folder (SEXTANT_DATA) and scratch folders.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+#include <string>
+
+namespace sextant::testing {
+
+// The folder named by SEXTANT_DATA. A test that needs it fails (never skips) when it is unset
+// or missing, with a message that says how to provide it.
+inline std::filesystem::path DataDir() {
+  const char* env = std::getenv("SEXTANT_DATA");
+  if (env == nullptr || !std::filesystem::is_directory(env)) {
+    ADD_FAILURE() << "this test needs the shared data: set SEXTANT_DATA to the folder holding "
+                     "strecha_fountain_P11_quarter/ (CI uses ../shared/data); got "
+                  << (env ? env : "(unset)");
+    return {};
+  }
+  return env;
+}
+
+// A fresh empty folder under the system temp dir, removed when the object dies.
+class ScratchDir {
+ public:
+  ScratchDir() {
+    std::random_device entropy;
+    path_ = std::filesystem::temp_directory_path() /
+            ("sextant-test-" + std::to_string(entropy()) + std::to_string(entropy()));
+    std::filesystem::create_directories(path_);
+  }
+  ~ScratchDir() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+}  // namespace sextant::testing

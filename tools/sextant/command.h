@@ -1,0 +1,20 @@
+// Shared plumbing of the `sextant` subcommands: exit codes and error reporting.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+
+namespace sextant::cli {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;  // bad input, I/O failure
+inline constexpr int kExitUsage = 2;    // bad command line
+
+// Sets the subcommand's callback to run `body`; InputError and IoError become a logged error
+// and exit code 1 (reported through the exit code holder).
+void OnRun(CLI::App* command, int* exit_code, std::function<void()> body);
+
+void RegisterMapCommands(CLI::App& app, int* exit_code);
+
+}  // namespace sextant::cli
