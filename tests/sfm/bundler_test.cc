@@ -151,7 +151,7 @@ TEST_F(BundlerTest, EveryObservationIsTheProjection) {
       ++checked;
     }
   }
-  EXPECT_EQ(checked, 5u);
+  EXPECT_EQ(checked, 4u);  // the view on the unregistered camera is gone
   // Camera 3: f 80, t (0, 0, -5), X1 = (0.5, -0.5, -5): p = (0.05, -0.05), pixel (4, -4) from
   // the centre (19.5, 9.5) of the 40x20 image.
   EXPECT_NEAR((rec.images.at(4).points2d.at(0).xy - Eigen::Vector2d(23.5, 13.5)).norm(), 0, 1e-9);
@@ -205,8 +205,8 @@ TEST_F(BundlerTest, MalformedFiles) {
 
   // R of camera 3 scaled by two is no rotation.
   bad = bundle;
-  const std::string cam3 = CameraText(80, 0, 0, Eigen::Matrix3d::Identity(),
-                                      Eigen::Vector3d(0, 0, -5));
+  const std::string cam3 =
+      CameraText(80, 0, 0, Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, -5));
   bad.replace(bad.find(cam3), cam3.size(),
               CameraText(80, 0, 0, 2 * Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, -5)));
   EXPECT_THAT(InputErrorOf([&] { Read(bad); }), HasSubstr("camera 3: R is not a rotation"));

@@ -107,9 +107,9 @@ TEST(ColmapText, MalformedLineNamesFileLineAndExpectation) {
       "1 1 0 0 0 0 0 0 1 a.jpg\n"
       "\n"
       "2 1 0 abc 0 0 0 0 1 b.jpg\n");
-  EXPECT_THAT(InputErrorOf([&] { ReadColmapImagesText(in, "model/images.txt", &rec); }),
-              AllOf(HasSubstr("model/images.txt:4:"), HasSubstr("expected QY"),
-                    HasSubstr("'abc'")));
+  EXPECT_THAT(
+      InputErrorOf([&] { ReadColmapImagesText(in, "model/images.txt", &rec); }),
+      AllOf(HasSubstr("model/images.txt:4:"), HasSubstr("expected QY"), HasSubstr("'abc'")));
 }
 
 TEST(ColmapText, MissingNameIsReported) {

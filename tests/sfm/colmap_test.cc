@@ -58,7 +58,9 @@ TEST_P(SceneTest, ProjectingPointsReproducesTheirObservations) {
   ASSERT_GT(count, 1000u);
   const double mean = sum / static_cast<double>(count);
   EXPECT_LT(mean, 1.0);
-  if (GetParam() == "strecha_fountain_P11_quarter") EXPECT_NEAR(mean, 0.274, 0.02);
+  if (GetParam() == "strecha_fountain_P11_quarter") {
+    EXPECT_NEAR(mean, 0.274, 0.02);
+  }
 }
 
 TEST_P(SceneTest, WriteThenReadGivesTheSameModel) {

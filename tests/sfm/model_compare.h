@@ -38,15 +38,14 @@ inline void ExpectSameModel(const Reconstruction& a, const Reconstruction& b, do
                   .lpNorm<Eigen::Infinity>(),
               tolerance)
         << "image " << id;
-    EXPECT_LE((ia.cam_from_world.translation - ib.cam_from_world.translation)
-                  .lpNorm<Eigen::Infinity>(),
-              tolerance)
+    EXPECT_LE(
+        (ia.cam_from_world.translation - ib.cam_from_world.translation).lpNorm<Eigen::Infinity>(),
+        tolerance)
         << "image " << id;
     ASSERT_EQ(ia.points2d.size(), ib.points2d.size()) << "image " << id;
     for (std::size_t i = 0; i < ia.points2d.size(); ++i) {
       EXPECT_EQ(ia.points2d[i].point3d_id, ib.points2d[i].point3d_id);
-      EXPECT_LE((ia.points2d[i].xy - ib.points2d[i].xy).lpNorm<Eigen::Infinity>(),
-                kPixelTolerance)
+      EXPECT_LE((ia.points2d[i].xy - ib.points2d[i].xy).lpNorm<Eigen::Infinity>(), kPixelTolerance)
           << "image " << id << " 2D point " << i;
     }
   }

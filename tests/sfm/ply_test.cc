@@ -121,17 +121,19 @@ TEST(Ply, PositionsOnly) {
 }
 
 TEST(Ply, HeaderErrors) {
-  EXPECT_THAT(InputErrorOf([] { Parse("plx\n"); }), AllOf(HasSubstr("cloud.ply:1:"),
-                                                          HasSubstr("expected 'ply'")));
+  EXPECT_THAT(InputErrorOf([] { Parse("plx\n"); }),
+              AllOf(HasSubstr("cloud.ply:1:"), HasSubstr("expected 'ply'")));
   EXPECT_THAT(InputErrorOf([] {
-                Parse("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
-                      "property float y\nend_header\n1 2\n");
+                Parse(
+                    "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                    "property float y\nend_header\n1 2\n");
               }),
               AllOf(HasSubstr("cloud.ply:3:"), HasSubstr("no property 'z'")));
   EXPECT_THAT(InputErrorOf([] {
-                Parse("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
-                      "property float y\nproperty float z\nproperty float nx\nend_header\n1 2 3 "
-                      "4\n");
+                Parse(
+                    "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                    "property float y\nproperty float z\nproperty float nx\nend_header\n1 2 3 "
+                    "4\n");
               }),
               HasSubstr("no property 'ny'"));
   EXPECT_THAT(InputErrorOf([] {
@@ -139,19 +141,20 @@ TEST(Ply, HeaderErrors) {
               }),
               AllOf(HasSubstr("cloud.ply:2:"), HasSubstr("binary_big_endian")));
   EXPECT_THAT(InputErrorOf([] {
-                Parse("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
-                      "property float y\nproperty float z\nproperty list uchar int idx\n"
-                      "end_header\n");
+                Parse(
+                    "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                    "property float y\nproperty float z\nproperty list uchar int idx\n"
+                    "end_header\n");
               }),
               AllOf(HasSubstr("cloud.ply:3:"), HasSubstr("'idx' is a list")));
+  EXPECT_THAT(
+      InputErrorOf([] { Parse("ply\nformat ascii 1.0\nelement vertex 1\nproperty float128 x\n"); }),
+      AllOf(HasSubstr("cloud.ply:4:"), HasSubstr("unknown property type 'float128'")));
   EXPECT_THAT(InputErrorOf([] {
-                Parse("ply\nformat ascii 1.0\nelement vertex 1\nproperty float128 x\n");
-              }),
-              AllOf(HasSubstr("cloud.ply:4:"), HasSubstr("unknown property type 'float128'")));
-  EXPECT_THAT(InputErrorOf([] {
-                Parse("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
-                      "property float y\nproperty float z\nproperty float red\n"
-                      "property float green\nproperty float blue\nend_header\n");
+                Parse(
+                    "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                    "property float y\nproperty float z\nproperty float red\n"
+                    "property float green\nproperty float blue\nend_header\n");
               }),
               HasSubstr("'red' must be uchar"));
   EXPECT_THAT(InputErrorOf([] { Parse("ply\nformat ascii 1.0\nelement vertex 1\n"); }),
@@ -189,8 +192,8 @@ TEST(Ply, BodyErrors) {
   const float bad = std::numeric_limits<float>::quiet_NaN();
   std::memcpy(nan.data() + body + 31 + 4, &bad, sizeof(bad));  // y of the second vertex
   EXPECT_THAT(InputErrorOf([&] { Parse(nan); }),
-              AllOf(HasSubstr("byte offset " + std::to_string(body + 31)),
-                    HasSubstr("vertex 1"), HasSubstr("not finite")));
+              AllOf(HasSubstr("byte offset " + std::to_string(body + 31)), HasSubstr("vertex 1"),
+                    HasSubstr("not finite")));
 
   EXPECT_THAT(InputErrorOf([] { ReadPly("/nonexistent/cloud.ply"); }),
               HasSubstr("/nonexistent/cloud.ply: cannot open"));

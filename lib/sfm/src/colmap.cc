@@ -92,8 +92,9 @@ Reconstruction ReadColmap(const fs::path& dir) {
   const fs::path sub = has_bin ? dir / "sparse_bin" : has_txt ? dir / "sparse_txt" : dir / "0";
   if ((has_bin || has_txt || has_zero) && ReadModelFiles(sub, &rec)) return rec;
   if (has_bin || has_txt || has_zero) {
-    ThrowInputError(sub, "no COLMAP model: expected cameras.bin, images.bin, points3D.bin or "
-                         "cameras.txt, images.txt, points3D.txt");
+    ThrowInputError(sub,
+                    "no COLMAP model: expected cameras.bin, images.bin, points3D.bin or "
+                    "cameras.txt, images.txt, points3D.txt");
   }
   ThrowInputError(dir,
                   "no COLMAP model: expected cameras.bin, images.bin, points3D.bin or cameras.txt, "
@@ -131,17 +132,17 @@ void CheckColmapConsistency(const Reconstruction& rec, const std::string& name) 
       }
       const std::vector<Point2D>& points2d = image->second.points2d;
       if (element.point2d_idx >= points2d.size()) {
-        ThrowInputError(name, fmt::format("the track of point {} names 2D point {} of image {}, "
-                                          "which has only {} 2D points",
-                                          point.id, element.point2d_idx, element.image_id,
-                                          points2d.size()));
+        ThrowInputError(
+            name, fmt::format("the track of point {} names 2D point {} of image {}, "
+                              "which has only {} 2D points",
+                              point.id, element.point2d_idx, element.image_id, points2d.size()));
       }
       const Point2D& point2d = points2d[element.point2d_idx];
       if (point2d.point3d_id != static_cast<std::int64_t>(point.id)) {
-        ThrowInputError(name, fmt::format("the track of point {} names 2D point {} of image {}, "
-                                          "which refers to point {} instead",
-                                          point.id, element.point2d_idx, element.image_id,
-                                          point2d.point3d_id));
+        ThrowInputError(
+            name, fmt::format("the track of point {} names 2D point {} of image {}, "
+                              "which refers to point {} instead",
+                              point.id, element.point2d_idx, element.image_id, point2d.point3d_id));
       }
       std::vector<bool>& seen = claimed[element.image_id];
       if (seen.empty()) seen.resize(points2d.size(), false);

@@ -94,9 +94,8 @@ void ReadColmapImagesBinary(std::istream& in, const std::string& name, Reconstru
     for (int k = 0; k < 3; ++k) image.cam_from_world.translation[k] = reader.ReadFinite("t");
     image.camera_id = reader.Read<std::uint32_t>("camera_id");
     image.name = reader.ReadCString("the image name");
-    const std::uint64_t num_points =
-        reader.ReadCount("the number of 2D points of image " + std::to_string(image.id),
-                         kPoint2DBytes);
+    const std::uint64_t num_points = reader.ReadCount(
+        "the number of 2D points of image " + std::to_string(image.id), kPoint2DBytes);
     image.points2d.resize(num_points);
     for (Point2D& point : image.points2d) {
       point.xy.x() = PixelFromColmap(reader.ReadFinite("a 2D point's x"));
@@ -185,7 +184,8 @@ void WriteColmapBinary(const Reconstruction& rec, const std::filesystem::path& d
       const Eigen::Quaterniond& q = image.cam_from_world.rotation;
       WriteLittleEndian<std::uint32_t>(out, id);
       for (double v : {q.w(), q.x(), q.y(), q.z()}) WriteLittleEndian<double>(out, v);
-      for (int k = 0; k < 3; ++k) WriteLittleEndian<double>(out, image.cam_from_world.translation[k]);
+      for (int k = 0; k < 3; ++k)
+        WriteLittleEndian<double>(out, image.cam_from_world.translation[k]);
       WriteLittleEndian<std::uint32_t>(out, image.camera_id);
       out.write(image.name.c_str(), static_cast<std::streamsize>(image.name.size() + 1));
       WriteLittleEndian<std::uint64_t>(out, image.points2d.size());

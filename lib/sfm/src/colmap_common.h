@@ -16,8 +16,9 @@ namespace sextant::internal {
 // "SIMPLE_PINHOLE, PINHOLE, ..." for messages about an unknown model.
 inline std::string SupportedCameraModels() {
   std::string out;
-  for (CameraModel model : {CameraModel::kSimplePinhole, CameraModel::kPinhole,
-                            CameraModel::kSimpleRadial, CameraModel::kRadial, CameraModel::kOpenCV}) {
+  for (CameraModel model :
+       {CameraModel::kSimplePinhole, CameraModel::kPinhole, CameraModel::kSimpleRadial,
+        CameraModel::kRadial, CameraModel::kOpenCV}) {
     if (!out.empty()) out += ", ";
     out += std::string(CameraModelName(model)) + " (id " +
            std::to_string(CameraModelColmapId(model)) + ")";

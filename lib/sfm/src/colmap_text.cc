@@ -34,13 +34,13 @@ void ReadColmapCamerasText(std::istream& in, const std::string& name, Reconstruc
     Fields fields(reader, line);
     const auto id = fields.Integer<std::uint32_t>("CAMERA_ID");
     const std::string_view model_name = fields.Token("MODEL");
-    const auto width = fields.Integer<int>("WIDTH");
-    const auto height = fields.Integer<int>("HEIGHT");
     const std::optional<CameraModel> model = CameraModelFromName(model_name);
     if (!model) {
       reader.Fail(fmt::format("unknown camera model {}; expected one of {}",
                               internal::Quote(model_name), internal::SupportedCameraModels()));
     }
+    const auto width = fields.Integer<int>("WIDTH");
+    const auto height = fields.Integer<int>("HEIGHT");
     if (width <= 0 || height <= 0) {
       reader.Fail(fmt::format("expected a positive WIDTH and HEIGHT, got {}x{}", width, height));
     }
@@ -86,9 +86,9 @@ void ReadColmapImagesText(std::istream& in, const std::string& name, Reconstruct
     if (reader.NextRaw(&line)) {
       Fields fields(reader, line);
       if (fields.Remaining() % 3 != 0) {
-        reader.Fail(fmt::format(
-            "expected POINTS2D[] as X Y POINT3D_ID triples for image {}, got {} values",
-            image.id, fields.Remaining()));
+        reader.Fail(
+            fmt::format("expected POINTS2D[] as X Y POINT3D_ID triples for image {}, got {} values",
+                        image.id, fields.Remaining()));
       }
       image.points2d.reserve(fields.Remaining() / 3);
       while (!fields.AtEnd()) {
@@ -128,8 +128,8 @@ void ReadColmapPoints3DText(std::istream& in, const std::string& name, Reconstru
     point.rgb.z() = fields.Integer<std::uint8_t>("B (0-255)");
     point.error = fields.Double("ERROR");
     if (fields.Remaining() % 2 != 0) {
-      reader.Fail(fmt::format("expected TRACK[] as IMAGE_ID POINT2D_IDX pairs for point {}",
-                              point.id));
+      reader.Fail(
+          fmt::format("expected TRACK[] as IMAGE_ID POINT2D_IDX pairs for point {}", point.id));
     }
     point.track.reserve(fields.Remaining() / 2);
     while (!fields.AtEnd()) {

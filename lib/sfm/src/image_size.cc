@@ -51,8 +51,8 @@ std::optional<std::pair<int, int>> JpegSize(std::istream& in) {
     if (!ReadExactly(in, length_bytes.data(), 2)) return std::nullopt;
     const std::uint32_t length = BigEndian(length_bytes.data(), 2);
     if (length < 2) return std::nullopt;
-    const bool is_frame = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 &&
-                          marker != 0xCC;
+    const bool is_frame =
+        marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
     if (is_frame) {
       std::array<unsigned char, 5> frame{};  // precision, height, width
       if (length < 7 || !ReadExactly(in, frame.data(), frame.size())) return std::nullopt;

@@ -62,9 +62,10 @@ class Orienter {
       for (const Eigen::Vector3d& centre : all_centres_) {
         if ((centre - point.xyz).norm() > kMinDistance) return (centre - point.xyz).normalized();
       }
-      throw InputError(fmt::format("cannot orient the normal of point {}: it lies on every "
-                                   "camera centre",
-                                   point.id));
+      throw InputError(
+          fmt::format("cannot orient the normal of point {}: it lies on every "
+                      "camera centre",
+                      point.id));
     }
     return sum.normalized();
   }
@@ -85,14 +86,16 @@ class Orienter {
 
 void NormalEstimationOptions::Check() const {
   if (method != NormalSource::kPca && method != NormalSource::kViewDirection) {
-    throw InputError(fmt::format("normal estimation: the method must be pca or view-direction, "
-                                 "got {}",
-                                 NormalSourceName(method)));
+    throw InputError(
+        fmt::format("normal estimation: the method must be pca or view-direction, "
+                    "got {}",
+                    NormalSourceName(method)));
   }
   if (num_neighbours < 3 || num_neighbours > 1000) {
-    throw InputError(fmt::format("normal estimation: the number of neighbours must be 3 to 1000, "
-                                 "got {}",
-                                 num_neighbours));
+    throw InputError(
+        fmt::format("normal estimation: the number of neighbours must be 3 to 1000, "
+                    "got {}",
+                    num_neighbours));
   }
   if (!(max_flatness_ratio > 0 && max_flatness_ratio <= 1)) {
     throw InputError(fmt::format("normal estimation: the flatness ratio must be in (0, 1], got {}",
@@ -114,47 +117,46 @@ void EstimateNormals(const NormalEstimationOptions& options, Reconstruction* rec
   const Orienter orienter(*rec);
 
   if (options.method == NormalSource::kViewDirection) {
-    ParallelFor(
-        n, [&](std::size_t i) { normals[i] = orienter.ViewDirection(points[i]); },
-        {.num_threads = 0, .label = "", .show_progress = false});
+    ParallelFor(n, [&](std::size_t i) { normals[i] = orienter.ViewDirection(points[i]); },
+                {.num_threads = 0, .label = "", .show_progress = false});
   } else {
     const PointsAdaptor adaptor{points};
     const KdTree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10));
     // The point itself comes back as its own nearest neighbour.
-    const std::size_t k = std::min<std::size_t>(static_cast<std::size_t>(options.num_neighbours) + 1, n);
-    ParallelFor(
-        n,
-        [&](std::size_t i) {
-          const Eigen::Vector3d view = orienter.ViewDirection(points[i]);
-          std::vector<std::uint32_t> indices(k);
-          std::vector<double> distances(k);
-          const std::size_t found = tree.knnSearch(points[i].xyz.data(), k, indices.data(),
-                                                   distances.data());
-          if (found < 4) {  // fewer than 3 neighbours besides the point
-            normals[i] = view;
-            return;
-          }
-          Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-          for (std::size_t j = 0; j < found; ++j) mean += points[indices[j]].xyz;
-          mean /= static_cast<double>(found);
-          Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
-          for (std::size_t j = 0; j < found; ++j) {
-            const Eigen::Vector3d d = points[indices[j]].xyz - mean;
-            covariance += d * d.transpose();
-          }
-          const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
-          const Eigen::Vector3d& eigenvalues = solver.eigenvalues();  // ascending
-          // A line or a blob has no plane: fall back to the view direction.
-          if (solver.info() != Eigen::Success || !(eigenvalues[1] > 0) ||
-              eigenvalues[0] > options.max_flatness_ratio * eigenvalues[1]) {
-            normals[i] = view;
-            return;
-          }
-          Eigen::Vector3d normal = solver.eigenvectors().col(0).normalized();
-          if (normal.dot(view) < 0) normal = -normal;
-          normals[i] = normal;
-        },
-        {.num_threads = 0, .label = "", .show_progress = false});
+    const std::size_t k =
+        std::min<std::size_t>(static_cast<std::size_t>(options.num_neighbours) + 1, n);
+    ParallelFor(n,
+                [&](std::size_t i) {
+                  const Eigen::Vector3d view = orienter.ViewDirection(points[i]);
+                  std::vector<std::uint32_t> indices(k);
+                  std::vector<double> distances(k);
+                  const std::size_t found =
+                      tree.knnSearch(points[i].xyz.data(), k, indices.data(), distances.data());
+                  if (found < 4) {  // fewer than 3 neighbours besides the point
+                    normals[i] = view;
+                    return;
+                  }
+                  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+                  for (std::size_t j = 0; j < found; ++j) mean += points[indices[j]].xyz;
+                  mean /= static_cast<double>(found);
+                  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+                  for (std::size_t j = 0; j < found; ++j) {
+                    const Eigen::Vector3d d = points[indices[j]].xyz - mean;
+                    covariance += d * d.transpose();
+                  }
+                  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
+                  const Eigen::Vector3d& eigenvalues = solver.eigenvalues();  // ascending
+                  // A line or a blob has no plane: fall back to the view direction.
+                  if (solver.info() != Eigen::Success || !(eigenvalues[1] > 0) ||
+                      eigenvalues[0] > options.max_flatness_ratio * eigenvalues[1]) {
+                    normals[i] = view;
+                    return;
+                  }
+                  Eigen::Vector3d normal = solver.eigenvectors().col(0).normalized();
+                  if (normal.dot(view) < 0) normal = -normal;
+                  normals[i] = normal;
+                },
+                {.num_threads = 0, .label = "", .show_progress = false});
   }
   rec->normals = std::move(normals);
   rec->normal_source = options.method;

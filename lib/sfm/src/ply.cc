@@ -197,9 +197,9 @@ VertexLayout MakeLayout(const Element& vertex, const std::string& name) {
   VertexLayout layout;
   for (const Property& p : vertex.properties) {
     if (p.is_list) {
-      ThrowInputError(name, vertex.line,
-                      fmt::format("vertex property '{}' is a list; expected scalar properties",
-                                  p.name));
+      ThrowInputError(
+          name, vertex.line,
+          fmt::format("vertex property '{}' is a list; expected scalar properties", p.name));
     }
     layout.types.push_back(p.type);
     layout.offsets.push_back(layout.stride);
@@ -226,8 +226,8 @@ VertexLayout MakeLayout(const Element& vertex, const std::string& name) {
                                     names[k], names[0], names[1], names[2]));
       }
       const Type type = vertex.properties[*index].type;
-      const bool ok = want_uchar ? type == Type::kUint8
-                                 : (type == Type::kFloat32 || type == Type::kFloat64);
+      const bool ok =
+          want_uchar ? type == Type::kUint8 : (type == Type::kFloat32 || type == Type::kFloat64);
       if (!ok) {
         ThrowInputError(name, vertex.line,
                         fmt::format("vertex property '{}' must be {}", names[k],
@@ -336,8 +336,8 @@ void ReadBinaryVertices(std::istream& in, const std::string& name,
       stride += TypeSize(p.type);
     }
     if (stride > 0 && elements[e].count > reader.remaining() / stride) {
-      reader.Fail(reader.offset(), fmt::format("element '{}' needs more bytes than are left",
-                                               elements[e].name));
+      reader.Fail(reader.offset(),
+                  fmt::format("element '{}' needs more bytes than are left", elements[e].name));
     }
     std::vector<char> skip(1 << 16);
     std::uint64_t left = elements[e].count * stride;
@@ -430,7 +430,8 @@ void WritePly(const PointCloud& cloud, const std::filesystem::path& path) {
         for (int k = 0; k < 3; ++k) internal::WriteLittleEndian<double>(out, cloud.normals[i][k]);
       }
       if (colors) {
-        for (int k = 0; k < 3; ++k) internal::WriteLittleEndian<std::uint8_t>(out, cloud.colors[i][k]);
+        for (int k = 0; k < 3; ++k)
+          internal::WriteLittleEndian<std::uint8_t>(out, cloud.colors[i][k]);
       }
     }
   });

@@ -185,7 +185,8 @@ class TokenReader {
       return rest;
     }
     std::string_view line;
-    if (!lines_.NextRaw(&line)) lines_.Fail("expected " + std::string(what) + ", but the file ends");
+    if (!lines_.NextRaw(&line))
+      lines_.Fail("expected " + std::string(what) + ", but the file ends");
     line_ = line;
     pos_ = line_.size();
     return line;
