@@ -14,7 +14,8 @@ const std::filesystem::path& MapPath() {
     sextant::KeypointMap map;
     map.extractor = {"opencv-sift", "4.6.0", "bench"};
     map.settings_json = "{}";
-    map.images.push_back({"a.jpg", {sextant::CameraModel::kPinhole, 640, 480, 500, 500, 320, 240}, {}});
+    map.images.push_back(
+        {"a.jpg", {sextant::CameraModel::kPinhole, 640, 480, 500, 500, 320, 240}, {}});
     std::mt19937 rng(1);
     std::uniform_real_distribution<double> u(-5, 5);
     constexpr int kKeypoints = 100000, kViews = 5;
@@ -25,7 +26,8 @@ const std::filesystem::path& MapPath() {
       map.normals.push_back({0, 0, 1});
       map.num_visible.push_back(kViews + 2);
       map.num_detected.push_back(kViews);
-      for (int d = 0; d < sextant::kDescriptorSize; ++d) map.descriptors.push_back(static_cast<std::uint8_t>(rng()));
+      for (int d = 0; d < sextant::kDescriptorSize; ++d)
+        map.descriptors.push_back(static_cast<std::uint8_t>(rng()));
       map.descriptor_offsets.push_back(static_cast<std::uint32_t>(i + 1));
       for (int v = 0; v < kViews; ++v) map.observations.push_back({0, 1, 2, 3, 4});
       map.observation_offsets.push_back(static_cast<std::uint32_t>(map.observations.size()));

@@ -3,7 +3,7 @@
 // baseline (SIFT, exact 2-NN + Lowe's ratio, solvePnPRansac AP3P, solvePnPRefineLM), and print
 // keypoints, registration and median errors per rule (a Markdown table, and JSON).
 //
-//   bench_map_rules [--data DIR] [--scene NAME]... [--json OUT]
+//   bench_map_rules [--data DIR] [--scene NAME]... [--rules all|candidates] [--json OUT]
 //
 // The split: in cameras_w2c.txt order, every fourth image starting with the third is a query.
 #include <fmt/format.h>
@@ -77,7 +77,8 @@ QueryResult Localize(const KeypointMap& map, const Features& query, const PosedC
     const bool same_point = keypoint_of[static_cast<std::size_t>(m[0].trainIdx)] ==
                             keypoint_of[static_cast<std::size_t>(m[1].trainIdx)];
     if (!same_point && m[0].distance > 0.8f * m[1].distance) continue;
-    const Eigen::Vector3d& X = map.positions[static_cast<std::size_t>(keypoint_of[static_cast<std::size_t>(m[0].trainIdx)])];
+    const Eigen::Vector3d& X = map.positions[static_cast<std::size_t>(
+        keypoint_of[static_cast<std::size_t>(m[0].trainIdx)])];
     const Keypoint& k = query.keypoints[static_cast<std::size_t>(m[0].queryIdx)];
     object.emplace_back(X.x(), X.y(), X.z());
     image.emplace_back(k.x, k.y);
@@ -117,6 +118,27 @@ QueryResult Localize(const KeypointMap& map, const Features& query, const PosedC
   r.rotation_deg = std::acos(cos_angle) * 180 / M_PI;
   r.translation_rel = (t_true - t_est).norm() / t_est.norm();
   return r;
+}
+
+// The candidates for the builder's defaults: th_d at several radii under two th_v rules.
+std::vector<Rule> DefaultCandidates() {
+  std::vector<Rule> rules;
+  for (double th_d : {1.0, 1.5, 2.0, 3.0}) {
+    for (bool relative : {false, true}) {
+      MapBuilderOptions o;
+      o.show_progress = false;
+      o.th_d = th_d;
+      o.th_v = relative ? 1 : 2;
+      o.min_detection_ratio = relative ? 0.3 : 0.0;
+      rules.push_back(
+          {fmt::format("merged, th_d {}, th_v {}, ratio {}", th_d, o.th_v, o.min_detection_ratio),
+           o});
+    }
+  }
+  Rule defaults{"defaults", {}};
+  defaults.options.show_progress = false;
+  rules.push_back(defaults);
+  return rules;
 }
 
 std::vector<Rule> Rules() {
@@ -177,15 +199,19 @@ nlohmann::json RunScene(const std::filesystem::path& scene, const std::vector<Ru
   std::mutex mutex;
   double sift_seconds = 0;
   cv::setNumThreads(1);
-  ParallelFor(cameras.size(), [&](std::size_t i) {
-    Features f;
-    const auto t0 = std::chrono::steady_clock::now();
-    CreateFeatureExtractor({})->Extract(ReadGrayImage(scene / "images" / cameras[i].name), &f);
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::lock_guard lock(mutex);
-    sift_seconds += s;
-    features[cameras[i].name] = std::move(f);
-  }, {.num_threads = 0, .label = "SIFT " + scene.filename().string(), .show_progress = true});
+  ParallelFor(
+      cameras.size(),
+      [&](std::size_t i) {
+        Features f;
+        const auto t0 = std::chrono::steady_clock::now();
+        CreateFeatureExtractor({})->Extract(ReadGrayImage(scene / "images" / cameras[i].name), &f);
+        const double s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        std::lock_guard lock(mutex);
+        sift_seconds += s;
+        features[cameras[i].name] = std::move(f);
+      },
+      {.num_threads = 0, .label = "SIFT " + scene.filename().string(), .show_progress = true});
   const FeatureSource source = [&](const Image& image, const Camera&, Features* out) {
     *out = features.at(image.name);
   };
@@ -195,7 +221,8 @@ nlohmann::json RunScene(const std::filesystem::path& scene, const std::vector<Ru
   fmt::print("\n### {} ({} training images, {} queries, {} points, SIFT {:.2f} s per image)\n\n",
              scene.filename().string(), rec.images.size(), queries.size(), rec.points.size(),
              sift_seconds / static_cast<double>(cameras.size()));
-  fmt::print("| rule | keypoints | registered | median rot (deg) | median eq. 3 (%) | median inliers |\n");
+  fmt::print(
+      "| rule | keypoints | registered | median rot (deg) | median eq. 3 (%) | median inliers |\n");
   fmt::print("|---|---|---|---|---|---|\n");
   for (const Rule& rule : rules) {
     if (!with_normals.count(rule.normals)) {
@@ -210,7 +237,8 @@ nlohmann::json RunScene(const std::filesystem::path& scene, const std::vector<Ru
     const auto t0 = std::chrono::steady_clock::now();
     const MapBuildResult built =
         BuildKeypointMap(with_normals.at(rule.normals), source, extractor->Info(), rule.options);
-    const double build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double build_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::vector<double> rot, trans, inl;
     int registered = 0;
     for (const PosedCamera* q : queries) {
@@ -248,13 +276,21 @@ int main(int argc, char** argv) {
   std::filesystem::path data = std::getenv("SEXTANT_DATA") ? std::getenv("SEXTANT_DATA") : "";
   std::vector<std::string> scenes;
   std::string json_out;
+  bool candidates = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
-    if (flag == "--data") data = argv[i + 1];
-    else if (flag == "--scene") scenes.push_back(argv[i + 1]);
-    else if (flag == "--json") json_out = argv[i + 1];
+    if (flag == "--data")
+      data = argv[i + 1];
+    else if (flag == "--scene")
+      scenes.push_back(argv[i + 1]);
+    else if (flag == "--json")
+      json_out = argv[i + 1];
+    else if (flag == "--rules")
+      candidates = std::string(argv[i + 1]) == "candidates";
     else {
-      fmt::print(stderr, "usage: bench_map_rules [--data DIR] [--scene NAME]... [--json OUT]\n");
+      fmt::print(stderr,
+                 "usage: bench_map_rules [--data DIR] [--scene NAME]... [--rules all|candidates] "
+                 "[--json OUT]\n");
       return 2;
     }
   }
@@ -267,7 +303,9 @@ int main(int argc, char** argv) {
   }
   try {
     nlohmann::json all = nlohmann::json::array();
-    for (const std::string& s : scenes) all.push_back(sextant::RunScene(data / s, sextant::Rules()));
+    for (const std::string& s : scenes)
+      all.push_back(sextant::RunScene(
+          data / s, candidates ? sextant::DefaultCandidates() : sextant::Rules()));
     if (!json_out.empty()) {
       const std::string text = all.dump(2);
       sextant::WriteFileAtomically(json_out, [&](std::ostream& out) { out << text << "\n"; });

@@ -22,7 +22,8 @@ CommandResult Sextant(const std::string& args) {
   if (pipe == nullptr) return {-1, "popen failed"};
   std::string output;
   std::array<char, 4096> buffer;
-  while (std::size_t n = std::fread(buffer.data(), 1, buffer.size(), pipe)) output.append(buffer.data(), n);
+  while (std::size_t n = std::fread(buffer.data(), 1, buffer.size(), pipe))
+    output.append(buffer.data(), n);
   const int status = pclose(pipe);
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
 }
@@ -51,14 +52,14 @@ TEST(CliTest, BuildInfoAndExportOnTheQuarterFountain) {
   sextant::testing::ScratchDir dir;
   const std::filesystem::path scene = Quarter();
   ASSERT_FALSE(scene.empty());
-  const CommandResult build = Sextant("map build --no-progress --sfm " +
-                            (scene / "colmap/train_split/sparse_bin").string() + " --images " +
-                            (scene / "images").string() + " --out " + (dir / "q.smap").string() +
-                            " --report " + (dir / "report").string());
+  const CommandResult build = Sextant(
+      "map build --no-progress --sfm " + (scene / "colmap/train_split/sparse_bin").string() +
+      " --images " + (scene / "images").string() + " --out " + (dir / "q.smap").string() +
+      " --report " + (dir / "report").string());
   ASSERT_EQ(build.exit_code, 0) << build.output;
-  for (const char* file : {"fig3_n_i1.png", "fig3_n_i1.svg", "fig3_n_i1.json", "fig4_n_i2.png",
-                           "fig6_per_image_th_d_5.png", "fig6_per_image_th_d_0.5.svg",
-                           "summary.json"}) {
+  for (const char* file :
+       {"fig3_n_i1.png", "fig3_n_i1.svg", "fig3_n_i1.json", "fig4_n_i2.png",
+        "fig6_per_image_th_d_5.png", "fig6_per_image_th_d_0.5.svg", "summary.json"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / "report" / file)) << file;
   }
 
@@ -73,9 +74,9 @@ TEST(CliTest, BuildInfoAndExportOnTheQuarterFountain) {
       nlohmann::json::parse(std::ifstream(dir / "report" / "summary.json"));
   EXPECT_EQ(summary["points_in"], j["points_in"]);
 
-  const CommandResult exported = Sextant("map export " + (dir / "q.smap").string() + " --ply " +
-                               (dir / "q.ply").string() + " --sfm " +
-                               (scene / "colmap/train_split/sparse_bin").string());
+  const CommandResult exported =
+      Sextant("map export " + (dir / "q.smap").string() + " --ply " + (dir / "q.ply").string() +
+              " --sfm " + (scene / "colmap/train_split/sparse_bin").string());
   ASSERT_EQ(exported.exit_code, 0) << exported.output;
   std::ifstream ply(dir / "q.ply");
   std::string magic;
@@ -89,7 +90,7 @@ TEST(CliTest, BadInputExitsOneWithAMessageAndWritesNothing) {
   ASSERT_FALSE(scene.empty());
   // A model folder that does not exist.
   CommandResult r = Sextant("map build --sfm " + (dir / "nope").string() + " --images " +
-                  (scene / "images").string() + " --out " + (dir / "m.smap").string());
+                            (scene / "images").string() + " --out " + (dir / "m.smap").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("nope"), std::string::npos) << r.output;
   // Images missing on disk.
@@ -99,8 +100,8 @@ TEST(CliTest, BadInputExitsOneWithAMessageAndWritesNothing) {
   EXPECT_NE(r.output.find("0000.jpg"), std::string::npos) << r.output;
   // An image named in --exclude-images that the model does not have.
   r = Sextant("map build --sfm " + (scene / "colmap/train_split/sparse_bin").string() +
-              " --images " + (scene / "images").string() + " --out " +
-              (dir / "m.smap").string() + " --exclude-images 0042.jpg");
+              " --images " + (scene / "images").string() + " --out " + (dir / "m.smap").string() +
+              " --exclude-images 0042.jpg");
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("0042.jpg"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir / "m.smap"));

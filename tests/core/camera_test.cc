@@ -9,8 +9,8 @@ namespace sextant {
 namespace {
 
 TEST(CameraTest, ColmapPrincipalPointIsShiftedByHalfAPixel) {
-  const Camera c = Camera::FromColmap(CameraModel::kPinhole, 768, 512,
-                                      {689.87, 691.04, 380.2975, 251.8275});
+  const Camera c =
+      Camera::FromColmap(CameraModel::kPinhole, 768, 512, {689.87, 691.04, 380.2975, 251.8275});
   EXPECT_DOUBLE_EQ(c.cx, 379.7975);
   EXPECT_DOUBLE_EQ(c.cy, 251.3275);
   const std::vector<double> back = c.ToColmapParams();

@@ -11,17 +11,17 @@ namespace {
 
 TEST(ParallelForTest, VisitsEveryItemOnce) {
   std::vector<std::atomic<int>> visits(1000);
-  ParallelFor(visits.size(), [&](std::size_t i) { visits[i]++; }, {.num_threads = 2, .label = "", .show_progress = false});
+  ParallelFor(visits.size(), [&](std::size_t i) { visits[i]++; },
+              {.num_threads = 2, .label = "", .show_progress = false});
   for (const auto& v : visits) EXPECT_EQ(v.load(), 1);
 }
 
 TEST(ParallelForTest, RethrowsTheFirstError) {
-  EXPECT_THROW(ParallelFor(
-                   100,
-                   [](std::size_t i) {
-                     if (i == 17) throw std::invalid_argument("item 17");
-                   },
-                   {.num_threads = 2, .label = "", .show_progress = false}),
+  EXPECT_THROW(ParallelFor(100,
+                           [](std::size_t i) {
+                             if (i == 17) throw std::invalid_argument("item 17");
+                           },
+                           {.num_threads = 2, .label = "", .show_progress = false}),
                std::invalid_argument);
 }
 

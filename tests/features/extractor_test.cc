@@ -21,8 +21,7 @@ cv::Mat TexturedImage(int width, int height, unsigned seed) {
   std::uniform_int_distribution<int> x(0, width - 1), y(0, height - 1), r(3, 25), g(0, 255);
   for (int i = 0; i < 300; ++i) {
     cv::circle(image, {x(rng), y(rng)}, r(rng), cv::Scalar(g(rng)), cv::FILLED, cv::LINE_AA);
-    cv::rectangle(image, cv::Rect(x(rng), y(rng), r(rng), r(rng)), cv::Scalar(g(rng)),
-                  cv::FILLED);
+    cv::rectangle(image, cv::Rect(x(rng), y(rng), r(rng), r(rng)), cv::Scalar(g(rng)), cv::FILLED);
   }
   cv::GaussianBlur(image, image, {0, 0}, 1.0);
   return image;

@@ -73,7 +73,8 @@ MapBuilderOptions Options(int th_v, double th_d = 5) {
 TEST(BuilderTest, SeenWithOneKeypointInEightImagesIsKeptAtThV7) {
   const Reconstruction rec = Scene(10, {{0, 0, 5}});
   FakeFeatures f;
-  for (int j = 0; j < 8; ++j) f.Add("view" + std::to_string(j) + ".png", 100.0f, 50.0f, Descriptor(10));
+  for (int j = 0; j < 8; ++j)
+    f.Add("view" + std::to_string(j) + ".png", 100.0f, 50.0f, Descriptor(10));
   const MapBuildResult r = BuildKeypointMap(rec, f.Source(), kInfo, Options(7));
   ASSERT_EQ(r.map.size(), 1u);
   EXPECT_EQ(r.map.num_visible[0], 10);  // n_i1: all ten views see it
@@ -85,7 +86,8 @@ TEST(BuilderTest, SeenWithOneKeypointInEightImagesIsKeptAtThV7) {
 TEST(BuilderTest, SeenWithOneKeypointInSevenImagesIsNotKeptAtThV7) {
   const Reconstruction rec = Scene(10, {{0, 0, 5}});
   FakeFeatures f;
-  for (int j = 0; j < 7; ++j) f.Add("view" + std::to_string(j) + ".png", 100.0f, 50.0f, Descriptor(10));
+  for (int j = 0; j < 7; ++j)
+    f.Add("view" + std::to_string(j) + ".png", 100.0f, 50.0f, Descriptor(10));
   const MapBuildResult r = BuildKeypointMap(rec, f.Source(), kInfo, Options(7));
   EXPECT_EQ(r.map.size(), 0u);
   EXPECT_EQ(r.map.points_in, 1u);
@@ -174,7 +176,8 @@ TEST(BuilderTest, EquationOneCullsBeyondTheViewAngle) {
     const double t = tilt_deg * M_PI / 180;
     rec.normals[0] = Eigen::Vector3d(std::sin(t), 0, -std::cos(t));
     MapBuilderOptions o = Options(0);
-    const ViewMatch m = MatchPointsToView({rec.points[0].xyz}, rec.normals, TestCamera(), {}, {}, o);
+    const ViewMatch m =
+        MatchPointsToView({rec.points[0].xyz}, rec.normals, TestCamera(), {}, {}, o);
     return m.visible[0] == 1;
   };
   EXPECT_TRUE(visible(59));
@@ -218,7 +221,8 @@ TEST(BuilderTest, AggregationsOtherThanTheMean) {
 TEST(BuilderTest, MinimumDetectionRatioRelativeToVisibility) {
   const Reconstruction rec = Scene(10, {{0, 0, 5}});
   FakeFeatures f;
-  for (int j = 0; j < 4; ++j) f.Add("view" + std::to_string(j) + ".png", 99.5f, 49.5f, Descriptor(1));
+  for (int j = 0; j < 4; ++j)
+    f.Add("view" + std::to_string(j) + ".png", 99.5f, 49.5f, Descriptor(1));
   MapBuilderOptions o = Options(2);
   o.min_detection_ratio = 0.5;  // 4 of 10 views is below half
   EXPECT_EQ(BuildKeypointMap(rec, f.Source(), kInfo, o).map.size(), 0u);
@@ -232,7 +236,8 @@ TEST(BuilderTest, ExcludedImagesLeaveTrainingAndTracks) {
   rec.points[0].track = {{1, 0}, {2, 0}};
   rec.points[1].track = {{1, 1}, {4, 0}};
   FakeFeatures f;
-  for (int j = 0; j < 4; ++j) f.Add("view" + std::to_string(j) + ".png", 99.5f, 49.5f, Descriptor(1));
+  for (int j = 0; j < 4; ++j)
+    f.Add("view" + std::to_string(j) + ".png", 99.5f, 49.5f, Descriptor(1));
   MapBuilderOptions o = Options(0);
   o.exclude_images = {"view3.png"};
   const MapBuildResult r = BuildKeypointMap(rec, f.Source(), kInfo, o);
@@ -247,7 +252,8 @@ TEST(BuilderTest, ExcludedImagesLeaveTrainingAndTracks) {
 TEST(BuilderTest, ReportCountsEachRadius) {
   const Reconstruction rec = Scene(2, {{0, 0, 5}});
   FakeFeatures f;
-  for (int j = 0; j < 2; ++j) f.Add("view" + std::to_string(j) + ".png", 99.5f + 2.0f, 49.5f, Descriptor(1));
+  for (int j = 0; j < 2; ++j)
+    f.Add("view" + std::to_string(j) + ".png", 99.5f + 2.0f, 49.5f, Descriptor(1));
   MapBuilderOptions o = Options(0);
   o.collect_report = true;
   o.report_radii = {5, 3, 1};

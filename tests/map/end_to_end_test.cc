@@ -57,7 +57,8 @@ TEST_F(FountainQuarter, MapHoldsItsInvariants) {
     for (std::uint32_t o = map.observation_offsets[i]; o < map.observation_offsets[i + 1]; ++o) {
       const KeypointObservation& obs = map.observations[o];
       const TrainingImage& im = map.images[obs.image_index];
-      const Eigen::Vector2d projected = im.camera.ImageFromCam(im.cam_from_world * map.positions[i]);
+      const Eigen::Vector2d projected =
+          im.camera.ImageFromCam(im.cam_from_world * map.positions[i]);
       ASSERT_LT((projected - Eigen::Vector2d(obs.x, obs.y)).norm(), defaults.th_d);
       images.insert(obs.image_index);
     }

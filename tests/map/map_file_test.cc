@@ -17,8 +17,9 @@ KeypointMap SmallMap() {
   map.extractor = {"opencv-sift", "4.6.0", "layers=3"};
   map.settings_json = R"({"th_v":2})";
   map.points_in = 10;
-  map.images.push_back({"a.jpg", Camera::FromColmap(CameraModel::kOpenCV, 640, 480,
-                                                    {500, 501, 320, 240, 0.1, -0.01, 0.001, 0}),
+  map.images.push_back({"a.jpg",
+                        Camera::FromColmap(CameraModel::kOpenCV, 640, 480,
+                                           {500, 501, 320, 240, 0.1, -0.01, 0.001, 0}),
                         {Eigen::Quaterniond(0.5, 0.5, -0.5, 0.5), {1, 2, 3}}});
   map.images.push_back({"b.jpg", map.images[0].camera, {}});
   map.descriptor_offsets = {0};
@@ -28,7 +29,8 @@ KeypointMap SmallMap() {
     map.normals.push_back({0, 0, -1});
     map.num_visible.push_back(static_cast<std::uint16_t>(4 + i));
     map.num_detected.push_back(static_cast<std::uint16_t>(3 + i));
-    for (int d = 0; d < kDescriptorSize; ++d) map.descriptors.push_back(static_cast<std::uint8_t>(i + d));
+    for (int d = 0; d < kDescriptorSize; ++d)
+      map.descriptors.push_back(static_cast<std::uint8_t>(i + d));
     map.descriptor_offsets.push_back(static_cast<std::uint32_t>(i + 1));
     map.observations.push_back({static_cast<std::uint32_t>(i % 2), 1.5f, 2.5f, 3.0f, 45.0f});
     map.observation_offsets.push_back(static_cast<std::uint32_t>(i + 1));
@@ -55,7 +57,8 @@ void ExpectSameMap(const KeypointMap& a, const KeypointMap& b) {
     EXPECT_EQ(a.images[i].camera.fx, b.images[i].camera.fx);
     EXPECT_EQ(a.images[i].camera.k1, b.images[i].camera.k1);
     EXPECT_EQ(a.images[i].camera.model, b.images[i].camera.model);
-    EXPECT_TRUE(a.images[i].cam_from_world.rotation.isApprox(b.images[i].cam_from_world.rotation, 1e-15));
+    EXPECT_TRUE(
+        a.images[i].cam_from_world.rotation.isApprox(b.images[i].cam_from_world.rotation, 1e-15));
     EXPECT_EQ(a.images[i].cam_from_world.translation, b.images[i].cam_from_world.translation);
   }
 }

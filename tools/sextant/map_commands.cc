@@ -61,13 +61,14 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
   auto options = std::make_shared<MapBuilderOptions>();
   auto extractor = std::make_shared<ExtractorOptions>();
   CLI::App* build = map->add_subcommand("build", "Build a 3D keypoint map from an SfM model");
-  build->add_option("--sfm", args->sfm, "COLMAP model folder (text or binary) or Bundler bundle.out")
+  build
+      ->add_option("--sfm", args->sfm, "COLMAP model folder (text or binary) or Bundler bundle.out")
       ->required();
   build->add_option("--images", args->images, "folder of the training images")->required();
   build->add_option("--out", args->out, "map file to write")->required();
   build->add_option("--ply", args->ply, "dense cloud (PLY) that replaces the SfM points");
-  auto* th_v = build->add_option("--th-v", options->th_v,
-                                 "keep a point when n_i2 > th_v (default 2)");
+  auto* th_v =
+      build->add_option("--th-v", options->th_v, "keep a point when n_i2 > th_v (default 2)");
   auto* th_d = build->add_option("--th-d", options->th_d,
                                  "pixels: a projection matches a unique keypoint this close "
                                  "(default 3)");
@@ -82,14 +83,16 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
   build->add_option("--max-view-angle", options->max_view_angle_deg,
                     "eq. (1) threshold in degrees (default 60)");
   build->add_flag("--no-culling", args->no_culling, "skip eq. (1) back-face culling");
-  auto* duplicates = build->add_option("--duplicates", args->duplicates,
-                                       "SIFT keypoints at one position: merge (default) or "
-                                       "literal")
+  auto* duplicates = build
+                         ->add_option("--duplicates", args->duplicates,
+                                      "SIFT keypoints at one position: merge (default) or "
+                                      "literal")
                          ->check(CLI::IsMember({"merge", "literal"}));
   build->add_flag("--occlusion", options->occlusion_test, "depth test against the cloud");
-  build->add_option("--aggregate", args->aggregate,
-                    "descriptor of a keypoint: mean (eq. 2, default), renormalized-mean, medoid, "
-                    "all")
+  build
+      ->add_option("--aggregate", args->aggregate,
+                   "descriptor of a keypoint: mean (eq. 2, default), renormalized-mean, medoid, "
+                   "all")
       ->check(CLI::IsMember({"mean", "renormalized-mean", "medoid", "all"}));
   build->add_flag("--rootsift", args->rootsift, "RootSIFT descriptors");
   build->add_option("--max-features", extractor->max_features,
@@ -141,10 +144,11 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
     const MapBuildResult result = BuildKeypointMap(rec, args->images, o, e);
     WriteMap(result.map, args->out);
     const BuildStatistics& s = result.statistics;
-    spdlog::info("{}: {} keypoints from {} points in, {} training images, {:.2f} s per image "
-                 "({:.2f} s of it SIFT)",
-                 args->out, result.map.size(), result.map.points_in, s.training_images,
-                 s.seconds_per_image, s.seconds_extraction / static_cast<double>(s.training_images));
+    spdlog::info(
+        "{}: {} keypoints from {} points in, {} training images, {:.2f} s per image "
+        "({:.2f} s of it SIFT)",
+        args->out, result.map.size(), result.map.points_in, s.training_images, s.seconds_per_image,
+        s.seconds_extraction / static_cast<double>(s.training_images));
     if (!args->report.empty()) {
       WriteBuildReport(s, o, args->report);
       spdlog::info("report written to {}", args->report);

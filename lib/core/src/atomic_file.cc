@@ -54,8 +54,8 @@ void WriteFileAtomically(const std::filesystem::path& path,
   const std::string bytes = std::move(buffer).str();
 
   std::random_device entropy;
-  const std::filesystem::path temporary =
-      path.string() + ".tmp" + std::to_string(::getpid()) + "-" + std::to_string(entropy() % 100000);
+  const std::filesystem::path temporary = path.string() + ".tmp" + std::to_string(::getpid()) +
+                                          "-" + std::to_string(entropy() % 100000);
   const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd < 0) ThrowIoError("cannot create", temporary);
   TemporaryFile guard(temporary);

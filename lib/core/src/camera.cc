@@ -58,8 +58,7 @@ std::optional<CameraModel> CameraModelFromColmapId(int id) {
 
 int CameraModelNumParams(CameraModel model) { return Info(model).num_params; }
 
-Camera Camera::FromColmap(CameraModel model, int width, int height,
-                          const std::vector<double>& p) {
+Camera Camera::FromColmap(CameraModel model, int width, int height, const std::vector<double>& p) {
   const int expected = CameraModelNumParams(model);
   if (static_cast<int>(p.size()) != expected) {
     throw InputError(fmt::format("camera model {} takes {} parameters, got {}",

@@ -38,7 +38,8 @@ void ProgressBar::Finish() {
 
 void ProgressBar::Draw(std::size_t done) {
   constexpr int kWidth = 30;
-  const double fraction = total_ == 0 ? 1.0 : static_cast<double>(done) / static_cast<double>(total_);
+  const double fraction =
+      total_ == 0 ? 1.0 : static_cast<double>(done) / static_cast<double>(total_);
   const int filled = static_cast<int>(fraction * kWidth + 0.5);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();

@@ -22,8 +22,8 @@ class OpenCvSiftExtractor final : public FeatureExtractor {
   explicit OpenCvSiftExtractor(const ExtractorOptions& options)
       : options_(options),
         sift_(cv::SIFT::create(options.max_features, options.num_octave_layers,
-                               options.contrast_threshold, options.edge_threshold,
-                               options.sigma)) {}
+                               options.contrast_threshold, options.edge_threshold, options.sigma)) {
+  }
 
   ExtractorInfo Info() const override {
     // max_features changes which keypoints exist, not what a descriptor means: not recorded.
@@ -66,9 +66,10 @@ class OpenCvSiftExtractor final : public FeatureExtractor {
 
 void ExtractorOptions::Check() const {
   if (implementation != "opencv-sift") {
-    throw InputError(fmt::format("extractor.implementation: unknown extractor '{}' (known: "
-                                 "opencv-sift)",
-                                 implementation));
+    throw InputError(
+        fmt::format("extractor.implementation: unknown extractor '{}' (known: "
+                    "opencv-sift)",
+                    implementation));
   }
   if (max_features < 0) throw InputError("extractor.max_features must be >= 0");
   if (num_octave_layers < 1 || num_octave_layers > 10) {

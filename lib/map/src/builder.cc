@@ -134,8 +134,12 @@ class DetectionGrid {
     float x, y;
     std::int32_t keypoint;  // the first keypoint at this position
   };
-  int CellX(double x) const { return std::clamp(static_cast<int>((x + 0.5) / cell_), 0, columns_ - 1); }
-  int CellY(double y) const { return std::clamp(static_cast<int>((y + 0.5) / cell_), 0, rows_ - 1); }
+  int CellX(double x) const {
+    return std::clamp(static_cast<int>((x + 0.5) / cell_), 0, columns_ - 1);
+  }
+  int CellY(double y) const {
+    return std::clamp(static_cast<int>((y + 0.5) / cell_), 0, rows_ - 1);
+  }
   int CellIndex(double x, double y) const { return CellY(y) * columns_ + CellX(x); }
 
   double cell_;
@@ -240,7 +244,8 @@ ViewMatch MatchPointsToView(const std::vector<Eigen::Vector3d>& points,
     });
     if (count == 1) result.keypoint[i] = found;
     for (std::size_t r = 0; r < num_radii; ++r) {
-      if (count_within[r] == 1) result.unique_within_radius[i] |= static_cast<std::uint8_t>(1u << r);
+      if (count_within[r] == 1)
+        result.unique_within_radius[i] |= static_cast<std::uint8_t>(1u << r);
     }
   }
   return result;
@@ -287,7 +292,8 @@ std::vector<std::uint8_t> AggregateDescriptors(const std::vector<std::uint8_t>& 
   }
   std::array<double, kDescriptorSize> mean{};
   for (std::size_t i = 0; i < n; ++i) {
-    for (int d = 0; d < kDescriptorSize; ++d) mean[static_cast<std::size_t>(d)] += rows[i * kDescriptorSize + static_cast<std::size_t>(d)];
+    for (int d = 0; d < kDescriptorSize; ++d)
+      mean[static_cast<std::size_t>(d)] += rows[i * kDescriptorSize + static_cast<std::size_t>(d)];
   }
   double scale = 1.0 / static_cast<double>(n);
   if (aggregation == DescriptorAggregation::kRenormalizedMean) {
@@ -314,7 +320,7 @@ struct Correspondence {
   std::uint32_t point = 0;
   std::uint32_t image = 0;
   KeypointObservation observation;
-  std::vector<std::uint8_t> candidates;          // rows of 128 bytes
+  std::vector<std::uint8_t> candidates;            // rows of 128 bytes
   std::vector<KeypointObservation> candidate_obs;  // one per row
 };
 
@@ -331,8 +337,7 @@ std::vector<std::int32_t> SortByX(const Features& features) {
 
 // All keypoints at the position of keypoint `first` (its orientation duplicates when merging).
 void CollectCandidates(const Features& features, const std::vector<std::int32_t>& by_x,
-                       std::int32_t first, double same_position_px, bool merge,
-                       Correspondence* c) {
+                       std::int32_t first, double same_position_px, bool merge, Correspondence* c) {
   auto add = [&](std::size_t k) {
     const Keypoint& kp = features.keypoints[k];
     const auto d = features.Descriptor(k);
@@ -367,13 +372,15 @@ void ChooseConsistentCandidates(std::vector<const Correspondence*>& views,
   int single = 0;
   for (const Correspondence* c : views) {
     if (c->candidate_obs.size() != 1) continue;
-    for (int d = 0; d < kDescriptorSize; ++d) reference[static_cast<std::size_t>(d)] += c->candidates[static_cast<std::size_t>(d)];
+    for (int d = 0; d < kDescriptorSize; ++d)
+      reference[static_cast<std::size_t>(d)] += c->candidates[static_cast<std::size_t>(d)];
     ++single;
   }
   if (single > 0) {
     for (double& v : reference) v /= single;
   } else {
-    for (int d = 0; d < kDescriptorSize; ++d) reference[static_cast<std::size_t>(d)] = views[0]->candidates[static_cast<std::size_t>(d)];
+    for (int d = 0; d < kDescriptorSize; ++d)
+      reference[static_cast<std::size_t>(d)] = views[0]->candidates[static_cast<std::size_t>(d)];
   }
   for (const Correspondence* c : views) {
     std::size_t best = 0;
@@ -382,7 +389,8 @@ void ChooseConsistentCandidates(std::vector<const Correspondence*>& views,
       const double d2 = SquaredDistance(&c->candidates[k * kDescriptorSize], reference);
       if (d2 < best_d2) best_d2 = d2, best = k;
     }
-    rows->insert(rows->end(), c->candidates.begin() + static_cast<std::ptrdiff_t>(best * kDescriptorSize),
+    rows->insert(rows->end(),
+                 c->candidates.begin() + static_cast<std::ptrdiff_t>(best * kDescriptorSize),
                  c->candidates.begin() + static_cast<std::ptrdiff_t>((best + 1) * kDescriptorSize));
     observations->push_back(c->candidate_obs[best]);
   }
@@ -390,18 +398,19 @@ void ChooseConsistentCandidates(std::vector<const Correspondence*>& views,
 
 nlohmann::json OptionsJson(const MapBuilderOptions& o, const Reconstruction& rec,
                            std::size_t training_images) {
-  return {{"th_d", o.th_d},
-          {"th_v", o.th_v},
-          {"min_detection_ratio", o.min_detection_ratio},
-          {"max_view_angle_deg", o.max_view_angle_deg},
-          {"back_face_culling", o.back_face_culling},
-          {"duplicates", o.duplicates == DuplicateRule::kLiteral ? "literal" : "merge-same-position"},
-          {"occlusion_test", o.occlusion_test},
-          {"aggregation", DescriptorAggregationName(o.aggregation)},
-          {"exclude_images", o.exclude_images},
-          {"normals", NormalSourceName(rec.normal_source)},
-          {"source", rec.source},
-          {"training_images", training_images}};
+  return {
+      {"th_d", o.th_d},
+      {"th_v", o.th_v},
+      {"min_detection_ratio", o.min_detection_ratio},
+      {"max_view_angle_deg", o.max_view_angle_deg},
+      {"back_face_culling", o.back_face_culling},
+      {"duplicates", o.duplicates == DuplicateRule::kLiteral ? "literal" : "merge-same-position"},
+      {"occlusion_test", o.occlusion_test},
+      {"aggregation", DescriptorAggregationName(o.aggregation)},
+      {"exclude_images", o.exclude_images},
+      {"normals", NormalSourceName(rec.normal_source)},
+      {"source", rec.source},
+      {"training_images", training_images}};
 }
 
 }  // namespace
@@ -429,8 +438,8 @@ MapBuildResult BuildKeypointMap(const Reconstruction& rec, const FeatureSource& 
   if (training.empty()) throw InputError("no training images left after --exclude-images");
   for (const Image* image : training) {
     if (!rec.cameras.count(image->camera_id)) {
-      throw InputError(fmt::format("image '{}' names camera {} which the model lacks",
-                                   image->name, image->camera_id));
+      throw InputError(fmt::format("image '{}' names camera {} which the model lacks", image->name,
+                                   image->camera_id));
     }
   }
 
@@ -459,38 +468,38 @@ MapBuildResult BuildKeypointMap(const Reconstruction& rec, const FeatureSource& 
   std::vector<std::vector<std::uint8_t>> visible(m);
   std::vector<std::vector<std::uint8_t>> unique_masks(m);
   std::vector<std::uint32_t> keypoints_per_image(m);
-  ParallelFor(
-        m,
-        [&](std::size_t j) {
-          const Image& image = *training[j];
-          const Camera& camera = rec.cameras.at(image.camera_id);
-          Features features;
-          features_of(image, camera, &features);
-          keypoints_per_image[j] = static_cast<std::uint32_t>(features.size());
-          ViewMatch match = MatchPointsToView(positions, normals, camera, image.cam_from_world,
-                                              features.keypoints, options);
-          const std::vector<std::int32_t> by_x = SortByX(features);
-          for (std::size_t i = 0; i < n; ++i) {
-            if (match.keypoint[i] < 0) continue;
-            Correspondence c;
-            c.point = static_cast<std::uint32_t>(i);
-            c.image = static_cast<std::uint32_t>(j);
-            CollectCandidates(features, by_x, match.keypoint[i], options.same_position_px,
-                              options.duplicates == DuplicateRule::kMergeSamePosition, &c);
-            correspondences[j].push_back(std::move(c));
-          }
-          visible[j] = std::move(match.visible);
-          unique_masks[j] = std::move(match.unique_within_radius);
-        },
-        {.num_threads = options.num_threads,
-         .label = "building map",
-         .show_progress = options.show_progress});
+  ParallelFor(m,
+              [&](std::size_t j) {
+                const Image& image = *training[j];
+                const Camera& camera = rec.cameras.at(image.camera_id);
+                Features features;
+                features_of(image, camera, &features);
+                keypoints_per_image[j] = static_cast<std::uint32_t>(features.size());
+                ViewMatch match = MatchPointsToView(
+                    positions, normals, camera, image.cam_from_world, features.keypoints, options);
+                const std::vector<std::int32_t> by_x = SortByX(features);
+                for (std::size_t i = 0; i < n; ++i) {
+                  if (match.keypoint[i] < 0) continue;
+                  Correspondence c;
+                  c.point = static_cast<std::uint32_t>(i);
+                  c.image = static_cast<std::uint32_t>(j);
+                  CollectCandidates(features, by_x, match.keypoint[i], options.same_position_px,
+                                    options.duplicates == DuplicateRule::kMergeSamePosition, &c);
+                  correspondences[j].push_back(std::move(c));
+                }
+                visible[j] = std::move(match.visible);
+                unique_masks[j] = std::move(match.unique_within_radius);
+              },
+              {.num_threads = options.num_threads,
+               .label = "building map",
+               .show_progress = options.show_progress});
 
   // n_i1, n_i2 and the correspondences of each point.
   std::vector<std::uint16_t> n_i1(n, 0), n_i2(n, 0);
   std::vector<std::vector<const Correspondence*>> views_of(n);
   for (std::size_t j = 0; j < m; ++j) {
-    for (std::size_t i = 0; i < n; ++i) n_i1[i] = static_cast<std::uint16_t>(n_i1[i] + visible[j][i]);
+    for (std::size_t i = 0; i < n; ++i)
+      n_i1[i] = static_cast<std::uint16_t>(n_i1[i] + visible[j][i]);
     for (const Correspondence& c : correspondences[j]) views_of[c.point].push_back(&c);
   }
   for (std::size_t i = 0; i < n; ++i) n_i2[i] = static_cast<std::uint16_t>(views_of[i].size());
@@ -513,8 +522,8 @@ MapBuildResult BuildKeypointMap(const Reconstruction& rec, const FeatureSource& 
   for (std::size_t i = 0; i < n; ++i) {
     if (!considered[i]) continue;
     ++map.points_in;
-    const bool kept = n_i2[i] > options.th_v &&
-                      n_i2[i] >= options.min_detection_ratio * n_i1[i] && n_i2[i] > 0;
+    const bool kept =
+        n_i2[i] > options.th_v && n_i2[i] >= options.min_detection_ratio * n_i1[i] && n_i2[i] > 0;
     if (!kept) continue;
     std::vector<std::uint8_t> rows;
     std::vector<KeypointObservation> observations;
@@ -553,12 +562,14 @@ MapBuildResult BuildKeypointMap(const Reconstruction& rec, const FeatureSource& 
     for (std::size_t r = 0; r < radii; ++r) {
       std::vector<std::uint16_t> count(n, 0);
       for (std::size_t j = 0; j < m; ++j) {
-        for (std::size_t i = 0; i < n; ++i) count[i] = static_cast<std::uint16_t>(count[i] + ((unique_masks[j][i] >> r) & 1u));
+        for (std::size_t i = 0; i < n; ++i)
+          count[i] = static_cast<std::uint16_t>(count[i] + ((unique_masks[j][i] >> r) & 1u));
       }
       for (std::size_t j = 0; j < m; ++j) {
         for (std::size_t i = 0; i < n; ++i) {
           if (!considered[i] || !((unique_masks[j][i] >> r) & 1u)) continue;
-          (count[i] > kFigure6Threshold ? s.detected_high_per_image : s.detected_low_per_image)[r][j]++;
+          (count[i] > kFigure6Threshold ? s.detected_high_per_image
+                                        : s.detected_low_per_image)[r][j]++;
         }
       }
       for (std::size_t i = 0; i < n; ++i) {
@@ -607,8 +618,8 @@ MapBuildResult BuildKeypointMap(const Reconstruction& rec, const std::filesystem
   cv::setNumThreads(1);
   MapBuildResult result;
   try {
-    result = BuildKeypointMap(rec, extract, CreateFeatureExtractor(extractor_options)->Info(),
-                              options);
+    result =
+        BuildKeypointMap(rec, extract, CreateFeatureExtractor(extractor_options)->Info(), options);
   } catch (...) {
     cv::setNumThreads(previous_cv_threads);
     throw;

@@ -171,8 +171,7 @@ class MapParser {
     if (Get<std::uint64_t>(body) != XXH3_64bits(bytes_.data(), body)) {
       Fail("checksum mismatch: the file is corrupted");
     }
-    if (section_count > kMaxSections ||
-        kHeaderSize + section_count * kSectionEntrySize > body) {
+    if (section_count > kMaxSections || kHeaderSize + section_count * kSectionEntrySize > body) {
       Fail(fmt::format("implausible section count {}", section_count));
     }
     for (std::uint32_t i = 0; i < section_count; ++i) {
@@ -180,11 +179,11 @@ class MapParser {
       Entry e{Get<std::uint32_t>(at), Get<std::uint32_t>(at + 4), Get<std::uint64_t>(at + 8),
               Get<std::uint64_t>(at + 16)};
       // Bounds before anything is allocated: count * size must fit in the file after offset.
-      if (e.element_size == 0 || e.offset > body ||
-          e.count > (body - e.offset) / e.element_size) {
-        Fail(fmt::format("section {} claims {} elements of {} bytes at offset {}, beyond the "
-                         "file",
-                         TagName(e.tag), e.count, e.element_size, e.offset));
+      if (e.element_size == 0 || e.offset > body || e.count > (body - e.offset) / e.element_size) {
+        Fail(
+            fmt::format("section {} claims {} elements of {} bytes at offset {}, beyond the "
+                        "file",
+                        TagName(e.tag), e.count, e.element_size, e.offset));
       }
       entries_.push_back(e);
     }
@@ -245,8 +244,9 @@ class MapParser {
     const Entry& e = Find(kMeta, 1);
     nlohmann::json meta;
     try {
-      meta = nlohmann::json::parse(bytes_.begin() + static_cast<std::ptrdiff_t>(e.offset),
-                                   bytes_.begin() + static_cast<std::ptrdiff_t>(e.offset + e.count));
+      meta =
+          nlohmann::json::parse(bytes_.begin() + static_cast<std::ptrdiff_t>(e.offset),
+                                bytes_.begin() + static_cast<std::ptrdiff_t>(e.offset + e.count));
       map->extractor.name = meta.at("extractor").at("name").get<std::string>();
       map->extractor.version = meta.at("extractor").at("version").get<std::string>();
       map->extractor.settings = meta.at("extractor").at("settings").get<std::string>();
@@ -260,8 +260,17 @@ class MapParser {
         const auto k = im.at("intrinsics").get<std::vector<double>>();
         const auto p = im.at("cam_from_world").get<std::vector<double>>();
         if (k.size() != 8 || p.size() != 7) Fail("metadata: malformed training image " + t.name);
-        t.camera = {*model, im.at("width").get<int>(), im.at("height").get<int>(), k[0], k[1],
-                    k[2], k[3], k[4], k[5], k[6], k[7]};
+        t.camera = {*model,
+                    im.at("width").get<int>(),
+                    im.at("height").get<int>(),
+                    k[0],
+                    k[1],
+                    k[2],
+                    k[3],
+                    k[4],
+                    k[5],
+                    k[6],
+                    k[7]};
         t.cam_from_world.rotation = Eigen::Quaterniond(p[0], p[1], p[2], p[3]).normalized();
         t.cam_from_world.translation = {p[4], p[5], p[6]};
         map->images.push_back(std::move(t));

@@ -16,8 +16,8 @@ std::size_t KeypointsKept(const BuildStatistics& s, const MapBuilderOptions& opt
   const std::vector<std::uint16_t>& n_i2 = s.num_detected_by_radius.at(radius_index);
   std::size_t kept = 0;
   for (std::size_t i = 0; i < n_i2.size(); ++i) {
-    kept += n_i2[i] > th_v && n_i2[i] > 0 &&
-            n_i2[i] >= options.min_detection_ratio * s.num_visible[i];
+    kept +=
+        n_i2[i] > th_v && n_i2[i] > 0 && n_i2[i] >= options.min_detection_ratio * s.num_visible[i];
   }
   return kept;
 }
@@ -65,7 +65,8 @@ void WriteBuildReport(const BuildStatistics& s, const MapBuilderOptions& options
   // Fig. 4: n_i2 for each th_d; n_i2 = 0 dwarfs the rest and is left to the JSON.
   std::size_t max_detected = 1;
   for (const auto& v : s.num_detected_by_radius) {
-    if (!v.empty()) max_detected = std::max<std::size_t>(max_detected, *std::max_element(v.begin(), v.end()));
+    if (!v.empty())
+      max_detected = std::max<std::size_t>(max_detected, *std::max_element(v.begin(), v.end()));
   }
   plot::Chart fig4;
   fig4.title = "Fig. 4: images in which each point appears as a 2D keypoint";
@@ -99,8 +100,8 @@ void WriteBuildReport(const BuildStatistics& s, const MapBuilderOptions& options
     fig6.series.push_back(plot::StackedBarSeries("2D keypoint, n_i2 > 6", high));
     fig6.series.push_back(plot::StackedBarSeries("2D keypoint, n_i2 = 1..6", low));
     fig6.series.push_back(plot::StackedBarSeries("projected, not a 2D keypoint", rest));
-    plot::WriteChart(fig6, dir / fmt::format("fig6_per_image_th_d_{}", RadiusLabel(s.report_radii[r])),
-                     formats);
+    plot::WriteChart(
+        fig6, dir / fmt::format("fig6_per_image_th_d_{}", RadiusLabel(s.report_radii[r])), formats);
   }
 
   // Keypoints kept for th_v x th_d: the paper's Fig. 4 as a table.
@@ -120,12 +121,14 @@ void WriteBuildReport(const BuildStatistics& s, const MapBuilderOptions& options
       {"projected_per_image", s.projected_per_image},
       {"n_i2_zero_by_th_d", zero_counts},
       {"keypoints_kept", table},
-      {"rule", {{"min_detection_ratio", options.min_detection_ratio},
-                {"duplicates", options.duplicates == DuplicateRule::kLiteral ? "literal"
-                                                                              : "merge-same-position"}}},
+      {"rule",
+       {{"min_detection_ratio", options.min_detection_ratio},
+        {"duplicates",
+         options.duplicates == DuplicateRule::kLiteral ? "literal" : "merge-same-position"}}},
       {"seconds_total", s.seconds_total},
       {"seconds_per_image", s.seconds_per_image},
-      {"seconds_sift_per_image", s.seconds_extraction / static_cast<double>(std::max<std::size_t>(1, s.training_images))}};
+      {"seconds_sift_per_image",
+       s.seconds_extraction / static_cast<double>(std::max<std::size_t>(1, s.training_images))}};
   const std::string text = summary.dump(2) + "\n";
   WriteFileAtomically(dir / "summary.json", [&](std::ostream& out) { out << text; });
 }

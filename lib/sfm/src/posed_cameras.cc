@@ -26,8 +26,7 @@ std::vector<PosedCamera> ReadPosedCameras(std::istream& in, const std::string& n
     double fx, fy, cx, cy, skew, qw, qx, qy, qz, tx, ty, tz;
     if (!(s >> c.name >> w >> h >> fx >> fy >> cx >> cy >> skew >> qw >> qx >> qy >> qz >> tx >>
           ty >> tz)) {
-      ThrowInputError(name, number,
-                      "expected 'name w h fx fy cx cy skew qw qx qy qz tx ty tz'");
+      ThrowInputError(name, number, "expected 'name w h fx fy cx cy skew qw qx qy qz tx ty tz'");
     }
     std::string extra;
     if (s >> extra) ThrowInputError(name, number, "unexpected text after tz: '" + extra + "'");
@@ -56,18 +55,17 @@ std::vector<PosedCamera> ReadPosedCameras(const std::filesystem::path& path) {
   return ReadPosedCameras(in, path.string());
 }
 
-void WritePosedCameras(const std::vector<PosedCamera>& cameras,
-                       const std::filesystem::path& path) {
+void WritePosedCameras(const std::vector<PosedCamera>& cameras, const std::filesystem::path& path) {
   WriteFileAtomically(path, [&](std::ostream& out) {
     out << "# name w h fx fy cx cy skew qw qx qy qz tx ty tz (world-to-camera, OpenCV pixels)\n";
     for (const PosedCamera& c : cameras) {
       const Eigen::Quaterniond& q = c.cam_from_world.rotation;
       const Eigen::Vector3d& t = c.cam_from_world.translation;
-      out << fmt::format("{} {} {} {:.17g} {:.17g} {:.17g} {:.17g} 0 {:.17g} {:.17g} {:.17g} "
-                         "{:.17g} {:.17g} {:.17g} {:.17g}\n",
-                         c.name, c.camera.width, c.camera.height, c.camera.fx, c.camera.fy,
-                         c.camera.cx, c.camera.cy, q.w(), q.x(), q.y(), q.z(), t.x(), t.y(),
-                         t.z());
+      out << fmt::format(
+          "{} {} {} {:.17g} {:.17g} {:.17g} {:.17g} 0 {:.17g} {:.17g} {:.17g} "
+          "{:.17g} {:.17g} {:.17g} {:.17g}\n",
+          c.name, c.camera.width, c.camera.height, c.camera.fx, c.camera.fy, c.camera.cx,
+          c.camera.cy, q.w(), q.x(), q.y(), q.z(), t.x(), t.y(), t.z());
     }
   });
 }

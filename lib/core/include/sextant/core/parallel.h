@@ -8,9 +8,9 @@
 namespace sextant {
 
 struct ParallelOptions {
-  int num_threads = 0;       // 0: one per core
-  std::string label;         // shown before the progress bar; empty: no bar
-  bool show_progress = true; // the bar is drawn only when stderr is a terminal
+  int num_threads = 0;        // 0: one per core
+  std::string label;          // shown before the progress bar; empty: no bar
+  bool show_progress = true;  // the bar is drawn only when stderr is a terminal
 };
 
 // Calls work(i) for i in [0, count) on up to num_threads threads. Items are taken in order

@@ -17,11 +17,11 @@ enum class DescriptorNormalization {
 
 struct ExtractorOptions {
   std::string implementation = "opencv-sift";  // the only one so far
-  int max_features = 0;               // keep the strongest N, 0 = all
-  int num_octave_layers = 3;          // scales per octave (Lowe's s)
-  double contrast_threshold = 0.04;   // DoG contrast, OpenCV's units (divided by s internally)
-  double edge_threshold = 10;         // ratio of principal curvatures
-  double sigma = 1.6;                 // blur of the first octave's base image
+  int max_features = 0;                        // keep the strongest N, 0 = all
+  int num_octave_layers = 3;                   // scales per octave (Lowe's s)
+  double contrast_threshold = 0.04;  // DoG contrast, OpenCV's units (divided by s internally)
+  double edge_threshold = 10;        // ratio of principal curvatures
+  double sigma = 1.6;                // blur of the first octave's base image
   DescriptorNormalization normalization = DescriptorNormalization::kSift;
 
   void Check() const;  // throws InputError naming the bad field

@@ -11,9 +11,9 @@ namespace sextant {
 inline constexpr int kDescriptorSize = 128;
 
 struct Keypoint {
-  float x = 0, y = 0;       // pixels, Sextant convention (centre of the top-left pixel = (0,0))
-  float scale = 0;          // diameter of the meaningful neighbourhood, pixels (OpenCV's size)
-  float orientation = 0;    // degrees, [0, 360)
+  float x = 0, y = 0;     // pixels, Sextant convention (centre of the top-left pixel = (0,0))
+  float scale = 0;        // diameter of the meaningful neighbourhood, pixels (OpenCV's size)
+  float orientation = 0;  // degrees, [0, 360)
   float response = 0;
 };
 

@@ -70,7 +70,7 @@ struct BuildStatistics {
   std::vector<std::uint32_t> projected_per_image;
   std::vector<std::vector<std::uint32_t>> detected_low_per_image;   // [radius][image]
   std::vector<std::vector<std::uint32_t>> detected_high_per_image;  // [radius][image]
-  std::vector<std::uint32_t> keypoints_per_image;  // SIFT keypoints found
+  std::vector<std::uint32_t> keypoints_per_image;                   // SIFT keypoints found
   double seconds_total = 0;
   double seconds_extraction = 0;  // summed over threads
   double seconds_per_image = 0;   // wall time / images

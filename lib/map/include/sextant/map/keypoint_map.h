@@ -42,16 +42,16 @@ std::string_view DescriptorAggregationName(DescriptorAggregation a);
 
 struct KeypointMap {
   ExtractorInfo extractor;
-  std::string settings_json;  // the builder's options and inputs, as JSON, for `map info`
+  std::string settings_json;    // the builder's options and inputs, as JSON, for `map info`
   std::uint64_t points_in = 0;  // 3D points considered by the builder
   std::vector<TrainingImage> images;
 
-  std::vector<Eigen::Vector3d> positions;   // world frame
-  std::vector<Eigen::Vector3f> normals;     // unit; zero when the input had none
-  std::vector<std::uint16_t> num_visible;   // n_i1: training images the point projects into
-  std::vector<std::uint16_t> num_detected;  // n_i2: images where it appears as a 2D keypoint
-  std::vector<std::uint32_t> descriptor_offsets;  // size() + 1 entries
-  std::vector<std::uint8_t> descriptors;          // kDescriptorSize bytes per row
+  std::vector<Eigen::Vector3d> positions;          // world frame
+  std::vector<Eigen::Vector3f> normals;            // unit; zero when the input had none
+  std::vector<std::uint16_t> num_visible;          // n_i1: training images the point projects into
+  std::vector<std::uint16_t> num_detected;         // n_i2: images where it appears as a 2D keypoint
+  std::vector<std::uint32_t> descriptor_offsets;   // size() + 1 entries
+  std::vector<std::uint8_t> descriptors;           // kDescriptorSize bytes per row
   std::vector<std::uint32_t> observation_offsets;  // size() + 1 entries
   std::vector<KeypointObservation> observations;
 

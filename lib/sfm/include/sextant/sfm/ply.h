@@ -16,7 +16,7 @@ namespace sextant {
 
 struct PointCloud {
   std::vector<Eigen::Vector3d> positions;
-  std::vector<Eigen::Vector3d> normals;  // empty when the file has none
+  std::vector<Eigen::Vector3d> normals;                   // empty when the file has none
   std::vector<Eigen::Matrix<std::uint8_t, 3, 1>> colors;  // empty when the file has none
 };
 
