@@ -34,6 +34,7 @@ struct Rule {
   std::string name;
   MapBuilderOptions options;
   NormalSource normals = NormalSource::kPca;
+  bool rootsift = false;
 };
 
 struct QueryResult {
@@ -160,28 +161,34 @@ std::vector<Rule> Rules() {
       Rule r{fmt::format("merged, th_d {}, th_v {}", th_d, th_v), base()};
       r.options.th_d = th_d;
       r.options.th_v = th_v;
+      r.options.min_detection_ratio = 0;
       rules.push_back(r);
     }
   }
   for (double ratio : {0.2, 0.3, 0.5}) {
     Rule r{fmt::format("merged, th_d 3, th_v 1, ratio {}", ratio), base()};
+    r.options.th_d = 3;
     r.options.th_v = 1;
     r.options.min_detection_ratio = ratio;
     rules.push_back(r);
   }
+  // Variations of the defaults, one option at a time.
+  rules.push_back({"defaults (th_d 1.5, th_v 1, ratio 0.3)", base()});
   for (auto a : {DescriptorAggregation::kRenormalizedMean, DescriptorAggregation::kMedoid,
                  DescriptorAggregation::kAll}) {
-    Rule r{fmt::format("th_d 3, th_v 2, {}", DescriptorAggregationName(a)), base()};
+    Rule r{fmt::format("defaults, {} descriptor", DescriptorAggregationName(a)), base()};
     r.options.aggregation = a;
     rules.push_back(r);
   }
-  Rule occlusion{"th_d 3, th_v 2, occlusion test", base()};
+  Rule occlusion{"defaults, occlusion test", base()};
   occlusion.options.occlusion_test = true;
   rules.push_back(occlusion);
-  Rule view{"th_d 3, th_v 2, view-direction normals", base(), NormalSource::kViewDirection};
-  rules.push_back(view);
-  Rule none{"th_d 3, th_v 2, no normals (no culling)", base(), NormalSource::kNone};
-  rules.push_back(none);
+  rules.push_back({"defaults, view-direction normals", base(), NormalSource::kViewDirection});
+  rules.push_back({"defaults, no normals (no culling)", base(), NormalSource::kNone});
+  Rule literal{"defaults, duplicates counted literally", base()};
+  literal.options.duplicates = DuplicateRule::kLiteral;
+  rules.push_back(literal);
+  rules.push_back({"defaults, RootSIFT", base(), NormalSource::kPca, true});
   return rules;
 }
 
@@ -193,28 +200,31 @@ nlohmann::json RunScene(const std::filesystem::path& scene, const std::vector<Ru
   }
   Reconstruction rec = ReadColmap(scene / "colmap" / "train_split" / "sparse_bin");
 
-  // Features of every image, once: the builds below only differ in how they use them.
-  auto extractor = CreateFeatureExtractor({});
-  std::map<std::string, Features> features;
+  // Features of every image, once per descriptor kind: the builds below only differ in how
+  // they use them.
+  std::map<bool, std::map<std::string, Features>> features;  // by "is RootSIFT"
   std::mutex mutex;
   double sift_seconds = 0;
   cv::setNumThreads(1);
-  ParallelFor(
-      cameras.size(),
-      [&](std::size_t i) {
-        Features f;
-        const auto t0 = std::chrono::steady_clock::now();
-        CreateFeatureExtractor({})->Extract(ReadGrayImage(scene / "images" / cameras[i].name), &f);
-        const double s =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        std::lock_guard lock(mutex);
-        sift_seconds += s;
-        features[cameras[i].name] = std::move(f);
-      },
-      {.num_threads = 0, .label = "SIFT " + scene.filename().string(), .show_progress = true});
-  const FeatureSource source = [&](const Image& image, const Camera&, Features* out) {
-    *out = features.at(image.name);
+  auto extract_all = [&](bool rootsift) {
+    ExtractorOptions options;
+    if (rootsift) options.normalization = DescriptorNormalization::kRootSift;
+    ParallelFor(
+        cameras.size(),
+        [&](std::size_t i) {
+          Features f;
+          const auto t0 = std::chrono::steady_clock::now();
+          CreateFeatureExtractor(options)->Extract(
+              ReadGrayImage(scene / "images" / cameras[i].name), &f);
+          const double s =
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          std::lock_guard lock(mutex);
+          if (!rootsift) sift_seconds += s;
+          features[rootsift][cameras[i].name] = std::move(f);
+        },
+        {.num_threads = 0, .label = "SIFT " + scene.filename().string(), .show_progress = true});
   };
+  extract_all(false);
 
   std::map<NormalSource, Reconstruction> with_normals;
   nlohmann::json rows = nlohmann::json::array();
@@ -234,15 +244,23 @@ nlohmann::json RunScene(const std::filesystem::path& scene, const std::vector<Ru
       }
       with_normals.emplace(rule.normals, std::move(copy));
     }
+    if (!features.count(rule.rootsift)) extract_all(rule.rootsift);
+    const std::map<std::string, Features>& cache = features.at(rule.rootsift);
+    const FeatureSource source = [&](const Image& image, const Camera&, Features* out) {
+      *out = cache.at(image.name);
+    };
+    ExtractorOptions extractor_options;
+    if (rule.rootsift) extractor_options.normalization = DescriptorNormalization::kRootSift;
     const auto t0 = std::chrono::steady_clock::now();
     const MapBuildResult built =
-        BuildKeypointMap(with_normals.at(rule.normals), source, extractor->Info(), rule.options);
+        BuildKeypointMap(with_normals.at(rule.normals), source,
+                         CreateFeatureExtractor(extractor_options)->Info(), rule.options);
     const double build_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::vector<double> rot, trans, inl;
     int registered = 0;
     for (const PosedCamera* q : queries) {
-      const QueryResult r = Localize(built.map, features.at(q->name), *q);
+      const QueryResult r = Localize(built.map, cache.at(q->name), *q);
       if (!r.registered) continue;
       ++registered;
       rot.push_back(r.rotation_deg);

@@ -65,6 +65,7 @@ MapBuilderOptions Options(int th_v, double th_d = 5) {
   MapBuilderOptions o;
   o.th_v = th_v;
   o.th_d = th_d;
+  o.min_detection_ratio = 0;  // the paper's rule; the ratio has a test of its own
   o.show_progress = false;
   o.num_threads = 2;
   return o;

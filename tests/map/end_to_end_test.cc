@@ -50,6 +50,7 @@ TEST_F(FountainQuarter, MapHoldsItsInvariants) {
   EXPECT_EQ(map.num_descriptors(), map.size());  // mean aggregation: one per keypoint
   for (std::size_t i = 0; i < map.size(); ++i) {
     ASSERT_GT(map.num_detected[i], defaults.th_v) << i;
+    ASSERT_GE(map.num_detected[i], defaults.min_detection_ratio * map.num_visible[i]) << i;
     ASSERT_LE(map.num_detected[i], map.num_visible[i]) << i;
     ASSERT_EQ(map.observation_offsets[i + 1] - map.observation_offsets[i], map.num_detected[i]);
     // Each observation lies within th_d of the point's projection into its image.

@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -68,12 +69,12 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
   build->add_option("--out", args->out, "map file to write")->required();
   build->add_option("--ply", args->ply, "dense cloud (PLY) that replaces the SfM points");
   auto* th_v =
-      build->add_option("--th-v", options->th_v, "keep a point when n_i2 > th_v (default 2)");
+      build->add_option("--th-v", options->th_v, "keep a point when n_i2 > th_v (default 1)");
   auto* th_d = build->add_option("--th-d", options->th_d,
                                  "pixels: a projection matches a unique keypoint this close "
-                                 "(default 3)");
+                                 "(default 1.5)");
   auto* ratio = build->add_option("--min-ratio", options->min_detection_ratio,
-                                  "also require n_i2 >= ratio * n_i1 (default 0)");
+                                  "also require n_i2 >= ratio * n_i1 (default 0.3; 0 disables)");
   build->add_flag("--paper", args->paper,
                   "the paper's exact rule: literal count, th_d 5, th_v 7 (other flags win)");
   build->add_option("--exclude-images", args->exclude,
@@ -126,6 +127,11 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
     o.back_face_culling = !args->no_culling;
     o.show_progress = !args->no_progress;
     o.collect_report = !args->report.empty();
+    // The report shows the build's own th_d beside the paper's radii.
+    if (std::find(o.report_radii.begin(), o.report_radii.end(), o.th_d) == o.report_radii.end()) {
+      o.report_radii.push_back(o.th_d);
+      std::sort(o.report_radii.rbegin(), o.report_radii.rend());
+    }
     if (!args->exclude.empty()) o.exclude_images = ParseNameList(args->exclude);
     ExtractorOptions e = *extractor;
     if (args->rootsift) e.normalization = DescriptorNormalization::kRootSift;

@@ -131,6 +131,27 @@ void WriteBuildReport(const BuildStatistics& s, const MapBuilderOptions& options
        s.seconds_extraction / static_cast<double>(std::max<std::size_t>(1, s.training_images))}};
   const std::string text = summary.dump(2) + "\n";
   WriteFileAtomically(dir / "summary.json", [&](std::ostream& out) { out << text; });
+
+  // The same table in Markdown, for notes and issues.
+  std::string md =
+      fmt::format("{} points in, {} training images; keypoints kept (n_i2 > th_v{}):\n\n| th_d |",
+                  s.points_in, s.training_images,
+                  options.min_detection_ratio > 0
+                      ? fmt::format(" and n_i2 >= {:g} n_i1", options.min_detection_ratio)
+                      : "");
+  for (int th_v = 0; th_v <= 7; ++th_v) md += fmt::format(" th_v {} |", th_v);
+  md += "\n|---|---|---|---|---|---|---|---|---|\n";
+  for (std::size_t r = 0; r < s.report_radii.size(); ++r) {
+    md += fmt::format("| {} |", RadiusLabel(s.report_radii[r]));
+    for (int th_v = 0; th_v <= 7; ++th_v)
+      md += fmt::format(" {} |", KeypointsKept(s, options, r, th_v));
+    md += "\n";
+  }
+  md += fmt::format(
+      "\nBuild: {:.2f} s per image (wall, all cores); SIFT {:.2f} s per image (one core).\n",
+      s.seconds_per_image,
+      s.seconds_extraction / static_cast<double>(std::max<std::size_t>(1, s.training_images)));
+  WriteFileAtomically(dir / "summary.md", [&](std::ostream& out) { out << md; });
 }
 
 }  // namespace sextant

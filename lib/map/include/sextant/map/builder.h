@@ -23,13 +23,14 @@ enum class DuplicateRule {
 
 struct MapBuilderOptions {
   // Fig. 1, line 9: a projection corresponds to a 2D keypoint when exactly one lies closer than
-  // th_d pixels.
-  double th_d = 3.0;
+  // th_d pixels. (Defaults chosen by held-out localization, docs/map-builder.md.)
+  double th_d = 1.5;
   // Fig. 1, line 17: a point is a 3D keypoint when n_i2 > th_v.
-  int th_v = 2;
+  int th_v = 1;
   // Beyond the paper: also require n_i2 >= min_detection_ratio * n_i1, i.e. that the point be
-  // detected in that share of the training images it projects into. 0 disables.
-  double min_detection_ratio = 0.0;
+  // detected in that share of the training images it projects into, so that the rule scales
+  // with the number of training images. 0 disables.
+  double min_detection_ratio = 0.3;
   // Eq. (1): a view counts only when the angle between the point's normal and the direction
   // from the point to the camera centre is below this (degrees). Needs normals.
   double max_view_angle_deg = 60.0;
