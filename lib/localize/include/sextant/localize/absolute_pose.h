@@ -1,0 +1,85 @@
+// Camera pose from 2D-3D correspondences: RANSAC over minimal P3P samples with local
+// optimisation, then Levenberg-Marquardt over all inliers with a robust loss, a 6x6 covariance
+// and a verdict. Buffers are sized at construction; Estimate() allocates nothing when the
+// correspondences fit, and reports failure as a value.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "sextant/core/rigid3.h"
+
+namespace sextant {
+
+struct PoseEstimationOptions {
+  double max_error_px = 4.0;   // inlier threshold on the reprojection error, pixels
+  double confidence = 0.9999;  // RANSAC stops when an all-inlier sample was this likely drawn
+  int min_iterations = 20;
+  int max_iterations = 10000;
+  double robust_scale_px = 1.0;    // Cauchy loss scale of the final refinement, pixels
+  int refinement_iterations = 30;  // Levenberg-Marquardt iterations, at most
+  std::uint64_t seed = 0x5eca7;    // RANSAC's sampling is deterministic for a given seed
+  // Verdict (documented in docs/localization.md): ok needs min_inliers_ok inliers and an RMS
+  // reprojection error of at most max_rms_ok_px; weak needs min_inliers_weak; else lost.
+  int min_inliers_ok = 30;
+  int min_inliers_weak = 12;
+  double max_rms_ok_px = 2.0;
+
+  void Check() const;  // throws InputError naming the field
+};
+
+enum class PoseVerdict : std::uint8_t { kOk, kWeak, kLost };
+std::string_view PoseVerdictName(PoseVerdict verdict);
+
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+struct PoseEstimate {
+  Rigid3 cam_from_world;
+  // Covariance of [rotation (rad, a perturbation exp(w) applied on the left, camera frame),
+  // translation (world units, camera frame)], from the inliers' Jacobian at the optimum scaled
+  // by the residuals' variance.
+  Matrix6d covariance = Matrix6d::Zero();
+  int num_inliers = 0;
+  double rms_error_px = 0;  // over the inliers
+  int iterations = 0;       // RANSAC hypotheses drawn
+  PoseVerdict verdict = PoseVerdict::kLost;
+};
+
+class AbsolutePoseEstimator {
+ public:
+  // `capacity`: the largest number of correspondences Estimate() will see without allocating.
+  AbsolutePoseEstimator(const PoseEstimationOptions& options, std::size_t capacity);
+
+  // `normalized`: undistorted normalized image coordinates (x/z, y/z) of the 2D points;
+  // `points`: their world points; fx, fy convert normalized errors to pixels. Returns false
+  // (verdict lost) when no pose with enough support exists. `inliers` (optional) receives one
+  // flag per correspondence.
+  bool Estimate(std::span<const Eigen::Vector2d> normalized,
+                std::span<const Eigen::Vector3d> points, double fx, double fy,
+                PoseEstimate* estimate, std::vector<std::uint8_t>* inliers = nullptr);
+
+  // Levenberg-Marquardt on the given correspondences from `pose` (all of them, Cauchy loss of
+  // scale robust_scale_px). Exposed for tests and for refinement after guided re-matching.
+  Rigid3 Refine(std::span<const Eigen::Vector2d> normalized,
+                std::span<const Eigen::Vector3d> points, double fx, double fy, Rigid3 pose,
+                double robust_scale_px) const;
+
+  const PoseEstimationOptions& options() const { return options_; }
+
+ private:
+  // Squared pixel errors of every correspondence under `pose`; returns the MSAC cost.
+  double Score(const Rigid3& pose, std::span<const Eigen::Vector2d> normalized,
+               std::span<const Eigen::Vector3d> points, double fx, double fy, int* inliers);
+  std::uint64_t NextRandom();
+
+  PoseEstimationOptions options_;
+  std::uint64_t rng_state_;
+  std::vector<double> squared_errors_;
+  std::vector<Eigen::Vector2d> inlier_normalized_;
+  std::vector<Eigen::Vector3d> inlier_points_;
+};
+
+}  // namespace sextant

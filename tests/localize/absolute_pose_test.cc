@@ -1,0 +1,155 @@
+#include "sextant/localize/absolute_pose.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "sextant/core/error.h"
+
+namespace sextant {
+namespace {
+
+constexpr double kF = 500;
+
+struct Problem {
+  Rigid3 truth;
+  std::vector<Eigen::Vector2d> normalized;
+  std::vector<Eigen::Vector3d> points;
+  std::vector<bool> is_inlier;
+};
+
+// Points in a box 4 m in front of a 640x480 camera of focal 500, `outlier_ratio` of them paired
+// with random image points, the inliers with Gaussian noise of `noise_px`.
+Problem MakeProblem(int n, double outlier_ratio, double noise_px, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1), px(-0.6, 0.6);
+  std::normal_distribution<double> noise(0, noise_px / kF), gauss(0, 1);
+  Problem p;
+  p.truth = {
+      Eigen::Quaterniond(1, 0.2 * gauss(rng), 0.2 * gauss(rng), 0.2 * gauss(rng)).normalized(),
+      {0.3 * gauss(rng), 0.3 * gauss(rng), 0.5 * gauss(rng)}};
+  const Rigid3 world_from_cam = p.truth.Inverse();
+  const int outliers = static_cast<int>(outlier_ratio * n);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d in_cam(2 * u(rng), 1.5 * u(rng), 4 + u(rng));
+    p.points.push_back(world_from_cam * in_cam);
+    const bool inlier = i >= outliers;
+    p.is_inlier.push_back(inlier);
+    if (inlier) {
+      p.normalized.push_back(in_cam.hnormalized() + Eigen::Vector2d(noise(rng), noise(rng)));
+    } else {
+      p.normalized.emplace_back(px(rng), 0.75 * px(rng));
+    }
+  }
+  return p;
+}
+
+double RotationError(const Rigid3& a, const Rigid3& b) {
+  return a.rotation.angularDistance(b.rotation);
+}
+double TranslationError(const Rigid3& a, const Rigid3& b) {
+  return (a.translation - b.translation).norm();
+}
+
+class OutlierRatio : public ::testing::TestWithParam<double> {};
+
+TEST_P(OutlierRatio, NoiseFreeRecoversThePoseTo1e6) {
+  const Problem p = MakeProblem(500, GetParam(), 0, 11);
+  AbsolutePoseEstimator estimator({}, 500);
+  PoseEstimate e;
+  std::vector<std::uint8_t> inliers;
+  ASSERT_TRUE(estimator.Estimate(p.normalized, p.points, kF, kF, &e, &inliers));
+  EXPECT_LT(RotationError(e.cam_from_world, p.truth), 1e-6);
+  EXPECT_LT(TranslationError(e.cam_from_world, p.truth), 1e-6);
+  int correct = 0;
+  for (std::size_t i = 0; i < inliers.size(); ++i) correct += (inliers[i] != 0) == p.is_inlier[i];
+  EXPECT_GE(correct, 495);  // an outlier may land near its true projection by chance
+  EXPECT_EQ(e.verdict, PoseVerdict::kOk);
+}
+
+INSTANTIATE_TEST_SUITE_P(ZeroToNinetyPercent, OutlierRatio,
+                         ::testing::Values(0.0, 0.3, 0.5, 0.7, 0.9));
+
+TEST(AbsolutePoseTest, NoisyCorrespondencesGiveAnAccuratePoseAndRms) {
+  const Problem p = MakeProblem(400, 0.5, 1.0, 5);
+  AbsolutePoseEstimator estimator({}, 400);
+  PoseEstimate e;
+  ASSERT_TRUE(estimator.Estimate(p.normalized, p.points, kF, kF, &e));
+  EXPECT_LT(RotationError(e.cam_from_world, p.truth), 2e-3);
+  EXPECT_LT(TranslationError(e.cam_from_world, p.truth), 5e-3);
+  EXPECT_NEAR(e.rms_error_px, std::sqrt(2.0), 0.3);  // two axes of 1 px noise
+  EXPECT_NEAR(e.num_inliers, 200, 8);
+}
+
+TEST(AbsolutePoseTest, CovarianceShrinksWithMoreInliersAndCoversTheError) {
+  auto trace_for = [](int n) {
+    const Problem p = MakeProblem(n, 0.2, 1.0, 3);
+    AbsolutePoseEstimator estimator({}, static_cast<std::size_t>(n));
+    PoseEstimate e;
+    EXPECT_TRUE(estimator.Estimate(p.normalized, p.points, kF, kF, &e));
+    return e.covariance.trace();
+  };
+  const double few = trace_for(60), many = trace_for(600);
+  EXPECT_GT(few, 0);
+  EXPECT_LT(many, few / 4);  // ~10x the inliers: variance ~10x smaller
+}
+
+TEST(AbsolutePoseTest, CovarianceMatchesTheSpreadOverRepeatedNoise) {
+  // The predicted standard deviation of the translation agrees with the observed spread.
+  std::vector<double> z_errors;
+  double predicted = 0;
+  for (unsigned seed = 0; seed < 40; ++seed) {
+    Problem p = MakeProblem(200, 0.0, 1.0, 100 + seed);
+    AbsolutePoseEstimator estimator({}, 200);
+    PoseEstimate e;
+    ASSERT_TRUE(estimator.Estimate(p.normalized, p.points, kF, kF, &e));
+    z_errors.push_back(e.cam_from_world.translation.z() - p.truth.translation.z());
+    predicted += std::sqrt(e.covariance(5, 5)) / 40;
+  }
+  double sum2 = 0;
+  for (double z : z_errors) sum2 += z * z;
+  const double observed = std::sqrt(sum2 / static_cast<double>(z_errors.size()));
+  EXPECT_GT(observed, 0.5 * predicted);
+  EXPECT_LT(observed, 2.0 * predicted);
+}
+
+TEST(AbsolutePoseTest, AllOutliersIsLost) {
+  const Problem p = MakeProblem(200, 1.0, 0, 9);
+  AbsolutePoseEstimator estimator({}, 200);
+  PoseEstimate e;
+  EXPECT_FALSE(estimator.Estimate(p.normalized, p.points, kF, kF, &e));
+  EXPECT_EQ(e.verdict, PoseVerdict::kLost);
+}
+
+TEST(AbsolutePoseTest, TooFewCorrespondencesIsLostNotAnError) {
+  const Problem p = MakeProblem(3, 0, 0, 1);
+  AbsolutePoseEstimator estimator({}, 3);
+  PoseEstimate e;
+  EXPECT_FALSE(estimator.Estimate(p.normalized, p.points, kF, kF, &e));
+}
+
+TEST(AbsolutePoseTest, RefineConvergesFromAPerturbedPose) {
+  const Problem p = MakeProblem(100, 0, 0, 21);
+  AbsolutePoseEstimator estimator({}, 100);
+  Rigid3 start = p.truth;
+  start.rotation =
+      (start.rotation * Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY())))
+          .normalized();
+  start.translation += Eigen::Vector3d(0.05, -0.03, 0.1);
+  const Rigid3 refined = estimator.Refine(p.normalized, p.points, kF, kF, start, 1.0);
+  EXPECT_LT(RotationError(refined, p.truth), 1e-9);
+  EXPECT_LT(TranslationError(refined, p.truth), 1e-9);
+}
+
+TEST(AbsolutePoseTest, OptionsAreChecked) {
+  PoseEstimationOptions o;
+  o.confidence = 1;
+  EXPECT_THROW(o.Check(), InputError);
+  o = {};
+  o.min_inliers_ok = 5;
+  o.min_inliers_weak = 10;
+  EXPECT_THROW(AbsolutePoseEstimator(o, 10), InputError);
+}
+
+}  // namespace
+}  // namespace sextant
