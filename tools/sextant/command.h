@@ -16,5 +16,6 @@ inline constexpr int kExitUsage = 2;    // bad command line
 void OnRun(CLI::App* command, int* exit_code, std::function<void()> body);
 
 void RegisterMapCommands(CLI::App& app, int* exit_code);
+void RegisterLocalizeCommands(CLI::App& app, int* exit_code);
 
 }  // namespace sextant::cli

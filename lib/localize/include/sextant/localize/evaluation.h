@@ -1,0 +1,46 @@
+// Pose lists and their errors against ground truth (the paper's eq. 3 and 4).
+#pragma once
+
+#include <filesystem>
+#include <istream>
+#include <string>
+#include <vector>
+
+#include "sextant/core/rigid3.h"
+
+namespace sextant {
+
+// One registered image in COLMAP's images.txt form: `ID QW QX QY QZ TX TY TZ CAMERA_ID NAME`
+// (cam_from_world), one line per image, '#' comments.
+struct PoseEntry {
+  std::uint32_t id = 0;
+  Rigid3 cam_from_world;
+  std::uint32_t camera_id = 1;
+  std::string name;
+};
+
+std::vector<PoseEntry> ReadPoseList(const std::filesystem::path& path);
+std::vector<PoseEntry> ReadPoseList(std::istream& in, const std::string& name);
+void WritePoseList(const std::vector<PoseEntry>& poses, const std::filesystem::path& path);
+
+struct PoseError {
+  double rotation_deg = 0;          // eq. (4): angle of R_true R_est^T
+  double translation_relative = 0;  // eq. (3): |t_true - t_est| / |t_est|
+  double centre_m = 0;              // distance between the camera centres (world units)
+};
+PoseError ComparePoses(const Rigid3& estimated, const Rigid3& truth);
+
+// A similarity x -> scale * R x + t.
+struct Similarity3 {
+  double scale = 1;
+  Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+  // The camera pose expressed in the similarity's target frame.
+  Rigid3 TransformPose(const Rigid3& cam_from_world) const;
+};
+// The similarity that best maps the estimated camera centres onto the true ones (Umeyama);
+// needs 3 or more non-collinear centres, throws InputError otherwise.
+Similarity3 AlignCentres(const std::vector<Eigen::Vector3d>& estimated,
+                         const std::vector<Eigen::Vector3d>& truth);
+
+}  // namespace sextant

@@ -1,0 +1,64 @@
+// Image in, camera pose out: SIFT, matching against the map, RANSAC PnP with refinement. The
+// same class serves `sextant locate`, `sextant eval` and the daemon, so what is measured
+// offline is what runs online.
+#pragma once
+
+#include <memory>
+#include <opencv2/core/mat.hpp>
+#include <string>
+#include <vector>
+
+#include "sextant/core/camera.h"
+#include "sextant/features/extractor.h"
+#include "sextant/localize/absolute_pose.h"
+#include "sextant/localize/matcher.h"
+#include "sextant/map/keypoint_map.h"
+
+namespace sextant {
+
+struct LocalizerOptions {
+  ExtractorOptions extractor;  // must describe the extractor the map was built with
+  MatcherOptions matcher;
+  PoseEstimationOptions pose;
+  void Check() const;
+};
+
+struct LocalizationTimings {
+  double extraction_ms = 0;
+  double matching_ms = 0;
+  double pose_ms = 0;
+};
+
+struct LocalizationResult {
+  PoseEstimate pose;
+  int keypoints = 0;  // query keypoints
+  int matches = 0;    // 2D-3D matches passed to RANSAC
+  LocalizationTimings timings;
+  const char* failure = "";  // why the pose is lost, empty otherwise
+};
+
+class Localizer {
+ public:
+  // Throws InputError when the map's extractor differs from options.extractor's: descriptors
+  // of different extractors are not comparable.
+  Localizer(std::shared_ptr<const KeypointMap> map, const LocalizerOptions& options);
+
+  LocalizationResult Localize(const cv::Mat& gray, const Camera& camera);
+  // With features already extracted (their keypoints in the image of `camera`).
+  LocalizationResult LocalizeFeatures(const Features& features, const Camera& camera);
+
+  const KeypointMap& map() const { return *map_; }
+
+ private:
+  std::shared_ptr<const KeypointMap> map_;
+  LocalizerOptions options_;
+  std::unique_ptr<FeatureExtractor> extractor_;
+  DescriptorMatcher matcher_;
+  AbsolutePoseEstimator estimator_;
+  Features features_;
+  std::vector<Match2D3D> matches_;
+  std::vector<Eigen::Vector2d> normalized_;
+  std::vector<Eigen::Vector3d> points_;
+};
+
+}  // namespace sextant

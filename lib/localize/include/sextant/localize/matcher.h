@@ -1,0 +1,62 @@
+// 2D-3D matching of query descriptors against a map's: a randomised KD-tree (FLANN) for large
+// maps, exact search where it is cheap enough, k = 2 with Lowe's ratio test.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "sextant/features/features.h"
+#include "sextant/map/keypoint_map.h"
+
+namespace cv::flann {
+class Index;
+}
+
+namespace sextant {
+
+enum class MatcherIndex { kAuto, kExact, kKdTree };
+
+struct MatcherOptions {
+  MatcherIndex index = MatcherIndex::kAuto;
+  // Auto picks exact search when map descriptors x query descriptors is at most this.
+  double exact_max_pairs = 4e6;
+  double ratio = 0.8;   // Lowe's test: nearest < ratio * second nearest (from another point)
+  bool mutual = false;  // keep, per map keypoint, only the query nearest to it
+  int kd_trees = 4;
+  int kd_checks = 128;  // leaves visited per query by the KD-tree search
+
+  void Check() const;  // throws InputError naming the field
+};
+
+struct Match2D3D {
+  std::uint32_t query = 0;     // index into the query features
+  std::uint32_t keypoint = 0;  // index into the map's keypoints
+  float distance = 0;          // L2 between descriptors
+};
+
+class DescriptorMatcher {
+ public:
+  DescriptorMatcher(const KeypointMap& map, const MatcherOptions& options);
+  ~DescriptorMatcher();
+  DescriptorMatcher(const DescriptorMatcher&) = delete;
+  DescriptorMatcher& operator=(const DescriptorMatcher&) = delete;
+
+  // Matches every query descriptor against the whole map (global matching).
+  void Match(const Features& query, std::vector<Match2D3D>* matches) const;
+  bool UsesKdTree(std::size_t num_query) const;
+
+ private:
+  void MatchExact(const Features& query, std::vector<Match2D3D>* matches) const;
+  void MatchKdTree(const Features& query, std::vector<Match2D3D>* matches) const;
+  void KeepMutual(std::vector<Match2D3D>* matches) const;
+
+  const KeypointMap& map_;
+  MatcherOptions options_;
+  std::vector<std::uint32_t> keypoint_of_row_;
+  std::unique_ptr<cv::flann::Index> kd_tree_;
+  std::vector<float> float_descriptors_;  // the KD-tree's copy of the map's descriptors
+  int neighbours_ = 2;                    // 3 when several descriptors belong to one keypoint
+};
+
+}  // namespace sextant

@@ -1,0 +1,138 @@
+#include "sextant/localize/matcher.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <opencv2/flann.hpp>
+
+#include "sextant/core/error.h"
+
+namespace sextant {
+
+void MatcherOptions::Check() const {
+  auto fail = [](const std::string& what) { throw InputError("matcher option " + what); };
+  if (!(ratio > 0 && ratio <= 1)) fail(fmt::format("ratio must be in (0, 1], got {}", ratio));
+  if (kd_trees < 1 || kd_trees > 32) fail("kd_trees must be in [1, 32]");
+  if (kd_checks < 1) fail("kd_checks must be >= 1");
+  if (!(exact_max_pairs >= 0)) fail("exact_max_pairs must be >= 0");
+}
+
+DescriptorMatcher::DescriptorMatcher(const KeypointMap& map, const MatcherOptions& options)
+    : map_(map), options_(options) {
+  options_.Check();
+  keypoint_of_row_.resize(map.num_descriptors());
+  for (std::size_t i = 0; i < map.size(); ++i) {
+    for (std::uint32_t d = map.descriptor_offsets[i]; d < map.descriptor_offsets[i + 1]; ++d) {
+      keypoint_of_row_[d] = static_cast<std::uint32_t>(i);
+    }
+  }
+  if (map.num_descriptors() > map.size()) neighbours_ = 3;
+  if (options_.index != MatcherIndex::kExact && map.num_descriptors() >= 2) {
+    float_descriptors_.assign(map.descriptors.begin(), map.descriptors.end());
+    const cv::Mat rows(static_cast<int>(map.num_descriptors()), kDescriptorSize, CV_32F,
+                       float_descriptors_.data());
+    kd_tree_ = std::make_unique<cv::flann::Index>(
+        rows, cv::flann::KDTreeIndexParams(options_.kd_trees), cvflann::FLANN_DIST_L2);
+  }
+}
+
+DescriptorMatcher::~DescriptorMatcher() = default;
+
+bool DescriptorMatcher::UsesKdTree(std::size_t num_query) const {
+  if (!kd_tree_) return false;
+  if (options_.index == MatcherIndex::kKdTree) return true;
+  return static_cast<double>(map_.num_descriptors()) * static_cast<double>(num_query) >
+         options_.exact_max_pairs;
+}
+
+void DescriptorMatcher::Match(const Features& query, std::vector<Match2D3D>* matches) const {
+  matches->clear();
+  if (query.size() == 0 || map_.num_descriptors() < 2) return;
+  if (UsesKdTree(query.size())) {
+    MatchKdTree(query, matches);
+  } else {
+    MatchExact(query, matches);
+  }
+  if (options_.mutual) KeepMutual(matches);
+}
+
+namespace {
+
+// Nearest and second nearest map keypoint (a second descriptor of the same keypoint does not
+// compete), from candidate rows sorted by distance.
+struct Nearest {
+  std::uint32_t keypoint = 0;
+  float best = std::numeric_limits<float>::infinity();
+  float second = std::numeric_limits<float>::infinity();
+};
+
+}  // namespace
+
+void DescriptorMatcher::MatchExact(const Features& query, std::vector<Match2D3D>* matches) const {
+  const std::size_t rows = map_.num_descriptors();
+  const float ratio2 = static_cast<float>(options_.ratio * options_.ratio);
+  for (std::size_t q = 0; q < query.size(); ++q) {
+    const std::uint8_t* a = query.descriptors.data() + q * kDescriptorSize;
+    std::int32_t best = std::numeric_limits<std::int32_t>::max(), second = best;
+    std::uint32_t best_keypoint = 0;
+    for (std::size_t r = 0; r < rows; ++r) {
+      const std::uint8_t* b = map_.descriptors.data() + r * kDescriptorSize;
+      std::int32_t d2 = 0;
+      for (int k = 0; k < kDescriptorSize; ++k) {
+        const std::int32_t diff = static_cast<std::int32_t>(a[k]) - b[k];
+        d2 += diff * diff;
+      }
+      const std::uint32_t keypoint = keypoint_of_row_[r];
+      if (d2 < best) {
+        if (keypoint != best_keypoint || best == std::numeric_limits<std::int32_t>::max()) {
+          second = best;
+        }
+        best = d2;
+        best_keypoint = keypoint;
+      } else if (d2 < second && keypoint != best_keypoint) {
+        second = d2;
+      }
+    }
+    if (static_cast<float>(best) < ratio2 * static_cast<float>(second)) {
+      matches->push_back(
+          {static_cast<std::uint32_t>(q), best_keypoint, std::sqrt(static_cast<float>(best))});
+    }
+  }
+}
+
+void DescriptorMatcher::MatchKdTree(const Features& query, std::vector<Match2D3D>* matches) const {
+  std::vector<float> query_rows(query.descriptors.begin(), query.descriptors.end());
+  const cv::Mat q(static_cast<int>(query.size()), kDescriptorSize, CV_32F, query_rows.data());
+  cv::Mat indices(static_cast<int>(query.size()), neighbours_, CV_32S);
+  cv::Mat distances(static_cast<int>(query.size()), neighbours_, CV_32F);
+  kd_tree_->knnSearch(q, indices, distances, neighbours_,
+                      cv::flann::SearchParams(options_.kd_checks));
+  const float ratio2 = static_cast<float>(options_.ratio * options_.ratio);
+  for (int i = 0; i < q.rows; ++i) {
+    const int* idx = indices.ptr<int>(i);
+    const float* dist = distances.ptr<float>(i);  // squared L2
+    if (idx[0] < 0) continue;
+    const std::uint32_t keypoint = keypoint_of_row_[static_cast<std::size_t>(idx[0])];
+    float second = std::numeric_limits<float>::infinity();
+    for (int k = 1; k < neighbours_; ++k) {
+      if (idx[k] >= 0 && keypoint_of_row_[static_cast<std::size_t>(idx[k])] != keypoint) {
+        second = dist[k];
+        break;
+      }
+    }
+    if (dist[0] < ratio2 * second) {
+      matches->push_back({static_cast<std::uint32_t>(i), keypoint, std::sqrt(dist[0])});
+    }
+  }
+}
+
+void DescriptorMatcher::KeepMutual(std::vector<Match2D3D>* matches) const {
+  // Per map keypoint, the nearest query wins; the others matched it by a weaker claim.
+  std::vector<float> best(map_.size(), std::numeric_limits<float>::infinity());
+  for (const Match2D3D& m : *matches) best[m.keypoint] = std::min(best[m.keypoint], m.distance);
+  std::erase_if(*matches, [&](const Match2D3D& m) { return m.distance > best[m.keypoint]; });
+}
+
+}  // namespace sextant

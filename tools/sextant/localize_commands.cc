@@ -1,0 +1,291 @@
+// `sextant locate` and `sextant eval`.
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <set>
+#include <sstream>
+
+#include "command.h"
+#include "sextant/core/atomic_file.h"
+#include "sextant/core/error.h"
+#include "sextant/localize/evaluation.h"
+#include "sextant/localize/localizer.h"
+#include "sextant/map/map_file.h"
+#include "sextant/sfm/posed_cameras.h"
+
+namespace sextant::cli {
+namespace {
+
+bool IsImageFile(const std::filesystem::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  static const std::set<std::string> kExtensions = {".jpg",  ".jpeg", ".png", ".bmp", ".tif",
+                                                    ".tiff", ".pgm",  ".ppm", ".webp"};
+  return kExtensions.count(ext) > 0;
+}
+
+// A folder (its images, sorted by name) or a text file with one image path per line (relative
+// paths are relative to the list's folder).
+std::vector<std::filesystem::path> ListImages(const std::filesystem::path& source) {
+  std::vector<std::filesystem::path> images;
+  std::error_code error;
+  if (std::filesystem::is_directory(source, error)) {
+    for (const auto& entry : std::filesystem::directory_iterator(source)) {
+      if (entry.is_regular_file() && IsImageFile(entry.path())) images.push_back(entry.path());
+    }
+    std::sort(images.begin(), images.end());
+    if (images.empty()) ThrowInputError(source, "no images in this folder");
+    return images;
+  }
+  std::ifstream in(source);
+  if (!in) ThrowInputError(source, "neither a folder nor a readable list of images");
+  std::string line;
+  while (std::getline(in, line)) {
+    line.erase(0, line.find_first_not_of(" \t\r"));
+    line.erase(line.find_last_not_of(" \t\r") + 1);
+    if (line.empty() || line[0] == '#') continue;
+    const std::filesystem::path p(line);
+    images.push_back(p.is_absolute() ? p : source.parent_path() / p);
+  }
+  if (images.empty()) ThrowInputError(source, "the list names no images");
+  return images;
+}
+
+// "fx,fy,cx,cy[,k1,k2,p1,p2]" in Sextant's (OpenCV's) pixel convention.
+Camera ParseIntrinsics(const std::string& text, int width, int height) {
+  std::vector<double> values;
+  std::stringstream s(text);
+  std::string item;
+  while (std::getline(s, item, ',')) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size() || !std::isfinite(v)) {
+      throw InputError(fmt::format("--intrinsics: '{}' is not a number", item));
+    }
+    values.push_back(v);
+  }
+  if (values.size() != 4 && values.size() != 8) {
+    throw InputError(
+        fmt::format("--intrinsics: expected fx,fy,cx,cy or fx,fy,cx,cy,k1,k2,p1,p2, "
+                    "got {} values",
+                    values.size()));
+  }
+  Camera c{values.size() == 8 ? CameraModel::kOpenCV : CameraModel::kPinhole,
+           width,
+           height,
+           values[0],
+           values[1],
+           values[2],
+           values[3]};
+  if (values.size() == 8) c.k1 = values[4], c.k2 = values[5], c.p1 = values[6], c.p2 = values[7];
+  if (std::string problem = c.Validate(); !problem.empty())
+    throw InputError("--intrinsics: " + problem);
+  return c;
+}
+
+nlohmann::json PoseJson(const Rigid3& pose) {
+  const Eigen::Quaterniond& q = pose.rotation;
+  return {
+      q.w(), q.x(), q.y(), q.z(), pose.translation.x(), pose.translation.y(), pose.translation.z()};
+}
+
+struct LocateArguments {
+  std::string map, images, intrinsics, out, json;
+  bool rootsift = false;
+};
+
+void RegisterLocate(CLI::App& app, int* exit_code) {
+  auto args = std::make_shared<LocateArguments>();
+  CLI::App* locate = app.add_subcommand("locate", "Localize images against a map");
+  locate->add_option("--map", args->map, "map file")->required();
+  locate->add_option("--images", args->images, "a folder of images or a file listing them")
+      ->required();
+  locate->add_option("--intrinsics", args->intrinsics,
+                     "fx,fy,cx,cy[,k1,k2,p1,p2] (OpenCV pixels); default: the map's camera");
+  locate->add_option("--out", args->out, "poses, COLMAP images.txt lines")->required();
+  locate->add_option("--json", args->json, "per-image report (status, inliers, covariance, ms)");
+  locate->add_flag("--rootsift", args->rootsift, "the map holds RootSIFT descriptors");
+  OnRun(locate, exit_code, [args, exit_code] {
+    auto map = std::make_shared<const KeypointMap>(ReadMap(args->map));
+    if (map->images.empty()) ThrowInputError(args->map, "the map records no training camera");
+    LocalizerOptions options;
+    if (map->extractor.settings.find("descriptor=rootsift") != std::string::npos ||
+        args->rootsift) {
+      options.extractor.normalization = DescriptorNormalization::kRootSift;
+    }
+    Localizer localizer(map, options);
+    const std::vector<std::filesystem::path> images = ListImages(args->images);
+
+    std::vector<PoseEntry> poses;
+    nlohmann::json report = nlohmann::json::array();
+    int unreadable = 0, registered = 0;
+    for (std::size_t i = 0; i < images.size(); ++i) {
+      const std::string name = images[i].filename().string();
+      nlohmann::json entry = {{"name", name}, {"path", images[i].string()}};
+      const cv::Mat gray = cv::imread(images[i].string(), cv::IMREAD_GRAYSCALE);
+      if (gray.empty()) {
+        spdlog::error("{}: cannot read image", images[i].string());
+        entry["status"] = "error";
+        entry["reason"] = "cannot read image";
+        report.push_back(entry);
+        ++unreadable;
+        continue;
+      }
+      Camera camera = map->images.front().camera;
+      if (!args->intrinsics.empty()) {
+        camera = ParseIntrinsics(args->intrinsics, gray.cols, gray.rows);
+      } else if (gray.cols != camera.width || gray.rows != camera.height) {
+        ThrowInputError(images[i], fmt::format("image is {}x{} but the map's camera is {}x{}; "
+                                               "give --intrinsics",
+                                               gray.cols, gray.rows, camera.width, camera.height));
+      }
+      const LocalizationResult r = localizer.Localize(gray, camera);
+      const bool ok = r.pose.verdict != PoseVerdict::kLost;
+      entry["status"] = PoseVerdictName(r.pose.verdict);
+      if (!ok) entry["reason"] = r.failure;
+      entry["keypoints"] = r.keypoints;
+      entry["matches"] = r.matches;
+      entry["inliers"] = r.pose.num_inliers;
+      entry["rms_px"] = r.pose.rms_error_px;
+      entry["ransac_iterations"] = r.pose.iterations;
+      entry["timings_ms"] = {{"extraction", r.timings.extraction_ms},
+                             {"matching", r.timings.matching_ms},
+                             {"pose", r.timings.pose_ms}};
+      if (ok) {
+        ++registered;
+        entry["cam_from_world"] = PoseJson(r.pose.cam_from_world);
+        std::vector<double> covariance(r.pose.covariance.data(), r.pose.covariance.data() + 36);
+        entry["covariance"] = covariance;
+        poses.push_back({static_cast<std::uint32_t>(i + 1), r.pose.cam_from_world, 1, name});
+      }
+      spdlog::info("{}: {} ({} keypoints, {} matches, {} inliers, {:.2f} px rms, {:.0f} ms)", name,
+                   PoseVerdictName(r.pose.verdict), r.keypoints, r.matches, r.pose.num_inliers,
+                   r.pose.rms_error_px,
+                   r.timings.extraction_ms + r.timings.matching_ms + r.timings.pose_ms);
+      report.push_back(entry);
+    }
+    WritePoseList(poses, args->out);
+    if (!args->json.empty()) {
+      const nlohmann::json j = {{"map", args->map},
+                                {"images", report},
+                                {"registered", registered},
+                                {"total", images.size()}};
+      const std::string text = j.dump(2) + "\n";
+      WriteFileAtomically(args->json, [&](std::ostream& out) { out << text; });
+    }
+    spdlog::info("{} of {} images registered, poses in {}", registered, images.size(), args->out);
+    if (unreadable > 0) {
+      throw InputError(fmt::format("{} image(s) could not be read (listed above)", unreadable));
+    }
+  });
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+struct EvalArguments {
+  std::string poses, truth, report, json;
+  bool align = false;
+};
+
+void RegisterEval(CLI::App& app, int* exit_code) {
+  auto args = std::make_shared<EvalArguments>();
+  CLI::App* eval = app.add_subcommand("eval", "Compare estimated poses with ground truth");
+  eval->add_option("--poses", args->poses, "poses from `sextant locate --out`")->required();
+  eval->add_option("--truth", args->truth, "ground truth, cameras_w2c.txt")->required();
+  eval->add_option("--report", args->report,
+                   "the locate JSON report: which images were queried (for the registration "
+                   "rate)");
+  eval->add_flag("--align", args->align, "Sim(3)-align the estimates to the truth first");
+  eval->add_option("--json", args->json, "write the metrics as JSON");
+  OnRun(eval, exit_code, [args] {
+    const std::vector<PoseEntry> poses = ReadPoseList(args->poses);
+    const std::vector<PosedCamera> truth = ReadPosedCameras(args->truth);
+    std::map<std::string, const PosedCamera*> truth_by_name;
+    for (const PosedCamera& c : truth) truth_by_name[c.name] = &c;
+    std::size_t queried = truth.size();
+    if (!args->report.empty()) {
+      std::ifstream in(args->report);
+      if (!in) ThrowInputError(args->report, "cannot open report");
+      try {
+        queried = nlohmann::json::parse(in).at("images").size();
+      } catch (const nlohmann::json::exception& e) {
+        ThrowInputError(args->report, fmt::format("not a locate report: {}", e.what()));
+      }
+    }
+    std::vector<const PoseEntry*> matched;
+    std::vector<Eigen::Vector3d> estimated_centres, true_centres;
+    for (const PoseEntry& p : poses) {
+      const auto it = truth_by_name.find(p.name);
+      if (it == truth_by_name.end()) {
+        ThrowInputError(args->truth, fmt::format("no ground truth for image '{}'", p.name));
+      }
+      matched.push_back(&p);
+      estimated_centres.push_back(p.cam_from_world.Centre());
+      true_centres.push_back(it->second->cam_from_world.Centre());
+    }
+    Similarity3 alignment;
+    if (args->align) alignment = AlignCentres(estimated_centres, true_centres);
+
+    nlohmann::json rows = nlohmann::json::array();
+    std::vector<double> rot, rel, centre;
+    fmt::print("| image | rotation (deg) | eq. 3 (%) | centre (m) |\n|---|---|---|---|\n");
+    for (const PoseEntry* p : matched) {
+      const Rigid3 estimate =
+          args->align ? alignment.TransformPose(p->cam_from_world) : p->cam_from_world;
+      const PoseError e = ComparePoses(estimate, truth_by_name.at(p->name)->cam_from_world);
+      rot.push_back(e.rotation_deg);
+      rel.push_back(100 * e.translation_relative);
+      centre.push_back(e.centre_m);
+      fmt::print("| {} | {:.4f} | {:.4f} | {:.4f} |\n", p->name, e.rotation_deg,
+                 100 * e.translation_relative, e.centre_m);
+      rows.push_back({{"name", p->name},
+                      {"rotation_deg", e.rotation_deg},
+                      {"translation_percent", 100 * e.translation_relative},
+                      {"centre_m", e.centre_m}});
+    }
+    const double rate =
+        queried > 0 ? static_cast<double>(matched.size()) / static_cast<double>(queried) : 0;
+    fmt::print(
+        "\nregistered {}/{} ({:.0f}%); median rotation {:.4f} deg, median eq. 3 {:.4f} %, "
+        "median centre error {:.4f} m{}\n",
+        matched.size(), queried, 100 * rate, Median(rot), Median(rel), Median(centre),
+        args->align ? fmt::format(" (after Sim(3) alignment, scale {:.6f})", alignment.scale) : "");
+    if (!args->json.empty()) {
+      const nlohmann::json j = {{"registered", matched.size()},
+                                {"queried", queried},
+                                {"registration_rate", rate},
+                                {"median_rotation_deg", Median(rot)},
+                                {"median_translation_percent", Median(rel)},
+                                {"median_centre_m", Median(centre)},
+                                {"aligned", args->align},
+                                {"images", rows}};
+      const std::string text = j.dump(2) + "\n";
+      WriteFileAtomically(args->json, [&](std::ostream& out) { out << text; });
+    }
+  });
+}
+
+}  // namespace
+
+void RegisterLocalizeCommands(CLI::App& app, int* exit_code) {
+  RegisterLocate(app, exit_code);
+  RegisterEval(app, exit_code);
+}
+
+}  // namespace sextant::cli
