@@ -116,4 +116,67 @@ TEST(CliTest, BadInputExitsOneWithAMessageAndWritesNothing) {
   EXPECT_EQ(entries, 1);
 }
 
+TEST(CliTest, LocateAndEvalTheQuarterFountainQueries) {
+  sextant::testing::ScratchDir dir;
+  const std::filesystem::path scene = Quarter();
+  ASSERT_FALSE(scene.empty());
+  CommandResult r = Sextant("map build --no-progress --sfm " +
+                            (scene / "colmap/train_split/sparse_bin").string() + " --images " +
+                            (scene / "images").string() + " --out " + (dir / "q.smap").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  {
+    std::ofstream list(dir / "queries.txt");
+    for (const char* name : {"0002.jpg", "0006.jpg", "0010.jpg"}) {
+      list << (scene / "images" / name).string() << "\n";
+    }
+  }
+  r = Sextant("locate --map " + (dir / "q.smap").string() + " --images " +
+              (dir / "queries.txt").string() + " --out " + (dir / "poses.txt").string() +
+              " --json " + (dir / "locate.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json report = nlohmann::json::parse(std::ifstream(dir / "locate.json"));
+  EXPECT_EQ(report["registered"], 3);
+  EXPECT_EQ(report["images"][0]["covariance"].size(), 36u);
+  r = Sextant("eval --poses " + (dir / "poses.txt").string() + " --truth " +
+              (scene / "cameras_w2c.txt").string() + " --report " + (dir / "locate.json").string() +
+              " --json " + (dir / "eval.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json eval = nlohmann::json::parse(std::ifstream(dir / "eval.json"));
+  EXPECT_EQ(eval["registration_rate"], 1.0);
+  EXPECT_LE(eval["median_rotation_deg"].get<double>(), 0.05);
+  EXPECT_LE(eval["median_translation_percent"].get<double>(), 0.1);
+  // With Sim(3) alignment the errors stay small (the frames already agree).
+  r = Sextant("eval --align --poses " + (dir / "poses.txt").string() + " --truth " +
+              (scene / "cameras_w2c.txt").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("scale 1.0"), std::string::npos) << r.output;
+}
+
+TEST(CliTest, LocateRefusesBadIntrinsicsAndReportsUnreadableImages) {
+  sextant::testing::ScratchDir dir;
+  const std::filesystem::path scene = Quarter();
+  ASSERT_FALSE(scene.empty());
+  CommandResult r = Sextant("map build --no-progress --sfm " +
+                            (scene / "colmap/train_split/sparse_bin").string() + " --images " +
+                            (scene / "images").string() + " --out " + (dir / "q.smap").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::filesystem::create_directories(dir / "imgs");
+  std::filesystem::copy_file(scene / "images" / "0002.jpg", dir / "imgs" / "0002.jpg");
+  std::ofstream(dir / "imgs" / "broken.jpg") << "not a jpeg";
+  r = Sextant("locate --map " + (dir / "q.smap").string() + " --images " + (dir / "imgs").string() +
+              " --intrinsics 689.87,691.04,abc,251.3 --out " + (dir / "p.txt").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("'abc' is not a number"), std::string::npos) << r.output;
+  r = Sextant("locate --map " + (dir / "q.smap").string() + " --images " + (dir / "imgs").string() +
+              " --out " + (dir / "p.txt").string() + " --json " + (dir / "r.json").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("broken.jpg: cannot read image"), std::string::npos) << r.output;
+  // The readable image was still located and reported.
+  const nlohmann::json report = nlohmann::json::parse(std::ifstream(dir / "r.json"));
+  EXPECT_EQ(report["registered"], 1);
+  r = Sextant("eval --poses " + (dir / "missing.txt").string() + " --truth " +
+              (scene / "cameras_w2c.txt").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+}
+
 }  // namespace
