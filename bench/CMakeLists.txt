@@ -1,2 +1,3 @@
 # Benchmarks print tables (and JSON), with OpenCV's baseline in the same run. Not run by CTest.
 add_subdirectory(map)
+add_subdirectory(localize)

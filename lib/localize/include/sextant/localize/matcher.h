@@ -24,7 +24,7 @@ struct MatcherOptions {
   double ratio = 0.8;   // Lowe's test: nearest < ratio * second nearest (from another point)
   bool mutual = false;  // keep, per map keypoint, only the query nearest to it
   int kd_trees = 4;
-  int kd_checks = 128;  // leaves visited per query by the KD-tree search
+  int kd_checks = 32;  // leaves visited per query by the KD-tree search (FLANN default)
 
   void Check() const;  // throws InputError naming the field
 };
