@@ -199,9 +199,71 @@ double Median(std::vector<double> v) {
 }
 
 struct EvalArguments {
-  std::string poses, truth, report, json;
+  std::string poses, truth, report, json, baseline, baseline_name = "baseline";
   bool align = false;
 };
+
+struct ImageError {
+  std::string name;
+  PoseError error;
+};
+
+// Errors of every pose of the list against the truth, Sim(3)-aligned first when asked.
+std::vector<ImageError> Evaluate(const std::vector<PoseEntry>& poses,
+                                 const std::map<std::string, const PosedCamera*>& truth,
+                                 const std::string& truth_path, bool align, double* scale) {
+  std::vector<Eigen::Vector3d> estimated_centres, true_centres;
+  for (const PoseEntry& p : poses) {
+    const auto it = truth.find(p.name);
+    if (it == truth.end()) {
+      ThrowInputError(truth_path, fmt::format("no ground truth for image '{}'", p.name));
+    }
+    estimated_centres.push_back(p.cam_from_world.Centre());
+    true_centres.push_back(it->second->cam_from_world.Centre());
+  }
+  Similarity3 alignment;
+  if (align) alignment = AlignCentres(estimated_centres, true_centres);
+  *scale = alignment.scale;
+  std::vector<ImageError> errors;
+  for (const PoseEntry& p : poses) {
+    const Rigid3 estimate = align ? alignment.TransformPose(p.cam_from_world) : p.cam_from_world;
+    errors.push_back({p.name, ComparePoses(estimate, truth.at(p.name)->cam_from_world)});
+  }
+  return errors;
+}
+
+struct Summary {
+  double rotation_deg, translation_percent, centre_m, rate;
+  std::size_t registered;
+};
+
+Summary Summarize(const std::vector<ImageError>& errors, std::size_t queried) {
+  std::vector<double> rot, rel, centre;
+  for (const ImageError& e : errors) {
+    rot.push_back(e.error.rotation_deg);
+    rel.push_back(100 * e.error.translation_relative);
+    centre.push_back(e.error.centre_m);
+  }
+  return {Median(rot), Median(rel), Median(centre),
+          queried > 0 ? static_cast<double>(errors.size()) / static_cast<double>(queried) : 0,
+          errors.size()};
+}
+
+nlohmann::json SummaryJson(const Summary& s, const std::vector<ImageError>& errors) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (const ImageError& e : errors) {
+    rows.push_back({{"name", e.name},
+                    {"rotation_deg", e.error.rotation_deg},
+                    {"translation_percent", 100 * e.error.translation_relative},
+                    {"centre_m", e.error.centre_m}});
+  }
+  return {{"registered", s.registered},
+          {"registration_rate", s.rate},
+          {"median_rotation_deg", s.rotation_deg},
+          {"median_translation_percent", s.translation_percent},
+          {"median_centre_m", s.centre_m},
+          {"images", rows}};
+}
 
 void RegisterEval(CLI::App& app, int* exit_code) {
   auto args = std::make_shared<EvalArguments>();
@@ -211,10 +273,13 @@ void RegisterEval(CLI::App& app, int* exit_code) {
   eval->add_option("--report", args->report,
                    "the locate JSON report: which images were queried (for the registration "
                    "rate)");
+  eval->add_option("--baseline", args->baseline,
+                   "poses of another tool in the same form (tools/colmap_register_queries), "
+                   "printed side by side");
+  eval->add_option("--baseline-name", args->baseline_name, "the other tool's name in the table");
   eval->add_flag("--align", args->align, "Sim(3)-align the estimates to the truth first");
   eval->add_option("--json", args->json, "write the metrics as JSON");
   OnRun(eval, exit_code, [args] {
-    const std::vector<PoseEntry> poses = ReadPoseList(args->poses);
     const std::vector<PosedCamera> truth = ReadPosedCameras(args->truth);
     std::map<std::string, const PosedCamera*> truth_by_name;
     for (const PosedCamera& c : truth) truth_by_name[c.name] = &c;
@@ -228,53 +293,55 @@ void RegisterEval(CLI::App& app, int* exit_code) {
         ThrowInputError(args->report, fmt::format("not a locate report: {}", e.what()));
       }
     }
-    std::vector<const PoseEntry*> matched;
-    std::vector<Eigen::Vector3d> estimated_centres, true_centres;
-    for (const PoseEntry& p : poses) {
-      const auto it = truth_by_name.find(p.name);
-      if (it == truth_by_name.end()) {
-        ThrowInputError(args->truth, fmt::format("no ground truth for image '{}'", p.name));
+    double scale = 1, baseline_scale = 1;
+    const std::vector<ImageError> ours =
+        Evaluate(ReadPoseList(args->poses), truth_by_name, args->truth, args->align, &scale);
+    std::vector<ImageError> theirs;
+    std::map<std::string, const ImageError*> theirs_by_name;
+    if (!args->baseline.empty()) {
+      theirs = Evaluate(ReadPoseList(args->baseline), truth_by_name, args->truth, args->align,
+                        &baseline_scale);
+      for (const ImageError& e : theirs) theirs_by_name[e.name] = &e;
+    }
+    const bool compare = !args->baseline.empty();
+    const std::string& other = args->baseline_name;
+    fmt::print("| image | rotation (deg) | eq. 3 (%) | centre (m) |{}\n",
+               compare ? fmt::format(" {0} rotation | {0} eq. 3 | {0} centre |", other) : "");
+    fmt::print("|---|---|---|---|{}\n", compare ? "---|---|---|" : "");
+    for (const ImageError& e : ours) {
+      std::string extra;
+      if (compare) {
+        const auto it = theirs_by_name.find(e.name);
+        extra = it == theirs_by_name.end()
+                    ? " not registered | | |"
+                    : fmt::format(" {:.4f} | {:.4f} | {:.4f} |", it->second->error.rotation_deg,
+                                  100 * it->second->error.translation_relative,
+                                  it->second->error.centre_m);
       }
-      matched.push_back(&p);
-      estimated_centres.push_back(p.cam_from_world.Centre());
-      true_centres.push_back(it->second->cam_from_world.Centre());
+      fmt::print("| {} | {:.4f} | {:.4f} | {:.4f} |{}\n", e.name, e.error.rotation_deg,
+                 100 * e.error.translation_relative, e.error.centre_m, extra);
     }
-    Similarity3 alignment;
-    if (args->align) alignment = AlignCentres(estimated_centres, true_centres);
-
-    nlohmann::json rows = nlohmann::json::array();
-    std::vector<double> rot, rel, centre;
-    fmt::print("| image | rotation (deg) | eq. 3 (%) | centre (m) |\n|---|---|---|---|\n");
-    for (const PoseEntry* p : matched) {
-      const Rigid3 estimate =
-          args->align ? alignment.TransformPose(p->cam_from_world) : p->cam_from_world;
-      const PoseError e = ComparePoses(estimate, truth_by_name.at(p->name)->cam_from_world);
-      rot.push_back(e.rotation_deg);
-      rel.push_back(100 * e.translation_relative);
-      centre.push_back(e.centre_m);
-      fmt::print("| {} | {:.4f} | {:.4f} | {:.4f} |\n", p->name, e.rotation_deg,
-                 100 * e.translation_relative, e.centre_m);
-      rows.push_back({{"name", p->name},
-                      {"rotation_deg", e.rotation_deg},
-                      {"translation_percent", 100 * e.translation_relative},
-                      {"centre_m", e.centre_m}});
+    auto print_summary = [&](const std::string& who, const Summary& s, double sim3_scale) {
+      fmt::print(
+          "{}: registered {}/{} ({:.0f}%); median rotation {:.4f} deg, median eq. 3 "
+          "{:.4f} %, median centre error {:.4f} m{}\n",
+          who, s.registered, queried, 100 * s.rate, s.rotation_deg, s.translation_percent,
+          s.centre_m,
+          args->align ? fmt::format(" (after Sim(3) alignment, scale {:.6f})", sim3_scale) : "");
+    };
+    const Summary our_summary = Summarize(ours, queried);
+    fmt::print("\n");
+    print_summary("sextant", our_summary, scale);
+    Summary their_summary{};
+    if (compare) {
+      their_summary = Summarize(theirs, queried);
+      print_summary(other, their_summary, baseline_scale);
     }
-    const double rate =
-        queried > 0 ? static_cast<double>(matched.size()) / static_cast<double>(queried) : 0;
-    fmt::print(
-        "\nregistered {}/{} ({:.0f}%); median rotation {:.4f} deg, median eq. 3 {:.4f} %, "
-        "median centre error {:.4f} m{}\n",
-        matched.size(), queried, 100 * rate, Median(rot), Median(rel), Median(centre),
-        args->align ? fmt::format(" (after Sim(3) alignment, scale {:.6f})", alignment.scale) : "");
     if (!args->json.empty()) {
-      const nlohmann::json j = {{"registered", matched.size()},
-                                {"queried", queried},
-                                {"registration_rate", rate},
-                                {"median_rotation_deg", Median(rot)},
-                                {"median_translation_percent", Median(rel)},
-                                {"median_centre_m", Median(centre)},
-                                {"aligned", args->align},
-                                {"images", rows}};
+      nlohmann::json j = SummaryJson(our_summary, ours);
+      j["queried"] = queried;
+      j["aligned"] = args->align;
+      if (compare) j["baseline"] = SummaryJson(their_summary, theirs), j["baseline_name"] = other;
       const std::string text = j.dump(2) + "\n";
       WriteFileAtomically(args->json, [&](std::ostream& out) { out << text; });
     }

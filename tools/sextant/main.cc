@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   int exit_code = cli::kExitOk;
   cli::RegisterMapCommands(app, &exit_code);
   cli::RegisterLocalizeCommands(app, &exit_code);
+  cli::RegisterSynthCommands(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,74 @@
+// `sextant synth`: the built-in desk scene, a synthetic capture with exact ground truth.
+#include <spdlog/spdlog.h>
+
+#include <memory>
+
+#include "command.h"
+#include "sextant/synth/capture.h"
+
+namespace sextant::cli {
+
+void RegisterSynthCommands(CLI::App& app, int* exit_code) {
+  auto options = std::make_shared<synth::CaptureOptions>();
+  auto out = std::make_shared<std::string>();
+  auto no_progress = std::make_shared<bool>(false);
+  auto width = std::make_shared<int>(640);
+  auto height = std::make_shared<int>(480);
+  auto fx = std::make_shared<double>(0), fy = std::make_shared<double>(0);
+  auto cx = std::make_shared<double>(0), cy = std::make_shared<double>(0);
+  CLI::App* synth = app.add_subcommand(
+      "synth", "Render the built-in desk scene: training and query views, SfM model, video");
+  synth->add_option("--out", *out, "folder to write (must be empty unless --force)")->required();
+  synth->add_option("--seed", options->scene.seed, "scene and trajectory seed (default 1)");
+  synth->add_flag("--force", options->force,
+                  "write into a non-empty folder (its train/, query/, video/ are replaced)");
+  synth->add_option("--width", *width, "image width (default 640)");
+  synth->add_option("--height", *height, "image height (default 480)");
+  auto* fx_option = synth->add_option("--fx", *fx, "focal length in pixels (default 525 at 640)");
+  auto* fy_option = synth->add_option("--fy", *fy, "focal length in pixels (default fx)");
+  auto* cx_option = synth->add_option("--cx", *cx, "principal point (default (width-1)/2)");
+  auto* cy_option = synth->add_option("--cy", *cy, "principal point (default (height-1)/2)");
+  synth->add_option("--k1", options->camera.k1, "radial distortion (OpenCV k1, default 0)");
+  synth->add_option("--k2", options->camera.k2, "radial distortion (OpenCV k2, default 0)");
+  synth->add_option("--train-views", options->train_views, "training views (default 25)");
+  synth->add_option("--query-views", options->query_views, "held-out views (default 8)");
+  synth->add_option("--video-seconds", options->video_seconds,
+                    "length of the video (default 10; 0: none)");
+  synth->add_option("--fps", options->fps, "video frame rate (default 30)");
+  synth->add_option("--noise", options->noise_sigma, "video sensor noise, grey levels (default 0)");
+  synth->add_flag("--motion-blur", options->motion_blur, "motion blur in the video");
+  synth->add_flag("--walls", options->scene.walls, "walls behind the table");
+  synth->add_option("--blocks", options->scene.num_blocks, "blocks on the table (default 36)");
+  synth->add_option("--supersample", options->supersample, "n x n samples per pixel (default 3)");
+  synth->add_option("--threads", options->num_threads, "worker threads (0 = one per core)");
+  synth->add_flag("--no-progress", *no_progress, "no progress bar");
+
+  OnRun(synth, exit_code, [=] {
+    synth::CaptureOptions o = *options;
+    const double k1 = o.camera.k1, k2 = o.camera.k2;
+    o.camera = synth::DefaultCamera(*width, *height);
+    o.camera.k1 = k1;
+    o.camera.k2 = k2;
+    if (fx_option->count()) o.camera.fx = o.camera.fy = *fx;
+    if (fy_option->count()) o.camera.fy = *fy;
+    if (cx_option->count()) o.camera.cx = *cx;
+    if (cy_option->count()) o.camera.cy = *cy;
+    o.show_progress = !*no_progress;
+    if (o.camera.HasDistortion()) {
+      spdlog::info(
+          "distortion: cameras_w2c.txt holds the pinhole part only; the COLMAP model "
+          "has the OPENCV camera");
+    }
+    const synth::CaptureSummary s = synth::WriteCapture(o, *out);
+    spdlog::info(
+        "{}: {} training views, {} query views, {} video frames; {} points3D ({} "
+        "observations), {} cloud points",
+        *out, s.train_images, s.query_images, s.video_frames, s.points3d, s.observations,
+        s.cloud_points);
+    spdlog::info("{:.2f} s per {}x{} frame ({}x{} samples per pixel), {:.1f} s in all",
+                 s.seconds_per_frame, o.camera.width, o.camera.height, o.supersample, o.supersample,
+                 s.seconds_total);
+  });
+}
+
+}  // namespace sextant::cli
