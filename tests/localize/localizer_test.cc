@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <set>
 
 #include "sextant/core/error.h"
 #include "sextant/localize/evaluation.h"
@@ -17,13 +18,17 @@
 namespace sextant {
 namespace {
 
+// Built once per test binary: the tests share it.
 std::shared_ptr<const KeypointMap> BuildQuarterMap(const std::filesystem::path& scene) {
+  static std::shared_ptr<const KeypointMap> cached;
+  if (cached) return cached;
   Reconstruction rec = ReadColmap(scene / "colmap" / "train_split" / "sparse_bin");
   EstimateNormals({}, &rec);
   MapBuilderOptions options;
   options.show_progress = false;
-  return std::make_shared<const KeypointMap>(
-      BuildKeypointMap(rec, scene / "images", options, {}).map);
+  cached =
+      std::make_shared<const KeypointMap>(BuildKeypointMap(rec, scene / "images", options, {}).map);
+  return cached;
 }
 
 TEST(LocalizerTest, HeldOutQueriesOfTheQuarterFountainWithinTheIssueThresholds) {
@@ -48,6 +53,64 @@ TEST(LocalizerTest, HeldOutQueriesOfTheQuarterFountainWithinTheIssueThresholds) 
   std::sort(translation.begin(), translation.end());
   EXPECT_LE(rotation[1], 0.05) << "median rotation error, degrees";
   EXPECT_LE(translation[1], 0.1) << "median eq. (3) error, percent";
+}
+
+TEST(LocalizerTest, GuidedMatchingFindsTheInliersGlobalMatchingFinds) {
+  const std::filesystem::path data = testing::DataDir();
+  ASSERT_FALSE(data.empty());
+  const std::filesystem::path scene = data / "strecha_fountain_P11_quarter";
+  const auto map = BuildQuarterMap(scene);
+  const PosedCamera query = ReadPosedCameras(scene / "cameras_w2c.txt")[6];
+  Features features;
+  CreateFeatureExtractor({})->Extract(ReadGrayImage(scene / "images" / query.name), &features);
+
+  // Global matches that the true pose confirms (within 2 px): the correct ones.
+  DescriptorMatcher matcher(*map, {});
+  std::vector<Match2D3D> global, guided;
+  matcher.Match(features, &global);
+  std::set<std::pair<std::uint32_t, std::uint32_t>> correct;
+  for (const Match2D3D& m : global) {
+    const Eigen::Vector2d uv =
+        query.camera.ImageFromCam(query.cam_from_world * map->positions[m.keypoint]);
+    const Keypoint& k = features.keypoints[m.query];
+    if ((uv - Eigen::Vector2d(k.x, k.y)).norm() < 2) correct.insert({m.query, m.keypoint});
+  }
+  ASSERT_GT(correct.size(), 100u);
+  // Guided by a pose a little off the truth (as a prediction from the last frame would be).
+  Rigid3 predicted = query.cam_from_world;
+  predicted.rotation =
+      (Eigen::Quaterniond(Eigen::AngleAxisd(0.005, Eigen::Vector3d::UnitY())) * predicted.rotation)
+          .normalized();
+  matcher.MatchGuided(features, query.camera, predicted, &guided);
+  std::size_t found = 0;
+  for (const Match2D3D& m : guided) found += correct.count({m.query, m.keypoint});
+  EXPECT_GE(found, 0.9 * static_cast<double>(correct.size()))
+      << found << " of " << correct.size() << " correct global matches found by guided matching";
+
+  Localizer localizer(map, {});
+  const LocalizationResult r = localizer.LocalizeFeatures(features, query.camera, &predicted);
+  EXPECT_EQ(r.mode, MatchingMode::kGuided);
+  EXPECT_EQ(r.pose.verdict, PoseVerdict::kOk);
+  EXPECT_LT(ComparePoses(r.pose.cam_from_world, query.cam_from_world).rotation_deg, 0.05);
+}
+
+TEST(LocalizerTest, AWrongPredictionFallsBackToGlobalMatching) {
+  const std::filesystem::path data = testing::DataDir();
+  ASSERT_FALSE(data.empty());
+  const std::filesystem::path scene = data / "strecha_fountain_P11_quarter";
+  const auto map = BuildQuarterMap(scene);
+  const PosedCamera query = ReadPosedCameras(scene / "cameras_w2c.txt")[2];
+  Localizer localizer(map, {});
+  // A prediction looking the other way: nothing projects near the right keypoints.
+  Rigid3 wrong = query.cam_from_world;
+  wrong.rotation =
+      (Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY())) * wrong.rotation)
+          .normalized();
+  const LocalizationResult r =
+      localizer.Localize(ReadGrayImage(scene / "images" / query.name), query.camera, &wrong);
+  EXPECT_EQ(r.mode, MatchingMode::kGlobal);
+  EXPECT_EQ(r.pose.verdict, PoseVerdict::kOk);
+  EXPECT_LT(ComparePoses(r.pose.cam_from_world, query.cam_from_world).rotation_deg, 0.1);
 }
 
 TEST(LocalizerTest, AMapOfAnotherExtractorIsRefused) {

@@ -35,24 +35,45 @@ Localizer::Localizer(std::shared_ptr<const KeypointMap> map, const LocalizerOpti
   }
 }
 
-LocalizationResult Localizer::Localize(const cv::Mat& gray, const Camera& camera) {
+std::string_view MatchingModeName(MatchingMode mode) {
+  return mode == MatchingMode::kGuided ? "guided" : "global";
+}
+
+LocalizationResult Localizer::Localize(const cv::Mat& gray, const Camera& camera,
+                                       const Rigid3* predicted) {
   const auto start = std::chrono::steady_clock::now();
   extractor_->Extract(gray, &features_);
   const double extraction_ms = MillisecondsSince(start);
-  LocalizationResult result = LocalizeFeatures(features_, camera);
+  LocalizationResult result = LocalizeFeatures(features_, camera, predicted);
   result.timings.extraction_ms = extraction_ms;
   return result;
 }
 
-LocalizationResult Localizer::LocalizeFeatures(const Features& features, const Camera& camera) {
+LocalizationResult Localizer::LocalizeFeatures(const Features& features, const Camera& camera,
+                                               const Rigid3* predicted) {
   LocalizationResult result;
   result.keypoints = static_cast<int>(features.size());
-  auto start = std::chrono::steady_clock::now();
+  if (predicted != nullptr) {
+    const auto start = std::chrono::steady_clock::now();
+    matcher_.MatchGuided(features, camera, *predicted, &matches_);
+    result.timings.matching_ms = MillisecondsSince(start);
+    result.mode = MatchingMode::kGuided;
+    Solve(features, camera, &result);
+    if (result.pose.verdict != PoseVerdict::kLost) return result;
+  }
+  // Global matching: no prior, or the guided pose was lost (relocalization).
+  const auto start = std::chrono::steady_clock::now();
   matcher_.Match(features, &matches_);
-  result.timings.matching_ms = MillisecondsSince(start);
-  result.matches = static_cast<int>(matches_.size());
+  result.timings.matching_ms += MillisecondsSince(start);
+  result.mode = MatchingMode::kGlobal;
+  Solve(features, camera, &result);
+  return result;
+}
 
-  start = std::chrono::steady_clock::now();
+void Localizer::Solve(const Features& features, const Camera& camera, LocalizationResult* result) {
+  const auto start = std::chrono::steady_clock::now();
+  result->matches = static_cast<int>(matches_.size());
+  result->failure = "";
   normalized_.clear();
   points_.clear();
   for (const Match2D3D& m : matches_) {
@@ -61,12 +82,12 @@ LocalizationResult Localizer::LocalizeFeatures(const Features& features, const C
     points_.push_back(map_->positions[m.keypoint]);
   }
   if (matches_.size() < 4) {
-    result.failure = "fewer than 4 matches";
-  } else if (!estimator_.Estimate(normalized_, points_, camera.fx, camera.fy, &result.pose)) {
-    result.failure = "no pose with enough inliers";
+    result->pose = PoseEstimate{};
+    result->failure = "fewer than 4 matches";
+  } else if (!estimator_.Estimate(normalized_, points_, camera.fx, camera.fy, &result->pose)) {
+    result->failure = "no pose with enough inliers";
   }
-  result.timings.pose_ms = MillisecondsSince(start);
-  return result;
+  result->timings.pose_ms += MillisecondsSince(start);
 }
 
 }  // namespace sextant

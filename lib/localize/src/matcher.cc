@@ -128,6 +128,97 @@ void DescriptorMatcher::MatchKdTree(const Features& query, std::vector<Match2D3D
   }
 }
 
+namespace {
+
+std::int32_t SquaredDistance(const std::uint8_t* a, const std::uint8_t* b) {
+  std::int32_t d2 = 0;
+  for (int k = 0; k < kDescriptorSize; ++k) {
+    const std::int32_t diff = static_cast<std::int32_t>(a[k]) - b[k];
+    d2 += diff * diff;
+  }
+  return d2;
+}
+
+}  // namespace
+
+void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
+                                    const Rigid3& predicted, std::vector<Match2D3D>* matches) {
+  matches->clear();
+  const double window = options_.guided_window_px;
+  const int columns = static_cast<int>(camera.width / window) + 1;
+  const int rows = static_cast<int>(camera.height / window) + 1;
+  auto cell_of = [&](double x, double y) {
+    const int cx = std::clamp(static_cast<int>((x + 0.5) / window), 0, columns - 1);
+    const int cy = std::clamp(static_cast<int>((y + 0.5) / window), 0, rows - 1);
+    return static_cast<std::size_t>(cy * columns + cx);
+  };
+  // Bucket the query keypoints by cell.
+  const std::size_t cells = static_cast<std::size_t>(columns * rows);
+  cell_start_.assign(cells + 1, 0);
+  for (const Keypoint& k : query.keypoints) cell_start_[cell_of(k.x, k.y) + 1]++;
+  for (std::size_t c = 0; c < cells; ++c) cell_start_[c + 1] += cell_start_[c];
+  cell_fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
+  cell_items_.resize(query.size());
+  for (std::size_t q = 0; q < query.size(); ++q) {
+    const Keypoint& k = query.keypoints[q];
+    cell_items_[cell_fill_[cell_of(k.x, k.y)]++] = static_cast<std::uint32_t>(q);
+  }
+  claim_distance_.assign(query.size(), std::numeric_limits<float>::infinity());
+  claim_keypoint_.assign(query.size(), 0);
+
+  const double window2 = window * window;
+  const float ratio2 = static_cast<float>(options_.ratio * options_.ratio);
+  for (std::size_t i = 0; i < map_.size(); ++i) {
+    const Eigen::Vector3d p = predicted * map_.positions[i];
+    if (!(p.z() > 0)) continue;
+    const Eigen::Vector2d uv = camera.ImageFromCam(p);
+    if (uv.x() < -window || uv.y() < -window || uv.x() > camera.width + window ||
+        uv.y() > camera.height + window) {
+      continue;
+    }
+    const int cx = static_cast<int>((uv.x() + 0.5) / window);
+    const int cy = static_cast<int>((uv.y() + 0.5) / window);
+    std::int32_t best = std::numeric_limits<std::int32_t>::max(), second = best;
+    std::uint32_t best_query = 0;
+    for (int gy = std::max(cy - 1, 0); gy <= std::min(cy + 1, rows - 1); ++gy) {
+      for (int gx = std::max(cx - 1, 0); gx <= std::min(cx + 1, columns - 1); ++gx) {
+        const std::size_t cell = static_cast<std::size_t>(gy * columns + gx);
+        for (std::uint32_t b = cell_start_[cell]; b < cell_start_[cell + 1]; ++b) {
+          const std::uint32_t q = cell_items_[b];
+          const Keypoint& k = query.keypoints[q];
+          const double dx = k.x - uv.x(), dy = k.y - uv.y();
+          if (dx * dx + dy * dy > window2) continue;
+          const std::uint8_t* a = query.descriptors.data() + q * kDescriptorSize;
+          for (std::uint32_t d = map_.descriptor_offsets[i]; d < map_.descriptor_offsets[i + 1];
+               ++d) {
+            const std::int32_t d2 =
+                SquaredDistance(a, map_.descriptors.data() + d * kDescriptorSize);
+            if (d2 < best) {
+              if (q != best_query) second = best;
+              best = d2;
+              best_query = q;
+            } else if (d2 < second && q != best_query) {
+              second = d2;
+            }
+          }
+        }
+      }
+    }
+    if (best == std::numeric_limits<std::int32_t>::max()) continue;
+    if (!(static_cast<float>(best) < ratio2 * static_cast<float>(second))) continue;
+    const float distance = std::sqrt(static_cast<float>(best));
+    if (distance < claim_distance_[best_query]) {
+      claim_distance_[best_query] = distance;
+      claim_keypoint_[best_query] = static_cast<std::uint32_t>(i);
+    }
+  }
+  for (std::size_t q = 0; q < query.size(); ++q) {
+    if (std::isfinite(claim_distance_[q])) {
+      matches->push_back({static_cast<std::uint32_t>(q), claim_keypoint_[q], claim_distance_[q]});
+    }
+  }
+}
+
 void DescriptorMatcher::KeepMutual(std::vector<Match2D3D>* matches) const {
   // Per map keypoint, the nearest query wins; the others matched it by a weaker claim.
   std::vector<float> best(map_.size(), std::numeric_limits<float>::infinity());

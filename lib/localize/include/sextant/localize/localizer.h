@@ -6,6 +6,7 @@
 #include <memory>
 #include <opencv2/core/mat.hpp>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "sextant/core/camera.h"
@@ -29,8 +30,16 @@ struct LocalizationTimings {
   double pose_ms = 0;
 };
 
+// Which matching produced a pose.
+enum class MatchingMode : std::uint8_t {
+  kGlobal,  // against the whole map (first frame, relocalization after a lost track)
+  kGuided,  // near the projections of the map by a predicted pose
+};
+std::string_view MatchingModeName(MatchingMode mode);
+
 struct LocalizationResult {
   PoseEstimate pose;
+  MatchingMode mode = MatchingMode::kGlobal;
   int keypoints = 0;  // query keypoints
   int matches = 0;    // 2D-3D matches passed to RANSAC
   LocalizationTimings timings;
@@ -43,13 +52,19 @@ class Localizer {
   // of different extractors are not comparable.
   Localizer(std::shared_ptr<const KeypointMap> map, const LocalizerOptions& options);
 
-  LocalizationResult Localize(const cv::Mat& gray, const Camera& camera);
+  // With a predicted pose (the last one, or a constant-velocity prediction), matching is guided
+  // by it; when the guided pose is lost, global matching relocalizes.
+  LocalizationResult Localize(const cv::Mat& gray, const Camera& camera,
+                              const Rigid3* predicted = nullptr);
   // With features already extracted (their keypoints in the image of `camera`).
-  LocalizationResult LocalizeFeatures(const Features& features, const Camera& camera);
+  LocalizationResult LocalizeFeatures(const Features& features, const Camera& camera,
+                                      const Rigid3* predicted = nullptr);
 
   const KeypointMap& map() const { return *map_; }
 
  private:
+  void Solve(const Features& features, const Camera& camera, LocalizationResult* result);
+
   std::shared_ptr<const KeypointMap> map_;
   LocalizerOptions options_;
   std::unique_ptr<FeatureExtractor> extractor_;

@@ -6,6 +6,8 @@
 #include <memory>
 #include <vector>
 
+#include "sextant/core/camera.h"
+#include "sextant/core/rigid3.h"
 #include "sextant/features/features.h"
 #include "sextant/map/keypoint_map.h"
 
@@ -25,6 +27,9 @@ struct MatcherOptions {
   bool mutual = false;  // keep, per map keypoint, only the query nearest to it
   int kd_trees = 4;
   int kd_checks = 32;  // leaves visited per query by the KD-tree search (FLANN default)
+  // Guided matching: a map keypoint is compared only with the query keypoints within this many
+  // pixels of its projection by the predicted pose.
+  double guided_window_px = 20;
 
   void Check() const;  // throws InputError naming the field
 };
@@ -46,6 +51,13 @@ class DescriptorMatcher {
   void Match(const Features& query, std::vector<Match2D3D>* matches) const;
   bool UsesKdTree(std::size_t num_query) const;
 
+  // Prior-guided matching for video: projects the map's keypoints with a predicted pose and
+  // compares each only with the query keypoints near its projection; the ratio test is taken
+  // among those candidates, and a query claimed by several keypoints keeps the nearest. Query
+  // keypoints are in the pixels of `camera`.
+  void MatchGuided(const Features& query, const Camera& camera,
+                   const Rigid3& predicted_cam_from_world, std::vector<Match2D3D>* matches);
+
  private:
   void MatchExact(const Features& query, std::vector<Match2D3D>* matches) const;
   void MatchKdTree(const Features& query, std::vector<Match2D3D>* matches) const;
@@ -57,6 +69,11 @@ class DescriptorMatcher {
   std::unique_ptr<cv::flann::Index> kd_tree_;
   std::vector<float> float_descriptors_;  // the KD-tree's copy of the map's descriptors
   int neighbours_ = 2;                    // 3 when several descriptors belong to one keypoint
+  // Guided matching's grid of query keypoints (CSR by cell) and per-query best claims, reused
+  // from frame to frame.
+  std::vector<std::uint32_t> cell_start_, cell_items_, cell_fill_;
+  std::vector<float> claim_distance_;
+  std::vector<std::uint32_t> claim_keypoint_;
 };
 
 }  // namespace sextant
