@@ -179,4 +179,23 @@ TEST(CliTest, LocateRefusesBadIntrinsicsAndReportsUnreadableImages) {
   EXPECT_EQ(r.exit_code, 1) << r.output;
 }
 
+TEST(CliTest, EvalPaperRunsThePaperExperiment) {
+  sextant::testing::ScratchDir dir;
+  const std::filesystem::path scene = Quarter();
+  ASSERT_FALSE(scene.empty());
+  const CommandResult r = Sextant("eval --no-progress --paper " + scene.string() + " --out " +
+                                  (dir / "paper").string() + " --repeats 3");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* file : {"table.md", "results.json", "fig8b_rotation_th_d.png",
+                           "fig8d_translation_th_d.svg", "fig9_0002.png", "fig9_0006.png"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "paper" / file)) << file;
+  }
+  const nlohmann::json results =
+      nlohmann::json::parse(std::ifstream(dir / "paper" / "results.json"));
+  EXPECT_EQ(results["repeats"], 3);
+  EXPECT_EQ(results["results"].size(), 10u);  // th_v 4..7, five th_d, the defaults
+  EXPECT_EQ(Sextant("eval").exit_code, 2);
+  EXPECT_EQ(Sextant("eval --paper " + scene.string() + " --poses x --truth y").exit_code, 2);
+}
+
 }  // namespace

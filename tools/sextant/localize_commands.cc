@@ -13,6 +13,7 @@
 #include "command.h"
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
+#include "sextant/experiment/paper_experiment.h"
 #include "sextant/localize/evaluation.h"
 #include "sextant/localize/localizer.h"
 #include "sextant/map/map_file.h"
@@ -153,6 +154,7 @@ void RegisterLocate(CLI::App& app, int* exit_code) {
       const LocalizationResult r = localizer.Localize(gray, camera);
       const bool ok = r.pose.verdict != PoseVerdict::kLost;
       entry["status"] = PoseVerdictName(r.pose.verdict);
+      entry["mode"] = MatchingModeName(r.mode);
       if (!ok) entry["reason"] = r.failure;
       entry["keypoints"] = r.keypoints;
       entry["matches"] = r.matches;
@@ -199,8 +201,9 @@ double Median(std::vector<double> v) {
 }
 
 struct EvalArguments {
-  std::string poses, truth, report, json, baseline, baseline_name = "baseline";
-  bool align = false;
+  std::string poses, truth, report, json, baseline, baseline_name = "baseline", paper, out;
+  bool align = false, no_progress = false;
+  int repeats = 30;
 };
 
 struct ImageError {
@@ -268,8 +271,20 @@ nlohmann::json SummaryJson(const Summary& s, const std::vector<ImageError>& erro
 void RegisterEval(CLI::App& app, int* exit_code) {
   auto args = std::make_shared<EvalArguments>();
   CLI::App* eval = app.add_subcommand("eval", "Compare estimated poses with ground truth");
-  eval->add_option("--poses", args->poses, "poses from `sextant locate --out`")->required();
-  eval->add_option("--truth", args->truth, "ground truth, cameras_w2c.txt")->required();
+  auto* poses = eval->add_option("--poses", args->poses, "poses from `sextant locate --out`");
+  auto* truth_option = eval->add_option("--truth", args->truth, "ground truth, cameras_w2c.txt");
+  auto* paper = eval->add_option("--paper", args->paper,
+                                 "run the paper's experiment on a data set folder (images/, "
+                                 "cameras_w2c.txt, colmap/) instead");
+  eval->add_option("--out", args->out, "with --paper: folder for the table, plots and overlays")
+      ->needs(paper);
+  eval->add_option("--repeats", args->repeats, "with --paper: estimates per query (default 30)")
+      ->needs(paper);
+  eval->add_flag("--no-progress", args->no_progress, "no progress bar");
+  poses->needs(truth_option);
+  truth_option->needs(poses);
+  poses->excludes(paper);
+  truth_option->excludes(paper);
   eval->add_option("--report", args->report,
                    "the locate JSON report: which images were queried (for the registration "
                    "rate)");
@@ -279,7 +294,20 @@ void RegisterEval(CLI::App& app, int* exit_code) {
   eval->add_option("--baseline-name", args->baseline_name, "the other tool's name in the table");
   eval->add_flag("--align", args->align, "Sim(3)-align the estimates to the truth first");
   eval->add_option("--json", args->json, "write the metrics as JSON");
-  OnRun(eval, exit_code, [args] {
+  OnRun(eval, exit_code, [args, paper, poses] {
+    if (paper->count() > 0) {
+      PaperExperimentOptions o;
+      o.repeats = args->repeats;
+      o.show_progress = !args->no_progress;
+      const std::filesystem::path out =
+          args->out.empty() ? std::filesystem::path(
+                                  std::filesystem::path(args->paper).filename().string() + "_paper")
+                            : std::filesystem::path(args->out);
+      fmt::print("{}", RunPaperExperiment(args->paper, out, o));
+      spdlog::info("table, plots (Fig. 8) and overlays (Fig. 9) in {}", out.string());
+      return;
+    }
+    if (poses->count() == 0) throw CLI::RequiredError("--poses and --truth, or --paper");
     const std::vector<PosedCamera> truth = ReadPosedCameras(args->truth);
     std::map<std::string, const PosedCamera*> truth_by_name;
     for (const PosedCamera& c : truth) truth_by_name[c.name] = &c;

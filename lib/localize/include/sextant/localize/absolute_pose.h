@@ -68,6 +68,8 @@ class AbsolutePoseEstimator {
                 double robust_scale_px) const;
 
   const PoseEstimationOptions& options() const { return options_; }
+  // Restarts RANSAC's random sequence (repeated estimates on the same correspondences).
+  void Reseed(std::uint64_t seed) { rng_state_ = seed | 1; }
 
  private:
   // Squared pixel errors of every correspondence under `pose`; returns the MSAC cost.
