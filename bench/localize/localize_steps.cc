@@ -95,9 +95,17 @@ nlohmann::json RunFrame(const std::string& label, const KeypointMap& map_ref,
   });
 
   // Matching.
-  const DescriptorMatcher matcher(map_ref, {});
-  std::vector<Match2D3D> matches;
+  DescriptorMatcher matcher(map_ref, {});
+  std::vector<Match2D3D> matches, guided;
   const double sextant_match = MedianMs(repeats, [&] { matcher.Match(features, &matches); });
+  // Guided by the true pose nudged by 0.3 degrees, as a prediction from the last frame would be.
+  Rigid3 predicted = frame.truth;
+  predicted.rotation =
+      (Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * M_PI / 180, Eigen::Vector3d::UnitY())) *
+       predicted.rotation)
+          .normalized();
+  const double sextant_guided =
+      MedianMs(repeats, [&] { matcher.MatchGuided(features, frame.camera, predicted, &guided); });
   cv::Mat train(static_cast<int>(map_ref.num_descriptors()), kDescriptorSize, CV_8U,
                 const_cast<std::uint8_t*>(map_ref.descriptors.data()));
   cv::Mat train_f, query_f;
@@ -178,6 +186,7 @@ nlohmann::json RunFrame(const std::string& label, const KeypointMap& map_ref,
   };
   row("SIFT extraction", sextant_sift, opencv_sift);
   row("2-NN matching + ratio", sextant_match, opencv_match);
+  row("guided matching (vs OpenCV global)", sextant_guided, opencv_match);
   row("RANSAC + refinement", sextant_pose, opencv_pose);
   row("whole frame", sextant_total, opencv_sift + opencv_match + opencv_pose);
   fmt::print(
