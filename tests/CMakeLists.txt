@@ -1,9 +1,11 @@
 # One GoogleTest executable per module suite, CTest names <module>/<test>.
 add_subdirectory(common)
-foreach(module core sfm features plot map localize cli)
+foreach(module core sfm features plot map synth localize cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
 endforeach()
+
+add_subdirectory(fuzz)
 
 add_test(NAME style/clang-format COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/format_check.sh ${PROJECT_SOURCE_DIR})

@@ -1,8 +1,12 @@
 add_executable(sextant
   sextant/main.cc sextant/command.cc sextant/map_commands.cc sextant/localize_commands.cc
   sextant/synth_command.cc)
-target_link_libraries(sextant PRIVATE sextant::localize sextant::synth sextant::map sextant::sfm sextant::features sextant::core
+target_link_libraries(sextant PRIVATE sextant::experiment sextant::localize sextant::synth
+                                      sextant::map sextant::sfm sextant::features sextant::core
                                       CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 sextant_set_warnings(sextant)
 install(TARGETS sextant RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(PROGRAMS colmap_triangulate DESTINATION ${CMAKE_INSTALL_BINDIR} RENAME sextant-colmap-triangulate)
+install(PROGRAMS colmap_triangulate DESTINATION ${CMAKE_INSTALL_BINDIR}
+        RENAME sextant-colmap-triangulate)
+install(PROGRAMS colmap_register_queries DESTINATION ${CMAKE_INSTALL_BINDIR}
+        RENAME sextant-colmap-register-queries)

@@ -1,0 +1,23 @@
+// libFuzzer target: the line-based lists Sextant reads (cameras_w2c.txt and pose lists in
+// images.txt form); the first byte picks which.
+#include <cstdint>
+#include <sstream>
+#include <string>
+
+#include "sextant/core/error.h"
+#include "sextant/localize/evaluation.h"
+#include "sextant/sfm/posed_cameras.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  if (size < 1) return 0;
+  std::istringstream in(std::string(reinterpret_cast<const char*>(data) + 1, size - 1));
+  try {
+    if (data[0] % 2 == 0) {
+      sextant::ReadPosedCameras(in, "cameras_w2c.txt");
+    } else {
+      sextant::ReadPoseList(in, "poses.txt");
+    }
+  } catch (const sextant::InputError&) {
+  }
+  return 0;
+}
