@@ -198,4 +198,23 @@ TEST(CliTest, EvalPaperRunsThePaperExperiment) {
   EXPECT_EQ(Sextant("eval --paper " + scene.string() + " --poses x --truth y").exit_code, 2);
 }
 
+TEST(CliTest, SynthWritesASceneAndRefusesANonEmptyFolder) {
+  sextant::testing::ScratchDir dir;
+  const std::string small =
+      " --train-views 4 --query-views 2 --video-seconds 0.2 --width 160 --height 120 --fx 130 "
+      "--fy 130 --cx 79.5 --cy 59.5 --no-progress";
+  CommandResult r = Sextant("synth --out " + (dir / "scene").string() + small);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* file :
+       {"train/cameras_w2c.txt", "train/colmap/sparse_txt/points3D.txt", "train/cloud.ply",
+        "query/cameras_w2c.txt", "video/rgb.txt", "video/groundtruth.txt"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "scene" / file)) << file;
+  }
+  r = Sextant("synth --out " + (dir / "scene").string() + small);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("--force"), std::string::npos) << r.output;
+  EXPECT_EQ(Sextant("synth --out " + (dir / "scene").string() + small + " --force").exit_code, 0);
+  EXPECT_EQ(Sextant("synth --out " + (dir / "other").string() + " --width -5").exit_code, 1);
+}
+
 }  // namespace
