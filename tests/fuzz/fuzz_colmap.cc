@@ -1,11 +1,18 @@
-// libFuzzer target: COLMAP binary model files. The first byte picks the file (cameras, images,
-// points3D); the readers run in the order a model folder is read, then the consistency check.
+// libFuzzer target: COLMAP model files, text or (compiled with SEXTANT_FUZZ_BINARY) binary. The
+// first byte picks the file (cameras, images, points3D); the readers run in the order a model
+// folder is read, then the consistency check.
 #include <cstdint>
 #include <sstream>
 #include <string>
 
 #include "sextant/core/error.h"
 #include "sextant/sfm/colmap.h"
+
+#ifdef SEXTANT_FUZZ_BINARY
+#define SEXTANT_READ(kind) sextant::ReadColmap##kind##Binary
+#else
+#define SEXTANT_READ(kind) sextant::ReadColmap##kind##Text
+#endif
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 1) return 0;
@@ -18,16 +25,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     std::istringstream in(text);
     switch (data[0] % 3) {
       case 0:
-        sextant::ReadColmapCamerasBinary(in, "cameras.txt", &rec);
+        SEXTANT_READ(Cameras)(in, "cameras.txt", &rec);
         break;
       case 1:
         sextant::ReadColmapCamerasText(cameras, "cameras.txt", &rec);
-        sextant::ReadColmapImagesBinary(in, "images.txt", &rec);
+        SEXTANT_READ(Images)(in, "images.txt", &rec);
         break;
       default:
         sextant::ReadColmapCamerasText(cameras, "cameras.txt", &rec);
         sextant::ReadColmapImagesText(images, "images.txt", &rec);
-        sextant::ReadColmapPoints3DBinary(in, "points3D.txt", &rec);
+        SEXTANT_READ(Points3D)(in, "points3D.txt", &rec);
         break;
     }
     sextant::CheckColmapConsistency(rec, "model");
