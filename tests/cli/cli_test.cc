@@ -32,6 +32,16 @@ std::filesystem::path Quarter() {
   return sextant::testing::DataDir() / "strecha_fountain_P11_quarter";
 }
 
+// Builds the quarter fountain's map from its training split; false (with a failure) if not.
+::testing::AssertionResult BuildQuarterMap(const std::filesystem::path& out) {
+  const std::filesystem::path scene = Quarter();
+  const CommandResult r = Sextant(
+      "map build --no-progress --sfm " + (scene / "colmap/train_split/sparse_bin").string() +
+      " --images " + (scene / "images").string() + " --out " + out.string());
+  if (r.exit_code == 0) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << r.output;
+}
+
 TEST(CliTest, HelpAndVersionExitZero) {
   EXPECT_EQ(Sextant("--help").exit_code, 0);
   EXPECT_EQ(Sextant("map build --help").exit_code, 0);
@@ -120,10 +130,8 @@ TEST(CliTest, LocateAndEvalTheQuarterFountainQueries) {
   sextant::testing::ScratchDir dir;
   const std::filesystem::path scene = Quarter();
   ASSERT_FALSE(scene.empty());
-  CommandResult r = Sextant("map build --no-progress --sfm " +
-                            (scene / "colmap/train_split/sparse_bin").string() + " --images " +
-                            (scene / "images").string() + " --out " + (dir / "q.smap").string());
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  ASSERT_TRUE(BuildQuarterMap(dir / "q.smap"));
+  CommandResult r;
   {
     std::ofstream list(dir / "queries.txt");
     for (const char* name : {"0002.jpg", "0006.jpg", "0010.jpg"}) {
@@ -156,10 +164,8 @@ TEST(CliTest, LocateRefusesBadIntrinsicsAndReportsUnreadableImages) {
   sextant::testing::ScratchDir dir;
   const std::filesystem::path scene = Quarter();
   ASSERT_FALSE(scene.empty());
-  CommandResult r = Sextant("map build --no-progress --sfm " +
-                            (scene / "colmap/train_split/sparse_bin").string() + " --images " +
-                            (scene / "images").string() + " --out " + (dir / "q.smap").string());
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  ASSERT_TRUE(BuildQuarterMap(dir / "q.smap"));
+  CommandResult r;
   std::filesystem::create_directories(dir / "imgs");
   std::filesystem::copy_file(scene / "images" / "0002.jpg", dir / "imgs" / "0002.jpg");
   std::ofstream(dir / "imgs" / "broken.jpg") << "not a jpeg";

@@ -9,28 +9,27 @@
 
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
+#include "sextant/core/text_parse.h"
 
 namespace sextant {
 
 std::vector<PoseEntry> ReadPoseList(std::istream& in, const std::string& name) {
   std::vector<PoseEntry> poses;
-  std::string line;
-  std::size_t number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
-    std::istringstream s(line);
+  internal::LineReader reader(in, name);
+  std::string_view line;
+  while (reader.NextData(&line)) {
+    internal::Fields f(reader, line);
     PoseEntry e;
-    double qw, qx, qy, qz, tx, ty, tz;
-    if (!(s >> e.id >> qw >> qx >> qy >> qz >> tx >> ty >> tz >> e.camera_id >> e.name)) {
-      ThrowInputError(name, number, "expected 'ID QW QX QY QZ TX TY TZ CAMERA_ID NAME'");
+    e.id = f.Integer<std::uint32_t>("the image id");
+    const double qw = f.Double("QW"), qx = f.Double("QX"), qy = f.Double("QY"), qz = f.Double("QZ");
+    const double tx = f.Double("TX"), ty = f.Double("TY"), tz = f.Double("TZ");
+    e.camera_id = f.Integer<std::uint32_t>("the camera id");
+    e.name = std::string(f.Rest("the image name"));
+    if (std::string problem = internal::MakeRotation(qw, qx, qy, qz, &e.cam_from_world.rotation);
+        !problem.empty()) {
+      reader.Fail(problem);
     }
-    for (double v : {qw, qx, qy, qz, tx, ty, tz}) {
-      if (!std::isfinite(v)) ThrowInputError(name, number, "value is not finite");
-    }
-    const Eigen::Quaterniond q(qw, qx, qy, qz);
-    if (!(q.norm() > 1e-9)) ThrowInputError(name, number, "quaternion has zero norm");
-    e.cam_from_world = {q.normalized(), {tx, ty, tz}};
+    e.cam_from_world.translation = {tx, ty, tz};
     poses.push_back(std::move(e));
   }
   return poses;

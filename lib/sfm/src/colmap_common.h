@@ -10,6 +10,7 @@
 #include <string>
 
 #include "sextant/core/camera.h"
+#include "sextant/core/text_parse.h"
 
 namespace sextant::internal {
 
@@ -24,17 +25,6 @@ inline std::string SupportedCameraModels() {
            std::to_string(CameraModelColmapId(model)) + ")";
   }
   return out;
-}
-
-// Normalizes COLMAP's (qw, qx, qy, qz); empty message on success, else what is wrong.
-inline std::string MakeRotation(double qw, double qx, double qy, double qz,
-                                Eigen::Quaterniond* out) {
-  const Eigen::Quaterniond q(qw, qx, qy, qz);
-  const double norm = q.norm();
-  if (!std::isfinite(norm)) return "the quaternion is not finite";
-  if (norm < 1e-12) return "the quaternion has zero norm";
-  *out = Eigen::Quaterniond(q.coeffs() / norm);
-  return {};
 }
 
 // COLMAP's "no 3D point" id in binary files.

@@ -10,8 +10,8 @@
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
 #include "sextant/core/pixel_convention.h"
+#include "sextant/core/text_parse.h"
 #include "sextant/sfm/colmap.h"
-#include "text_parse.h"
 
 namespace sextant {
 namespace {

@@ -9,41 +9,34 @@
 
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
+#include "sextant/core/text_parse.h"
 
 namespace sextant {
 
 std::vector<PosedCamera> ReadPosedCameras(std::istream& in, const std::string& name) {
   std::vector<PosedCamera> cameras;
   std::set<std::string> seen;
-  std::string line;
-  std::size_t number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
-    std::istringstream s(line);
+  internal::LineReader reader(in, name);
+  std::string_view line;
+  while (reader.NextData(&line)) {
+    internal::Fields f(reader, line);
     PosedCamera c;
-    int w = 0, h = 0;
-    double fx, fy, cx, cy, skew, qw, qx, qy, qz, tx, ty, tz;
-    if (!(s >> c.name >> w >> h >> fx >> fy >> cx >> cy >> skew >> qw >> qx >> qy >> qz >> tx >>
-          ty >> tz)) {
-      ThrowInputError(name, number, "expected 'name w h fx fy cx cy skew qw qx qy qz tx ty tz'");
-    }
-    std::string extra;
-    if (s >> extra) ThrowInputError(name, number, "unexpected text after tz: '" + extra + "'");
-    for (double v : {fx, fy, cx, cy, skew, qw, qx, qy, qz, tx, ty, tz}) {
-      if (!std::isfinite(v)) ThrowInputError(name, number, "value is not finite");
-    }
-    if (skew != 0) ThrowInputError(name, number, "non-zero skew is not supported");
+    c.name = std::string(f.Token("the image name"));
+    const int w = f.Integer<int>("the width");
+    const int h = f.Integer<int>("the height");
+    const double fx = f.Double("fx"), fy = f.Double("fy"), cx = f.Double("cx"), cy = f.Double("cy");
+    if (f.Double("skew") != 0) reader.Fail("non-zero skew is not supported");
+    const double qw = f.Double("qw"), qx = f.Double("qx"), qy = f.Double("qy"), qz = f.Double("qz");
+    const double tx = f.Double("tx"), ty = f.Double("ty"), tz = f.Double("tz");
+    f.ExpectEnd("tz");
     c.camera = {CameraModel::kPinhole, w, h, fx, fy, cx, cy};
-    if (std::string problem = c.camera.Validate(); !problem.empty()) {
-      ThrowInputError(name, number, problem);
+    if (std::string problem = c.camera.Validate(); !problem.empty()) reader.Fail(problem);
+    if (std::string problem = internal::MakeRotation(qw, qx, qy, qz, &c.cam_from_world.rotation);
+        !problem.empty()) {
+      reader.Fail(problem);
     }
-    const Eigen::Quaterniond q(qw, qx, qy, qz);
-    if (!(q.norm() > 1e-9)) ThrowInputError(name, number, "quaternion has zero norm");
-    c.cam_from_world = {q.normalized(), {tx, ty, tz}};
-    if (!seen.insert(c.name).second) {
-      ThrowInputError(name, number, "image '" + c.name + "' is listed twice");
-    }
+    c.cam_from_world.translation = {tx, ty, tz};
+    if (!seen.insert(c.name).second) reader.Fail("image '" + c.name + "' is listed twice");
     cameras.push_back(std::move(c));
   }
   return cameras;

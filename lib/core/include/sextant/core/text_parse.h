@@ -1,7 +1,9 @@
-// Private helpers of the text readers: lines with their numbers, fields with checked parsing.
+// Helpers shared by Sextant's text readers (COLMAP, Bundler, PLY headers, camera and pose lists):
+// lines with their numbers, fields with checked parsing, rotations from quaternions.
 // Every failure throws InputError "name:line: what was expected".
 #pragma once
 
+#include <Eigen/Geometry>
 #include <charconv>
 #include <cmath>
 #include <cstddef>
@@ -14,6 +16,17 @@
 #include "sextant/core/error.h"
 
 namespace sextant::internal {
+
+// Normalizes (qw, qx, qy, qz); empty message on success, else what is wrong.
+inline std::string MakeRotation(double qw, double qx, double qy, double qz,
+                                Eigen::Quaterniond* out) {
+  const Eigen::Quaterniond q(qw, qx, qy, qz);
+  const double norm = q.norm();
+  if (!std::isfinite(norm)) return "the quaternion is not finite";
+  if (norm < 1e-12) return "the quaternion has zero norm";
+  *out = Eigen::Quaterniond(q.coeffs() / norm);
+  return {};
+}
 
 inline bool IsSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
 
