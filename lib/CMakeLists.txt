@@ -1,4 +1,6 @@
 # Modules, dependencies pointing downward only (docs/architecture.md).
-foreach(module core sfm features plot map synth localize experiment)
-  add_subdirectory(${module})
+foreach(module core sfm features plot map synth localize experiment capture dds pipeline)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
 endforeach()

@@ -1,5 +1,6 @@
 sextant_add_library(localize
   SOURCES src/p3p.cc src/absolute_pose.cc src/matcher.cc src/localizer.cc src/evaluation.cc
+          src/world_pose.cc
   DEPS sextant::core sextant::features sextant::map opencv_core
   PRIVATE_DEPS opencv_flann)
 # The exact matcher's inner loop is a byte-wise squared distance that GCC vectorises at -O3

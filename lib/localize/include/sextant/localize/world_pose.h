@@ -1,0 +1,16 @@
+// The estimated pose as robotics software wants it: the camera's pose in the world (ROS
+// geometry_msgs convention) with its covariance over (x, y, z, rotation about x, y, z), the
+// position being the camera centre and rotations small angles about the world's fixed axes.
+#pragma once
+
+#include "sextant/core/rigid3.h"
+#include "sextant/localize/absolute_pose.h"
+
+namespace sextant {
+
+// Propagates the estimator's covariance (over a left rotation perturbation and the translation
+// of cam_from_world, both in the camera frame) to world_from_cam's (centre, world rotation), to
+// first order: C = -R^T t and R_world = R^T, so dC = -R^T [t]x w - R^T dt and dθ = -R^T w.
+Matrix6d WorldPoseCovariance(const Rigid3& cam_from_world, const Matrix6d& covariance);
+
+}  // namespace sextant

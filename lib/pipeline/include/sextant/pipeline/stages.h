@@ -1,0 +1,90 @@
+// The pipeline's stages as plain classes: each processes one frame per call, with no threads
+// of its own, so tests drive them directly and the pipeline only moves frames between them.
+// Process() never throws: a failure is recorded in the frame.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <optional>
+
+#include "sextant/core/camera.h"
+#include "sextant/core/rigid3.h"
+#include "sextant/features/extractor.h"
+#include "sextant/localize/localizer.h"
+#include "sextant/pipeline/frame.h"
+
+namespace sextant {
+
+class ExtractStage {
+ public:
+  explicit ExtractStage(std::unique_ptr<FeatureExtractor> extractor);
+  void Process(Frame* frame) noexcept;
+  ExtractorInfo Info() const { return extractor_->Info(); }
+
+ private:
+  std::unique_ptr<FeatureExtractor> extractor_;
+};
+
+struct TrackingOptions {
+  // Guided matching from a constant-velocity prediction of the last poses; off: from the last
+  // pose as it was.
+  bool constant_velocity = true;
+  // No prediction across a gap longer than this (seconds of capture time): global matching.
+  double max_prediction_gap_s = 0.5;
+  void Check() const;
+};
+
+// Predicts the next cam_from_world from the last two tracked poses.
+class MotionModel {
+ public:
+  explicit MotionModel(const TrackingOptions& options) : options_(options) {}
+  // Records a tracked pose at capture time t (seconds), or a lost frame.
+  void Update(double t, const Rigid3* cam_from_world);
+  // The prediction for time t, or nothing (no recent pose).
+  std::optional<Rigid3> Predict(double t) const;
+  void Reset() { count_ = 0; }
+
+ private:
+  TrackingOptions options_;
+  Rigid3 last_, previous_;
+  double last_t_ = 0, previous_t_ = 0;
+  int count_ = 0;  // consecutive tracked poses, up to 2
+};
+
+// Matching and pose estimation: the two are one stage because guided matching takes ~0.5 ms and
+// the pose ~0.7 ms at 640x480 (bench_localize_steps), far below extraction; splitting them would
+// only add a hand-over. The prediction from the last pose stays inside the stage.
+class LocateStage {
+ public:
+  LocateStage(std::unique_ptr<Localizer> localizer, const Camera& camera,
+              const TrackingOptions& tracking);
+  ~LocateStage();
+  void Process(Frame* frame) noexcept;
+
+  // Any thread: hands over a localizer for a new map. The stage swaps it in before its next
+  // frame, so no frame is lost or sees half a map. False when an earlier one is still pending.
+  bool OfferLocalizer(std::unique_ptr<Localizer> localizer);
+  // Any thread: the localizer replaced by the last swap, for the caller to free off the hot path.
+  std::unique_ptr<Localizer> TakeRetired();
+  // How many swaps have happened.
+  std::uint64_t swaps() const { return swaps_.load(std::memory_order_acquire); }
+  const Localizer& localizer() const { return *localizer_; }
+
+ private:
+  std::unique_ptr<Localizer> localizer_;
+  Camera camera_;
+  MotionModel motion_;
+  std::atomic<Localizer*> pending_{nullptr};
+  std::atomic<Localizer*> retired_{nullptr};
+  std::atomic<std::uint64_t> swaps_{0};
+};
+
+// Where finished frames go (the DDS writers in the daemon, a recorder in tests). Called on the
+// publish thread for every frame, tracked or not, in order.
+class PoseSink {
+ public:
+  virtual ~PoseSink() = default;
+  virtual void Publish(const Frame& frame) noexcept = 0;
+};
+
+}  // namespace sextant

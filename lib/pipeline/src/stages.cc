@@ -1,0 +1,113 @@
+#include "sextant/pipeline/stages.h"
+
+#include <cmath>
+#include <utility>
+
+#include "sextant/core/error.h"
+
+namespace sextant {
+
+ExtractStage::ExtractStage(std::unique_ptr<FeatureExtractor> extractor)
+    : extractor_(std::move(extractor)) {}
+
+void ExtractStage::Process(Frame* frame) noexcept {
+  frame->times.extract_start_ns = MonotonicNowNs();
+  frame->extraction_failed = false;
+  try {
+    extractor_->Extract(frame->gray, &frame->features);
+  } catch (...) {
+    // Only a broken image gets here (OpenCV asserts); the frame goes on as lost.
+    frame->features.Clear();
+    frame->extraction_failed = true;
+  }
+  frame->times.extract_end_ns = MonotonicNowNs();
+}
+
+void TrackingOptions::Check() const {
+  if (!(max_prediction_gap_s > 0 && max_prediction_gap_s <= 60)) {
+    throw InputError("tracking.max_prediction_gap_s must be in (0, 60]");
+  }
+}
+
+void MotionModel::Update(double t, const Rigid3* cam_from_world) {
+  if (cam_from_world == nullptr) {
+    count_ = 0;
+    return;
+  }
+  previous_ = last_;
+  previous_t_ = last_t_;
+  last_ = *cam_from_world;
+  last_t_ = t;
+  count_ = count_ < 2 ? count_ + 1 : 2;
+}
+
+std::optional<Rigid3> MotionModel::Predict(double t) const {
+  if (count_ == 0 || !(t - last_t_ <= options_.max_prediction_gap_s)) return std::nullopt;
+  const double step = last_t_ - previous_t_;
+  if (!options_.constant_velocity || count_ < 2 || !(step > 1e-6)) return last_;
+  // The motion from the previous pose to the last, scaled to the time ahead and applied again
+  // (on the left: in the camera frame).
+  const Rigid3 delta = last_ * previous_.Inverse();
+  const double s = (t - last_t_) / step;
+  const Eigen::AngleAxisd rotation(delta.rotation);
+  const Eigen::Quaterniond scaled(Eigen::AngleAxisd(rotation.angle() * s, rotation.axis()));
+  const Rigid3 ahead{scaled, delta.translation * s};
+  return ahead * last_;
+}
+
+LocateStage::LocateStage(std::unique_ptr<Localizer> localizer, const Camera& camera,
+                         const TrackingOptions& tracking)
+    : localizer_(std::move(localizer)), camera_(camera), motion_(tracking) {
+  tracking.Check();
+}
+
+LocateStage::~LocateStage() {
+  delete pending_.exchange(nullptr);
+  delete retired_.exchange(nullptr);
+}
+
+bool LocateStage::OfferLocalizer(std::unique_ptr<Localizer> localizer) {
+  Localizer* expected = nullptr;
+  if (!pending_.compare_exchange_strong(expected, localizer.get(), std::memory_order_acq_rel)) {
+    return false;
+  }
+  localizer.release();
+  return true;
+}
+
+std::unique_ptr<Localizer> LocateStage::TakeRetired() {
+  return std::unique_ptr<Localizer>(retired_.exchange(nullptr, std::memory_order_acq_rel));
+}
+
+void LocateStage::Process(Frame* frame) noexcept {
+  frame->times.locate_start_ns = MonotonicNowNs();
+  if (Localizer* next = pending_.load(std::memory_order_acquire); next != nullptr) {
+    Localizer* old = localizer_.release();
+    localizer_.reset(pending_.exchange(nullptr, std::memory_order_acq_rel));
+    // The old one is freed by whoever takes it; if the last retired one was never taken, it
+    // is freed here (rare: two reloads between status ticks).
+    delete retired_.exchange(old, std::memory_order_acq_rel);
+    motion_.Reset();  // a new map may have a new frame of reference
+    swaps_.fetch_add(1, std::memory_order_acq_rel);
+  }
+  const double t = frame->stamp.source_time_s;
+  LocalizationResult& result = frame->result;
+  if (frame->extraction_failed) {
+    result = LocalizationResult{};
+    result.failure = "feature extraction failed";
+  } else {
+    try {
+      const std::optional<Rigid3> predicted = motion_.Predict(t);
+      result =
+          localizer_->LocalizeFeatures(frame->features, camera_, predicted ? &*predicted : nullptr);
+    } catch (...) {
+      result = LocalizationResult{};
+      result.failure = "localization failed";
+    }
+  }
+  const bool tracked = result.pose.verdict != PoseVerdict::kLost;
+  motion_.Update(t, tracked ? &result.pose.cam_from_world : nullptr);
+  frame->times.locate_end_ns = MonotonicNowNs();
+}
+
+}  // namespace sextant

@@ -1,0 +1,271 @@
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+#include <vector>
+
+#include "sextant/core/error.h"
+#include "sextant/pipeline/pipeline.h"
+#include "sextant/testing/alloc_counter.h"
+#include "synthetic_world.h"
+
+namespace sextant {
+namespace {
+
+using namespace std::chrono_literals;
+using testing::MakeWorldMap;
+using testing::WorldCamera;
+using testing::WorldExtractor;
+using testing::WorldPose;
+using testing::WorldSource;
+
+constexpr double kFps = 30;
+
+struct Record {
+  std::uint64_t number = 0, sequence = 0;
+  PoseVerdict verdict = PoseVerdict::kLost;
+  MatchingMode mode = MatchingMode::kGlobal;
+  Rigid3 pose;
+  std::int64_t latency_ns = 0;  // capture to publish
+  std::uint64_t allocations = 0;
+};
+
+// Records every frame into storage reserved up front, so that the sink itself never allocates.
+class RecordingSink : public PoseSink {
+ public:
+  explicit RecordingSink(std::size_t capacity) { records_.reserve(capacity); }
+  void Publish(const Frame& frame) noexcept override {
+    if (records_.size() == records_.capacity()) return;
+    records_.push_back({frame.number, frame.stamp.sequence, frame.result.pose.verdict,
+                        frame.result.mode, frame.result.pose.cam_from_world,
+                        frame.times.publish_ns - frame.stamp.capture_monotonic_ns,
+                        testing::AllocationCount()});
+    count_.store(records_.size(), std::memory_order_release);
+  }
+  std::size_t count() const { return count_.load(std::memory_order_acquire); }
+  const std::vector<Record>& records() const { return records_; }
+
+ private:
+  std::vector<Record> records_;
+  std::atomic<std::size_t> count_{0};
+};
+
+double PoseError(const Rigid3& a, const Rigid3& b) {
+  return std::max(a.rotation.angularDistance(b.rotation), (a.translation - b.translation).norm());
+}
+
+struct World {
+  std::shared_ptr<KeypointMap> map = MakeWorldMap(800, 7, Eigen::Vector3d::Zero());
+
+  std::unique_ptr<Localizer> MakeLocalizer(std::shared_ptr<const KeypointMap> m) const {
+    return std::make_unique<Localizer>(std::move(m), LocalizerOptions{});
+  }
+  std::unique_ptr<Pipeline> MakePipeline(const PipelineOptions& options, FrameSource* source,
+                                         PoseSink* sink, WorldExtractor** extractor) const {
+    auto fake = std::make_unique<WorldExtractor>(map, kFps);
+    if (extractor) *extractor = fake.get();
+    return std::make_unique<Pipeline>(
+        options, source, std::make_unique<ExtractStage>(std::move(fake)),
+        std::make_unique<LocateStage>(MakeLocalizer(map), WorldCamera(), TrackingOptions{}), sink);
+  }
+};
+
+void RunToEnd(Pipeline& pipeline) {
+  pipeline.Start();
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  while (!pipeline.Finished() && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_TRUE(pipeline.Finished()) << "the pipeline did not drain within 60 s";
+  pipeline.Stop();
+}
+
+TEST(Pipeline, LosslessDeliversEveryFrameInOrderAndTracksIt) {
+  World world;
+  constexpr int kFrames = 120;
+  WorldSource source(kFrames, kFps);
+  RecordingSink sink(kFrames);
+  PipelineOptions options;
+  options.policy = DropPolicy::kLossless;
+  WorldExtractor* extractor = nullptr;
+  auto pipeline = world.MakePipeline(options, &source, &sink, &extractor);
+  extractor->set_cost(1ms);  // slower than the source: back-pressure must hold it
+  RunToEnd(*pipeline);
+  ASSERT_EQ(sink.records().size(), static_cast<std::size_t>(kFrames));
+  int guided = 0;
+  for (int i = 0; i < kFrames; ++i) {
+    const Record& r = sink.records()[static_cast<std::size_t>(i)];
+    EXPECT_EQ(r.number, static_cast<std::uint64_t>(i));
+    EXPECT_EQ(r.sequence, static_cast<std::uint64_t>(i));
+    ASSERT_EQ(r.verdict, PoseVerdict::kOk) << "frame " << i;
+    EXPECT_LT(PoseError(r.pose, WorldPose(i / kFps)), 1e-6) << "frame " << i;
+    guided += r.mode == MatchingMode::kGuided;
+  }
+  EXPECT_EQ(sink.records()[0].mode, MatchingMode::kGlobal);
+  EXPECT_EQ(guided, kFrames - 1);  // the prediction carries tracking from the second frame on
+  const PipelineCounters counters = pipeline->Counters();
+  for (const StageCounters& stage : counters.stages) {
+    EXPECT_EQ(stage.processed, static_cast<std::uint64_t>(kFrames));
+    EXPECT_EQ(stage.dropped, 0u);
+  }
+}
+
+TEST(Pipeline, NewestWinsDropsCountsAndBoundsLatency) {
+  World world;
+  constexpr int kFrames = 200;
+  WorldSource source(kFrames, kFps);  // as fast as it can: far faster than extraction
+  RecordingSink sink(kFrames);
+  PipelineOptions options;
+  options.policy = DropPolicy::kNewestWins;
+  options.queue_capacity = 2;
+  WorldExtractor* extractor = nullptr;
+  auto pipeline = world.MakePipeline(options, &source, &sink, &extractor);
+  extractor->set_cost(4ms);
+  RunToEnd(*pipeline);
+  const std::vector<Record>& records = sink.records();
+  ASSERT_FALSE(records.empty());
+  const PipelineCounters counters = pipeline->Counters();
+  std::uint64_t dropped = 0;
+  for (const StageCounters& stage : counters.stages) dropped += stage.dropped;
+  EXPECT_GT(dropped, 0u);
+  EXPECT_EQ(counters.stages[0].processed, static_cast<std::uint64_t>(kFrames));
+  EXPECT_EQ(records.size() + dropped, static_cast<std::size_t>(kFrames));
+  EXPECT_EQ(records.back().sequence, static_cast<std::uint64_t>(kFrames - 1))
+      << "the newest frame must win";
+  std::int64_t worst = 0;
+  for (std::size_t i = 1; i < records.size(); ++i) {
+    EXPECT_GT(records[i].sequence, records[i - 1].sequence);
+    worst = std::max(worst, records[i].latency_ns);
+  }
+  // At most a full queue (2 frames) ahead of the frame being extracted: about 3 x 4 ms, with a
+  // wide margin for a loaded machine. Without dropping it would grow to ~200 x 4 ms.
+  EXPECT_LT(worst, 150'000'000) << "latency grew: " << static_cast<double>(worst) * 1e-6 << " ms";
+}
+
+TEST(Pipeline, ReportsTheStageThatStalls) {
+  World world;
+  WorldSource source(40, kFps);
+  RecordingSink sink(40);
+  PipelineOptions options;
+  options.policy = DropPolicy::kLossless;
+  options.stall_timeout_ms = 100;
+  std::atomic<bool> release{false}, blocked{false};
+  options.before_stage = [&](Stage stage, const Frame& frame) {
+    if (stage == Stage::kExtract && frame.number == 10) {
+      blocked.store(true);
+      while (!release.load()) std::this_thread::sleep_for(1ms);
+    }
+  };
+  auto pipeline = world.MakePipeline(options, &source, &sink, nullptr);
+  pipeline->Start();
+  while (!blocked.load()) std::this_thread::sleep_for(1ms);
+  EXPECT_FALSE(pipeline->Stalled(MonotonicNowNs()).has_value());
+  std::this_thread::sleep_for(250ms);
+  const std::optional<Stage> stalled = pipeline->Stalled(MonotonicNowNs());
+  ASSERT_TRUE(stalled.has_value());
+  EXPECT_EQ(*stalled, Stage::kExtract);
+  release.store(true);
+  while (!pipeline->Finished()) std::this_thread::sleep_for(2ms);
+  EXPECT_FALSE(pipeline->Stalled(MonotonicNowNs()).has_value());
+  pipeline->Stop();
+  EXPECT_EQ(sink.records().size(), 40u);
+}
+
+// A new map is swapped in between two frames: none is lost, each is located wholly on one map.
+TEST(Pipeline, SwapsTheMapBetweenFramesWithoutLosingOne) {
+  World world;
+  constexpr int kFrames = 150;
+  WorldSource source(kFrames, kFps, 3ms);
+  RecordingSink sink(kFrames);
+  PipelineOptions options;
+  options.policy = DropPolicy::kLossless;
+  auto pipeline = world.MakePipeline(options, &source, &sink, nullptr);
+  // The new map is the same world moved 1 m along x, so poses on it are told apart.
+  const Eigen::Vector3d offset(1, 0, 0);
+  auto moved = std::make_shared<KeypointMap>(*world.map);
+  for (Eigen::Vector3d& p : moved->positions) p += offset;
+  auto next = world.MakeLocalizer(moved);
+  pipeline->Start();
+  while (sink.count() < 50) std::this_thread::sleep_for(1ms);
+  ASSERT_TRUE(pipeline->locate().OfferLocalizer(std::move(next)));
+  while (!pipeline->Finished()) std::this_thread::sleep_for(2ms);
+  pipeline->Stop();
+  EXPECT_EQ(pipeline->locate().swaps(), 1u);
+  EXPECT_NE(pipeline->locate().TakeRetired(), nullptr);
+  ASSERT_EQ(sink.records().size(), static_cast<std::size_t>(kFrames));
+  int before = 0, after = 0;
+  for (int i = 0; i < kFrames; ++i) {
+    const Record& r = sink.records()[static_cast<std::size_t>(i)];
+    ASSERT_EQ(r.verdict, PoseVerdict::kOk) << "frame " << i;
+    const Rigid3 truth = WorldPose(i / kFps);
+    // On the moved map the world point X + offset is seen where X was: pose * T(-offset).
+    const Rigid3 moved_truth = truth * Rigid3{Eigen::Quaterniond::Identity(), -offset};
+    if (PoseError(r.pose, truth) < 1e-6) {
+      ASSERT_EQ(after, 0) << "frame " << i << " went back to the old map";
+      ++before;
+    } else {
+      ASSERT_LT(PoseError(r.pose, moved_truth), 1e-6) << "frame " << i << " is on neither map";
+      ++after;
+    }
+  }
+  EXPECT_GE(before, 50);
+  EXPECT_GT(after, 0);
+}
+
+// The hot path: once tracking, no thread of the pipeline allocates (source, extraction stand-in,
+// guided matching, pose, sink).
+TEST(Pipeline, SteadyStateAllocatesNothing) {
+  World world;
+  constexpr int kFrames = 160;
+  WorldSource source(kFrames, kFps);
+  RecordingSink sink(kFrames);
+  PipelineOptions options;
+  options.policy = DropPolicy::kLossless;
+  auto pipeline = world.MakePipeline(options, &source, &sink, nullptr);
+  RunToEnd(*pipeline);
+  ASSERT_EQ(sink.records().size(), static_cast<std::size_t>(kFrames));
+  const std::uint64_t at40 = sink.records()[40].allocations;
+  const std::uint64_t at150 = sink.records()[150].allocations;
+  EXPECT_EQ(at150 - at40, 0u) << "allocations in 110 steady-state frames: " << at150 - at40;
+}
+
+// The counter the allocation test relies on does see allocations.
+TEST(AllocationCounter, CountsOperatorNew) {
+  const std::uint64_t before = testing::AllocationCount();
+  auto value = std::make_unique<std::vector<int>>(100);
+  EXPECT_GE(testing::AllocationCount(), before + 2);
+}
+
+TEST(PipelineOptions, CheckNamesTheField) {
+  PipelineOptions options;
+  options.queue_capacity = 0;
+  try {
+    options.Check();
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("pipeline.queue_capacity"), std::string::npos);
+  }
+}
+
+TEST(MotionModel, ConstantVelocityPredictsASmoothPath) {
+  MotionModel model(TrackingOptions{});
+  EXPECT_FALSE(model.Predict(0).has_value());
+  const double dt = 1 / kFps;
+  for (int i = 0; i < 3; ++i) {
+    const Rigid3 pose = WorldPose(i * dt);
+    model.Update(i * dt, &pose);
+  }
+  const std::optional<Rigid3> predicted = model.Predict(3 * dt);
+  ASSERT_TRUE(predicted.has_value());
+  const Rigid3 truth = WorldPose(3 * dt);
+  const Rigid3 last = WorldPose(2 * dt);
+  EXPECT_LT(PoseError(*predicted, truth), 0.2 * PoseError(last, truth));
+  model.Update(4 * dt, nullptr);
+  EXPECT_FALSE(model.Predict(5 * dt).has_value());
+  const Rigid3 pose = WorldPose(6 * dt);
+  model.Update(6 * dt, &pose);
+  EXPECT_FALSE(model.Predict(6 * dt + 1.0).has_value()) << "no prediction across a long gap";
+}
+
+}  // namespace
+}  // namespace sextant
