@@ -1,7 +1,3 @@
-# (while the capture module is being written) 
-if(NOT TARGET sextant::capture)
-  return()
-endif()
 sextant_add_test(pipeline ring SOURCES ring_test.cc DEPS sextant::pipeline)
 sextant_add_test(pipeline pipeline SOURCES pipeline_test.cc
   DEPS sextant::pipeline sextant::map sextant_alloc_counter sextant_testing)

@@ -1,0 +1,8 @@
+if(NOT TARGET sextantd_lib)
+  return()
+endif()
+add_executable(bench_pipeline bench_pipeline.cc)
+target_link_libraries(bench_pipeline PRIVATE sextantd_lib sextant::capture sextant::map
+                      opencv_calib3d opencv_features2d CLI11::CLI11 fmt::fmt
+                      nlohmann_json::nlohmann_json)
+sextant_set_warnings(bench_pipeline)

@@ -1,0 +1,306 @@
+// The tracker's speed at 640x480 on this machine, against a single-threaded OpenCV loop (SIFT,
+// FlannBasedMatcher, solvePnPRansac) on the same frames in the same run:
+//   1. baseline: the OpenCV loop, frame after frame;
+//   2. max: sextantd's pipeline (threads, rings, DDS writers on loopback), lossless, as fast as
+//      it goes: frames per second with SIFT on every frame;
+//   3. paced: the pipeline at 30 fps (newest wins), looping the video: capture-to-publish
+//      latency percentiles and drops.
+// Each run's poses are compared with the scene's ground truth.
+//
+//   bench_pipeline --scene DIR [--map MAP] [--extractor NAME] [--paced-seconds S] [--json OUT]
+//
+// DIR is a folder made by tests/daemon/make_scene.sh (desk/video/ and desk.smap), for example
+// build/release/test-scenes/daemon after ctest, or scripts/bench-scene.
+#include <fmt/format.h>
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/features2d.hpp>
+#include <thread>
+
+#include "dds_sink.h"
+#include "sextant/capture/replay.h"
+#include "sextant/map/map_file.h"
+#include "sextant/pipeline/pipeline.h"
+
+namespace sextant {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Truth {
+  Eigen::Vector3d centre;
+  Eigen::Quaterniond rotation;
+};
+
+std::vector<Truth> ReadGroundTruth(const std::filesystem::path& file) {
+  std::vector<Truth> truth;
+  std::ifstream in(file);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream s(line);
+    double t, x, y, z, qx, qy, qz, qw;
+    s >> t >> x >> y >> z >> qx >> qy >> qz >> qw;
+    truth.push_back({{x, y, z}, Eigen::Quaterniond(qw, qx, qy, qz)});
+  }
+  return truth;
+}
+
+double Percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0;
+  std::sort(values.begin(), values.end());
+  const std::size_t i = std::min(
+      values.size() - 1, static_cast<std::size_t>(p / 100 * static_cast<double>(values.size())));
+  return values[i];
+}
+
+struct RunResult {
+  std::string name;
+  std::size_t frames = 0;     // frames captured
+  std::size_t published = 0;  // poses out (tracked or not)
+  std::size_t tracked = 0;
+  std::uint64_t dropped = 0;
+  double seconds = 0;
+  std::vector<double> latency_ms;      // capture to publish
+  std::vector<double> position_err_m;  // tracked frames against the ground truth
+  std::vector<double> rotation_err_deg;
+  double fps() const { return seconds > 0 ? static_cast<double>(published) / seconds : 0; }
+};
+
+void Score(const Rigid3& world_from_cam, std::size_t frame, const std::vector<Truth>& truth,
+           RunResult* run) {
+  const Truth& t = truth[frame % truth.size()];
+  run->position_err_m.push_back((world_from_cam.translation - t.centre).norm());
+  run->rotation_err_deg.push_back(world_from_cam.rotation.angularDistance(t.rotation) * 180 / M_PI);
+}
+
+// Publishes to DDS and records into storage reserved up front.
+class RecordingSink : public PoseSink {
+ public:
+  RecordingSink(dds::Publisher* publisher, std::size_t capacity) : dds_(publisher) {
+    records_.reserve(capacity);
+  }
+  void Publish(const Frame& frame) noexcept override {
+    dds_.Publish(frame);
+    if (records_.size() < records_.capacity()) {
+      records_.push_back(
+          {frame.stamp.sequence, frame.result.pose.verdict != PoseVerdict::kLost,
+           frame.result.pose.cam_from_world,
+           static_cast<double>(frame.times.publish_ns - frame.stamp.capture_monotonic_ns) * 1e-6});
+    }
+  }
+  struct Record {
+    std::uint64_t sequence;
+    bool tracked;
+    Rigid3 cam_from_world;
+    double latency_ms;
+  };
+  const std::vector<Record>& records() const { return records_; }
+
+ private:
+  daemon::DdsSink dds_;
+  std::vector<Record> records_;
+};
+
+RunResult RunPipeline(const std::string& name, const std::filesystem::path& video,
+                      std::shared_ptr<const KeypointMap> map, const LocalizerOptions& localizer,
+                      const Camera& camera, DropPolicy policy, ReplayPacing pacing, bool loop,
+                      double seconds, dds::Publisher* publisher, const std::vector<Truth>& truth) {
+  ReplayOptions replay;
+  replay.path = video;
+  replay.pacing = pacing;
+  replay.fps = 30;
+  replay.loop = loop;
+  replay.preload = true;  // decoding is the camera's job, not the tracker's
+  std::unique_ptr<FrameSource> source = OpenReplay(replay);
+  PipelineOptions options;
+  options.policy = policy;
+  RecordingSink sink(publisher, 100000);
+  Pipeline pipeline(options, source.get(),
+                    std::make_unique<ExtractStage>(CreateFeatureExtractor(localizer.extractor)),
+                    std::make_unique<LocateStage>(std::make_unique<Localizer>(map, localizer),
+                                                  camera, TrackingOptions{}),
+                    &sink);
+  const auto start = Clock::now();
+  pipeline.Start();
+  while (!pipeline.Finished()) {
+    if (seconds > 0 && Clock::now() - start > std::chrono::duration<double>(seconds)) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  pipeline.Stop();
+  RunResult run;
+  run.name = name;
+  run.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  const PipelineCounters counters = pipeline.Counters();
+  run.frames = counters.stages[0].processed;
+  for (const StageCounters& s : counters.stages) run.dropped += s.dropped;
+  for (const auto& r : sink.records()) {
+    ++run.published;
+    run.latency_ms.push_back(r.latency_ms);
+    if (!r.tracked) continue;
+    ++run.tracked;
+    Score(r.cam_from_world.Inverse(), r.sequence, truth, &run);
+  }
+  return run;
+}
+
+// The single-threaded OpenCV loop on the same frames.
+RunResult RunOpenCvBaseline(const std::vector<cv::Mat>& frames, const KeypointMap& map,
+                            const Camera& camera, const std::vector<Truth>& truth) {
+  cv::Mat train(static_cast<int>(map.size()), kDescriptorSize, CV_32F);
+  for (std::size_t i = 0; i < map.size(); ++i) {
+    const std::uint8_t* d = map.descriptors.data() + map.descriptor_offsets[i] * kDescriptorSize;
+    for (int j = 0; j < kDescriptorSize; ++j) train.at<float>(static_cast<int>(i), j) = d[j];
+  }
+  cv::FlannBasedMatcher flann;
+  flann.add(train);
+  flann.train();
+  auto sift = cv::SIFT::create();
+  const cv::Matx33d K(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
+  RunResult run;
+  run.name = "opencv loop";
+  const auto start = Clock::now();
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    const auto frame_start = Clock::now();
+    std::vector<cv::KeyPoint> keypoints;
+    cv::Mat descriptors;
+    sift->detectAndCompute(frames[f], cv::noArray(), keypoints, descriptors);
+    std::vector<std::vector<cv::DMatch>> knn;
+    if (!keypoints.empty()) flann.knnMatch(descriptors, knn, 2);
+    std::vector<cv::Point3d> objects;
+    std::vector<cv::Point2d> pixels;
+    for (const auto& m : knn) {
+      if (m.size() == 2 && m[0].distance < 0.8f * m[1].distance) {
+        const Eigen::Vector3d& p = map.positions[static_cast<std::size_t>(m[0].trainIdx)];
+        objects.emplace_back(p.x(), p.y(), p.z());
+        const cv::KeyPoint& k = keypoints[static_cast<std::size_t>(m[0].queryIdx)];
+        pixels.emplace_back(k.pt.x, k.pt.y);  // OpenCV's pixel centres, as Sextant's
+      }
+    }
+    cv::Mat rvec, tvec;
+    std::vector<int> inliers;
+    bool ok = objects.size() >= 6 &&
+              cv::solvePnPRansac(objects, pixels, K, cv::noArray(), rvec, tvec, false, 10000, 4.0f,
+                                 0.9999, inliers, cv::SOLVEPNP_AP3P) &&
+              inliers.size() >= 12;
+    ++run.frames;
+    ++run.published;
+    run.latency_ms.push_back(
+        std::chrono::duration<double, std::milli>(Clock::now() - frame_start).count());
+    if (!ok) continue;
+    ++run.tracked;
+    cv::Matx33d R;
+    cv::Rodrigues(rvec, R);
+    Eigen::Matrix3d r;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) r(i, j) = R(i, j);
+    const Rigid3 cam_from_world{
+        Eigen::Quaterniond(r),
+        Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2))};
+    Score(cam_from_world.Inverse(), f, truth, &run);
+  }
+  run.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  return run;
+}
+
+nlohmann::json Json(const RunResult& r, double baseline_fps) {
+  return {{"name", r.name},
+          {"frames", r.frames},
+          {"published", r.published},
+          {"tracked", r.tracked},
+          {"dropped", r.dropped},
+          {"seconds", r.seconds},
+          {"fps", r.fps()},
+          {"fps_ratio_to_opencv", baseline_fps > 0 ? r.fps() / baseline_fps : 0},
+          {"latency_ms",
+           {{"p50", Percentile(r.latency_ms, 50)},
+            {"p90", Percentile(r.latency_ms, 90)},
+            {"p99", Percentile(r.latency_ms, 99)},
+            {"max", Percentile(r.latency_ms, 100)}}},
+          {"median_position_error_mm", Percentile(r.position_err_m, 50) * 1000},
+          {"median_rotation_error_deg", Percentile(r.rotation_err_deg, 50)}};
+}
+
+}  // namespace
+}  // namespace sextant
+
+int main(int argc, char** argv) {
+  using namespace sextant;
+  CLI::App app{"bench_pipeline: sextantd's pipeline against a single-threaded OpenCV loop"};
+  std::filesystem::path scene, map_path, json_path;
+  std::string extractor = "opencv-sift";
+  double paced_seconds = 10;
+  int domain = 199;
+  app.add_option("--scene", scene, "folder from tests/daemon/make_scene.sh")->required();
+  app.add_option("--map", map_path, "map (default SCENE/desk.smap)");
+  app.add_option("--extractor", extractor, "the map's extractor implementation");
+  app.add_option("--paced-seconds", paced_seconds, "length of the paced 30 fps run");
+  app.add_option("--domain", domain, "DDS domain of the writers (loopback only)");
+  app.add_option("--json", json_path, "write the results as JSON");
+  CLI11_PARSE(app, argc, argv);
+  if (map_path.empty()) map_path = scene / "desk.smap";
+  const std::filesystem::path video = scene / "desk/video/rgb.txt";
+  const std::vector<Truth> truth = ReadGroundTruth(scene / "desk/video/groundtruth.txt");
+  auto map = std::make_shared<const KeypointMap>(ReadMap(map_path));
+  const Camera camera = map->images.front().camera;
+  LocalizerOptions localizer;
+  localizer.extractor.implementation = extractor;
+
+  // The same frames for the baseline, decoded once.
+  std::vector<cv::Mat> frames;
+  {
+    ReplayOptions replay;
+    replay.path = video;
+    replay.pacing = ReplayPacing::kAsFastAsPossible;
+    auto source = OpenReplay(replay);
+    cv::Mat gray;
+    FrameStamp stamp;
+    while (true) {
+      const ReadStatus status = source->Read(&gray, &stamp);
+      if (status == ReadStatus::kEndOfStream) break;
+      if (status == ReadStatus::kFrame) frames.push_back(gray.clone());
+    }
+  }
+  dds::PublisherOptions dds_options;
+  dds_options.domain = domain;
+  dds_options.camera = "bench";
+  auto publisher = dds::Publisher::Create(dds_options);
+
+  fmt::print("bench_pipeline: {} frames {}x{}, map {} ({} keypoints), extractor {}, 2 cores\n",
+             frames.size(), camera.width, camera.height, map_path.string(), map->size(), extractor);
+  const RunResult baseline = RunOpenCvBaseline(frames, *map, camera, truth);
+  const RunResult max =
+      RunPipeline("pipeline max (lossless)", video, map, localizer, camera, DropPolicy::kLossless,
+                  ReplayPacing::kAsFastAsPossible, false, 0, publisher.get(), truth);
+  const RunResult paced =
+      RunPipeline(fmt::format("pipeline paced 30 fps ({} s)", paced_seconds), video, map, localizer,
+                  camera, DropPolicy::kNewestWins, ReplayPacing::kFixedRate, true, paced_seconds,
+                  publisher.get(), truth);
+
+  fmt::print(
+      "\n| run | frames | poses | tracked | dropped | fps | x OpenCV | latency p50 / p99 / max ms "
+      "| median err mm / deg |\n|---|---|---|---|---|---|---|---|---|\n");
+  nlohmann::json out = {{"frames", frames.size()},      {"width", camera.width},
+                        {"height", camera.height},      {"extractor", extractor},
+                        {"map_keypoints", map->size()}, {"runs", nlohmann::json::array()}};
+  for (const RunResult* r : {&baseline, &max, &paced}) {
+    fmt::print(
+        "| {} | {} | {} | {} | {} | {:.1f} | {:.2f} | {:.1f} / {:.1f} / {:.1f} | {:.2f} / {:.3f} "
+        "|\n",
+        r->name, r->frames, r->published, r->tracked, r->dropped, r->fps(),
+        r->fps() / baseline.fps(), Percentile(r->latency_ms, 50), Percentile(r->latency_ms, 99),
+        Percentile(r->latency_ms, 100), Percentile(r->position_err_m, 50) * 1000,
+        Percentile(r->rotation_err_deg, 50));
+    out["runs"].push_back(Json(*r, baseline.fps()));
+  }
+  if (!json_path.empty()) {
+    std::ofstream(json_path) << out.dump(2) << "\n";
+    fmt::print("\nwrote {}\n", json_path.string());
+  }
+  return 0;
+}

@@ -1,0 +1,106 @@
+# sextantd configuration. Every option is listed with its default value.
+# Checked at start: an unknown key, a wrong type or a value out of range stops the daemon with
+# "FILE:LINE: field: problem". Relative paths are relative to this file's folder.
+# Command-line overrides: --map, --replay PATH, --fps N|max, --dds-domain N, --camera-name,
+# --log-level. `sextantd --check-config -c FILE` validates a file and exits.
+
+# This camera box's name on the DDS network. It prefixes every topic (rt/<name>/pose,
+# rt/<name>/pose_cov, <name>/camera_pose, <name>/status) and keys the rich CameraPose type.
+# ROS name rules: [A-Za-z][A-Za-z0-9_]*, at most 63 characters.
+camera_name: sextant
+
+# The 3D keypoint map (`sextant map build`). SIGHUP (`systemctl reload sextant`) reads this file
+# again and swaps the new map in between two frames; a map that does not load is refused and
+# the old one keeps serving.
+map: /var/lib/sextant/map.smap
+
+source:
+  type: v4l2             # v4l2: a camera; replay: files (folder, rgb.txt list or video)
+  v4l2:
+    device: /dev/video0  # or fake:<frames>?key=value&... for the fake camera (tests, docs/daemon.md)
+    width: 640           # the driver must give exactly this size
+    height: 480
+    fps: 30
+    format: auto         # auto (GREY, then YUYV, then MJPEG), GREY, YUYV or MJPEG
+    buffers: 4           # mmap buffers
+    reopen_min_ms: 100   # a camera that disappears is reopened with backoff between these
+    reopen_max_ms: 5000
+  replay:
+    path: ""             # a folder of images (sorted by name), a TUM-style rgb.txt, or a video
+    pacing: recorded     # recorded (the list's timestamps or video's rate), fixed (fps) or max
+    fps: 30              # for fixed pacing, and for folders
+    loop: false
+    preload: false       # decode every frame at start (no decoding on the per-frame path)
+    exit_at_end: true    # stop the daemon when a replay without loop has ended
+
+# The camera's intrinsics in OpenCV's pixel convention (centre of the top-left pixel = (0,0)),
+# for the source's image size. fx: 0 uses the camera the map was trained with, which must then
+# have the source's size.
+intrinsics:
+  fx: 0
+  fy: 0
+  cx: 0
+  cy: 0
+  k1: 0
+  k2: 0
+  p1: 0
+  p2: 0
+
+# The feature extractor: must be the one the map was built with (the daemon refuses a map of
+# another extractor; `sextant map info` shows it).
+extractor:
+  implementation: opencv-sift
+  max_features: 0          # keep the strongest N keypoints; 0: all
+  num_octave_layers: 3
+  contrast_threshold: 0.04
+  edge_threshold: 10
+  sigma: 1.6
+  normalization: sift      # sift or rootsift
+
+matcher:
+  index: auto              # auto, exact or kdtree (global matching, when tracking is lost)
+  ratio: 0.8               # Lowe's ratio test
+  mutual: false
+  guided_window_px: 20     # while tracking: search radius around each predicted projection
+  kd_trees: 4
+  kd_checks: 32
+
+pose:
+  max_error_px: 4.0        # RANSAC inlier threshold
+  confidence: 0.9999
+  min_iterations: 20
+  max_iterations: 10000
+  robust_scale_px: 1.0     # Cauchy loss scale of the refinement
+  refinement_iterations: 30
+  min_inliers_ok: 30       # verdict ok: this many inliers and an RMS error of at most max_rms_ok_px
+  min_inliers_weak: 12     # verdict weak: this many; fewer is lost
+  max_rms_ok_px: 2.0
+
+tracking:
+  constant_velocity: true  # predict the next pose from the last two (else: the last pose)
+  max_prediction_gap_s: 0.5
+
+pipeline:
+  drop_policy: newest_wins # newest_wins (real time: a late stage skips to the newest frame,
+                           # drops are counted) or lossless (every frame, the source waits)
+  queue_capacity: 2        # frames waiting before each stage
+  max_keypoints: 8192      # feature buffers reserved per frame
+  stall_timeout_ms: 3000   # a stage busy with one frame longer than this has stalled: the status
+                           # says which, and the systemd watchdog is no longer pinged
+
+dds:
+  domain: 0
+  frame_id: map            # header.frame_id of the poses
+  # Fast DDS XML profiles. The shipped one keeps all traffic on loopback; sextant-lan.xml
+  # publishes on every interface (an explicit choice). Empty: built-in loopback settings.
+  profiles: /etc/sextant/dds/sextant-loopback.xml
+  allow_lan: false         # only without a profiles file
+  deadline_ms: 200         # offered deadline of the pose writers
+  wait_for_readers: 0      # start tracking once this many pose readers matched (replays)
+  wait_for_readers_s: 10   # ... waiting at most this long
+
+status:
+  period_ms: 1000          # <name>/status and the systemd STATUS line
+
+log:
+  level: info              # trace, debug, info, warn, error or off

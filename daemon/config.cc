@@ -1,0 +1,388 @@
+#include "config.h"
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include <charconv>
+#include <cmath>
+#include <initializer_list>
+#include <regex>
+#include <set>
+
+#include "sextant/core/error.h"
+
+namespace sextant::daemon {
+namespace {
+
+// Walks the YAML tree with the dotted path of each field, so every error says where it is.
+class Reader {
+ public:
+  explicit Reader(std::filesystem::path file) : file_(std::move(file)) {}
+
+  [[noreturn]] void Fail(const YAML::Node& node, const std::string& field,
+                         const std::string& problem) const {
+    const YAML::Mark mark = node.Mark();
+    const std::size_t line = mark.line >= 0 ? static_cast<std::size_t>(mark.line) + 1 : 0;
+    if (line == 0) ThrowInputError(file_, field + ": " + problem);
+    ThrowInputError(file_, line, field + ": " + problem);
+  }
+
+  // Every key of `map` must be one of `known`.
+  void Keys(const YAML::Node& map, const std::string& path,
+            std::initializer_list<const char*> known) const {
+    if (!map.IsMap()) Fail(map, path.empty() ? "(top level)" : path, "expected a mapping");
+    const std::set<std::string> names(known.begin(), known.end());
+    for (const auto& item : map) {
+      const std::string key = item.first.as<std::string>();
+      if (!names.count(key)) {
+        std::string list;
+        for (const char* k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+        Fail(item.first, Join(path, key), "unknown key (expected one of: " + list + ")");
+      }
+    }
+  }
+
+  YAML::Node Section(const YAML::Node& map, const char* key, const std::string& path) const {
+    const YAML::Node node = map[key];
+    if (node && !node.IsNull() && !node.IsMap()) Fail(node, Join(path, key), "expected a mapping");
+    return node;
+  }
+
+  void Get(const YAML::Node& map, const char* key, const std::string& path,
+           std::string* out) const {
+    const YAML::Node node = map[key];
+    if (!node) return;
+    if (node.IsNull()) {
+      out->clear();
+      return;
+    }
+    if (!node.IsScalar()) Fail(node, Join(path, key), "expected a text value");
+    *out = node.Scalar();
+  }
+  void Get(const YAML::Node& map, const char* key, const std::string& path,
+           std::filesystem::path* out) const {
+    std::string text = out->string();
+    Get(map, key, path, &text);
+    *out = text;
+  }
+  void Get(const YAML::Node& map, const char* key, const std::string& path, bool* out) const {
+    const YAML::Node node = map[key];
+    if (!node) return;
+    const std::string text = node.IsScalar() ? node.Scalar() : "";
+    if (text == "true") {
+      *out = true;
+    } else if (text == "false") {
+      *out = false;
+    } else {
+      Fail(node, Join(path, key), fmt::format("expected true or false, got '{}'", text));
+    }
+  }
+  void Get(const YAML::Node& map, const char* key, const std::string& path, int* out) const {
+    const YAML::Node node = map[key];
+    if (!node) return;
+    const std::string text = node.IsScalar() ? node.Scalar() : "";
+    int value = 0;
+    const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (text.empty() || error != std::errc() || end != text.data() + text.size()) {
+      Fail(node, Join(path, key), fmt::format("expected an integer, got '{}'", text));
+    }
+    *out = value;
+  }
+  void Get(const YAML::Node& map, const char* key, const std::string& path, double* out) const {
+    const YAML::Node node = map[key];
+    if (!node) return;
+    const std::string text = node.IsScalar() ? node.Scalar() : "";
+    double value = 0;
+    const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (text.empty() || error != std::errc() || end != text.data() + text.size() ||
+        !std::isfinite(value)) {
+      Fail(node, Join(path, key), fmt::format("expected a number, got '{}'", text));
+    }
+    *out = value;
+  }
+  template <typename Enum>
+  void Choice(const YAML::Node& map, const char* key, const std::string& path, Enum* out,
+              std::initializer_list<std::pair<const char*, Enum>> choices) const {
+    const YAML::Node node = map[key];
+    if (!node) return;
+    const std::string text = node.IsScalar() ? node.Scalar() : "";
+    std::string list;
+    for (const auto& [name, value] : choices) {
+      if (text == name) {
+        *out = value;
+        return;
+      }
+      list += (list.empty() ? "" : ", ") + std::string(name);
+    }
+    Fail(node, Join(path, key), fmt::format("'{}' is not one of: {}", text, list));
+  }
+
+  // Runs a component's Check() and reports its message at the section's line.
+  template <typename Check>
+  void Checked(const YAML::Node& node, const std::string& path, Check check) const {
+    try {
+      check();
+    } catch (const InputError& e) {
+      if (node) Fail(node, path, e.what());
+      ThrowInputError(file_, e.what());
+    }
+  }
+
+  static std::string Join(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+  }
+
+ private:
+  std::filesystem::path file_;
+};
+
+void ReadV4l2(const Reader& r, const YAML::Node& node, V4l2Options* v) {
+  const std::string path = "source.v4l2";
+  r.Keys(
+      node, path,
+      {"device", "width", "height", "fps", "format", "buffers", "reopen_min_ms", "reopen_max_ms"});
+  r.Get(node, "device", path, &v->device);
+  r.Get(node, "width", path, &v->width);
+  r.Get(node, "height", path, &v->height);
+  r.Get(node, "fps", path, &v->fps);
+  if (const YAML::Node f = node["format"]) {
+    if (!f.IsScalar() || !ParseV4l2PixelFormat(f.Scalar(), &v->format)) {
+      r.Fail(f, path + ".format", "expected auto, GREY, YUYV or MJPEG");
+    }
+  }
+  r.Get(node, "buffers", path, &v->buffers);
+  r.Get(node, "reopen_min_ms", path, &v->reopen_min_ms);
+  r.Get(node, "reopen_max_ms", path, &v->reopen_max_ms);
+}
+
+void ReadReplay(const Reader& r, const YAML::Node& node, DaemonConfig* c) {
+  const std::string path = "source.replay";
+  r.Keys(node, path, {"path", "pacing", "fps", "loop", "preload", "exit_at_end"});
+  r.Get(node, "path", path, &c->replay.path);
+  r.Choice(node, "pacing", path, &c->replay.pacing,
+           {{"recorded", ReplayPacing::kRecorded},
+            {"fixed", ReplayPacing::kFixedRate},
+            {"max", ReplayPacing::kAsFastAsPossible}});
+  r.Get(node, "fps", path, &c->replay.fps);
+  r.Get(node, "loop", path, &c->replay.loop);
+  r.Get(node, "preload", path, &c->replay.preload);
+  r.Get(node, "exit_at_end", path, &c->exit_at_end);
+  // Checked here (with the section's line) only when it is the source in use.
+  if (c->source == SourceType::kReplay && !c->replay.path.empty()) {
+    r.Checked(node, path, [&] { c->replay.Check(); });
+  }
+}
+
+void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l) {
+  if (const YAML::Node e = r.Section(root, "extractor", ""); e) {
+    r.Keys(e, "extractor",
+           {"implementation", "max_features", "num_octave_layers", "contrast_threshold",
+            "edge_threshold", "sigma", "normalization"});
+    r.Get(e, "implementation", "extractor", &l->extractor.implementation);
+    r.Get(e, "max_features", "extractor", &l->extractor.max_features);
+    r.Get(e, "num_octave_layers", "extractor", &l->extractor.num_octave_layers);
+    r.Get(e, "contrast_threshold", "extractor", &l->extractor.contrast_threshold);
+    r.Get(e, "edge_threshold", "extractor", &l->extractor.edge_threshold);
+    r.Get(e, "sigma", "extractor", &l->extractor.sigma);
+    r.Choice(e, "normalization", "extractor", &l->extractor.normalization,
+             {{"sift", DescriptorNormalization::kSift},
+              {"rootsift", DescriptorNormalization::kRootSift}});
+    r.Checked(e, "extractor", [&] { l->extractor.Check(); });
+  }
+  if (const YAML::Node m = r.Section(root, "matcher", ""); m) {
+    r.Keys(m, "matcher", {"index", "ratio", "mutual", "guided_window_px", "kd_trees", "kd_checks"});
+    r.Choice(m, "index", "matcher", &l->matcher.index,
+             {{"auto", MatcherIndex::kAuto},
+              {"exact", MatcherIndex::kExact},
+              {"kdtree", MatcherIndex::kKdTree}});
+    r.Get(m, "ratio", "matcher", &l->matcher.ratio);
+    r.Get(m, "mutual", "matcher", &l->matcher.mutual);
+    r.Get(m, "guided_window_px", "matcher", &l->matcher.guided_window_px);
+    r.Get(m, "kd_trees", "matcher", &l->matcher.kd_trees);
+    r.Get(m, "kd_checks", "matcher", &l->matcher.kd_checks);
+    r.Checked(m, "matcher", [&] { l->matcher.Check(); });
+  }
+  if (const YAML::Node p = r.Section(root, "pose", ""); p) {
+    r.Keys(p, "pose",
+           {"max_error_px", "confidence", "min_iterations", "max_iterations", "robust_scale_px",
+            "refinement_iterations", "min_inliers_ok", "min_inliers_weak", "max_rms_ok_px"});
+    r.Get(p, "max_error_px", "pose", &l->pose.max_error_px);
+    r.Get(p, "confidence", "pose", &l->pose.confidence);
+    r.Get(p, "min_iterations", "pose", &l->pose.min_iterations);
+    r.Get(p, "max_iterations", "pose", &l->pose.max_iterations);
+    r.Get(p, "robust_scale_px", "pose", &l->pose.robust_scale_px);
+    r.Get(p, "refinement_iterations", "pose", &l->pose.refinement_iterations);
+    r.Get(p, "min_inliers_ok", "pose", &l->pose.min_inliers_ok);
+    r.Get(p, "min_inliers_weak", "pose", &l->pose.min_inliers_weak);
+    r.Get(p, "max_rms_ok_px", "pose", &l->pose.max_rms_ok_px);
+    r.Checked(p, "pose", [&] { l->pose.Check(); });
+  }
+}
+
+const std::regex& RosName() {
+  static const std::regex name("[A-Za-z][A-Za-z0-9_]*");
+  return name;
+}
+
+}  // namespace
+
+void DaemonConfig::Check() const {
+  if (!std::regex_match(camera_name, RosName()) || camera_name.size() > 63) {
+    throw InputError(fmt::format(
+        "camera_name: '{}' is not a ROS name ([A-Za-z][A-Za-z0-9_]*, at most 63 characters)",
+        camera_name));
+  }
+  if (map.empty()) throw InputError("map: no map file given");
+  if (source == SourceType::kReplay) {
+    if (replay.path.empty()) throw InputError("source.replay.path: no replay path given");
+    replay.Check();
+  } else {
+    v4l2.Check();
+  }
+  if (intrinsics.given() && !(intrinsics.fy > 0)) {
+    throw InputError("intrinsics.fy must be > 0 when fx is given");
+  }
+  localizer.Check();
+  tracking.Check();
+  pipeline.Check();
+  if (dds.domain < 0 || dds.domain > 232) throw InputError("dds.domain must be in [0, 232]");
+  if (dds.deadline_ms < 0 || dds.deadline_ms > 60000) {
+    throw InputError("dds.deadline_ms must be in [0, 60000]");
+  }
+  if (dds.wait_for_readers < 0 || dds.wait_for_readers > 1000) {
+    throw InputError("dds.wait_for_readers must be in [0, 1000]");
+  }
+  if (!(dds.wait_for_readers_s >= 0 && dds.wait_for_readers_s <= 3600)) {
+    throw InputError("dds.wait_for_readers_s must be in [0, 3600]");
+  }
+  if (!std::regex_match(dds.frame_id, RosName())) {
+    throw InputError(fmt::format("dds.frame_id: '{}' is not a ROS name", dds.frame_id));
+  }
+  if (status_period_ms < 50 || status_period_ms > 60000) {
+    throw InputError("status.period_ms must be in [50, 60000]");
+  }
+  static const std::set<std::string> levels = {"trace", "debug", "info", "warn", "error", "off"};
+  if (!levels.count(log_level)) {
+    throw InputError(fmt::format(
+        "log.level: '{}' is not one of trace, debug, info, warn, error, off", log_level));
+  }
+}
+
+DaemonConfig LoadConfig(const std::filesystem::path& file) {
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(file, error)) ThrowInputError(file, "no such file");
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(file.string());
+  } catch (const YAML::ParserException& e) {
+    ThrowInputError(file, static_cast<std::size_t>(e.mark.line) + 1, "YAML: " + e.msg);
+  } catch (const YAML::Exception& e) {
+    ThrowInputError(file, std::string("cannot read: ") + e.what());
+  }
+  DaemonConfig c;
+  c.file = file;
+  const Reader r(file);
+  if (!root || root.IsNull()) return c;  // an empty file: every default
+  r.Keys(root, "",
+         {"camera_name", "map", "source", "intrinsics", "extractor", "matcher", "pose", "tracking",
+          "pipeline", "dds", "status", "log"});
+  r.Get(root, "camera_name", "", &c.camera_name);
+  r.Get(root, "map", "", &c.map);
+  if (const YAML::Node s = r.Section(root, "source", ""); s) {
+    r.Keys(s, "source", {"type", "v4l2", "replay"});
+    r.Choice(s, "type", "source", &c.source,
+             {{"v4l2", SourceType::kV4l2}, {"replay", SourceType::kReplay}});
+    if (const YAML::Node v = r.Section(s, "v4l2", "source"); v) {
+      ReadV4l2(r, v, &c.v4l2);
+      if (c.source == SourceType::kV4l2) r.Checked(v, "source.v4l2", [&] { c.v4l2.Check(); });
+    }
+    if (const YAML::Node p = r.Section(s, "replay", "source"); p) ReadReplay(r, p, &c);
+  }
+  if (const YAML::Node n = r.Section(root, "intrinsics", ""); n) {
+    r.Keys(n, "intrinsics", {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"});
+    Intrinsics& i = c.intrinsics;
+    for (auto [key, value] : {std::pair{"fx", &i.fx},
+                              {"fy", &i.fy},
+                              {"cx", &i.cx},
+                              {"cy", &i.cy},
+                              {"k1", &i.k1},
+                              {"k2", &i.k2},
+                              {"p1", &i.p1},
+                              {"p2", &i.p2}}) {
+      r.Get(n, key, "intrinsics", value);
+    }
+    if (i.fx < 0 || i.fy < 0) r.Fail(n, "intrinsics", "fx and fy must be >= 0 (0: the map's)");
+  }
+  ReadLocalizer(r, root, &c.localizer);
+  if (const YAML::Node t = r.Section(root, "tracking", ""); t) {
+    r.Keys(t, "tracking", {"constant_velocity", "max_prediction_gap_s"});
+    r.Get(t, "constant_velocity", "tracking", &c.tracking.constant_velocity);
+    r.Get(t, "max_prediction_gap_s", "tracking", &c.tracking.max_prediction_gap_s);
+    r.Checked(t, "tracking", [&] { c.tracking.Check(); });
+  }
+  if (const YAML::Node p = r.Section(root, "pipeline", ""); p) {
+    r.Keys(p, "pipeline", {"drop_policy", "queue_capacity", "max_keypoints", "stall_timeout_ms"});
+    r.Choice(p, "drop_policy", "pipeline", &c.pipeline.policy,
+             {{"newest_wins", DropPolicy::kNewestWins}, {"lossless", DropPolicy::kLossless}});
+    r.Get(p, "queue_capacity", "pipeline", &c.pipeline.queue_capacity);
+    r.Get(p, "max_keypoints", "pipeline", &c.pipeline.max_keypoints);
+    r.Get(p, "stall_timeout_ms", "pipeline", &c.pipeline.stall_timeout_ms);
+    r.Checked(p, "pipeline", [&] { c.pipeline.Check(); });
+  }
+  if (const YAML::Node d = r.Section(root, "dds", ""); d) {
+    r.Keys(d, "dds",
+           {"domain", "frame_id", "profiles", "allow_lan", "deadline_ms", "wait_for_readers",
+            "wait_for_readers_s"});
+    r.Get(d, "domain", "dds", &c.dds.domain);
+    r.Get(d, "frame_id", "dds", &c.dds.frame_id);
+    r.Get(d, "profiles", "dds", &c.dds.profiles);
+    r.Get(d, "allow_lan", "dds", &c.dds.allow_lan);
+    r.Get(d, "deadline_ms", "dds", &c.dds.deadline_ms);
+    r.Get(d, "wait_for_readers", "dds", &c.dds.wait_for_readers);
+    r.Get(d, "wait_for_readers_s", "dds", &c.dds.wait_for_readers_s);
+  }
+  if (const YAML::Node s = r.Section(root, "status", ""); s) {
+    r.Keys(s, "status", {"period_ms"});
+    r.Get(s, "period_ms", "status", &c.status_period_ms);
+  }
+  if (const YAML::Node l = r.Section(root, "log", ""); l) {
+    r.Keys(l, "log", {"level"});
+    r.Get(l, "level", "log", &c.log_level);
+  }
+  // A relative map, replay or profiles path is relative to the config file's folder.
+  const std::filesystem::path base = file.parent_path();
+  for (std::filesystem::path* p : {&c.map, &c.replay.path, &c.dds.profiles}) {
+    if (!p->empty() && p->is_relative()) *p = base / *p;
+  }
+  r.Checked(root, "(config)", [&] { c.Check(); });
+  return c;
+}
+
+void ApplyOverrides(const Overrides& o, DaemonConfig* c) {
+  if (o.map) c->map = *o.map;
+  if (o.replay) {
+    c->source = SourceType::kReplay;
+    c->replay.path = *o.replay;
+  }
+  if (o.fps) {
+    if (*o.fps == "max") {
+      c->replay.pacing = ReplayPacing::kAsFastAsPossible;
+    } else {
+      double fps = 0;
+      const auto [end, error] = std::from_chars(o.fps->data(), o.fps->data() + o.fps->size(), fps);
+      if (error != std::errc() || end != o.fps->data() + o.fps->size() || !(fps > 0)) {
+        throw InputError(
+            fmt::format("--fps: expected a positive number or 'max', got '{}'", *o.fps));
+      }
+      c->replay.pacing = ReplayPacing::kFixedRate;
+      c->replay.fps = fps;
+      c->v4l2.fps = fps;
+    }
+  }
+  if (o.dds_domain) c->dds.domain = *o.dds_domain;
+  if (o.camera_name) c->camera_name = *o.camera_name;
+  if (o.log_level) c->log_level = *o.log_level;
+  c->Check();
+}
+
+}  // namespace sextant::daemon

@@ -1,0 +1,72 @@
+// sextantd's configuration: config/sextant.yaml documents every option. Loading checks every
+// field and names the file, line and field of the first problem; unknown keys are errors, so a
+// typo never silently falls back to a default.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "sextant/capture/replay.h"
+#include "sextant/capture/v4l2.h"
+#include "sextant/core/camera.h"
+#include "sextant/localize/localizer.h"
+#include "sextant/pipeline/pipeline.h"
+
+namespace sextant::daemon {
+
+enum class SourceType : std::uint8_t { kV4l2, kReplay };
+
+struct Intrinsics {
+  double fx = 0, fy = 0, cx = 0, cy = 0, k1 = 0, k2 = 0, p1 = 0, p2 = 0;
+  bool given() const { return fx > 0; }
+};
+
+struct DdsConfig {
+  int domain = 0;
+  std::string frame_id = "map";
+  std::filesystem::path profiles;  // Fast DDS XML; empty: built-in loopback-only settings
+  bool allow_lan = false;
+  int deadline_ms = 200;
+  // Start the pipeline once this many pose readers have matched (deterministic replays and
+  // tests), waiting at most wait_for_readers_s; 0: start at once.
+  int wait_for_readers = 0;
+  double wait_for_readers_s = 10;
+};
+
+struct DaemonConfig {
+  std::filesystem::path file;  // where it was read from (empty: defaults)
+  std::string camera_name = "sextant";
+  std::filesystem::path map;
+  SourceType source = SourceType::kV4l2;
+  V4l2Options v4l2;
+  ReplayOptions replay;
+  bool exit_at_end = true;  // replay without loop: stop when it ends
+  Intrinsics intrinsics;
+  LocalizerOptions localizer;
+  TrackingOptions tracking;
+  PipelineOptions pipeline;
+  DdsConfig dds;
+  int status_period_ms = 1000;
+  std::string log_level = "info";
+
+  // Cross-field checks and every component's Check(); throws InputError naming the field.
+  void Check() const;
+};
+
+// Throws InputError "FILE:LINE: FIELD: problem" for a missing file, YAML syntax, an unknown key,
+// a wrong type or a value out of range.
+DaemonConfig LoadConfig(const std::filesystem::path& file);
+
+// The command line's overrides of the file (empty / unset: keep the file's value).
+struct Overrides {
+  std::optional<std::filesystem::path> map, replay;
+  std::optional<std::string> fps;  // "N" or "max"
+  std::optional<int> dds_domain;
+  std::optional<std::string> camera_name;
+  std::optional<std::string> log_level;
+};
+// Throws InputError naming the option.
+void ApplyOverrides(const Overrides& overrides, DaemonConfig* config);
+
+}  // namespace sextant::daemon

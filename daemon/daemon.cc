@@ -1,0 +1,313 @@
+#include "daemon.h"
+
+#include "dds_sink.h"
+
+#include <fmt/format.h>
+#include <signal.h>
+#include <spdlog/spdlog.h>
+#include <systemd/sd-daemon.h>
+#include <xxhash.h>
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+
+#include "sextant/capture/replay.h"
+#include "sextant/capture/v4l2.h"
+#include "sextant/core/error.h"
+#include "sextant/dds/publisher.h"
+#include "sextant/map/map_file.h"
+
+namespace sextant::daemon {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct LoadedMap {
+  std::shared_ptr<const KeypointMap> map;
+  std::string id;  // XXH3 of the file: tells reloads apart in the status
+};
+
+LoadedMap LoadMap(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) ThrowInputError(path, "cannot open the map");
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  const std::string data = bytes.str();
+  LoadedMap loaded;
+  loaded.map = std::make_shared<const KeypointMap>(DeserializeMap(data, path.string()));
+  loaded.id = fmt::format("{:016x}", XXH3_64bits(data.data(), data.size()));
+  return loaded;
+}
+
+Camera ChooseCamera(const DaemonConfig& config, const KeypointMap& map, int width, int height) {
+  if (config.intrinsics.given()) {
+    const Intrinsics& i = config.intrinsics;
+    Camera c;
+    c.width = width;
+    c.height = height;
+    c.fx = i.fx, c.fy = i.fy, c.cx = i.cx, c.cy = i.cy;
+    c.k1 = i.k1, c.k2 = i.k2, c.p1 = i.p1, c.p2 = i.p2;
+    c.model = c.HasDistortion() ? CameraModel::kOpenCV : CameraModel::kPinhole;
+    if (std::string problem = c.Validate(); !problem.empty()) {
+      throw InputError("intrinsics: " + problem);
+    }
+    return c;
+  }
+  if (map.images.empty()) {
+    throw InputError("the map records no training camera: set intrinsics in the config");
+  }
+  const Camera& c = map.images.front().camera;
+  if (c.width != width || c.height != height) {
+    throw InputError(fmt::format(
+        "the map's training camera is {}x{} but the source gives {}x{}: set intrinsics in the "
+        "config",
+        c.width, c.height, width, height));
+  }
+  return c;
+}
+
+std::unique_ptr<FrameSource> OpenSource(const DaemonConfig& config) {
+  if (config.source == SourceType::kReplay) return OpenReplay(config.replay);
+  return OpenV4l2(config.v4l2);
+}
+
+void Notify(const std::string& message) { sd_notify(0, message.c_str()); }
+
+class Daemon {
+ public:
+  explicit Daemon(const DaemonConfig& config) : config_(config) {}
+
+  int Run() {
+    start_ = Clock::now();
+    // Every thread started from here on inherits the blocked set: the signals wait for the main
+    // loop's sigtimedwait, never interrupt a stage.
+    sigemptyset(&signals_);
+    for (int s : {SIGTERM, SIGINT, SIGHUP}) sigaddset(&signals_, s);
+    pthread_sigmask(SIG_BLOCK, &signals_, nullptr);
+
+    LoadedMap loaded = LoadMap(config_.map);
+    map_id_ = loaded.id;
+    spdlog::info("map {}: {} keypoints, extractor {} (id {})", config_.map.string(),
+                 loaded.map->size(), loaded.map->extractor.ToString(), map_id_);
+    source_ = OpenSource(config_);
+    spdlog::info("source: {}", source_->Describe());
+    camera_ = ChooseCamera(config_, *loaded.map, source_->width(), source_->height());
+    auto localizer = std::make_unique<Localizer>(loaded.map, config_.localizer);
+    dds::PublisherOptions dds_options;
+    dds_options.domain = config_.dds.domain;
+    dds_options.camera = config_.camera_name;
+    dds_options.frame_id = config_.dds.frame_id;
+    dds_options.profiles = config_.dds.profiles;
+    dds_options.allow_lan = config_.dds.allow_lan;
+    dds_options.deadline_ms = config_.dds.deadline_ms;
+    publisher_ = dds::Publisher::Create(dds_options);
+    spdlog::info("DDS domain {}: publishing rt/{}/pose, rt/{}/pose_cov, {}/camera_pose, {}/status",
+                 config_.dds.domain, config_.camera_name, config_.camera_name, config_.camera_name,
+                 config_.camera_name);
+    sink_ = std::make_unique<DdsSink>(publisher_.get());
+    pipeline_ = std::make_unique<Pipeline>(
+        config_.pipeline, source_.get(),
+        std::make_unique<ExtractStage>(CreateFeatureExtractor(config_.localizer.extractor)),
+        std::make_unique<LocateStage>(std::move(localizer), camera_, config_.tracking),
+        sink_.get());
+    PublishStatus("starting", "");
+    WaitForReaders();
+    pipeline_->Start();
+    spdlog::info("tracking started ({} policy)",
+                 config_.pipeline.policy == DropPolicy::kLossless ? "lossless" : "newest-wins");
+    Loop();
+    Notify("STOPPING=1");
+    pipeline_->Stop();
+    ReadLast();
+    PublishStatus("stopping", "");
+    LogSummary();
+    pipeline_.reset();
+    publisher_.reset();  // deletes the participant: no DDS state left behind
+    return 0;
+  }
+
+ private:
+  void Loop() {
+    std::uint64_t watchdog_usec = 0;
+    const bool watchdog = sd_watchdog_enabled(0, &watchdog_usec) > 0;
+    const auto status_period = std::chrono::milliseconds(config_.status_period_ms);
+    auto next_status = Clock::now() + status_period;
+    auto next_ping = Clock::now();
+    while (true) {
+      timespec wait{0, 50'000'000};
+      siginfo_t info;
+      const int signal = sigtimedwait(&signals_, &info, &wait);
+      if (signal == SIGTERM || signal == SIGINT) {
+        spdlog::info("{}: stopping", signal == SIGTERM ? "SIGTERM" : "SIGINT");
+        return;
+      }
+      if (signal == SIGHUP) Reload();
+      pipeline_->locate().TakeRetired();  // frees a replaced map off the hot path
+      ReadLast();
+      if (!ready_ && last_.published > 0) {
+        ready_ = true;
+        Notify("READY=1\nSTATUS=tracking");
+        spdlog::info("first frame published: ready");
+      }
+      const auto now = Clock::now();
+      const std::optional<Stage> stalled = pipeline_->Stalled(MonotonicNowNs());
+      if (watchdog && !stalled && now >= next_ping) {
+        Notify("WATCHDOG=1");
+        next_ping = now + std::chrono::microseconds(watchdog_usec / 2);
+      }
+      if (now >= next_status) {
+        Report(stalled);
+        next_status = now + status_period;
+      }
+      if (config_.exit_at_end && pipeline_->Finished()) {
+        spdlog::info("the replay ended");
+        return;
+      }
+    }
+  }
+
+  void WaitForReaders() {
+    const int wanted = config_.dds.wait_for_readers;
+    if (wanted <= 0) return;
+    const auto deadline =
+        Clock::now() + std::chrono::duration<double>(config_.dds.wait_for_readers_s);
+    while (publisher_->matched_pose_readers() < wanted) {
+      if (Clock::now() > deadline) {
+        spdlog::warn("{} of {} pose readers matched after {} s: starting anyway",
+                     publisher_->matched_pose_readers(), wanted, config_.dds.wait_for_readers_s);
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    spdlog::info("{} pose reader(s) matched", publisher_->matched_pose_readers());
+  }
+
+  void ReadLast() { sink_->last().TakeNewest(&last_); }
+
+  void Report(std::optional<Stage> stalled) {
+    std::string state;
+    std::string stage;
+    if (stalled) {
+      state = "stalled";
+      stage = std::string(StageName(*stalled));
+      if (!stall_logged_) {
+        spdlog::error("the {} stage has been stuck on one frame for more than {} ms", stage,
+                      config_.pipeline.stall_timeout_ms);
+        stall_logged_ = true;
+      }
+    } else {
+      stall_logged_ = false;
+      if (source_->state() == SourceState::kReopening) {
+        state = "camera_lost";
+      } else if (last_.published == 0) {
+        state = "starting";
+      } else {
+        state = last_.state == dds::TrackingState::kLost ? "lost" : "tracking";
+      }
+    }
+    if (state != last_state_) {
+      const std::string detail = source_->last_error();
+      if (state == "camera_lost" || state == "stalled") {
+        spdlog::warn("state: {}{}", state, detail.empty() ? "" : " (" + detail + ")");
+      } else {
+        spdlog::info("state: {}", state);
+      }
+      last_state_ = state;
+    }
+    PublishStatus(state, stage);
+    Notify(fmt::format("STATUS={} {:.1f} fps, {} poses", state, fps_, last_.published));
+  }
+
+  void PublishStatus(const std::string& state, const std::string& stalled_stage) {
+    const auto now = Clock::now();
+    const double seconds = std::chrono::duration<double>(now - last_report_).count();
+    if (last_report_.time_since_epoch().count() != 0 && seconds > 0) {
+      fps_ = static_cast<double>(last_.published - last_report_published_) / seconds;
+    }
+    last_report_ = now;
+    last_report_published_ = last_.published;
+    dds::StatusSample status;
+    status.state = state;
+    status.stalled_stage = stalled_stage;
+    status.map_path = config_.map.string();
+    status.map_id = map_id_;
+    status.source = source_ ? source_->Describe() : "";
+    status.message = message_;
+    status.fps = fps_;
+    status.uptime_s = std::chrono::duration<double>(now - start_).count();
+    if (pipeline_) {
+      const PipelineCounters counters = pipeline_->Counters();
+      status.frames_captured = counters.stages[0].processed;
+      status.skipped_frames = counters.read_skipped;
+      for (int i = 0; i < kNumStages; ++i) status.drops[i] = counters.stages[i].dropped;
+    }
+    status.poses_published = last_.published;
+    publisher_->PublishStatus(status);
+  }
+
+  void Reload() {
+    Notify("RELOADING=1");
+    spdlog::info("SIGHUP: reloading the map {}", config_.map.string());
+    try {
+      LoadedMap loaded = LoadMap(config_.map);
+      auto localizer = std::make_unique<Localizer>(loaded.map, config_.localizer);
+      // Waits (briefly) for a swap still pending from an earlier reload to be taken.
+      while (!pipeline_->locate().OfferLocalizer(std::move(localizer))) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        localizer = std::make_unique<Localizer>(loaded.map, config_.localizer);
+      }
+      map_id_ = loaded.id;
+      message_ = fmt::format("map reloaded ({} keypoints)", loaded.map->size());
+      spdlog::info("{}, id {}", message_, map_id_);
+    } catch (const std::exception& e) {
+      message_ = std::string("map reload refused, the old map is kept: ") + e.what();
+      spdlog::error("{}", message_);
+    }
+    Notify("READY=1");
+  }
+
+  void LogSummary() {
+    const PipelineCounters c = pipeline_->Counters();
+    spdlog::info(
+        "stopped after {:.1f} s: {} frames captured, {} poses published, drops capture {} "
+        "extract {} locate {} publish {}, {} frames skipped by the source",
+        std::chrono::duration<double>(Clock::now() - start_).count(), c.stages[0].processed,
+        last_.published, c.stages[0].dropped, c.stages[1].dropped, c.stages[2].dropped,
+        c.stages[3].dropped, c.read_skipped);
+    if (sink_->failures() > 0) spdlog::warn("{} pose samples refused by DDS", sink_->failures());
+  }
+
+  const DaemonConfig& config_;
+  sigset_t signals_{};
+  Clock::time_point start_;
+  std::string map_id_;
+  std::unique_ptr<FrameSource> source_;
+  Camera camera_;
+  std::unique_ptr<dds::Publisher> publisher_;
+  std::unique_ptr<DdsSink> sink_;
+  std::unique_ptr<Pipeline> pipeline_;
+  LastFrame last_;
+  bool ready_ = false;
+  bool stall_logged_ = false;
+  std::string last_state_;
+  std::string message_;
+  double fps_ = 0;
+  Clock::time_point last_report_{};
+  std::uint64_t last_report_published_ = 0;
+};
+
+}  // namespace
+
+int Run(const DaemonConfig& config) {
+  try {
+    return Daemon(config).Run();
+  } catch (const InputError& e) {
+    spdlog::error("{}", e.what());
+  } catch (const IoError& e) {
+    spdlog::error("{}", e.what());
+  }
+  return 1;
+}
+
+}  // namespace sextant::daemon

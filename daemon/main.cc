@@ -1,0 +1,89 @@
+// sextantd: the Sextant tracker daemon. See config/sextant.yaml and docs/daemon.md.
+#include <spdlog/pattern_formatter.h>
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include <cstdlib>
+
+#include "config.h"
+#include "daemon.h"
+#include "sextant/core/error.h"
+#include "sextant/core/version.h"
+
+namespace {
+
+// "<3>" style prefixes: journald reads them as the line's priority (sd-daemon(3)).
+class SyslogPriorityFlag : public spdlog::custom_flag_formatter {
+ public:
+  void format(const spdlog::details::log_msg& msg, const std::tm&,
+              spdlog::memory_buf_t& dest) override {
+    static constexpr const char* kPriority[] = {"<7>", "<7>", "<6>", "<4>", "<3>", "<2>", "<6>"};
+    const char* p = kPriority[static_cast<int>(msg.level)];
+    dest.append(p, p + 3);
+  }
+  std::unique_ptr<custom_flag_formatter> clone() const override {
+    return std::make_unique<SyslogPriorityFlag>();
+  }
+};
+
+void SetUpLogging(const std::string& level) {
+  auto logger = spdlog::stderr_logger_mt("sextantd");
+  auto formatter = std::make_unique<spdlog::pattern_formatter>();
+  // Under systemd the journal adds time and program name; a terminal gets them from us.
+  if (std::getenv("JOURNAL_STREAM") != nullptr) {
+    formatter->add_flag<SyslogPriorityFlag>('*').set_pattern("%*%v");
+  } else {
+    formatter->set_pattern("%Y-%m-%d %H:%M:%S.%e sextantd %^%l%$: %v");
+  }
+  logger->set_formatter(std::move(formatter));
+  logger->set_level(spdlog::level::from_str(level));
+  logger->flush_on(spdlog::level::info);
+  spdlog::set_default_logger(logger);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "sextantd: tracks a camera against a 3D keypoint map and publishes its pose over DDS"};
+  app.set_version_flag("--version", std::string("sextantd ") + sextant::kVersion);
+  std::string config_file = "/etc/sextant/sextant.yaml";
+  sextant::daemon::Overrides o;
+  std::string map, replay, fps, camera, level;
+  int domain = -1;
+  bool check_only = false;
+  app.add_option("-c,--config", config_file, "configuration file (YAML)")->capture_default_str();
+  app.add_option("--map", map, "map file, instead of the config's `map`");
+  app.add_option("--replay", replay, "replay a folder, rgb.txt list or video instead of a camera");
+  app.add_option("--fps", fps,
+                 "replay (or camera) rate: a number, or 'max' for as fast as possible");
+  app.add_option("--dds-domain", domain, "DDS domain id, instead of the config's dds.domain");
+  app.add_option("--camera-name", camera, "camera name (topic prefix), instead of the config's");
+  app.add_option("--log-level", level, "trace, debug, info, warn, error or off");
+  app.add_flag("--check-config", check_only, "validate the configuration and exit");
+  CLI11_PARSE(app, argc, argv);
+  if (!map.empty()) o.map = map;
+  if (!replay.empty()) o.replay = replay;
+  if (!fps.empty()) o.fps = fps;
+  if (domain >= 0) o.dds_domain = domain;
+  if (!camera.empty()) o.camera_name = camera;
+  if (!level.empty()) o.log_level = level;
+
+  sextant::daemon::DaemonConfig config;
+  try {
+    config = sextant::daemon::LoadConfig(config_file);
+    sextant::daemon::ApplyOverrides(o, &config);
+  } catch (const sextant::InputError& e) {
+    SetUpLogging("info");
+    spdlog::error("configuration: {}", e.what());
+    return 1;
+  }
+  SetUpLogging(config.log_level);
+  if (check_only) {
+    spdlog::info("configuration {} is valid", config_file);
+    return 0;
+  }
+  spdlog::info("sextantd {} starting with {}", sextant::kVersion, config_file);
+  return sextant::daemon::Run(config);
+}

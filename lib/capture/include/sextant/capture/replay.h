@@ -1,0 +1,43 @@
+// Replay of recorded frames as a FrameSource: a folder of images, a TUM-style list (rgb.txt) or
+// a video file, paced like the recording, at a fixed rate or as fast as possible.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+
+#include "sextant/capture/frame_source.h"
+
+namespace sextant {
+
+enum class ReplayPacing : std::uint8_t {
+  kRecorded,          // the list's timestamps, the video's fps, `fps` for folders
+  kFixedRate,         // `fps`
+  kAsFastAsPossible,  // no waiting
+};
+
+struct ReplayOptions {
+  // A folder of images (sorted by name; png jpg jpeg pgm ppm bmp tif tiff), a single image, a
+  // TUM-style list ending in .txt ("timestamp filename" lines, '#' comments, names relative to
+  // the list's folder), or any other file as a video (cv::VideoCapture).
+  std::filesystem::path path;
+  ReplayPacing pacing = ReplayPacing::kRecorded;
+  double fps = 30;  // for kFixedRate, for folders under kRecorded, and for videos without fps
+  bool loop = false;
+  bool preload = false;  // decode every frame at open so Read() never allocates
+  // Expected frame size; 0 = the first decodable frame's size. Frames of another size are
+  // skipped (skipped_size).
+  int width = 0, height = 0;
+
+  void Check() const;  // throws InputError naming the bad field (replay.<field>)
+};
+
+// Throws InputError (naming the path, and the line for lists) when the path is missing, the
+// folder has no images, a list line is malformed, no frame can be decoded, or the video cannot
+// be opened; never after that.
+std::unique_ptr<FrameSource> OpenReplay(const ReplayOptions& options);
+
+// ReplayPacing from "recorded", "fixed" or "fast"; false for anything else.
+bool ParseReplayPacing(const std::string& text, ReplayPacing* pacing);
+
+}  // namespace sextant

@@ -1,0 +1,595 @@
+#include "sextant/capture/replay.h"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <sys/stat.h>
+#include <turbojpeg.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <string>
+#include <vector>
+
+#include "capture_internal.h"
+#include "sextant/core/error.h"
+#include "sextant/core/text_parse.h"
+
+namespace sextant {
+namespace {
+
+namespace fs = std::filesystem;
+using internal::MonotonicNs;
+using internal::SourceStatus;
+
+enum class LoadResult : std::uint8_t { kOk, kMissing, kCorrupt, kSize, kEnd };
+
+std::string Lower(std::string text) {
+  std::transform(text.begin(), text.end(), text.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return text;
+}
+
+bool IsImageName(const fs::path& path) {
+  static const char* const kExtensions[] = {".png", ".jpg", ".jpeg", ".pgm",
+                                            ".ppm", ".bmp", ".tif",  ".tiff"};
+  const std::string extension = Lower(path.extension().string());
+  return std::any_of(std::begin(kExtensions), std::end(kExtensions),
+                     [&](const char* known) { return extension == known; });
+}
+
+// Converts a decoded 8-bit image (grey, BGR or BGRA) into *gray; false for other layouts.
+bool ToGray(const cv::Mat& image, cv::Mat* gray) {
+  if (image.depth() != CV_8U) return false;
+  switch (image.channels()) {
+    case 1:
+      image.copyTo(*gray);
+      return true;
+    case 3:
+      cv::cvtColor(image, *gray, cv::COLOR_BGR2GRAY);
+      return true;
+    case 4:
+      cv::cvtColor(image, *gray, cv::COLOR_BGRA2GRAY);
+      return true;
+    default:
+      return false;
+  }
+}
+
+// FFmpeg, else OpenCV's own MJPEG-AVI reader. Not CAP_ANY: probing every backend (GStreamer,
+// cameras, image sequences) is slow, noisy on stderr, and leaks inside libusb.
+bool OpenVideoFile(const fs::path& path, cv::VideoCapture* video) {
+  for (const int backend : {cv::CAP_FFMPEG, cv::CAP_OPENCV_MJPEG}) {
+    try {
+      if (video->open(path.string(), backend)) return true;
+    } catch (const cv::Exception&) {
+    }
+  }
+  return false;
+}
+
+// Decodes image files into grey, reusing the buffer of the file's bytes.
+// JPEG goes through turbojpeg straight to grey (libjpeg's luminance, as imread's IMREAD_GRAYSCALE
+// gives the map builder), which also reports truncated files that imread would accept.
+class ImageLoader {
+ public:
+  ImageLoader() : jpeg_(tjInitDecompress()) {
+    if (jpeg_ == nullptr) throw InputError("replay: cannot create a turbojpeg decompressor");
+  }
+  ~ImageLoader() { tjDestroy(jpeg_); }
+  ImageLoader(const ImageLoader&) = delete;
+  ImageLoader& operator=(const ImageLoader&) = delete;
+
+  // width, height: the expected size, 0 = any. On failure *why says what (static text) and *got
+  // holds the frame's size for kSize.
+  LoadResult Load(const std::string& path, int width, int height, cv::Mat* gray, const char** why,
+                  cv::Size* got) {
+    const LoadResult read = ReadFile(path, why);
+    if (read != LoadResult::kOk) return read;
+    const unsigned char* data = bytes_.data();
+    if (size_ >= 3 && data[0] == 0xFF && data[1] == 0xD8) {
+      int w = 0, h = 0, subsampling = 0, colorspace = 0;
+      if (tjDecompressHeader3(jpeg_, data, size_, &w, &h, &subsampling, &colorspace) != 0) {
+        *why = "corrupt JPEG header";
+        return LoadResult::kCorrupt;
+      }
+      *got = cv::Size(w, h);
+      if (width > 0 && (w != width || h != height)) return LoadResult::kSize;
+      internal::EnsureGray(w, h, gray);
+      // Fails on errors and on warnings (a truncated file decodes partly, with a warning).
+      if (tjDecompress2(jpeg_, data, size_, gray->data, w, static_cast<int>(gray->step[0]), h,
+                        TJPF_GRAY, 0) != 0) {
+        *why = "corrupt JPEG data";
+        return LoadResult::kCorrupt;
+      }
+      return LoadResult::kOk;
+    }
+    // A fresh output each time: on some failures imdecode leaves a reused output untouched,
+    // which would pass the previous frame off as this one.
+    cv::Mat decoded;
+    try {
+      decoded = cv::imdecode(cv::Mat(1, static_cast<int>(size_), CV_8UC1, bytes_.data()),
+                             cv::IMREAD_ANYCOLOR);
+    } catch (const cv::Exception&) {
+      decoded.release();
+    }
+    if (decoded.empty()) {
+      *why = "cannot decode the image";
+      return LoadResult::kCorrupt;
+    }
+    *got = decoded.size();
+    if (width > 0 && (decoded.cols != width || decoded.rows != height)) return LoadResult::kSize;
+    if (!ToGray(decoded, gray)) {
+      *why = "unsupported pixel layout";
+      return LoadResult::kCorrupt;
+    }
+    return LoadResult::kOk;
+  }
+
+ private:
+  LoadResult ReadFile(const std::string& path, const char** why) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) {
+      *why = errno == ENOENT ? "file not found" : "cannot open the file";
+      return LoadResult::kMissing;
+    }
+    struct stat info {};
+    if (fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) {
+      ::close(fd);
+      *why = "not a regular file";
+      return LoadResult::kMissing;
+    }
+    size_ = static_cast<std::size_t>(info.st_size);
+    if (size_ == 0) {
+      ::close(fd);
+      *why = "zero-byte file";
+      return LoadResult::kCorrupt;
+    }
+    if (bytes_.size() < size_) bytes_.resize(size_);  // grows only: no allocation in steady state
+    std::size_t done = 0;
+    while (done < size_) {
+      const ssize_t n = ::read(fd, bytes_.data() + done, size_ - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;
+      done += static_cast<std::size_t>(n);
+    }
+    ::close(fd);
+    if (done != size_) {
+      *why = "short read";
+      return LoadResult::kCorrupt;
+    }
+    return LoadResult::kOk;
+  }
+
+  tjhandle jpeg_;
+  std::vector<unsigned char> bytes_;
+  std::size_t size_ = 0;
+};
+
+struct Entry {
+  std::string path;
+  double time_s = 0;    // recorded timestamp (lists)
+  bool warned = false;  // its skip was logged (once per file, not once per loop)
+};
+
+struct Preloaded {
+  cv::Mat gray;
+  LoadResult result = LoadResult::kOk;
+  const char* why = "";
+  cv::Size got;
+  bool warned = false;
+};
+
+const char* PacingName(ReplayPacing pacing) {
+  switch (pacing) {
+    case ReplayPacing::kRecorded:
+      return "recorded";
+    case ReplayPacing::kFixedRate:
+      return "fixed";
+    case ReplayPacing::kAsFastAsPossible:
+      return "fast";
+  }
+  return "?";
+}
+
+class ReplaySource final : public FrameSource {
+ public:
+  explicit ReplaySource(const ReplayOptions& options)
+      : options_(options), width_(options.width), height_(options.height), rate_(options.fps) {
+    std::error_code error;
+    const fs::file_status status = fs::status(options_.path, error);
+    if (error || !fs::exists(status)) ThrowInputError(options_.path, "replay path not found");
+    if (fs::is_directory(status)) {
+      kind_ = Kind::kFolder;
+      ListFolder();
+    } else if (Lower(options_.path.extension().string()) == ".txt") {
+      kind_ = Kind::kList;
+      ReadList();
+    } else if (IsImageName(options_.path)) {
+      kind_ = Kind::kFolder;
+      entries_.push_back({options_.path.string()});
+    } else {
+      kind_ = Kind::kVideo;
+      OpenVideo();
+    }
+    if (kind_ != Kind::kVideo) {
+      if (width_ == 0) ProbeImageSize();
+      if (options_.preload) PreloadImages();
+      pass_length_ = entries_.size();
+    } else if (options_.preload) {
+      PreloadVideo();
+    }
+    if (options_.preload) pass_length_ = preloaded_.size();
+    if (kind_ == Kind::kList && entries_.size() > 1) {
+      const double span = entries_.back().time_s - entries_.front().time_s;
+      pass_duration_s_ = span + span / static_cast<double>(entries_.size() - 1);
+    } else if (kind_ == Kind::kList) {
+      pass_duration_s_ = 1.0 / options_.fps;
+    }
+    status_.set_state(SourceState::kStreaming);
+  }
+
+  ReadStatus Read(cv::Mat* gray, FrameStamp* stamp) override {
+    if (ended_) return ReadStatus::kEndOfStream;
+    if (start_ns_ == 0) start_ns_ = MonotonicNs();
+    for (;;) {
+      if (pass_length_known() && position_ >= pass_length_) {
+        if (!EndPass()) return ReadStatus::kEndOfStream;
+        continue;
+      }
+      const std::int64_t due_ns = start_ns_ + DueOffsetNs();
+      std::int64_t now_ns = MonotonicNs();
+      const bool paced = options_.pacing != ReplayPacing::kAsFastAsPossible;
+      if (paced && now_ns < due_ns) {
+        internal::SleepUntilMonotonic(std::min(due_ns, now_ns + internal::kMaxWaitNs));
+        now_ns = MonotonicNs();
+        if (now_ns < due_ns) return ReadStatus::kNoFrame;
+      }
+      const char* why = "";
+      cv::Size got;
+      bool* warned = nullptr;
+      LoadResult result = LoadResult::kCorrupt;
+      try {
+        result = LoadCurrent(gray, &why, &got, &warned);
+      } catch (const std::exception&) {  // Read never throws: an odd file is a skipped frame
+        why = "the decoder threw";
+      }
+      if (result == LoadResult::kEnd) {
+        if (!EndPass()) return ReadStatus::kEndOfStream;
+        continue;
+      }
+      const double source_time_s = SourceTime();
+      const std::size_t position = position_;
+      ++position_;
+      ++index_;
+      if (result != LoadResult::kOk) return Skip(result, position, why, got, warned);
+      stamp->sequence = index_ - 1;
+      stamp->capture_monotonic_ns = paced ? due_ns : now_ns;
+      stamp->capture_realtime_ns = internal::RealtimeFromMonotonic(stamp->capture_monotonic_ns);
+      stamp->source_time_s = source_time_s;
+      ++delivered_in_pass_;
+      SourceStatus::Bump(status_.frames);
+      return ReadStatus::kFrame;
+    }
+  }
+
+  int width() const override { return width_; }
+  int height() const override { return height_; }
+  double nominal_fps() const override {
+    switch (options_.pacing) {
+      case ReplayPacing::kAsFastAsPossible:
+        return 0;
+      case ReplayPacing::kFixedRate:
+        return options_.fps;
+      case ReplayPacing::kRecorded:
+        if (kind_ != Kind::kList) return rate_;
+        if (entries_.size() < 2 || !(pass_duration_s_ > 0)) return 0;
+        return static_cast<double>(entries_.size()) / pass_duration_s_;
+    }
+    return 0;
+  }
+  std::string Describe() const override {
+    const std::string pacing =
+        options_.pacing == ReplayPacing::kAsFastAsPossible
+            ? "as fast as possible"
+            : fmt::format("{} pacing {:g} fps", PacingName(options_.pacing), nominal_fps());
+    const char* kind = kind_ == Kind::kFolder ? "folder" : kind_ == Kind::kList ? "list" : "video";
+    const std::string frames = pass_length_known() ? std::to_string(pass_length_)
+                                                   : fmt::format("about {}", video_frame_count_);
+    return fmt::format("replay {} {} ({} frames {}x{}, {}{}{})", kind, options_.path.string(),
+                       frames, width_, height_, pacing, options_.loop ? ", loop" : "",
+                       options_.preload ? ", preloaded" : "");
+  }
+  SourceCounters counters() const override { return status_.Snapshot(); }
+  SourceState state() const override { return status_.state(); }
+  std::string last_error() const override { return status_.error(); }
+
+ private:
+  enum class Kind : std::uint8_t { kFolder, kList, kVideo };
+
+  bool pass_length_known() const {
+    return kind_ != Kind::kVideo || options_.preload || video_pass_counted_;
+  }
+
+  void ListFolder() {
+    std::error_code error;
+    for (fs::directory_iterator it(options_.path, error), end; !error && it != end;
+         it.increment(error)) {
+      const fs::path& file = it->path();
+      if (file.filename().string().starts_with(".") || !IsImageName(file)) continue;
+      std::error_code ignored;
+      if (!it->is_regular_file(ignored)) continue;
+      entries_.push_back({file.string()});
+    }
+    if (error) ThrowInputError(options_.path, "cannot list the folder: " + error.message());
+    if (entries_.empty()) {
+      ThrowInputError(options_.path,
+                      "the folder has no images (png jpg jpeg pgm ppm bmp tif tiff)");
+    }
+    std::sort(entries_.begin(), entries_.end(),
+              [](const Entry& a, const Entry& b) { return a.path < b.path; });
+  }
+
+  void ReadList() {
+    std::ifstream in(options_.path);
+    if (!in) ThrowInputError(options_.path, "cannot open the list");
+    const fs::path folder = options_.path.parent_path();
+    internal::LineReader reader(in, options_.path.string());
+    std::string_view line;
+    double previous = -std::numeric_limits<double>::infinity();
+    while (reader.NextData(&line)) {
+      internal::Fields fields(reader, line);
+      const double time_s = fields.Double("a timestamp in seconds");
+      const std::string_view name = fields.Token("an image file name after the timestamp");
+      fields.ExpectEnd("the file name (expected \"timestamp filename\")");
+      if (time_s < previous) {
+        reader.Fail(fmt::format("timestamp {} is before the previous line's {}", time_s, previous));
+      }
+      previous = time_s;
+      entries_.push_back({(folder / fs::path(name)).string(), time_s});
+    }
+    if (entries_.empty()) ThrowInputError(options_.path, "the list has no frames");
+  }
+
+  void ProbeImageSize() {
+    cv::Mat gray;
+    for (const Entry& entry : entries_) {
+      const char* why = "";
+      cv::Size got;
+      if (loader_.Load(entry.path, 0, 0, &gray, &why, &got) == LoadResult::kOk) {
+        width_ = gray.cols;
+        height_ = gray.rows;
+        return;
+      }
+    }
+    ThrowInputError(options_.path,
+                    fmt::format("none of the {} images can be read and decoded", entries_.size()));
+  }
+
+  void PreloadImages() {
+    preloaded_.resize(entries_.size());
+    for (std::size_t i = 0; i < entries_.size(); ++i) {
+      Preloaded& frame = preloaded_[i];
+      frame.result =
+          loader_.Load(entries_[i].path, width_, height_, &frame.gray, &frame.why, &frame.got);
+    }
+  }
+
+  void OpenVideo() {
+    if (!OpenVideoFile(options_.path, &video_)) {
+      ThrowInputError(options_.path,
+                      "cannot open as a video (nor is it a folder, an image or a .txt list)");
+    }
+    const double fps = video_.get(cv::CAP_PROP_FPS);
+    rate_ = std::isfinite(fps) && fps > 0 && fps < 10000 ? fps : options_.fps;
+    video_frame_count_ = static_cast<long>(std::max(0.0, video_.get(cv::CAP_PROP_FRAME_COUNT)));
+    cv::Mat gray;
+    if (!ReadVideoFrame(&gray)) ThrowInputError(options_.path, "the video has no decodable frame");
+    if (width_ == 0) {
+      width_ = gray.cols;
+      height_ = gray.rows;
+    }
+    // Back to the first frame: reopening is the one rewind every backend supports.
+    video_.release();
+    if (!OpenVideoFile(options_.path, &video_)) {
+      ThrowInputError(options_.path, "cannot reopen the video");
+    }
+  }
+
+  bool ReadVideoFrame(cv::Mat* gray) {
+    try {
+      if (!video_.read(video_frame_) || video_frame_.empty()) return false;
+    } catch (const cv::Exception&) {
+      return false;
+    }
+    return ToGray(video_frame_, gray);
+  }
+
+  void PreloadVideo() {
+    for (;;) {
+      Preloaded frame;
+      if (!ReadVideoFrame(&frame.gray)) break;
+      frame.got = frame.gray.size();
+      if (frame.gray.cols != width_ || frame.gray.rows != height_) {
+        frame.result = LoadResult::kSize;
+        frame.gray.release();
+      }
+      preloaded_.push_back(std::move(frame));
+    }
+    video_.release();
+  }
+
+  LoadResult LoadCurrent(cv::Mat* gray, const char** why, cv::Size* got, bool** warned) {
+    if (options_.preload) {
+      Preloaded& frame = preloaded_[position_];
+      *why = frame.why;
+      *got = frame.got;
+      *warned = kind_ == Kind::kVideo ? &frame.warned : &entries_[position_].warned;
+      if (frame.result == LoadResult::kOk) frame.gray.copyTo(*gray);
+      return frame.result;
+    }
+    if (kind_ != Kind::kVideo) {
+      *warned = &entries_[position_].warned;
+      return loader_.Load(entries_[position_].path, width_, height_, gray, why, got);
+    }
+    *warned = nullptr;
+    try {
+      if (!video_.read(video_frame_) || video_frame_.empty()) return LoadResult::kEnd;
+    } catch (const cv::Exception&) {
+      return LoadResult::kEnd;
+    }
+    *got = video_frame_.size();
+    if (video_frame_.cols != width_ || video_frame_.rows != height_) return LoadResult::kSize;
+    if (!ToGray(video_frame_, gray)) {
+      *why = "unsupported pixel layout";
+      return LoadResult::kCorrupt;
+    }
+    return LoadResult::kOk;
+  }
+
+  // False when the stream ends here.
+  bool EndPass() {
+    const auto end = [this](std::string error) {
+      ended_ = true;
+      status_.set_state(SourceState::kEnded);
+      if (!error.empty()) {
+        spdlog::error("replay: {}", error);
+        status_.SetError(std::move(error));
+      }
+      return false;
+    };
+    if (!options_.loop) return end({});
+    if (delivered_in_pass_ == 0) {
+      return end(fmt::format("{}: no frame could be delivered in a whole pass; stopping",
+                             options_.path.string()));
+    }
+    if (kind_ == Kind::kVideo && !options_.preload) {
+      if (!video_pass_counted_) {
+        pass_length_ = position_;
+        video_pass_counted_ = true;
+      }
+      video_.release();
+      if (!OpenVideoFile(options_.path, &video_))
+        return end(options_.path.string() + ": cannot reopen the video to loop");
+    }
+    ++loops_;
+    SourceStatus::Bump(status_.loops);
+    position_ = 0;
+    delivered_in_pass_ = 0;
+    return true;
+  }
+
+  double IndexRate() const {
+    return options_.pacing == ReplayPacing::kFixedRate ? options_.fps : rate_;
+  }
+
+  // When the current frame is due, after the first Read.
+  std::int64_t DueOffsetNs() const {
+    double offset_s = 0;
+    if (options_.pacing == ReplayPacing::kRecorded && kind_ == Kind::kList) {
+      offset_s = static_cast<double>(loops_) * pass_duration_s_ + entries_[position_].time_s -
+                 entries_.front().time_s;
+    } else {
+      offset_s = static_cast<double>(index_) / IndexRate();
+    }
+    return static_cast<std::int64_t>(std::llround(offset_s * 1e9));
+  }
+
+  double SourceTime() const {
+    if (kind_ == Kind::kList) {
+      return entries_[position_].time_s + static_cast<double>(loops_) * pass_duration_s_;
+    }
+    return static_cast<double>(index_) / rate_;
+  }
+
+  ReadStatus Skip(LoadResult result, std::size_t position, const char* why, cv::Size got,
+                  bool* warned) {
+    switch (result) {
+      case LoadResult::kMissing:
+        SourceStatus::Bump(status_.skipped_missing);
+        break;
+      case LoadResult::kSize:
+        SourceStatus::Bump(status_.skipped_size);
+        break;
+      default:
+        SourceStatus::Bump(status_.skipped_corrupt);
+        break;
+    }
+    if (warned == nullptr || !*warned) {
+      if (warned != nullptr) *warned = true;
+      const std::string name = kind_ == Kind::kVideo
+                                   ? fmt::format("{} frame {}", options_.path.string(), position)
+                                   : entries_[position].path;
+      std::string message = result == LoadResult::kSize
+                                ? fmt::format("{}: skipped: {}x{} instead of {}x{}", name,
+                                              got.width, got.height, width_, height_)
+                                : fmt::format("{}: skipped: {}", name, why);
+      spdlog::warn("replay: {}", message);
+      status_.SetError(std::move(message));
+    }
+    return ReadStatus::kSkipped;
+  }
+
+  const ReplayOptions options_;
+  Kind kind_ = Kind::kFolder;
+  int width_ = 0, height_ = 0;
+  double rate_ = 30;  // frames per second of index-paced kinds (folder: fps, video: its own)
+  std::vector<Entry> entries_;
+  std::vector<Preloaded> preloaded_;
+  ImageLoader loader_;
+  cv::VideoCapture video_;
+  cv::Mat video_frame_;
+  long video_frame_count_ = 0;  // the container's claim, for Describe
+  bool video_pass_counted_ = false;
+  std::size_t pass_length_ = 0;
+  double pass_duration_s_ = 0;  // lists: recorded span plus one mean frame period
+
+  std::int64_t start_ns_ = 0;  // the replay clock starts at the first Read
+  std::size_t position_ = 0;   // in the pass
+  std::uint64_t index_ = 0;    // since open, across loops: sequence and index pacing
+  std::uint64_t loops_ = 0;
+  std::uint64_t delivered_in_pass_ = 0;
+  bool ended_ = false;
+  SourceStatus status_;
+};
+
+}  // namespace
+
+void ReplayOptions::Check() const {
+  if (path.empty()) throw InputError("replay.path is empty");
+  if (!(std::isfinite(fps) && fps > 0 && fps <= 10000)) {
+    throw InputError(fmt::format("replay.fps must be in (0, 10000], got {}", fps));
+  }
+  if (width < 0 || height < 0 || width > 1 << 15 || height > 1 << 15) {
+    throw InputError(fmt::format("replay.width and replay.height must be in [0, 32768], got {}x{}",
+                                 width, height));
+  }
+  if ((width == 0) != (height == 0)) {
+    throw InputError("replay.width and replay.height must both be 0 or both be set");
+  }
+}
+
+std::unique_ptr<FrameSource> OpenReplay(const ReplayOptions& options) {
+  options.Check();
+  return std::make_unique<ReplaySource>(options);
+}
+
+bool ParseReplayPacing(const std::string& text, ReplayPacing* pacing) {
+  for (const ReplayPacing candidate :
+       {ReplayPacing::kRecorded, ReplayPacing::kFixedRate, ReplayPacing::kAsFastAsPossible}) {
+    if (text == PacingName(candidate)) {
+      *pacing = candidate;
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace sextant

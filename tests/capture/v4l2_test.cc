@@ -1,0 +1,511 @@
+#include "sextant/capture/v4l2.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <linux/videodev2.h>
+
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <opencv2/imgcodecs.hpp>
+#include <thread>
+#include <vector>
+
+#include "sextant/capture/fake_v4l2_device.h"
+#include "sextant/core/error.h"
+#include "sextant/testing/data.h"
+#include "test_frames.h"
+
+namespace sextant {
+namespace {
+
+using ::testing::AllOf;
+using testing::FrameNumberOf;
+using ::testing::HasSubstr;
+using testing::NumberedFrame;
+using testing::ScratchDir;
+
+constexpr int kWidth = 64, kHeight = 48;
+
+FakeV4l2Options FakeOptions(std::vector<std::uint32_t> fourccs,
+                            std::vector<cv::Size> sizes = {{kWidth, kHeight}}) {
+  FakeV4l2Options options;
+  options.generator = MakePatternFrameGenerator(kWidth, kHeight);
+  options.paced = false;
+  for (const std::uint32_t fourcc : fourccs) options.formats.push_back({fourcc, sizes});
+  return options;
+}
+
+V4l2Options CameraOptions() {
+  V4l2Options options;
+  options.device = "/dev/fake-video";
+  options.width = kWidth;
+  options.height = kHeight;
+  return options;
+}
+
+// The source with the fake it owns (the pointer stays valid while the source lives).
+struct Camera {
+  std::unique_ptr<FrameSource> source;
+  FakeV4l2Device* fake = nullptr;
+};
+
+Camera OpenFake(const FakeV4l2Options& fake_options, const V4l2Options& options = CameraOptions()) {
+  auto device = std::make_unique<FakeV4l2Device>(fake_options);
+  Camera camera;
+  camera.fake = device.get();
+  camera.source = OpenV4l2(options, std::move(device));
+  return camera;
+}
+
+std::string OpenError(const FakeV4l2Options& fake_options,
+                      const V4l2Options& options = CameraOptions()) {
+  try {
+    OpenFake(fake_options, options);
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return "(no InputError)";
+}
+
+// Reads until a frame comes (at most `attempts` calls).
+ReadStatus ReadFrame(FrameSource* source, cv::Mat* gray, FrameStamp* stamp, int attempts = 50) {
+  ReadStatus status = ReadStatus::kNoFrame;
+  for (int i = 0; i < attempts; ++i) {
+    status = source->Read(gray, stamp);
+    if (status != ReadStatus::kNoFrame) return status;
+  }
+  return status;
+}
+
+TEST(V4l2FormatTest, PrefersGrey) {
+  const Camera camera =
+      OpenFake(FakeOptions({V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_MJPEG, V4L2_PIX_FMT_GREY}));
+  EXPECT_EQ(camera.fake->stats().pixel_format, V4L2_PIX_FMT_GREY);
+  EXPECT_EQ(camera.source->Describe(), "v4l2 /dev/fake-video 64x48 GREY 30 fps");
+  EXPECT_EQ(camera.source->width(), kWidth);
+  EXPECT_EQ(camera.source->height(), kHeight);
+}
+
+TEST(V4l2FormatTest, FallsBackToYuyvThenMjpeg) {
+  EXPECT_EQ(
+      OpenFake(FakeOptions({V4L2_PIX_FMT_MJPEG, V4L2_PIX_FMT_YUYV})).fake->stats().pixel_format,
+      V4L2_PIX_FMT_YUYV);
+  EXPECT_EQ(
+      OpenFake(FakeOptions({V4L2_PIX_FMT_RGB24, V4L2_PIX_FMT_MJPEG})).fake->stats().pixel_format,
+      V4L2_PIX_FMT_MJPEG);
+}
+
+TEST(V4l2FormatTest, FallsBackWhenThePreferredFormatLacksTheSize) {
+  FakeV4l2Options fake = FakeOptions({V4L2_PIX_FMT_YUYV});
+  fake.formats.insert(fake.formats.begin(), {V4L2_PIX_FMT_GREY, {{320, 240}}});
+  EXPECT_EQ(OpenFake(fake).fake->stats().pixel_format, V4L2_PIX_FMT_YUYV);
+}
+
+TEST(V4l2FormatTest, HonoursAnExplicitFormat) {
+  V4l2Options options = CameraOptions();
+  options.format = V4l2PixelFormat::kMjpeg;
+  EXPECT_EQ(OpenFake(FakeOptions({V4L2_PIX_FMT_GREY, V4L2_PIX_FMT_MJPEG}), options)
+                .fake->stats()
+                .pixel_format,
+            V4L2_PIX_FMT_MJPEG);
+  options.format = V4l2PixelFormat::kGrey;
+  EXPECT_THAT(OpenError(FakeOptions({V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_MJPEG}), options),
+              HasSubstr("v4l2.device /dev/fake-video: does not offer v4l2.format GREY; it offers "
+                        "YUYV, MJPG"));
+}
+
+TEST(V4l2FormatTest, RefusesADeviceWithoutAReadableFormat) {
+  EXPECT_EQ(OpenError(FakeOptions({V4L2_PIX_FMT_RGB24})),
+            "v4l2.device /dev/fake-video: offers none of the formats Sextant reads (GREY, YUYV, "
+            "MJPEG); it offers RGB3");
+}
+
+TEST(V4l2FormatTest, RefusesASizeTheDriverAdjusted) {
+  EXPECT_THAT(OpenError(FakeOptions({V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_MJPEG}, {{320, 240}})),
+              AllOf(HasSubstr("v4l2.device /dev/fake-video: no offered format gives 64x48"),
+                    HasSubstr("YUYV: the driver adjusted the requested 64x48 to 320x240"),
+                    HasSubstr("MJPG: the driver adjusted the requested 64x48 to 320x240")));
+}
+
+TEST(V4l2FormatTest, OpenFailuresNameTheDeviceAndTheErrno) {
+  V4l2Options options = CameraOptions();
+  options.device = "/dev/sextant-no-such-camera";
+  try {
+    OpenV4l2(options);
+    FAIL() << "expected InputError";
+  } catch (const InputError& error) {
+    EXPECT_STREQ(error.what(),
+                 "v4l2.device /dev/sextant-no-such-camera: cannot open: No such file or directory");
+  }
+  auto fake = std::make_unique<FakeV4l2Device>(FakeOptions({V4L2_PIX_FMT_GREY}));
+  fake->Unplug();
+  EXPECT_THROW(
+      {
+        try {
+          OpenV4l2(CameraOptions(), std::move(fake));
+        } catch (const InputError& error) {
+          EXPECT_THAT(error.what(), HasSubstr("cannot open: No such file or directory"));
+          throw;
+        }
+      },
+      InputError);
+}
+
+TEST(V4l2FormatTest, OptionsAreChecked) {
+  V4l2Options options = CameraOptions();
+  options.buffers = 1;
+  EXPECT_THROW(
+      {
+        try {
+          options.Check();
+        } catch (const InputError& error) {
+          EXPECT_THAT(error.what(), HasSubstr("v4l2.buffers"));
+          throw;
+        }
+      },
+      InputError);
+  options = CameraOptions();
+  options.reopen_max_ms = options.reopen_min_ms - 1;
+  EXPECT_THROW(options.Check(), InputError);
+  V4l2PixelFormat format = V4l2PixelFormat::kAuto;
+  EXPECT_TRUE(ParseV4l2PixelFormat("yuyv", &format));
+  EXPECT_EQ(format, V4l2PixelFormat::kYuyv);
+  EXPECT_FALSE(ParseV4l2PixelFormat("RGB3", &format));
+}
+
+// Many frames through 4 buffers: every buffer goes back, sequence and stamps as the driver gave.
+TEST(V4l2StreamTest, DequeueRequeueCycle) {
+  const Camera camera = OpenFake(FakeOptions({V4L2_PIX_FMT_GREY}));
+  const FakeV4l2Stats& stats = camera.fake->stats();
+  ASSERT_EQ(stats.buffers, 4);
+  EXPECT_EQ(stats.mapped, 4);
+  EXPECT_EQ(stats.qbuf, 4u);
+  cv::Mat gray;
+  FrameStamp stamp;
+  std::int64_t previous_ns = 0;
+  for (std::uint64_t i = 0; i < 300; ++i) {
+    ASSERT_EQ(ReadFrame(camera.source.get(), &gray, &stamp), ReadStatus::kFrame);
+    EXPECT_EQ(stamp.sequence, i);
+    EXPECT_EQ(stamp.capture_monotonic_ns, stats.last_timestamp_ns);
+    EXPECT_GE(stamp.capture_monotonic_ns, previous_ns);
+    previous_ns = stamp.capture_monotonic_ns;
+    EXPECT_DOUBLE_EQ(stamp.source_time_s, static_cast<double>(stamp.capture_monotonic_ns) * 1e-9);
+    // Back in the driver: nothing held by the reader between calls.
+    EXPECT_EQ(stats.queued + stats.done, stats.buffers);
+    EXPECT_EQ(stats.qbuf, stats.dqbuf + 4);
+  }
+  EXPECT_EQ(stats.dqbuf, 300u);
+  EXPECT_EQ(stats.frames_dropped, 0u);
+  EXPECT_EQ(camera.source->counters().frames, 300u);
+  const auto offset_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                             std::chrono::system_clock::now().time_since_epoch())
+                             .count() -
+                         std::chrono::duration_cast<std::chrono::nanoseconds>(
+                             std::chrono::steady_clock::now().time_since_epoch())
+                             .count();
+  EXPECT_NEAR(static_cast<double>(stamp.capture_realtime_ns - stamp.capture_monotonic_ns),
+              static_cast<double>(offset_ns), 5e6);
+}
+
+TEST(V4l2StreamTest, PacedAtTheNegotiatedRate) {
+  FakeV4l2Options fake = FakeOptions({V4L2_PIX_FMT_YUYV});
+  fake.paced = true;
+  fake.max_fps = 200;
+  V4l2Options options = CameraOptions();
+  options.fps = 100;
+  const Camera camera = OpenFake(fake, options);
+  EXPECT_DOUBLE_EQ(camera.source->nominal_fps(), 100);
+  cv::Mat gray;
+  FrameStamp stamp, first;
+  const auto before = std::chrono::steady_clock::now();
+  ASSERT_EQ(ReadFrame(camera.source.get(), &gray, &first), ReadStatus::kFrame);
+  for (int i = 1; i < 30; ++i) {
+    ASSERT_EQ(ReadFrame(camera.source.get(), &gray, &stamp), ReadStatus::kFrame);
+    EXPECT_EQ(stamp.sequence, static_cast<std::uint64_t>(i));
+    // The driver's stamps (microseconds): 10 ms apart.
+    EXPECT_NEAR(static_cast<double>(stamp.capture_monotonic_ns - first.capture_monotonic_ns),
+                i * 10e6, 1e3);
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - before).count();
+  EXPECT_GT(seconds, 0.27);
+  EXPECT_LT(seconds, 0.45);
+}
+
+TEST(V4l2StreamTest, ALateReaderLosesFramesLikeARealCamera) {
+  FakeV4l2Options fake = FakeOptions({V4L2_PIX_FMT_GREY});
+  fake.paced = true;
+  fake.max_fps = 200;
+  V4l2Options options = CameraOptions();
+  options.fps = 200;
+  const Camera camera = OpenFake(fake, options);
+  cv::Mat gray;
+  FrameStamp stamp;
+  ASSERT_EQ(ReadFrame(camera.source.get(), &gray, &stamp), ReadStatus::kFrame);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // ~20 frames at 200 fps
+  std::uint64_t last = stamp.sequence;
+  bool gap = false;
+  for (int i = 0; i < 8; ++i) {
+    ASSERT_EQ(ReadFrame(camera.source.get(), &gray, &stamp), ReadStatus::kFrame);
+    EXPECT_GT(stamp.sequence, last);
+    gap = gap || stamp.sequence > last + 1;
+    last = stamp.sequence;
+  }
+  EXPECT_TRUE(gap);
+  EXPECT_GT(camera.fake->stats().frames_dropped, 5u);
+}
+
+class V4l2ConversionTest : public ::testing::TestWithParam<std::uint32_t> {};
+
+TEST_P(V4l2ConversionTest, MatchesTheGeneratorsImage) {
+  FakeV4l2Options fake = FakeOptions({GetParam()});
+  fake.row_padding = 6;  // bytesperline > width: the reader must follow it
+  const FrameGenerator generator = fake.generator;
+  const Camera camera = OpenFake(fake);
+  if (GetParam() != V4L2_PIX_FMT_MJPEG) {
+    EXPECT_EQ(camera.fake->stats().bytesperline,
+              kWidth * (GetParam() == V4L2_PIX_FMT_YUYV ? 2 : 1) + 6);
+  }
+  cv::Mat gray;
+  FrameStamp stamp;
+  for (int i = 0; i < 20; ++i) {
+    ASSERT_EQ(ReadFrame(camera.source.get(), &gray, &stamp), ReadStatus::kFrame);
+    const cv::Mat expected = generator(camera.fake->stats().last_frame_number);
+    ASSERT_EQ(gray.size(), expected.size());
+    if (GetParam() == V4L2_PIX_FMT_MJPEG) {
+      EXPECT_LT(cv::norm(gray, expected, cv::NORM_L1) / static_cast<double>(gray.total()), 2.0);
+      EXPECT_LT(cv::norm(gray, expected, cv::NORM_INF), 40);
+    } else {
+      EXPECT_EQ(cv::norm(gray, expected, cv::NORM_INF), 0);
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Formats, V4l2ConversionTest,
+                         ::testing::Values(V4L2_PIX_FMT_GREY, V4L2_PIX_FMT_YUYV,
+                                           V4L2_PIX_FMT_MJPEG),
+                         [](const ::testing::TestParamInfo<std::uint32_t>& param_info) {
+                           return param_info.param == V4L2_PIX_FMT_GREY   ? std::string("Grey")
+                                  : param_info.param == V4L2_PIX_FMT_YUYV ? std::string("Yuyv")
+                                                                          : std::string("Mjpeg");
+                         });
+
+TEST(V4l2StreamTest, CorruptFramesAreCountedSkippedAndRequeued) {
+  for (const std::uint32_t fourcc : {V4L2_PIX_FMT_MJPEG, V4L2_PIX_FMT_YUYV}) {
+    SCOPED_TRACE(fourcc == V4L2_PIX_FMT_MJPEG ? "MJPEG" : "YUYV");
+    FakeV4l2Options fake = FakeOptions({fourcc});
+    fake.corrupt_frames = {3, 7, 8};
+    const Camera camera = OpenFake(fake);
+    cv::Mat gray;
+    FrameStamp stamp;
+    std::vector<std::uint64_t> sequences;
+    int skipped = 0;
+    while (sequences.size() < 10) {
+      const ReadStatus status = ReadFrame(camera.source.get(), &gray, &stamp);
+      ASSERT_TRUE(status == ReadStatus::kFrame || status == ReadStatus::kSkipped);
+      if (status == ReadStatus::kSkipped) ++skipped;
+      if (status == ReadStatus::kFrame) sequences.push_back(stamp.sequence);
+    }
+    EXPECT_EQ(skipped, 3);
+    EXPECT_EQ(sequences, (std::vector<std::uint64_t>{0, 1, 2, 4, 5, 6, 9, 10, 11, 12}));
+    const SourceCounters counters = camera.source->counters();
+    EXPECT_EQ(counters.skipped_corrupt, 3u);
+    EXPECT_EQ(counters.frames, 10u);
+    const FakeV4l2Stats& stats = camera.fake->stats();
+    EXPECT_EQ(stats.queued + stats.done, stats.buffers);
+    EXPECT_EQ(stats.qbuf, stats.dqbuf + 4);
+    EXPECT_THAT(camera.source->last_error(), HasSubstr("skipped frame 3"));
+  }
+}
+
+// Unplugged at frame 10 for 400 ms: lost once, reopened with growing gaps, then frames again.
+TEST(V4l2ReopenTest, UnplugMidStreamThenReturn) {
+  FakeV4l2Options fake = FakeOptions({V4L2_PIX_FMT_YUYV});
+  fake.unplug_at_frame = 10;
+  fake.unplug_ms = 400;
+  V4l2Options options = CameraOptions();
+  options.reopen_min_ms = 20;
+  options.reopen_max_ms = 80;
+  const Camera camera = OpenFake(fake, options);
+  FrameSource& source = *camera.source;
+  cv::Mat gray;
+  FrameStamp stamp;
+  for (std::uint64_t i = 0; i < 10; ++i) {
+    ASSERT_EQ(ReadFrame(&source, &gray, &stamp), ReadStatus::kFrame);
+    EXPECT_EQ(stamp.sequence, i);
+  }
+  const auto lost_at = std::chrono::steady_clock::now();
+  ASSERT_EQ(source.Read(&gray, &stamp), ReadStatus::kDeviceLost);
+  EXPECT_EQ(source.state(), SourceState::kReopening);
+  EXPECT_EQ(source.counters().device_lost, 1u);
+  EXPECT_THAT(source.last_error(), HasSubstr("No such device; reopening"));
+  EXPECT_EQ(camera.fake->stats().mapped, 0);  // unmapped on loss
+  EXPECT_EQ(camera.fake->stats().closes, 1u);
+
+  std::vector<double> attempt_ms;  // since the loss
+  double longest_read_ms = 0;
+  ReadStatus status = ReadStatus::kNoFrame;
+  for (int i = 0; i < 200 && status != ReadStatus::kFrame; ++i) {
+    const auto before = std::chrono::steady_clock::now();
+    const std::uint64_t attempts = source.counters().reopen_attempts;
+    status = source.Read(&gray, &stamp);
+    const auto after = std::chrono::steady_clock::now();
+    longest_read_ms = std::max(longest_read_ms,
+                               std::chrono::duration<double, std::milli>(after - before).count());
+    if (status != ReadStatus::kFrame) {
+      EXPECT_EQ(status, ReadStatus::kNoFrame);
+    }
+    if (source.counters().reopen_attempts > attempts) {
+      attempt_ms.push_back(std::chrono::duration<double, std::milli>(after - lost_at).count());
+    }
+  }
+  ASSERT_EQ(status, ReadStatus::kFrame);
+  EXPECT_LT(longest_read_ms, 150);
+  // Attempts near 20, 60, 140, 220, 300, 380 and the one that works at ~460 ms.
+  ASSERT_GE(attempt_ms.size(), 5u);
+  EXPECT_GT(attempt_ms[0], 15);
+  std::vector<double> gaps;
+  for (std::size_t i = 1; i < attempt_ms.size(); ++i) {
+    gaps.push_back(attempt_ms[i] - attempt_ms[i - 1]);
+  }
+  EXPECT_GT(gaps[0], 30);  // 40
+  EXPECT_GT(gaps[1], 65);  // 80
+  EXPECT_GT(gaps[1], gaps[0]);
+  for (const double gap : gaps) EXPECT_LT(gap, 140);  // capped at 80
+  EXPECT_GT(attempt_ms.back(), 390);
+
+  const SourceCounters counters = source.counters();
+  EXPECT_EQ(counters.reopens, 1u);
+  EXPECT_EQ(counters.reopen_attempts, attempt_ms.size());
+  EXPECT_EQ(counters.device_lost, 1u);
+  EXPECT_EQ(source.state(), SourceState::kStreaming);
+  EXPECT_EQ(stamp.sequence, 10u);  // continues after the last frame before the loss
+  EXPECT_EQ(camera.fake->stats().last_frame_number, 10u);
+  EXPECT_EQ(camera.fake->stats().failed_opens, attempt_ms.size() - 1);
+  EXPECT_EQ(camera.fake->stats().mapped, camera.fake->stats().buffers);
+  for (std::uint64_t i = 11; i < 30; ++i) {
+    ASSERT_EQ(ReadFrame(&source, &gray, &stamp), ReadStatus::kFrame);
+    EXPECT_EQ(stamp.sequence, i);
+  }
+  EXPECT_EQ(source.counters().frames, 30u);
+}
+
+// A test thread pulls the plug while the reader blocks in poll; Replug brings it back.
+TEST(V4l2ReopenTest, UnplugFromAnotherThreadAndReplug) {
+  FakeV4l2Options fake = FakeOptions({V4L2_PIX_FMT_GREY});
+  fake.paced = true;
+  V4l2Options options = CameraOptions();
+  options.reopen_min_ms = 10;
+  options.reopen_max_ms = 40;
+  const Camera camera = OpenFake(fake, options);
+  cv::Mat gray;
+  FrameStamp stamp;
+  ASSERT_EQ(ReadFrame(camera.source.get(), &gray, &stamp), ReadStatus::kFrame);
+  std::atomic<bool> stop{false};
+  std::uint64_t observed_frames = 0;
+  std::thread status_reader([&] {  // counters and state from another thread
+    while (!stop.load()) {
+      observed_frames = std::max(observed_frames, camera.source->counters().frames);
+      (void)camera.source->state();
+      (void)camera.source->last_error();
+    }
+  });
+  std::thread unplugger([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(80));
+    camera.fake->Unplug();
+  });
+  ReadStatus status = ReadStatus::kFrame;
+  for (int i = 0; i < 100 && status != ReadStatus::kDeviceLost; ++i) {
+    status = camera.source->Read(&gray, &stamp);
+  }
+  unplugger.join();
+  ASSERT_EQ(status, ReadStatus::kDeviceLost);
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(camera.source->Read(&gray, &stamp), ReadStatus::kNoFrame);
+  EXPECT_EQ(camera.source->state(), SourceState::kReopening);
+  EXPECT_GE(camera.source->counters().reopen_attempts, 2u);
+  EXPECT_EQ(camera.source->counters().reopens, 0u);
+  camera.fake->Replug();
+  EXPECT_EQ(ReadFrame(camera.source.get(), &gray, &stamp), ReadStatus::kFrame);
+  EXPECT_EQ(camera.source->counters().reopens, 1u);
+  stop.store(true);
+  status_reader.join();
+  EXPECT_GE(observed_frames, 1u);
+}
+
+TEST(V4l2DeviceStringTest, SelectsTheFakeCamera) {
+  V4l2Options options = CameraOptions();
+  options.device = "fake:?formats=YUYV,GREY&sizes=64x48,320x240&paced=0";
+  const auto source = OpenV4l2(options);
+  EXPECT_EQ(source->Describe(), "v4l2 " + options.device + " 64x48 GREY 30 fps");
+  cv::Mat gray;
+  FrameStamp stamp;
+  EXPECT_EQ(ReadFrame(source.get(), &gray, &stamp), ReadStatus::kFrame);
+  EXPECT_EQ(cv::norm(gray, MakePatternFrameGenerator(64, 48)(0), cv::NORM_INF), 0);
+}
+
+TEST(V4l2DeviceStringTest, CyclesReplayFramesAndUnplugsAsScripted) {
+  ScratchDir dir;
+  for (int i = 0; i < 3; ++i) {
+    cv::imwrite((dir / (std::to_string(i) + ".png")).string(), NumberedFrame(i));
+  }
+  V4l2Options options = CameraOptions();
+  options.device = "fake:" + dir.path().string() + "?formats=GREY&paced=0&unplug_at=5&unplug_ms=50";
+  options.reopen_min_ms = 10;
+  const auto source = OpenV4l2(options);
+  cv::Mat gray;
+  FrameStamp stamp;
+  std::vector<int> numbers;
+  for (int i = 0; i < 5; ++i) {
+    ASSERT_EQ(ReadFrame(source.get(), &gray, &stamp), ReadStatus::kFrame);
+    numbers.push_back(FrameNumberOf(gray));
+  }
+  EXPECT_EQ(numbers, (std::vector<int>{0, 1, 2, 0, 1}));
+  EXPECT_EQ(source->Read(&gray, &stamp), ReadStatus::kDeviceLost);
+  ASSERT_EQ(ReadFrame(source.get(), &gray, &stamp), ReadStatus::kFrame);
+  EXPECT_EQ(FrameNumberOf(gray), 2);  // frame 5 of the cycle
+  EXPECT_EQ(source->counters().reopens, 1u);
+}
+
+TEST(V4l2DeviceStringTest, ErrorsNameTheBadKey) {
+  const auto error_of = [](const std::string& device) {
+    try {
+      ParseFakeV4l2DeviceString(device);
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string("(no InputError)");
+  };
+  EXPECT_THAT(error_of("fake:?bogus=1"),
+              AllOf(HasSubstr("v4l2.device 'fake:?bogus=1': key 'bogus': unknown key"),
+                    HasSubstr("unplug_at")));
+  EXPECT_THAT(error_of("fake:?unplug_at=soon"),
+              HasSubstr("key 'unplug_at': expected an integer in [0, "));
+  EXPECT_THAT(error_of("fake:?formats=NV12"), HasSubstr("key 'formats': unknown format 'NV12'"));
+  EXPECT_THAT(error_of("fake:?sizes=64by48"), HasSubstr("key 'sizes': expected WxH"));
+  EXPECT_THAT(error_of("fake:?paced"), HasSubstr("key 'paced': has no value"));
+  EXPECT_THAT(error_of("fake:/no/such/folder"),
+              HasSubstr("/no/such/folder: replay path not found"));
+  EXPECT_THAT(error_of("fake:?sizes=63x48"), HasSubstr("width must be even"));
+}
+
+// The fake cycling the shared scene: what the daemon's end-to-end tests will run on.
+TEST(V4l2DeviceStringTest, FakeCameraOnTheSharedScene) {
+  const std::filesystem::path data = testing::DataDir();
+  ASSERT_FALSE(data.empty());
+  const std::filesystem::path images = data / "strecha_fountain_P11_quarter" / "images";
+  V4l2Options options;
+  options.device = "fake:" + images.string() + "?formats=MJPEG&paced=0";
+  options.width = 768;
+  options.height = 512;
+  const auto source = OpenV4l2(options);
+  cv::Mat gray;
+  FrameStamp stamp;
+  ASSERT_EQ(ReadFrame(source.get(), &gray, &stamp), ReadStatus::kFrame);
+  const cv::Mat first = cv::imread((images / "0000.jpg").string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(first.empty());
+  EXPECT_LT(cv::norm(gray, first, cv::NORM_L1) / static_cast<double>(gray.total()), 3.0);
+}
+
+}  // namespace
+}  // namespace sextant

@@ -1,0 +1,24 @@
+if(NOT TARGET sextantd_lib)
+  return()
+endif()
+sextant_add_test(daemon config SOURCES config_test.cc DEPS sextantd_lib sextant_testing)
+
+# The built-in scene with a short video and its map, made once per build folder. Sanitizer
+# builds take it from the release build (scripts/test), so they need not build `sextant`.
+set(SEXTANT_TEST_SCENE_DIR ${PROJECT_BINARY_DIR}/test-scenes/daemon CACHE PATH
+    "where the daemon tests' scene is made")
+set(SEXTANT_SCENE_TOOL "" CACHE FILEPATH "the sextant binary that makes it (default: this build's)")
+set(scene_dir ${SEXTANT_TEST_SCENE_DIR})
+set(scene_tool ${SEXTANT_SCENE_TOOL})
+if(NOT scene_tool)
+  set(scene_tool $<TARGET_FILE:sextant>)
+endif()
+add_test(NAME daemon/scene COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/make_scene.sh ${scene_tool} ${scene_dir})
+set_tests_properties(daemon/scene PROPERTIES FIXTURES_SETUP daemon_scene TIMEOUT 600)
+
+sextant_add_test(daemon end_to_end SOURCES daemon_test.cc DEPS sextant::dds sextant_testing)
+set_tests_properties(daemon/end_to_end PROPERTIES
+  FIXTURES_REQUIRED daemon_scene
+  ENVIRONMENT "SEXTANT_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEXTANT_BINARY_DIR=${PROJECT_BINARY_DIR};SEXTANT_TEST_SCENE=${scene_dir}"
+  TIMEOUT 300)
+add_dependencies(test_daemon_end_to_end sextantd)

@@ -1,0 +1,134 @@
+#include "config.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "sextant/core/error.h"
+#include "sextant/testing/data.h"
+
+namespace sextant::daemon {
+namespace {
+
+class ConfigTest : public ::testing::Test {
+ protected:
+  std::filesystem::path Write(const std::string& text) {
+    const std::filesystem::path path = scratch_.path() / "sextant.yaml";
+    std::ofstream(path) << text;
+    return path;
+  }
+  // The message of the InputError that loading `text` throws.
+  std::string ErrorOf(const std::string& text) {
+    const std::filesystem::path path = Write(text);
+    try {
+      LoadConfig(path);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    ADD_FAILURE() << "no error for:\n" << text;
+    return "";
+  }
+  sextant::testing::ScratchDir scratch_;
+};
+
+// The shipped, commented config is complete and valid as it is.
+TEST_F(ConfigTest, ShippedConfigLoads) {
+  const char* source = std::getenv("SEXTANT_SOURCE_DIR");
+  ASSERT_NE(source, nullptr) << "SEXTANT_SOURCE_DIR is not set (run through ctest)";
+  const DaemonConfig c = LoadConfig(std::filesystem::path(source) / "config/sextant.yaml");
+  EXPECT_EQ(c.camera_name, "sextant");
+  EXPECT_EQ(c.map, "/var/lib/sextant/map.smap");
+  EXPECT_EQ(c.source, SourceType::kV4l2);
+  EXPECT_EQ(c.v4l2.width, 640);
+  EXPECT_EQ(c.pipeline.policy, DropPolicy::kNewestWins);
+  EXPECT_EQ(c.dds.profiles, "/etc/sextant/dds/sextant-loopback.xml");
+}
+
+TEST_F(ConfigTest, ReadsValuesAndResolvesRelativePaths) {
+  const DaemonConfig c = LoadConfig(Write(
+      "camera_name: cam2\nmap: maps/desk.smap\nsource:\n  type: replay\n  replay:\n"
+      "    path: video/rgb.txt\n    pacing: max\n    loop: true\npipeline:\n"
+      "  drop_policy: lossless\ndds:\n  domain: 42\n  profiles: ''\nmatcher:\n  ratio: 0.7\n"));
+  EXPECT_EQ(c.camera_name, "cam2");
+  EXPECT_EQ(c.map, scratch_.path() / "maps/desk.smap");
+  EXPECT_EQ(c.source, SourceType::kReplay);
+  EXPECT_EQ(c.replay.path, scratch_.path() / "video/rgb.txt");
+  EXPECT_EQ(c.replay.pacing, ReplayPacing::kAsFastAsPossible);
+  EXPECT_TRUE(c.replay.loop);
+  EXPECT_EQ(c.pipeline.policy, DropPolicy::kLossless);
+  EXPECT_EQ(c.dds.domain, 42);
+  EXPECT_TRUE(c.dds.profiles.empty());
+  EXPECT_DOUBLE_EQ(c.localizer.matcher.ratio, 0.7);
+}
+
+TEST_F(ConfigTest, ErrorsNameFileLineAndField) {
+  const std::string typo = ErrorOf("map: m.smap\npipeline:\n  queue_capacty: 3\n");
+  EXPECT_NE(typo.find("sextant.yaml:3: pipeline.queue_capacty: unknown key"), std::string::npos)
+      << typo;
+  EXPECT_NE(typo.find("queue_capacity"), std::string::npos) << "lists the known keys: " << typo;
+
+  const std::string type = ErrorOf("map: m.smap\nsource:\n  v4l2:\n    width: wide\n");
+  EXPECT_NE(type.find(":4: source.v4l2.width: expected an integer, got 'wide'"), std::string::npos)
+      << type;
+
+  const std::string range = ErrorOf("map: m.smap\ndds:\n  domain: 300\n");
+  EXPECT_NE(range.find("dds.domain must be in [0, 232]"), std::string::npos) << range;
+
+  const std::string choice = ErrorOf("map: m.smap\npipeline:\n  drop_policy: oldest\n");
+  EXPECT_NE(choice.find(":3: pipeline.drop_policy: 'oldest' is not one of: newest_wins, lossless"),
+            std::string::npos)
+      << choice;
+
+  const std::string syntax = ErrorOf("map: [unclosed\n");
+  EXPECT_NE(syntax.find("sextant.yaml:"), std::string::npos) << syntax;
+  EXPECT_NE(syntax.find("YAML"), std::string::npos) << syntax;
+
+  const std::string component = ErrorOf("map: m.smap\nmatcher:\n  ratio: 1.5\n");
+  EXPECT_NE(component.find(":3: matcher: "), std::string::npos) << component;
+  EXPECT_NE(component.find("ratio"), std::string::npos) << component;
+
+  const std::string name = ErrorOf("map: m.smap\ncamera_name: 2cam\n");
+  EXPECT_NE(name.find("camera_name: '2cam' is not a ROS name"), std::string::npos) << name;
+
+  const std::string no_map = ErrorOf("camera_name: a\n");
+  EXPECT_NE(no_map.find("map: no map file given"), std::string::npos) << no_map;
+
+  const std::string replay = ErrorOf("map: m.smap\nsource:\n  type: replay\n");
+  EXPECT_NE(replay.find("source.replay.path"), std::string::npos) << replay;
+
+  const std::string boolean = ErrorOf("map: m.smap\ntracking:\n  constant_velocity: yes please\n");
+  EXPECT_NE(boolean.find(":3: tracking.constant_velocity: expected true or false"),
+            std::string::npos)
+      << boolean;
+}
+
+TEST_F(ConfigTest, MissingFileIsAnError) {
+  EXPECT_THROW(LoadConfig(scratch_.path() / "nope.yaml"), InputError);
+}
+
+TEST_F(ConfigTest, CommandLineOverrides) {
+  DaemonConfig c = LoadConfig(Write("map: m.smap\n"));
+  Overrides o;
+  o.map = "/maps/other.smap";
+  o.replay = "/videos/run1";
+  o.fps = "max";
+  o.dds_domain = 7;
+  ApplyOverrides(o, &c);
+  EXPECT_EQ(c.map, "/maps/other.smap");
+  EXPECT_EQ(c.source, SourceType::kReplay);
+  EXPECT_EQ(c.replay.path, "/videos/run1");
+  EXPECT_EQ(c.replay.pacing, ReplayPacing::kAsFastAsPossible);
+  EXPECT_EQ(c.dds.domain, 7);
+  o.fps = "25";
+  ApplyOverrides(o, &c);
+  EXPECT_EQ(c.replay.pacing, ReplayPacing::kFixedRate);
+  EXPECT_DOUBLE_EQ(c.replay.fps, 25);
+  o.fps = "fast";
+  EXPECT_THROW(ApplyOverrides(o, &c), InputError);
+  o.fps.reset();
+  o.dds_domain = 999;
+  EXPECT_THROW(ApplyOverrides(o, &c), InputError);
+}
+
+}  // namespace
+}  // namespace sextant::daemon
