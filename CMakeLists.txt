@@ -83,3 +83,15 @@ endif()
 if(SEXTANT_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
+
+# Installed layout (FHS): programs in bin/ and sbin/, the unit in lib/systemd/system, the
+# configuration in /etc/sextant, the IDL and docs under share/.
+configure_file(systemd/sextant.service.in ${PROJECT_BINARY_DIR}/systemd/sextant.service @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/systemd/sextant.service
+        DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/systemd/system)
+install(FILES config/sextant.yaml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/sextant)
+install(FILES config/dds/sextant-loopback.xml config/dds/sextant-lan.xml
+              config/dds/cyclone-loopback.xml
+        DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/sextant/dds)
+install(FILES idl/sextant.idl DESTINATION ${CMAKE_INSTALL_DATADIR}/sextant/idl)
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} FILES_MATCHING PATTERN "*.md")

@@ -93,7 +93,7 @@ dds:
   frame_id: map            # header.frame_id of the poses
   # Fast DDS XML profiles. The shipped one keeps all traffic on loopback; sextant-lan.xml
   # publishes on every interface (an explicit choice). Empty: built-in loopback settings.
-  profiles: /etc/sextant/dds/sextant-loopback.xml
+  profiles: dds/sextant-loopback.xml  # relative: beside this file (/etc/sextant/dds/)
   allow_lan: false         # only without a profiles file
   deadline_ms: 200         # offered deadline of the pose writers
   wait_for_readers: 0      # start tracking once this many pose readers matched (replays)

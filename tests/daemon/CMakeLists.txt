@@ -22,3 +22,8 @@ set_tests_properties(daemon/end_to_end PROPERTIES
   ENVIRONMENT "SEXTANT_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEXTANT_BINARY_DIR=${PROJECT_BINARY_DIR};SEXTANT_TEST_SCENE=${scene_dir}"
   TIMEOUT 300)
 add_dependencies(test_daemon_end_to_end sextantd)
+
+add_test(NAME daemon/systemd_unit
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_unit.sh ${PROJECT_BINARY_DIR}/systemd/sextant.service
+                 $<TARGET_FILE:sextantd> 2.0)
+set_tests_properties(daemon/systemd_unit PROPERTIES LABELS daemon)

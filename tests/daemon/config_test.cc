@@ -41,7 +41,7 @@ TEST_F(ConfigTest, ShippedConfigLoads) {
   EXPECT_EQ(c.source, SourceType::kV4l2);
   EXPECT_EQ(c.v4l2.width, 640);
   EXPECT_EQ(c.pipeline.policy, DropPolicy::kNewestWins);
-  EXPECT_EQ(c.dds.profiles, "/etc/sextant/dds/sextant-loopback.xml");
+  EXPECT_EQ(c.dds.profiles, std::filesystem::path(source) / "config/dds/sextant-loopback.xml");
 }
 
 TEST_F(ConfigTest, ReadsValuesAndResolvesRelativePaths) {

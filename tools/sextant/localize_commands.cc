@@ -271,8 +271,11 @@ nlohmann::json SummaryJson(const Summary& s, const std::vector<ImageError>& erro
 void RegisterEval(CLI::App& app, int* exit_code) {
   auto args = std::make_shared<EvalArguments>();
   CLI::App* eval = app.add_subcommand("eval", "Compare estimated poses with ground truth");
-  auto* poses = eval->add_option("--poses", args->poses, "poses from `sextant locate --out`");
-  auto* truth_option = eval->add_option("--truth", args->truth, "ground truth, cameras_w2c.txt");
+  auto* poses = eval->add_option("--poses", args->poses,
+                                 "poses from `sextant locate --out`, or a TUM trajectory");
+  auto* truth_option = eval->add_option("--truth", args->truth,
+                                        "ground truth: cameras_w2c.txt, or a TUM trajectory "
+                                        "(groundtruth.txt) with --poses from `sextant echo --tum`");
   auto* paper = eval->add_option("--paper", args->paper,
                                  "run the paper's experiment on a data set folder (images/, "
                                  "cameras_w2c.txt, colmap/) instead");
@@ -308,7 +311,42 @@ void RegisterEval(CLI::App& app, int* exit_code) {
       return;
     }
     if (poses->count() == 0) throw CLI::RequiredError("--poses and --truth, or --paper");
-    const std::vector<PosedCamera> truth = ReadPosedCameras(args->truth);
+    // Truth and poses either by image name (cameras_w2c.txt, images.txt lines) or by time
+    // (TUM trajectories: groundtruth.txt, `sextant echo --tum`); timed ones become named ones.
+    const bool timed = LooksLikeTumTrajectory(args->truth);
+    std::vector<PosedCamera> truth;
+    std::vector<PoseEntry> our_poses, baseline_poses;
+    if (timed) {
+      const std::vector<TimedPose> truth_timed = ReadTumTrajectory(args->truth);
+      for (const TimedPose& t : truth_timed) {
+        truth.push_back({fmt::format("{:.6f}", t.timestamp), Camera{}, t.cam_from_world});
+      }
+      auto named = [&](const std::string& path) {
+        if (!LooksLikeTumTrajectory(path)) {
+          ThrowInputError(path,
+                          "the truth is a TUM trajectory, so the poses must be one too "
+                          "(timestamp tx ty tz qx qy qz qw)");
+        }
+        const std::vector<TimedPose> estimates = ReadTumTrajectory(path);
+        const std::vector<int> match = AssociateByTime(estimates, truth_timed, 0.02);
+        std::vector<PoseEntry> entries;
+        for (std::size_t i = 0; i < estimates.size(); ++i) {
+          if (match[i] < 0) {
+            ThrowInputError(path, fmt::format("no ground truth within 20 ms of time {:.6f}",
+                                              estimates[i].timestamp));
+          }
+          entries.push_back({static_cast<std::uint32_t>(i + 1), estimates[i].cam_from_world, 1,
+                             truth[static_cast<std::size_t>(match[i])].name});
+        }
+        return entries;
+      };
+      our_poses = named(args->poses);
+      if (!args->baseline.empty()) baseline_poses = named(args->baseline);
+    } else {
+      truth = ReadPosedCameras(args->truth);
+      our_poses = ReadPoseList(args->poses);
+      if (!args->baseline.empty()) baseline_poses = ReadPoseList(args->baseline);
+    }
     std::map<std::string, const PosedCamera*> truth_by_name;
     for (const PosedCamera& c : truth) truth_by_name[c.name] = &c;
     std::size_t queried = truth.size();
@@ -323,12 +361,11 @@ void RegisterEval(CLI::App& app, int* exit_code) {
     }
     double scale = 1, baseline_scale = 1;
     const std::vector<ImageError> ours =
-        Evaluate(ReadPoseList(args->poses), truth_by_name, args->truth, args->align, &scale);
+        Evaluate(our_poses, truth_by_name, args->truth, args->align, &scale);
     std::vector<ImageError> theirs;
     std::map<std::string, const ImageError*> theirs_by_name;
     if (!args->baseline.empty()) {
-      theirs = Evaluate(ReadPoseList(args->baseline), truth_by_name, args->truth, args->align,
-                        &baseline_scale);
+      theirs = Evaluate(baseline_poses, truth_by_name, args->truth, args->align, &baseline_scale);
       for (const ImageError& e : theirs) theirs_by_name[e.name] = &e;
     }
     const bool compare = !args->baseline.empty();

@@ -23,6 +23,23 @@ std::vector<PoseEntry> ReadPoseList(const std::filesystem::path& path);
 std::vector<PoseEntry> ReadPoseList(std::istream& in, const std::string& name);
 void WritePoseList(const std::vector<PoseEntry>& poses, const std::filesystem::path& path);
 
+// A TUM RGB-D benchmark trajectory: `timestamp tx ty tz qx qy qz qw` lines ('#' comments),
+// the camera's position and orientation in the world (world_from_cam). Held here as
+// cam_from_world like every pose in Sextant.
+struct TimedPose {
+  double timestamp = 0;  // seconds
+  Rigid3 cam_from_world;
+};
+std::vector<TimedPose> ReadTumTrajectory(const std::filesystem::path& path);
+std::vector<TimedPose> ReadTumTrajectory(std::istream& in, const std::string& name);
+void WriteTumTrajectory(const std::vector<TimedPose>& poses, const std::filesystem::path& path);
+// True when the file's first data line has the 8 numbers of a TUM trajectory line.
+bool LooksLikeTumTrajectory(const std::filesystem::path& path);
+// For each estimate, the index of the truth entry nearest in time if within max_difference
+// seconds (the TUM tools' association), else -1. `truth` sorted by time.
+std::vector<int> AssociateByTime(const std::vector<TimedPose>& estimates,
+                                 const std::vector<TimedPose>& truth, double max_difference);
+
 struct PoseError {
   double rotation_deg = 0;          // eq. (4): angle of R_true R_est^T
   double translation_relative = 0;  // eq. (3): |t_true - t_est| / |t_est|
