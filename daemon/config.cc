@@ -32,8 +32,11 @@ class Reader {
             std::initializer_list<const char*> known) const {
     if (!map.IsMap()) Fail(map, path.empty() ? "(top level)" : path, "expected a mapping");
     const std::set<std::string> names(known.begin(), known.end());
+    std::set<std::string> seen;
     for (const auto& item : map) {
       const std::string key = item.first.as<std::string>();
+      // YAML parsers keep one of two equal keys silently; a second section would be ignored.
+      if (!seen.insert(key).second) Fail(item.first, Join(path, key), "duplicate key");
       if (!names.count(key)) {
         std::string list;
         for (const char* k : known) list += (list.empty() ? "" : ", ") + std::string(k);

@@ -10,7 +10,10 @@
 
 #include <chrono>
 #include <fstream>
+#include <functional>
+#include <optional>
 #include <sstream>
+#include <thread>
 
 #include "sextant/capture/replay.h"
 #include "sextant/capture/v4l2.h"
@@ -74,6 +77,33 @@ std::unique_ptr<FrameSource> OpenSource(const DaemonConfig& config) {
 
 void Notify(const std::string& message) { sd_notify(0, message.c_str()); }
 
+// Fault injection for the tests: SEXTANT_TEST_STALL=STAGE:FRAME:MS blocks that stage for MS
+// milliseconds when it reaches frame FRAME (a stuck stage, as the watchdog must see it).
+std::function<void(Stage, const Frame&)> StallHookFromEnvironment() {
+  const char* value = std::getenv("SEXTANT_TEST_STALL");
+  if (value == nullptr || *value == 0) return {};
+  std::string stage_name;
+  std::uint64_t frame = 0;
+  int ms = 0;
+  std::istringstream in(value);
+  std::getline(in, stage_name, ':');
+  char colon = 0;
+  if (!(in >> frame >> colon >> ms) || colon != ':' || ms < 0) {
+    throw InputError(fmt::format("SEXTANT_TEST_STALL: expected STAGE:FRAME:MS, got '{}'", value));
+  }
+  std::optional<Stage> stage;
+  for (int i = 0; i < kNumStages; ++i) {
+    if (StageName(static_cast<Stage>(i)) == stage_name) stage = static_cast<Stage>(i);
+  }
+  if (!stage) throw InputError("SEXTANT_TEST_STALL: no stage named '" + stage_name + "'");
+  spdlog::warn("test hook: the {} stage will stall for {} ms at frame {}", stage_name, ms, frame);
+  return [stage = *stage, frame, ms](Stage s, const Frame& f) {
+    if (s == stage && f.number == frame) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+    }
+  };
+}
+
 class Daemon {
  public:
   explicit Daemon(const DaemonConfig& config) : config_(config) {}
@@ -106,8 +136,10 @@ class Daemon {
                  config_.dds.domain, config_.camera_name, config_.camera_name, config_.camera_name,
                  config_.camera_name);
     sink_ = std::make_unique<DdsSink>(publisher_.get());
+    PipelineOptions pipeline_options = config_.pipeline;
+    pipeline_options.before_stage = StallHookFromEnvironment();
     pipeline_ = std::make_unique<Pipeline>(
-        config_.pipeline, source_.get(),
+        pipeline_options, source_.get(),
         std::make_unique<ExtractStage>(CreateFeatureExtractor(config_.localizer.extractor)),
         std::make_unique<LocateStage>(std::move(localizer), camera_, config_.tracking),
         sink_.get());

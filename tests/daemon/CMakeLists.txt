@@ -27,3 +27,10 @@ add_test(NAME daemon/systemd_unit
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_unit.sh ${PROJECT_BINARY_DIR}/systemd/sextant.service
                  $<TARGET_FILE:sextantd> 2.0)
 set_tests_properties(daemon/systemd_unit PROPERTIES LABELS daemon)
+
+sextant_add_test(daemon faults SOURCES faults_test.cc DEPS sextant::dds sextant_testing)
+set_tests_properties(daemon/faults PROPERTIES
+  FIXTURES_REQUIRED daemon_scene
+  ENVIRONMENT "SEXTANT_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEXTANT_BINARY_DIR=${PROJECT_BINARY_DIR};SEXTANT_TEST_SCENE=${scene_dir}"
+  TIMEOUT 300)
+add_dependencies(test_daemon_faults sextantd)

@@ -67,6 +67,10 @@ TEST_F(ConfigTest, ErrorsNameFileLineAndField) {
       << typo;
   EXPECT_NE(typo.find("queue_capacity"), std::string::npos) << "lists the known keys: " << typo;
 
+  const std::string twice =
+      ErrorOf("map: m.smap\npipeline:\n  queue_capacity: 3\npipeline:\n  queue_capacity: 4\n");
+  EXPECT_NE(twice.find(":4: pipeline: duplicate key"), std::string::npos) << twice;
+
   const std::string type = ErrorOf("map: m.smap\nsource:\n  v4l2:\n    width: wide\n");
   EXPECT_NE(type.find(":4: source.v4l2.width: expected an integer, got 'wide'"), std::string::npos)
       << type;

@@ -2,6 +2,7 @@
 // waited for with a timeout.
 #pragma once
 
+#include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>

@@ -18,5 +18,6 @@ void OnRun(CLI::App* command, int* exit_code, std::function<void()> body);
 void RegisterMapCommands(CLI::App& app, int* exit_code);
 void RegisterLocalizeCommands(CLI::App& app, int* exit_code);
 void RegisterSynthCommands(CLI::App& app, int* exit_code);
+void RegisterEchoCommand(CLI::App& app, int* exit_code);
 
 }  // namespace sextant::cli

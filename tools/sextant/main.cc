@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   cli::RegisterMapCommands(app, &exit_code);
   cli::RegisterLocalizeCommands(app, &exit_code);
   cli::RegisterSynthCommands(app, &exit_code);
+  cli::RegisterEchoCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -60,13 +60,14 @@ void WriteFileAtomically(const std::filesystem::path& path,
   if (fd < 0) ThrowIoError("cannot create", temporary);
   TemporaryFile guard(temporary);
   try {
-    WriteAll(fd, bytes, temporary);
-    if (::fsync(fd) != 0) ThrowIoError("cannot flush", temporary);
+    // Errors name the file the user asked for; its temporary is removed by the guard.
+    WriteAll(fd, bytes, path);
+    if (::fsync(fd) != 0) ThrowIoError("cannot flush", path);
   } catch (...) {
     ::close(fd);
     throw;
   }
-  if (::close(fd) != 0) ThrowIoError("cannot close", temporary);
+  if (::close(fd) != 0) ThrowIoError("cannot close", path);
   if (std::rename(temporary.c_str(), path.c_str()) != 0) ThrowIoError("cannot rename to", path);
   guard.Release();
 }

@@ -1,0 +1,60 @@
+// Receives Sextant's poses and status: the subscriber behind `sextant echo`.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "sextant/dds/samples.h"
+
+namespace sextant::dds {
+
+struct ReceivedPose {
+  std::string camera;  // from the rich sample's key, else from the topic name
+  std::string topic;
+  std::string frame_id;
+  PoseSample pose;
+  std::int64_t receive_realtime_ns = 0;  // CLOCK_REALTIME when the sample arrived
+  // false: from a plain ROS topic; only frame, stamp_ns, world_from_cam (and the covariance
+  // from pose_cov) are filled.
+  bool rich = false;
+};
+
+struct SubscriberOptions {
+  int domain = 0;  // 0..kMaxDomainId
+  // One camera (a valid camera name) or empty for all: readers are then created for every
+  // writer of the rich type discovered on a topic <camera>/camera_pose (and <camera>/status).
+  std::string camera;
+  // An explicit DDS topic (no leading '/': the ROS topic /cam/pose is rt/cam/pose); its type
+  // follows from its suffix (/pose, /pose_cov, /camera_pose, /status). Overrides camera.
+  std::string topic;
+  std::filesystem::path profiles;  // as PublisherOptions::profiles (participant profile only)
+  bool reliable = false;           // RELIABLE pose readers instead of BEST_EFFORT
+  void Check() const;              // throws InputError naming the field
+};
+
+using PoseCallback = std::function<void(const ReceivedPose&)>;
+using StatusCallback = std::function<void(const std::string& camera, const StatusSample&)>;
+
+class Subscriber {
+ public:
+  // The callbacks run on Fast DDS's threads, one sample at a time per topic, possibly
+  // concurrently across topics. Without on_status no status topic is read. Throws InputError
+  // or IoError.
+  static std::unique_ptr<Subscriber> Create(const SubscriberOptions& options, PoseCallback on_pose,
+                                            StatusCallback on_status = {});
+  ~Subscriber();  // no callback runs after it returns
+  Subscriber(const Subscriber&) = delete;
+  Subscriber& operator=(const Subscriber&) = delete;
+
+  int readers() const;  // readers created so far (grows in all-cameras mode)
+
+ private:
+  struct Impl;
+  explicit Subscriber(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace sextant::dds

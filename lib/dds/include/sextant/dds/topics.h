@@ -1,0 +1,34 @@
+// Sextant's DDS topic names. ROS 2 types go on ROS topics ("rt/" + the ROS name, so
+// `ros2 topic echo /<camera>/pose` finds them); Sextant's own types on plain DDS topics.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace sextant::dds {
+
+inline constexpr std::size_t kMaxCameraNameLength = 64;  // the IDL's string<64> key
+
+// A ROS name token, [A-Za-z][A-Za-z0-9_]*, at most kMaxCameraNameLength characters; "all" is
+// reserved (`sextant echo --camera all`).
+bool IsValidCameraName(std::string_view camera);
+
+enum class TopicKind {
+  kPose,        // rt/<camera>/pose: geometry_msgs PoseStamped
+  kPoseCov,     // rt/<camera>/pose_cov: geometry_msgs PoseWithCovarianceStamped
+  kCameraPose,  // <camera>/camera_pose: sextant CameraPose (key: camera)
+  kStatus,      // <camera>/status: sextant Status (key: camera)
+};
+
+std::string TopicName(TopicKind kind, std::string_view camera);
+
+struct ParsedTopic {
+  TopicKind kind = TopicKind::kCameraPose;
+  std::string camera;  // the part before the suffix, without "rt/"
+};
+// The kind from the topic's suffix (/pose, /pose_cov, /camera_pose, /status) and the camera in
+// front of it; nullopt when the suffix is none of these or the camera part is empty.
+std::optional<ParsedTopic> ParseTopicName(std::string_view topic);
+
+}  // namespace sextant::dds

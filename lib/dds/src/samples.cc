@@ -1,0 +1,17 @@
+#include "sextant/dds/samples.h"
+
+namespace sextant::dds {
+
+std::string_view TrackingStateName(TrackingState state) {
+  switch (state) {
+    case TrackingState::kTracking:
+      return "tracking";
+    case TrackingState::kWeak:
+      return "weak";
+    case TrackingState::kLost:
+      return "lost";
+  }
+  return "unknown";
+}
+
+}  // namespace sextant::dds

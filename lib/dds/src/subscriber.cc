@@ -1,0 +1,329 @@
+#include "sextant/dds/subscriber.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <condition_variable>
+#include <ctime>
+#include <deque>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <mutex>
+#include <set>
+#include <thread>
+#include <vector>
+
+#include "convert.h"
+#include "participant.h"
+#include "sextant/core/error.h"
+#include "sextant/dds/publisher.h"
+#include "sextant/dds/topics.h"
+#include "sextantPubSubTypes.h"
+
+namespace sextant::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+void SubscriberOptions::Check() const {
+  internal::CheckDomainAndProfiles(domain, profiles);
+  if (!camera.empty() && !IsValidCameraName(camera)) {
+    throw InputError(fmt::format(
+        "camera: '{}' is not a camera name ([A-Za-z][A-Za-z0-9_]*, at most {} characters); "
+        "leave it empty for all cameras",
+        camera, kMaxCameraNameLength));
+  }
+  if (!topic.empty()) {
+    if (topic.front() == '/') {
+      throw InputError(fmt::format(
+          "topic: '{}' starts with '/': give the DDS name (the ROS topic /cam/pose is rt/cam/pose)",
+          topic));
+    }
+    if (!ParseTopicName(topic)) {
+      throw InputError(fmt::format(
+          "topic: '{}' ends in none of /pose, /pose_cov, /camera_pose, /status, so its type is "
+          "unknown",
+          topic));
+    }
+  }
+}
+
+namespace {
+
+std::int64_t RealtimeNs() {
+  timespec t{};
+  clock_gettime(CLOCK_REALTIME, &t);
+  return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
+}
+
+// The registered (DDS) type name each topic kind carries.
+std::string TypeName(TopicKind kind) {
+  switch (kind) {
+    case TopicKind::kPose:
+      return geometry_msgs::msg::dds_::PoseStamped_PubSubType().getName();
+    case TopicKind::kPoseCov:
+      return geometry_msgs::msg::dds_::PoseWithCovarianceStamped_PubSubType().getName();
+    case TopicKind::kCameraPose:
+      return sextant::msg::dds_::CameraPose_PubSubType().getName();
+    case TopicKind::kStatus:
+      return sextant::msg::dds_::Status_PubSubType().getName();
+  }
+  return {};
+}
+
+fdds::TopicDataType* NewTypeSupport(TopicKind kind) {
+  switch (kind) {
+    case TopicKind::kPose:
+      return new geometry_msgs::msg::dds_::PoseStamped_PubSubType();
+    case TopicKind::kPoseCov:
+      return new geometry_msgs::msg::dds_::PoseWithCovarianceStamped_PubSubType();
+    case TopicKind::kCameraPose:
+      return new sextant::msg::dds_::CameraPose_PubSubType();
+    case TopicKind::kStatus:
+      return new sextant::msg::dds_::Status_PubSubType();
+  }
+  return nullptr;
+}
+
+// One reader and the sample it takes into; runs the callbacks on Fast DDS's threads.
+class Reader : public fdds::DataReaderListener {
+ public:
+  Reader(TopicKind kind, std::string topic, std::string camera, const PoseCallback* on_pose,
+         const StatusCallback* on_status)
+      : kind_(kind),
+        topic_(std::move(topic)),
+        camera_(std::move(camera)),
+        on_pose_(on_pose),
+        on_status_(on_status) {}
+
+  void on_data_available(fdds::DataReader* reader) override {
+    // Each receive thread (one per port) may call this; the sample buffers are shared.
+    std::lock_guard lock(mutex_);
+    try {
+      switch (kind_) {
+        case TopicKind::kPose:
+          TakeAll(reader, &pose_, [&](std::int64_t received) {
+            ReceivedPose r = Plain(pose_.header(), received);
+            r.pose.world_from_cam = internal::FromWire(pose_.pose());
+            (*on_pose_)(r);
+          });
+          break;
+        case TopicKind::kPoseCov:
+          TakeAll(reader, &pose_cov_, [&](std::int64_t received) {
+            ReceivedPose r = Plain(pose_cov_.header(), received);
+            r.pose.world_from_cam = internal::FromWire(pose_cov_.pose().pose());
+            r.pose.covariance = internal::FromWire(pose_cov_.pose().covariance());
+            (*on_pose_)(r);
+          });
+          break;
+        case TopicKind::kCameraPose:
+          TakeAll(reader, &camera_pose_, [&](std::int64_t received) {
+            ReceivedPose r;
+            r.camera = camera_pose_.camera().to_string();
+            r.topic = topic_;
+            r.frame_id = camera_pose_.frame_id().to_string();
+            r.pose = internal::FromWire(camera_pose_);
+            r.receive_realtime_ns = received;
+            r.rich = true;
+            (*on_pose_)(r);
+          });
+          break;
+        case TopicKind::kStatus:
+          TakeAll(reader, &status_, [&](std::int64_t) {
+            (*on_status_)(status_.camera().to_string(), internal::FromWire(status_));
+          });
+          break;
+      }
+    } catch (const std::exception& e) {  // a callback's error must not end Fast DDS's thread
+      spdlog::error("DDS: reading '{}': {}", topic_, e.what());
+    }
+  }
+
+  void on_requested_incompatible_qos(fdds::DataReader*,
+                                     const fdds::RequestedIncompatibleQosStatus& status) override {
+    spdlog::warn(
+        "DDS: a writer of '{}' does not offer the QoS this reader requests: policy {} ({})", topic_,
+        static_cast<std::uint32_t>(status.last_policy_id),
+        internal::QosPolicyName(status.last_policy_id));
+  }
+
+ private:
+  template <typename Message, typename Handle>
+  void TakeAll(fdds::DataReader* reader, Message* message, Handle handle) {
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(message, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      const std::int64_t received = info.reception_timestamp.to_ns();
+      handle(received > 0 ? received : RealtimeNs());
+    }
+  }
+
+  ReceivedPose Plain(const std_msgs::msg::dds_::Header_& header, std::int64_t received) const {
+    ReceivedPose r;
+    r.camera = camera_;
+    r.topic = topic_;
+    r.frame_id = header.frame_id();
+    r.pose.stamp_ns = internal::FromWire(header.stamp());
+    r.receive_realtime_ns = received;
+    return r;
+  }
+
+  std::mutex mutex_;
+  const TopicKind kind_;
+  const std::string topic_;
+  const std::string camera_;
+  const PoseCallback* on_pose_;
+  const StatusCallback* on_status_;
+  geometry_msgs::msg::dds_::PoseStamped_ pose_;
+  geometry_msgs::msg::dds_::PoseWithCovarianceStamped_ pose_cov_;
+  sextant::msg::dds_::CameraPose_ camera_pose_;
+  sextant::msg::dds_::Status_ status_;
+};
+
+}  // namespace
+
+struct Subscriber::Impl : public fdds::DomainParticipantListener {
+  SubscriberOptions options;
+  PoseCallback on_pose;
+  StatusCallback on_status;
+  fdds::DomainParticipant* participant = nullptr;
+  fdds::Subscriber* subscriber = nullptr;
+
+  // Discovery callbacks run with Fast DDS's locks held and only touch the queue; readers are
+  // made on the worker thread under setup_mutex, which discovery never takes (no lock cycle).
+  std::mutex queue_mutex;
+  std::condition_variable wake;
+  std::deque<ParsedTopic> discovered;  // guarded by queue_mutex
+  std::set<std::string> known_topics;  // guarded by queue_mutex
+  bool stopping = false;               // guarded by queue_mutex
+  mutable std::mutex setup_mutex;
+  std::set<std::string> registered_types;        // guarded by setup_mutex
+  std::vector<std::unique_ptr<Reader>> readers;  // guarded by setup_mutex
+  std::thread worker;  // all-cameras mode: makes the readers discovery asks for
+
+  ~Impl() override {
+    {
+      std::lock_guard lock(queue_mutex);
+      stopping = true;
+    }
+    wake.notify_all();
+    if (worker.joinable()) worker.join();
+    internal::DeleteParticipant(participant);  // before the readers' listeners go
+  }
+
+  bool WantsAll() const { return options.camera.empty() && options.topic.empty(); }
+
+  void on_publisher_discovery(fdds::DomainParticipant*,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    if (!WantsAll()) return;
+    if (info.status != eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERED_WRITER) return;
+    const std::string topic = info.info.topicName().to_string();
+    const std::optional<ParsedTopic> parsed = ParseTopicName(topic);
+    if (!parsed || !IsValidCameraName(parsed->camera)) return;
+    const bool wanted =
+        parsed->kind == TopicKind::kCameraPose || (parsed->kind == TopicKind::kStatus && on_status);
+    if (!wanted || info.info.typeName().to_string() != TypeName(parsed->kind)) return;
+    {
+      std::lock_guard lock(queue_mutex);
+      if (stopping || !known_topics.insert(topic).second) return;
+      discovered.push_back(*parsed);
+    }
+    wake.notify_all();
+  }
+
+  void RunWorker() {
+    while (true) {
+      ParsedTopic next;
+      {
+        std::unique_lock lock(queue_mutex);
+        wake.wait(lock, [&] { return stopping || !discovered.empty(); });
+        if (stopping) return;
+        next = discovered.front();
+        discovered.pop_front();
+      }
+      const std::string topic = TopicName(next.kind, next.camera);
+      try {
+        MakeReader(next.kind, topic, next.camera);
+        spdlog::debug("DDS: reading '{}'", topic);
+      } catch (const std::exception& e) {
+        spdlog::error("{}", e.what());
+      }
+    }
+  }
+
+  void MakeReader(TopicKind kind, const std::string& topic_name, const std::string& camera) {
+    std::lock_guard lock(setup_mutex);
+    fdds::TypeSupport support(NewTypeSupport(kind));
+    if (registered_types.count(support.get_type_name()) == 0) {
+      if (support.register_type(participant) != ReturnCode_t::RETCODE_OK) {
+        throw IoError(fmt::format("DDS: cannot register type {}", support.get_type_name()));
+      }
+      registered_types.insert(support.get_type_name());
+    }
+    fdds::Topic* topic =
+        participant->create_topic(topic_name, support.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    if (topic == nullptr) throw IoError(fmt::format("DDS: cannot create topic '{}'", topic_name));
+    auto reader = std::make_unique<Reader>(kind, topic_name, camera, &on_pose, &on_status);
+    const fdds::DataReaderQos qos = kind == TopicKind::kStatus
+                                        ? internal::StatusReaderQos()
+                                        : internal::PoseReaderQos(options.reliable, 32);
+    if (subscriber->create_datareader(topic, qos, reader.get(), fdds::StatusMask::all()) ==
+        nullptr) {
+      throw IoError(fmt::format("DDS: cannot create the reader of '{}'", topic_name));
+    }
+    readers.push_back(std::move(reader));
+  }
+};
+
+Subscriber::Subscriber(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Subscriber::~Subscriber() = default;
+
+std::unique_ptr<Subscriber> Subscriber::Create(const SubscriberOptions& options,
+                                               PoseCallback on_pose, StatusCallback on_status) {
+  options.Check();
+  if (!on_pose) throw InputError("Subscriber: on_pose is empty");
+  std::optional<ParsedTopic> explicit_topic;
+  if (!options.topic.empty()) {
+    explicit_topic = ParseTopicName(options.topic);
+    if (explicit_topic->kind == TopicKind::kStatus && !on_status) {
+      throw InputError(fmt::format("topic: '{}' is a status topic, but no status callback is given",
+                                   options.topic));
+    }
+  }
+  auto impl = std::make_unique<Impl>();
+  impl->options = options;
+  impl->on_pose = std::move(on_pose);
+  impl->on_status = std::move(on_status);
+  const std::string name =
+      "sextant/echo/" + (options.camera.empty() ? std::string("all") : options.camera);
+  impl->participant = internal::CreateParticipant(
+      options.domain, internal::ParticipantQos(options.domain, options.profiles, false, name),
+      impl.get());
+  impl->subscriber = impl->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT, nullptr);
+  if (impl->subscriber == nullptr) throw IoError("DDS: cannot create a subscriber");
+
+  if (explicit_topic) {
+    impl->MakeReader(explicit_topic->kind, options.topic, explicit_topic->camera);
+  } else if (!options.camera.empty()) {
+    impl->MakeReader(TopicKind::kCameraPose, TopicName(TopicKind::kCameraPose, options.camera),
+                     options.camera);
+    if (impl->on_status) {
+      impl->MakeReader(TopicKind::kStatus, TopicName(TopicKind::kStatus, options.camera),
+                       options.camera);
+    }
+  }
+  if (impl->WantsAll()) impl->worker = std::thread([p = impl.get()] { p->RunWorker(); });
+  return std::unique_ptr<Subscriber>(new Subscriber(std::move(impl)));
+}
+
+int Subscriber::readers() const {
+  std::lock_guard lock(impl_->setup_mutex);
+  return static_cast<int>(impl_->readers.size());
+}
+
+}  // namespace sextant::dds

@@ -1,0 +1,42 @@
+# DDS tests: real participants on loopback only (the shipped loopback profile or the built-in
+# settings), each test on its own domain in 100..130 (the lead's tests use 140..200).
+find_package(fastrtps REQUIRED)
+find_package(CycloneDDS REQUIRED)
+
+add_library(sextant_dds_test_util STATIC dds_test_util.cc)
+target_link_libraries(sextant_dds_test_util PUBLIC sextant::dds sextant_testing)
+target_compile_definitions(sextant_dds_test_util
+                           PRIVATE SEXTANT_DDS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config/dds")
+sextant_set_warnings(sextant_dds_test_util)
+
+sextant_add_test(dds dds_test
+  SOURCES dds_test.cc profiles_test.cc qos_log_test.cc
+  DEPS sextant_dds_test_util sextant_dds_types fastrtps spdlog::spdlog)
+# profiles_test and qos_log_test reach the QoS helpers in lib/dds/src.
+target_include_directories(test_dds_dds_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/dds/src)
+
+# Replaces the global operator new (counting on the publishing thread only).
+sextant_add_test(dds alloc_test
+  SOURCES alloc_test.cc
+  DEPS sextant_dds_test_util fastrtps)
+
+# Cyclone DDS interop: a C reader built from the same IDL by idlc, run by the test as a child.
+idlc_generate(TARGET sextant_cyclone_types FILES ${PROJECT_SOURCE_DIR}/idl/sextant.idl
+              DEFAULT_EXTENSIBILITY final)
+add_executable(cyclone_pose_listener cyclone_pose_listener.c)
+target_link_libraries(cyclone_pose_listener PRIVATE sextant_cyclone_types CycloneDDS::ddsc)
+# The project's warnings on this file only (idlc's generated C is compiled in this target too).
+set_source_files_properties(cyclone_pose_listener.c PROPERTIES COMPILE_OPTIONS
+                            "-Wall;-Wextra;-Wpedantic;-Wshadow;-Wconversion;$<$<BOOL:${SEXTANT_WERROR}>:-Werror>")
+sextant_add_test(dds cyclone_interop_test
+  SOURCES cyclone_interop_test.cc
+  DEPS sextant_dds_test_util)
+target_compile_definitions(test_dds_cyclone_interop_test PRIVATE
+                           CYCLONE_POSE_LISTENER="$<TARGET_FILE:cyclone_pose_listener>")
+add_dependencies(test_dds_cyclone_interop_test cyclone_pose_listener)
+
+# Runs the built `sextant echo` (found through SEXTANT_BINARY_DIR, which ctest sets).
+sextant_add_test(dds echo_test
+  SOURCES echo_test.cc
+  DEPS sextant_dds_test_util nlohmann_json::nlohmann_json)
+add_dependencies(test_dds_echo_test sextant)

@@ -1,0 +1,208 @@
+// PublishPose allocates nothing once warm. This executable replaces the global operator new and
+// counts the calls made on the thread that publishes, while it publishes (Fast DDS's own threads
+// are not counted: they are not the per-frame path).
+#include <gtest/gtest.h>
+
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <new>
+#include <thread>
+
+#include "dds_test_util.h"
+#include "sextant/dds/publisher.h"
+#include "sextant/dds/subscriber.h"
+#include "sextant/dds/topics.h"
+#include "sextant/testing/data.h"
+
+namespace {
+
+thread_local bool counting = false;
+thread_local std::uint64_t counted = 0;
+
+void* Allocate(std::size_t size, std::size_t alignment) {
+  if (counting) ++counted;
+  if (size == 0) size = 1;
+  void* p = alignment <= alignof(std::max_align_t)
+                ? std::malloc(size)
+                : std::aligned_alloc(alignment, (size + alignment - 1) / alignment * alignment);
+  if (p == nullptr) throw std::bad_alloc();
+  return p;
+}
+
+// Counts operator new on this thread while alive.
+class CountAllocations {
+ public:
+  CountAllocations() {
+    counted = 0;
+    counting = true;
+  }
+  ~CountAllocations() { counting = false; }
+  std::uint64_t count() const { return counted; }
+};
+
+}  // namespace
+
+void* operator new(std::size_t size) { return Allocate(size, alignof(std::max_align_t)); }
+void* operator new[](std::size_t size) { return Allocate(size, alignof(std::max_align_t)); }
+void* operator new(std::size_t size, std::align_val_t a) {
+  return Allocate(size, static_cast<std::size_t>(a));
+}
+void* operator new[](std::size_t size, std::align_val_t a) {
+  return Allocate(size, static_cast<std::size_t>(a));
+}
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  try {
+    return Allocate(size, alignof(std::max_align_t));
+  } catch (...) {
+    return nullptr;
+  }
+}
+void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
+  try {
+    return Allocate(size, alignof(std::max_align_t));
+  } catch (...) {
+    return nullptr;
+  }
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace sextant::dds {
+namespace {
+
+using namespace std::chrono_literals;
+
+TEST(AllocationTest, CounterSeesAllocationsOnThisThreadOnly) {
+  CountAllocations count;
+  auto* p = new std::uint64_t(7);
+  std::thread([] { delete new int(1); }).join();  // another thread: not counted
+  const std::uint64_t seen = count.count();
+  delete p;
+  EXPECT_GE(seen, 1u);
+  EXPECT_LE(seen, 2u);  // the std::thread's state is allocated here too
+}
+
+// The daemon's readers live in other processes: Fast DDS's intraprocess delivery would run
+// the readers' code (and this test's callbacks) on the publishing thread, so it is off here.
+void NoIntraprocessDelivery() {
+  eprosima::fastrtps::LibrarySettingsAttributes settings;
+  settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
+}
+
+struct Measurement {
+  std::uint64_t allocations = 0;
+  int publishes = 0;
+  int failed = 0;
+};
+
+// Publishes with `options` to `readers` (reliable or not) on each of the three pose topics,
+// warms up until every reader has samples, then counts operator new during 300 PublishPose.
+Measurement MeasurePublishPose(const PublisherOptions& options, std::vector<bool> readers) {
+  NoIntraprocessDelivery();
+  const auto publisher = Publisher::Create(options);
+  std::vector<std::unique_ptr<testing::Inbox>> inboxes;
+  std::vector<std::unique_ptr<Subscriber>> subscribers;
+  for (TopicKind kind : {TopicKind::kPose, TopicKind::kPoseCov, TopicKind::kCameraPose}) {
+    for (bool reliable : readers) {
+      SubscriberOptions s;
+      s.domain = options.domain;
+      s.topic = TopicName(kind, options.camera);
+      s.reliable = reliable;
+      inboxes.push_back(std::make_unique<testing::Inbox>());
+      subscribers.push_back(Subscriber::Create(s, inboxes.back()->PoseSink()));
+    }
+  }
+  const auto all_received = [&] {
+    for (const auto& inbox : inboxes) {
+      if (inbox->pose_count() == 0) return false;
+    }
+    return true;
+  };
+  std::vector<PoseSample> samples;
+  for (std::uint64_t frame = 0; frame < 400; ++frame) samples.push_back(testing::MakePose(frame));
+  const auto end = std::chrono::steady_clock::now() + 5s;
+  for (std::size_t k = 0; !all_received() || k < 20; ++k) {  // at least 20 warm-up writes
+    if (std::chrono::steady_clock::now() > end) {
+      ADD_FAILURE() << "not every reader got samples within 5 s";
+      return {};
+    }
+    EXPECT_TRUE(publisher->PublishPose(samples[k % 100]));
+    std::this_thread::sleep_for(3ms);
+  }
+
+  Measurement m;
+  for (std::size_t k = 100; k < samples.size(); ++k) {
+    {
+      CountAllocations count;
+      if (!publisher->PublishPose(samples[k])) ++m.failed;
+      m.allocations += count.count();
+    }
+    ++m.publishes;
+    std::this_thread::sleep_for(1ms);  // lets the readers acknowledge, as between frames
+  }
+  return m;
+}
+
+// A copy of the shipped loopback profile whose pose writers are BEST_EFFORT.
+std::filesystem::path BestEffortProfile(const sextant::testing::ScratchDir& dir) {
+  std::ifstream in(testing::LoopbackProfile());
+  std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t writer = xml.find("profile_name=\"sextant_pose_writer\"");
+  const std::string reliable = "<reliability><kind>RELIABLE</kind></reliability>";
+  const std::size_t at = xml.find(reliable, writer);
+  EXPECT_NE(at, std::string::npos);
+  if (at != std::string::npos) {
+    xml.replace(at, reliable.size(), "<reliability><kind>BEST_EFFORT</kind></reliability>");
+  }
+  const auto path = dir / "best-effort.xml";
+  std::ofstream(path) << xml;
+  return path;
+}
+
+// Everything Sextant does per pose (conversion into the reused samples, serialization into the
+// preallocated payloads, the UDP send) allocates nothing: with best-effort writers (Fast DDS's
+// StatelessWriter) the count is exactly 0.
+TEST(AllocationTest, PublishPoseAllocatesNothingWithBestEffortWriters) {
+  sextant::testing::ScratchDir dir;
+  PublisherOptions options;
+  options.domain = 120;
+  options.camera = "alloc_be";
+  options.profiles = BestEffortProfile(dir);
+  const Measurement m = MeasurePublishPose(options, {false});
+  std::cout << "[ measure  ] best-effort writers: " << m.allocations << " operator new calls in "
+            << m.publishes << " PublishPose calls (3 writers, 1 best-effort reader each)\n";
+  EXPECT_EQ(m.publishes, 300);
+  EXPECT_EQ(m.failed, 0);
+  EXPECT_EQ(m.allocations, 0u);
+}
+
+// The shipped RELIABLE writers: Fast DDS 2.9's StatefulWriter wraps lambdas in std::function
+// on every write (unsent_change_added_to_history, check_acked_status via for_matched_readers),
+// 10 heap allocations per write with matched readers, 5 without, whatever the memory policy
+// (PREALLOCATED and DYNAMIC_REUSABLE measured alike; ASYNCHRONOUS publishing halves it on this
+// thread). This pins that number so any further allocation (ours or a pool growing) fails.
+TEST(AllocationTest, PublishPoseWithReliableWritersAllocatesOnlyInsideFastDds) {
+  PublisherOptions options;  // built-in settings, the same as the shipped profile
+  options.domain = 121;
+  options.camera = "alloc_rel";
+  const Measurement m = MeasurePublishPose(options, {true, false});
+  std::cout << "[ measure  ] reliable writers: " << m.allocations << " operator new calls in "
+            << m.publishes << " PublishPose calls (3 writers, 1 reliable + 1 best-effort reader "
+            << "each)\n";
+  EXPECT_EQ(m.publishes, 300);
+  EXPECT_EQ(m.failed, 0);
+  EXPECT_LE(m.allocations, 30u * static_cast<std::uint64_t>(m.publishes));
+}
+
+}  // namespace
+}  // namespace sextant::dds

@@ -1,0 +1,322 @@
+// `sextant echo`: prints the poses Sextant publishes over DDS, then a summary of rate and
+// latency.
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <csignal>
+#include <cstdio>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <vector>
+
+#include "command.h"
+#include "sextant/core/error.h"
+#include "sextant/dds/publisher.h"
+#include "sextant/dds/subscriber.h"
+#include "sextant/dds/topics.h"
+
+namespace sextant::cli {
+namespace {
+
+volatile std::sig_atomic_t stop_requested = 0;
+extern "C" void RequestStop(int) { stop_requested = 1; }
+
+struct EchoArguments {
+  int domain = 0;
+  std::string camera = "all";
+  std::string topic;
+  std::string format = "text";
+  int count = 0;         // 0: no limit
+  double timeout_s = 0;  // 0: none
+  std::string profiles;
+  bool reliable = false;
+};
+
+std::string StampText(std::int64_t ns) {
+  const std::int64_t sec = ns >= 0 ? ns / 1'000'000'000 : (ns + 1) / 1'000'000'000 - 1;
+  return fmt::format("{}.{:09d}", sec, ns - sec * 1'000'000'000);
+}
+
+// Prints the samples in one format and keeps what the summary needs. The callbacks come from
+// Fast DDS's threads, so everything goes through one mutex.
+class Printer {
+ public:
+  Printer(std::string format, int count) : format_(std::move(format)), count_(count) {
+    if (format_ == "csv") {
+      std::fputs(
+          "camera,topic,frame_id,stamp_ns,receive_ns,x,y,z,qw,qx,qy,qz,frame,state,mode,inliers,"
+          "matches,keypoints,rms_px,queue_ms,extract_ms,match_ms,pose_ms,total_ms\n",
+          stdout);
+      std::fflush(stdout);
+    }
+  }
+
+  void OnPose(const dds::ReceivedPose& r) {
+    std::lock_guard lock(mutex_);
+    if (Full()) return;
+    const double latency_ms = 1e-6 * static_cast<double>(r.receive_realtime_ns - r.pose.stamp_ns);
+    capture_to_receive_ms_.push_back(latency_ms);
+    if (r.rich) publisher_total_ms_.push_back(r.pose.latency.total_ms);
+    if (received_ == 0) first_ns_ = r.receive_realtime_ns;
+    last_ns_ = r.receive_realtime_ns;
+    ++received_;
+    const std::string line = format_ == "jsonl" ? Json(r, latency_ms)
+                             : format_ == "csv" ? Csv(r)
+                                                : Text(r, latency_ms);
+    std::fputs(line.c_str(), stdout);
+    std::fputc('\n', stdout);
+    std::fflush(stdout);
+    if (Full()) done_.notify_all();
+  }
+
+  void OnStatus(const std::string& camera, const dds::StatusSample& s) {
+    std::lock_guard lock(mutex_);
+    if (Full()) return;
+    ++received_;
+    if (format_ == "jsonl") {
+      const nlohmann::json j = {{"camera", camera},
+                                {"status", s.state},
+                                {"stalled_stage", s.stalled_stage},
+                                {"map_path", s.map_path},
+                                {"map_id", s.map_id},
+                                {"source", s.source},
+                                {"fps", s.fps},
+                                {"frames_captured", s.frames_captured},
+                                {"poses_published", s.poses_published},
+                                {"drops",
+                                 {{"capture", s.drops[dds::kDropCapture]},
+                                  {"extract", s.drops[dds::kDropExtract]},
+                                  {"locate", s.drops[dds::kDropLocate]},
+                                  {"publish", s.drops[dds::kDropPublish]}}},
+                                {"skipped_frames", s.skipped_frames},
+                                {"uptime_s", s.uptime_s},
+                                {"message", s.message}};
+      std::fputs((j.dump() + "\n").c_str(), stdout);
+    } else {
+      fmt::print(
+          stdout,
+          "{} status {}{} fps {:.1f} captured {} published {} drops {}/{}/{}/{} skipped {} "
+          "uptime {:.0f} s{}\n",
+          camera, s.state, s.stalled_stage.empty() ? "" : " (stalled: " + s.stalled_stage + ")",
+          s.fps, s.frames_captured, s.poses_published, s.drops[0], s.drops[1], s.drops[2],
+          s.drops[3], s.skipped_frames, s.uptime_s, s.message.empty() ? "" : " " + s.message);
+    }
+    std::fflush(stdout);
+    if (Full()) done_.notify_all();
+  }
+
+  // Until `count` samples arrived (true), a signal, or `deadline` (false).
+  bool Wait(std::optional<std::chrono::steady_clock::time_point> deadline) {
+    std::unique_lock lock(mutex_);
+    while (!Full()) {
+      if (stop_requested) return false;
+      if (deadline && std::chrono::steady_clock::now() >= *deadline) return false;
+      // Signal handlers cannot notify a condition variable, so poll the flag.
+      done_.wait_for(lock, std::chrono::milliseconds(50));
+    }
+    return true;
+  }
+
+  int received() const {
+    std::lock_guard lock(mutex_);
+    return received_;
+  }
+
+  void PrintSummary() const {
+    std::lock_guard lock(mutex_);
+    std::string text = fmt::format("{} sample(s)", received_);
+    if (received_ >= 2 && last_ns_ > first_ns_) {
+      text += fmt::format(", {:.2f} Hz",
+                          (received_ - 1) * 1e9 / static_cast<double>(last_ns_ - first_ns_));
+    }
+    if (!capture_to_receive_ms_.empty()) {
+      text += "; capture to receive " + Percentiles(capture_to_receive_ms_);
+    }
+    if (!publisher_total_ms_.empty()) {
+      text += "; publisher's capture to publish " + Percentiles(publisher_total_ms_);
+    }
+    std::fputs(("summary: " + text + "\n").c_str(), stderr);
+  }
+
+ private:
+  bool Full() const { return count_ > 0 && received_ >= count_; }
+
+  static std::string Percentiles(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const auto at = [&](double p) {
+      return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+    };
+    return fmt::format("p50 {:.2f} / p90 {:.2f} / p99 {:.2f} / max {:.2f} ms", at(0.5), at(0.9),
+                       at(0.99), v.back());
+  }
+
+  static std::string Text(const dds::ReceivedPose& r, double latency_ms) {
+    const Rigid3& p = r.pose.world_from_cam;
+    std::string line = fmt::format(
+        "{} {} stamp {} pos {:.4f} {:.4f} {:.4f} q(wxyz) {:.5f} {:.5f} {:.5f} {:.5f} latency "
+        "{:.1f} ms",
+        r.camera, r.rich ? fmt::format("frame {}", r.pose.frame) : r.topic,
+        StampText(r.pose.stamp_ns), p.translation.x(), p.translation.y(), p.translation.z(),
+        p.rotation.w(), p.rotation.x(), p.rotation.y(), p.rotation.z(), latency_ms);
+    if (r.rich) {
+      line += fmt::format(" (publisher {:.1f} ms) {} {} inliers {}/{} rms {:.2f} px",
+                          r.pose.latency.total_ms, dds::TrackingStateName(r.pose.state),
+                          r.pose.mode == 1 ? "guided" : "global", r.pose.inliers, r.pose.matches,
+                          r.pose.rms_px);
+    }
+    return line;
+  }
+
+  static std::string Csv(const dds::ReceivedPose& r) {
+    const Rigid3& p = r.pose.world_from_cam;
+    std::string line = fmt::format(
+        "{},{},{},{},{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}", r.camera, r.topic,
+        r.frame_id, r.pose.stamp_ns, r.receive_realtime_ns, p.translation.x(), p.translation.y(),
+        p.translation.z(), p.rotation.w(), p.rotation.x(), p.rotation.y(), p.rotation.z());
+    if (r.rich) {
+      const dds::StageLatencies& l = r.pose.latency;
+      line += fmt::format(",{},{},{},{},{},{},{:.17g},{},{},{},{},{}", r.pose.frame,
+                          dds::TrackingStateName(r.pose.state), r.pose.mode, r.pose.inliers,
+                          r.pose.matches, r.pose.keypoints, r.pose.rms_px, l.queue_ms, l.extract_ms,
+                          l.match_ms, l.pose_ms, l.total_ms);
+    } else {
+      line += ",,,,,,,,,,,,";
+    }
+    return line;
+  }
+
+  static std::string Json(const dds::ReceivedPose& r, double latency_ms) {
+    const Rigid3& p = r.pose.world_from_cam;
+    nlohmann::json j = {
+        {"camera", r.camera},
+        {"topic", r.topic},
+        {"frame_id", r.frame_id},
+        {"stamp_ns", r.pose.stamp_ns},
+        {"receive_ns", r.receive_realtime_ns},
+        {"capture_to_receive_ms", latency_ms},
+        {"position", {p.translation.x(), p.translation.y(), p.translation.z()}},
+        {"q_wxyz", {p.rotation.w(), p.rotation.x(), p.rotation.y(), p.rotation.z()}},
+    };
+    if (!r.rich) {
+      // From pose_cov the covariance is there; from pose it is zero, so left out.
+      if (!r.pose.covariance.isZero()) {
+        std::vector<double> row_major;
+        for (int i = 0; i < 6; ++i)
+          for (int k = 0; k < 6; ++k) row_major.push_back(r.pose.covariance(i, k));
+        j["covariance"] = row_major;
+      }
+      return j.dump();
+    }
+    const dds::StageLatencies& l = r.pose.latency;
+    j["frame"] = r.pose.frame;
+    j["source_time_s"] = r.pose.source_time_s;
+    j["state"] = dds::TrackingStateName(r.pose.state);
+    j["mode"] = r.pose.mode == 1 ? "guided" : "global";
+    j["inliers"] = r.pose.inliers;
+    j["matches"] = r.pose.matches;
+    j["keypoints"] = r.pose.keypoints;
+    j["rms_px"] = r.pose.rms_px;
+    j["stage_ms"] = {{"queue", l.queue_ms},
+                     {"extract", l.extract_ms},
+                     {"match", l.match_ms},
+                     {"pose", l.pose_ms},
+                     {"total", l.total_ms}};
+    std::vector<double> row_major;
+    for (int i = 0; i < 6; ++i)
+      for (int k = 0; k < 6; ++k) row_major.push_back(r.pose.covariance(i, k));
+    j["covariance"] = row_major;
+    return j.dump();
+  }
+
+  const std::string format_;
+  const int count_;
+  mutable std::mutex mutex_;
+  std::condition_variable done_;
+  int received_ = 0;
+  std::int64_t first_ns_ = 0, last_ns_ = 0;
+  std::vector<double> capture_to_receive_ms_;
+  std::vector<double> publisher_total_ms_;
+};
+
+}  // namespace
+
+void RegisterEchoCommand(CLI::App& app, int* exit_code) {
+  auto args = std::make_shared<EchoArguments>();
+  CLI::App* echo = app.add_subcommand(
+      "echo",
+      "Print the poses Sextant publishes over DDS (one line each), then rate and latency "
+      "(on stderr)");
+  echo->add_option("--domain", args->domain, "DDS domain id")
+      ->check(CLI::Range(0, dds::kMaxDomainId));
+  echo->add_option("--camera", args->camera,
+                   "camera name, or all: every <camera>/camera_pose found by discovery");
+  echo->add_option("--topic", args->topic,
+                   "explicit DDS topic, type from its suffix: rt/<camera>/pose, "
+                   "rt/<camera>/pose_cov, <camera>/camera_pose, <camera>/status");
+  echo->add_option("--format", args->format, "text, csv or jsonl")
+      ->check(CLI::IsMember({"text", "csv", "jsonl"}));
+  echo->add_option("--count", args->count, "exit 0 after this many samples (0: no limit)")
+      ->check(CLI::NonNegativeNumber);
+  echo->add_option("--timeout", args->timeout_s,
+                   "seconds; with --count, exit 1 if they have not all arrived by then; without, "
+                   "stop then (exit 1 if nothing arrived). 0: none")
+      ->check(CLI::NonNegativeNumber);
+  echo->add_option("--profiles", args->profiles,
+                   "Fast DDS XML profiles file (config/dds/); default: loopback only");
+  echo->add_flag("--reliable", args->reliable, "RELIABLE readers instead of BEST_EFFORT");
+  OnRun(echo, exit_code, [args] {
+    dds::SubscriberOptions options;
+    options.domain = args->domain;
+    options.camera = args->camera == "all" ? "" : args->camera;
+    options.topic = args->topic;
+    options.profiles = args->profiles;
+    options.reliable = args->reliable;
+    options.Check();
+    const std::optional<dds::ParsedTopic> topic =
+        args->topic.empty() ? std::nullopt : dds::ParseTopicName(args->topic);
+    const bool status_topic = topic && topic->kind == dds::TopicKind::kStatus;
+
+    Printer printer(args->format, args->count);
+    std::optional<std::chrono::steady_clock::time_point> deadline;
+    if (args->timeout_s > 0) {
+      deadline = std::chrono::steady_clock::now() +
+                 std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                     std::chrono::duration<double>(args->timeout_s));
+    }
+    struct sigaction action {};
+    action.sa_handler = RequestStop;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGINT, &action, nullptr);
+    sigaction(SIGTERM, &action, nullptr);
+
+    bool complete = false;
+    {
+      auto subscriber = dds::Subscriber::Create(
+          options, [&printer](const dds::ReceivedPose& r) { printer.OnPose(r); },
+          status_topic ? dds::StatusCallback(
+                             [&printer](const std::string& camera, const dds::StatusSample& s) {
+                               printer.OnStatus(camera, s);
+                             })
+                       : dds::StatusCallback());
+      spdlog::debug("echo: listening on domain {}", args->domain);
+      complete = printer.Wait(deadline);
+    }  // no callback runs after the subscriber is gone
+    printer.PrintSummary();
+    if (stop_requested) return;
+    if (args->count > 0 && !complete) {
+      throw IoError(fmt::format("echo: {} of {} samples arrived within {} s", printer.received(),
+                                args->count, args->timeout_s));
+    }
+    if (args->count == 0 && printer.received() == 0) {
+      throw IoError(fmt::format("echo: nothing arrived within {} s on domain {}", args->timeout_s,
+                                args->domain));
+    }
+  });
+}
+
+}  // namespace sextant::cli
