@@ -1,7 +1,3 @@
-# (while the capture and dds modules are being written)
-if(NOT TARGET sextant::capture OR NOT TARGET sextant::dds)
-  return()
-endif()
 # sextantd: configuration and wiring in a library (the tests link it), a thin main.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)

@@ -1,6 +1,3 @@
-if(NOT TARGET sextantd_lib)
-  return()
-endif()
 sextant_add_test(daemon config SOURCES config_test.cc DEPS sextantd_lib sextant_testing)
 
 # The built-in scene with a short video and its map, made once per build folder. Sanitizer
@@ -21,7 +18,9 @@ set_tests_properties(daemon/end_to_end PROPERTIES
   FIXTURES_REQUIRED daemon_scene
   ENVIRONMENT "SEXTANT_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEXTANT_BINARY_DIR=${PROJECT_BINARY_DIR};SEXTANT_TEST_SCENE=${scene_dir}"
   TIMEOUT 300)
-add_dependencies(test_daemon_end_to_end sextantd)
+add_dependencies(test_daemon_end_to_end sextantd cyclone_pose_listener)
+target_compile_definitions(test_daemon_end_to_end PRIVATE
+                           CYCLONE_POSE_LISTENER="$<TARGET_FILE:cyclone_pose_listener>")
 
 add_test(NAME daemon/systemd_unit
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_unit.sh ${PROJECT_BINARY_DIR}/systemd/sextant.service
