@@ -83,7 +83,7 @@ tracking:
 pipeline:
   drop_policy: newest_wins # newest_wins (real time: a late stage skips to the newest frame,
                            # drops are counted) or lossless (every frame, the source waits)
-  queue_capacity: 2        # frames waiting before each stage
+  queue_capacity: 1        # frames waiting before each stage (1: lowest latency)
   max_keypoints: 8192      # feature buffers reserved per frame
   stall_timeout_ms: 3000   # a stage busy with one frame longer than this has stalled: the status
                            # says which, and the systemd watchdog is no longer pinged

@@ -19,6 +19,7 @@
 #include "sextant/dds/publisher.h"
 #include "sextant/dds/subscriber.h"
 #include "sextant/dds/topics.h"
+#include "sextant/localize/evaluation.h"
 
 namespace sextant::cli {
 namespace {
@@ -35,6 +36,7 @@ struct EchoArguments {
   double timeout_s = 0;  // 0: none
   std::string profiles;
   bool reliable = false;
+  std::string tum;  // write the tracked poses as a TUM trajectory here
 };
 
 std::string StampText(std::int64_t ns) {
@@ -269,6 +271,9 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code) {
   echo->add_option("--profiles", args->profiles,
                    "Fast DDS XML profiles file (config/dds/); default: loopback only");
   echo->add_flag("--reliable", args->reliable, "RELIABLE readers instead of BEST_EFFORT");
+  echo->add_option("--tum", args->tum,
+                   "also write the tracked poses as a TUM trajectory (source time, world_from_cam) "
+                   "for `sextant eval --truth groundtruth.txt`; needs the rich topic");
   OnRun(echo, exit_code, [args] {
     dds::SubscriberOptions options;
     options.domain = args->domain;
@@ -295,9 +300,18 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code) {
     sigaction(SIGTERM, &action, nullptr);
 
     bool complete = false;
+    std::mutex trajectory_mutex;
+    std::vector<TimedPose> trajectory;
     {
       auto subscriber = dds::Subscriber::Create(
-          options, [&printer](const dds::ReceivedPose& r) { printer.OnPose(r); },
+          options,
+          [&](const dds::ReceivedPose& r) {
+            printer.OnPose(r);
+            if (!args->tum.empty() && r.rich && r.pose.state != dds::TrackingState::kLost) {
+              std::lock_guard lock(trajectory_mutex);
+              trajectory.push_back({r.pose.source_time_s, r.pose.world_from_cam.Inverse()});
+            }
+          },
           status_topic ? dds::StatusCallback(
                              [&printer](const std::string& camera, const dds::StatusSample& s) {
                                printer.OnStatus(camera, s);
@@ -307,6 +321,18 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code) {
       complete = printer.Wait(deadline);
     }  // no callback runs after the subscriber is gone
     printer.PrintSummary();
+    if (!args->tum.empty()) {
+      // Sorted by time, one pose per instant (several cameras would collide: use --camera).
+      std::sort(trajectory.begin(), trajectory.end(),
+                [](const TimedPose& a, const TimedPose& b) { return a.timestamp < b.timestamp; });
+      trajectory.erase(std::unique(trajectory.begin(), trajectory.end(),
+                                   [](const TimedPose& a, const TimedPose& b) {
+                                     return a.timestamp == b.timestamp;
+                                   }),
+                       trajectory.end());
+      WriteTumTrajectory(trajectory, args->tum);
+      spdlog::info("echo: {} tracked poses written to {}", trajectory.size(), args->tum);
+    }
     if (stop_requested) return;
     if (args->count > 0 && !complete) {
       throw IoError(fmt::format("echo: {} of {} samples arrived within {} s", printer.received(),

@@ -29,7 +29,9 @@ enum class DropPolicy : std::uint8_t {
 
 struct PipelineOptions {
   DropPolicy policy = DropPolicy::kNewestWins;
-  int queue_capacity = 2;       // frames waiting before each stage after capture
+  // Frames waiting before each stage after capture. 1 keeps latency lowest under newest-wins: a
+  // frame never waits behind another for the slowest stage.
+  int queue_capacity = 1;
   int max_keypoints = 8192;     // the pool's reserved feature capacity per frame
   int stall_timeout_ms = 3000;  // a stage busy with one frame longer than this has stalled
   // Test hook, called by each stage's thread before it processes a frame (a test blocks it
