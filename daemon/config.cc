@@ -5,9 +5,11 @@
 
 #include <charconv>
 #include <cmath>
+#include <fstream>
 #include <initializer_list>
 #include <regex>
 #include <set>
+#include <sstream>
 
 #include "sextant/core/error.h"
 
@@ -274,9 +276,17 @@ void DaemonConfig::Check() const {
 DaemonConfig LoadConfig(const std::filesystem::path& file) {
   std::error_code error;
   if (!std::filesystem::is_regular_file(file, error)) ThrowInputError(file, "no such file");
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in) ThrowInputError(file, "cannot read");
+  return ParseConfig(text.str(), file);
+}
+
+DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& file) {
   YAML::Node root;
   try {
-    root = YAML::LoadFile(file.string());
+    root = YAML::Load(text);
   } catch (const YAML::ParserException& e) {
     ThrowInputError(file, static_cast<std::size_t>(e.mark.line) + 1, "YAML: " + e.msg);
   } catch (const YAML::Exception& e) {

@@ -57,6 +57,8 @@ struct DaemonConfig {
 // Throws InputError "FILE:LINE: FIELD: problem" for a missing file, YAML syntax, an unknown key,
 // a wrong type or a value out of range.
 DaemonConfig LoadConfig(const std::filesystem::path& file);
+// The same from text; `file` names it in errors and anchors relative paths.
+DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& file);
 
 // The command line's overrides of the file (empty / unset: keep the file's value).
 struct Overrides {

@@ -1,12 +1,9 @@
 # libFuzzer targets, one per parser (-DSEXTANT_FUZZ=ON with clang; scripts/fuzz builds and runs
 # them). Without SEXTANT_FUZZ each links a plain driver that replays the files it is given, so
 # the targets build (with the project's warnings) in every configuration.
-set(SEXTANT_FUZZ_TARGETS colmap_text colmap_binary ply map_file text_lists)
-foreach(name ${SEXTANT_FUZZ_TARGETS})
-  # The two COLMAP targets share one source.
-  string(REGEX REPLACE "^colmap_(text|binary)$" "colmap" source ${name})
-  add_executable(fuzz_${name} fuzz_${source}.cc)
-  target_link_libraries(fuzz_${name} PRIVATE sextant::sfm sextant::map sextant::localize)
+function(sextant_fuzz_target name source)
+  add_executable(fuzz_${name} ${source})
+  target_link_libraries(fuzz_${name} PRIVATE ${ARGN})
   sextant_set_warnings(fuzz_${name})
   if(SEXTANT_FUZZ)
     target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
@@ -14,5 +11,13 @@ foreach(name ${SEXTANT_FUZZ_TARGETS})
   else()
     target_sources(fuzz_${name} PRIVATE replay_main.cc)
   endif()
-endforeach()
+endfunction()
+
+# The two COLMAP targets share one source.
+sextant_fuzz_target(colmap_text fuzz_colmap.cc sextant::sfm)
+sextant_fuzz_target(colmap_binary fuzz_colmap.cc sextant::sfm)
 target_compile_definitions(fuzz_colmap_binary PRIVATE SEXTANT_FUZZ_BINARY)
+sextant_fuzz_target(ply fuzz_ply.cc sextant::sfm)
+sextant_fuzz_target(map_file fuzz_map_file.cc sextant::map)
+sextant_fuzz_target(text_lists fuzz_text_lists.cc sextant::sfm sextant::localize)
+sextant_fuzz_target(config fuzz_config.cc sextantd_lib)  # the daemon's YAML config

@@ -1,5 +1,5 @@
-// libFuzzer target: the line-based lists Sextant reads (cameras_w2c.txt and pose lists in
-// images.txt form); the first byte picks which.
+// libFuzzer target: the line-based lists Sextant reads (cameras_w2c.txt, pose lists in
+// images.txt form, TUM trajectories); the first byte picks which.
 #include <cstdint>
 #include <sstream>
 #include <string>
@@ -12,10 +12,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size < 1) return 0;
   std::istringstream in(std::string(reinterpret_cast<const char*>(data) + 1, size - 1));
   try {
-    if (data[0] % 2 == 0) {
-      sextant::ReadPosedCameras(in, "cameras_w2c.txt");
-    } else {
-      sextant::ReadPoseList(in, "poses.txt");
+    switch (data[0] % 3) {
+      case 0:
+        sextant::ReadPosedCameras(in, "cameras_w2c.txt");
+        break;
+      case 1:
+        sextant::ReadPoseList(in, "poses.txt");
+        break;
+      default:
+        sextant::ReadTumTrajectory(in, "groundtruth.txt");
+        break;
     }
   } catch (const sextant::InputError&) {
   }
