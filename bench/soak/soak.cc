@@ -1,0 +1,189 @@
+// Soak: sextantd replays the built-in scene's video in a loop, paced at 30 fps, for a set time
+// with a subscriber attached. Reports the daemon's resident memory at start and end, poses
+// received, drops, and latency percentiles per minute; memory and latency must stay flat.
+//
+//   bench_soak --scene DIR [--minutes 10] [--fps 30] [--domain 198] [--json OUT]
+//
+// DIR is a folder made by tests/daemon/make_scene.sh (build/release/test-scenes/daemon after
+// ctest). The daemon is this build's daemon/sextantd.
+#include <fmt/format.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "sextant/dds/subscriber.h"
+
+extern char** environ;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+long ResidentKiB(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string key;
+  long value = 0;
+  while (in >> key) {
+    if (key == "VmRSS:") {
+      in >> value;
+      return value;
+    }
+    in.ignore(1 << 12, '\n');
+  }
+  return -1;
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1,
+                    static_cast<std::size_t>(p / 100 * static_cast<double>(v.size())))];
+}
+
+struct Minute {
+  std::vector<double> latency_ms;  // capture to publish, from the rich sample
+  std::size_t poses = 0, tracked = 0;
+  long rss_kib = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"bench_soak: sextantd under a long paced replay with a subscriber"};
+  std::filesystem::path scene, json_path;
+  double minutes = 10, fps = 30;
+  int domain = 198;
+  app.add_option("--scene", scene, "folder from tests/daemon/make_scene.sh")->required();
+  app.add_option("--minutes", minutes, "how long (default 10)");
+  app.add_option("--fps", fps, "replay rate (default 30)");
+  app.add_option("--domain", domain, "DDS domain (loopback only)");
+  app.add_option("--json", json_path, "write the results as JSON");
+  CLI11_PARSE(app, argc, argv);
+  scene = std::filesystem::absolute(scene);
+  const std::filesystem::path binary_dir =
+      std::filesystem::canonical("/proc/self/exe").parent_path().parent_path().parent_path();
+  const std::filesystem::path sextantd = binary_dir / "daemon/sextantd";
+  const std::filesystem::path source_dir = SEXTANT_SOURCE_DIR;
+  const std::filesystem::path config = std::filesystem::temp_directory_path() / "sextant-soak.yaml";
+  std::ofstream(config) << "camera_name: soak\nmap: " << (scene / "desk.smap") << "\n"
+                        << "source:\n  type: replay\n  replay:\n    path: "
+                        << (scene / "desk/video/rgb.txt") << "\n    pacing: fixed\n    fps: " << fps
+                        << "\n    loop: true\n"
+                        << "dds:\n  domain: " << domain
+                        << "\n  profiles: " << (source_dir / "config/dds/sextant-loopback.xml")
+                        << "\n  wait_for_readers: 1\nstatus:\n  period_ms: 1000\n";
+
+  std::mutex mutex;
+  std::vector<Minute> per_minute(static_cast<std::size_t>(std::ceil(minutes)) + 1);
+  sextant::dds::StatusSample last_status;
+  Clock::time_point start;
+  std::atomic<bool> started{false};
+  sextant::dds::SubscriberOptions options;
+  options.domain = domain;
+  options.camera = "soak";
+  options.reliable = true;
+  options.profiles = source_dir / "config/dds/sextant-loopback.xml";
+  auto subscriber = sextant::dds::Subscriber::Create(
+      options,
+      [&](const sextant::dds::ReceivedPose& p) {
+        if (!started.load()) return;
+        std::lock_guard lock(mutex);
+        const auto m = static_cast<std::size_t>(
+            std::chrono::duration<double>(Clock::now() - start).count() / 60);
+        Minute& minute = per_minute[std::min(m, per_minute.size() - 1)];
+        ++minute.poses;
+        minute.tracked += p.pose.state != sextant::dds::TrackingState::kLost;
+        minute.latency_ms.push_back(p.pose.latency.total_ms);
+      },
+      [&](const std::string&, const sextant::dds::StatusSample& s) {
+        std::lock_guard lock(mutex);
+        last_status = s;
+      });
+
+  std::vector<std::string> args = {sextantd.string(), "--config", config.string(), "--log-level",
+                                   "warn"};
+  std::vector<char*> argv_c;
+  for (auto& a : args) argv_c.push_back(a.data());
+  argv_c.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, argv_c[0], nullptr, nullptr, argv_c.data(), environ) != 0) {
+    fmt::print(stderr, "cannot start {}\n", sextantd.string());
+    return 1;
+  }
+  std::this_thread::sleep_for(std::chrono::seconds(3));  // map load, index, first frames
+  int early = 0;
+  if (waitpid(pid, &early, WNOHANG) == pid) {
+    fmt::print(stderr, "sextantd exited at start (code {}); see its log above\n",
+               WIFEXITED(early) ? WEXITSTATUS(early) : -1);
+    return 1;
+  }
+  start = Clock::now();
+  started = true;
+  const long rss_start = ResidentKiB(pid);
+  fmt::print("bench_soak: {} for {} min at {} fps, resident {} KiB at start\n", sextantd.string(),
+             minutes, fps, rss_start);
+  const auto end = start + std::chrono::duration<double>(minutes * 60);
+  std::size_t shown = 0;
+  while (Clock::now() < end) {
+    std::this_thread::sleep_for(std::chrono::seconds(1));
+    const auto m =
+        static_cast<std::size_t>(std::chrono::duration<double>(Clock::now() - start).count() / 60);
+    std::lock_guard lock(mutex);
+    per_minute[std::min(m, per_minute.size() - 1)].rss_kib = ResidentKiB(pid);
+    if (m > shown) {
+      const Minute& done = per_minute[shown];
+      fmt::print("minute {}: {} poses, p50 {:.1f} p99 {:.1f} ms, resident {} KiB\n", shown + 1,
+                 done.poses, Percentile(done.latency_ms, 50), Percentile(done.latency_ms, 99),
+                 done.rss_kib);
+      std::fflush(stdout);
+      shown = m;
+    }
+  }
+  const long rss_end = ResidentKiB(pid);
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  subscriber.reset();
+
+  nlohmann::json out = {{"minutes", minutes},
+                        {"fps", fps},
+                        {"rss_start_kib", rss_start},
+                        {"rss_end_kib", rss_end},
+                        {"exit_code", WIFEXITED(status) ? WEXITSTATUS(status) : -1},
+                        {"frames_captured", last_status.frames_captured},
+                        {"poses_published", last_status.poses_published},
+                        {"drops", last_status.drops},
+                        {"per_minute", nlohmann::json::array()}};
+  fmt::print(
+      "\n| minute | poses | tracked | latency p50 / p90 / p99 / max ms | resident KiB "
+      "|\n|---|---|---|---|---|\n");
+  for (std::size_t i = 0; i < per_minute.size(); ++i) {
+    const Minute& m = per_minute[i];
+    if (m.poses == 0) continue;
+    fmt::print("| {} | {} | {} | {:.1f} / {:.1f} / {:.1f} / {:.1f} | {} |\n", i + 1, m.poses,
+               m.tracked, Percentile(m.latency_ms, 50), Percentile(m.latency_ms, 90),
+               Percentile(m.latency_ms, 99), Percentile(m.latency_ms, 100), m.rss_kib);
+    out["per_minute"].push_back({{"minute", i + 1},
+                                 {"poses", m.poses},
+                                 {"tracked", m.tracked},
+                                 {"p50_ms", Percentile(m.latency_ms, 50)},
+                                 {"p99_ms", Percentile(m.latency_ms, 99)},
+                                 {"max_ms", Percentile(m.latency_ms, 100)},
+                                 {"rss_kib", m.rss_kib}});
+  }
+  fmt::print(
+      "\nresident memory {} KiB at start, {} KiB at end; {} frames captured, {} poses "
+      "published, drops capture/extract/locate/publish {}/{}/{}/{}\n",
+      rss_start, rss_end, last_status.frames_captured, last_status.poses_published,
+      last_status.drops[0], last_status.drops[1], last_status.drops[2], last_status.drops[3]);
+  if (!json_path.empty()) std::ofstream(json_path) << out.dump(2) << "\n";
+  return 0;
+}
