@@ -26,6 +26,7 @@
 #include "sextant/capture/replay.h"
 #include "sextant/map/map_file.h"
 #include "sextant/pipeline/pipeline.h"
+#include "sextant/testing/alloc_counter.h"
 
 namespace sextant {
 namespace {
@@ -69,6 +70,7 @@ struct RunResult {
   std::vector<double> latency_ms;      // capture to publish
   std::vector<double> position_err_m;  // tracked frames against the ground truth
   std::vector<double> rotation_err_deg;
+  double allocations_per_frame = -1;  // steady state (after the first 20 frames), all threads
   double fps() const { return seconds > 0 ? static_cast<double>(published) / seconds : 0; }
 };
 
@@ -99,6 +101,7 @@ class RecordingSink : public PoseSink {
     bool tracked;
     Rigid3 cam_from_world;
     double latency_ms;
+    std::uint64_t allocations;  // by every thread of the process so far
   };
   const std::vector<Record>& records() const { return records_; }
 
@@ -139,7 +142,13 @@ RunResult RunPipeline(const std::string& name, const std::filesystem::path& vide
   const PipelineCounters counters = pipeline.Counters();
   run.frames = counters.stages[0].processed;
   for (const StageCounters& s : counters.stages) run.dropped += s.dropped;
-  for (const auto& r : sink.records()) {
+  const auto& records = sink.records();
+  if (records.size() > 40) {
+    run.allocations_per_frame =
+        static_cast<double>(records.back().allocations - records[20].allocations) /
+        static_cast<double>(records.size() - 21);
+  }
+  for (const auto& r : records) {
     ++run.published;
     run.latency_ms.push_back(r.latency_ms);
     if (!r.tracked) continue;
@@ -222,6 +231,7 @@ nlohmann::json Json(const RunResult& r, double baseline_fps) {
             {"p90", Percentile(r.latency_ms, 90)},
             {"p99", Percentile(r.latency_ms, 99)},
             {"max", Percentile(r.latency_ms, 100)}}},
+          {"allocations_per_frame", r.allocations_per_frame},
           {"median_position_error_mm", Percentile(r.position_err_m, 50) * 1000},
           {"median_rotation_error_deg", Percentile(r.rotation_err_deg, 50)}};
 }
@@ -284,7 +294,7 @@ int main(int argc, char** argv) {
 
   fmt::print(
       "\n| run | frames | poses | tracked | dropped | fps | x OpenCV | latency p50 / p99 / max ms "
-      "| median err mm / deg |\n|---|---|---|---|---|---|---|---|---|\n");
+      "| median err mm / deg | allocations / frame |\n|---|---|---|---|---|---|---|---|---|---|\n");
   nlohmann::json out = {{"frames", frames.size()},      {"width", camera.width},
                         {"height", camera.height},      {"extractor", extractor},
                         {"map_keypoints", map->size()}, {"runs", nlohmann::json::array()}};

@@ -113,7 +113,7 @@ TEST(Pipeline, LosslessDeliversEveryFrameInOrderAndTracksIt) {
 TEST(Pipeline, NewestWinsDropsCountsAndBoundsLatency) {
   World world;
   constexpr int kFrames = 200;
-  WorldSource source(kFrames, kFps);  // as fast as it can: far faster than extraction
+  WorldSource source(kFrames, kFps, 1ms);  // 1000 fps: far faster than extraction
   RecordingSink sink(kFrames);
   PipelineOptions options;
   options.policy = DropPolicy::kNewestWins;
@@ -132,14 +132,24 @@ TEST(Pipeline, NewestWinsDropsCountsAndBoundsLatency) {
   EXPECT_EQ(records.size() + dropped, static_cast<std::size_t>(kFrames));
   EXPECT_EQ(records.back().sequence, static_cast<std::uint64_t>(kFrames - 1))
       << "the newest frame must win";
-  std::int64_t worst = 0;
   for (std::size_t i = 1; i < records.size(); ++i) {
     EXPECT_GT(records[i].sequence, records[i - 1].sequence);
-    worst = std::max(worst, records[i].latency_ns);
   }
-  // At most a full queue (2 frames) ahead of the frame being extracted: about 3 x 4 ms, with a
-  // wide margin for a loaded machine. Without dropping it would grow to ~200 x 4 ms.
-  EXPECT_LT(worst, 150'000'000) << "latency grew: " << static_cast<double>(worst) * 1e-6 << " ms";
+  // Bounded latency: after the first frames (global matching), no frame waits longer than a few
+  // times one pass through the stages, however long the run. Without dropping, the last frame
+  // would wait for all the others (~200 passes). Relative to the measured stage times, so that
+  // slow builds (sanitizers) hold the same bound.
+  const auto per_frame_ms = [&](Stage stage) {
+    const StageCounters& c = counters.stages[static_cast<int>(stage)];
+    return c.busy_ms / static_cast<double>(std::max<std::uint64_t>(c.processed, 1));
+  };
+  const double pass_ms = per_frame_ms(Stage::kExtract) + per_frame_ms(Stage::kLocate);
+  double worst_ms = 0;
+  for (std::size_t i = std::min<std::size_t>(5, records.size()); i < records.size(); ++i) {
+    worst_ms = std::max(worst_ms, static_cast<double>(records[i].latency_ns) * 1e-6);
+  }
+  EXPECT_LT(worst_ms, 4 * (options.queue_capacity + 1) * pass_ms + 20)
+      << "latency grew: one pass through the stages takes " << pass_ms << " ms";
 }
 
 TEST(Pipeline, ReportsTheStageThatStalls) {
