@@ -93,7 +93,8 @@ class RecordingSink : public PoseSink {
       records_.push_back(
           {frame.stamp.sequence, frame.result.pose.verdict != PoseVerdict::kLost,
            frame.result.pose.cam_from_world,
-           static_cast<double>(frame.times.publish_ns - frame.stamp.capture_monotonic_ns) * 1e-6});
+           static_cast<double>(frame.times.publish_ns - frame.stamp.capture_monotonic_ns) * 1e-6,
+           testing::AllocationCount()});
     }
   }
   struct Record {
@@ -301,11 +302,13 @@ int main(int argc, char** argv) {
   for (const RunResult* r : {&baseline, &max, &paced}) {
     fmt::print(
         "| {} | {} | {} | {} | {} | {:.1f} | {:.2f} | {:.1f} / {:.1f} / {:.1f} | {:.2f} / {:.3f} "
-        "|\n",
+        "| {} |\n",
         r->name, r->frames, r->published, r->tracked, r->dropped, r->fps(),
         r->fps() / baseline.fps(), Percentile(r->latency_ms, 50), Percentile(r->latency_ms, 99),
         Percentile(r->latency_ms, 100), Percentile(r->position_err_m, 50) * 1000,
-        Percentile(r->rotation_err_deg, 50));
+        Percentile(r->rotation_err_deg, 50),
+        r->allocations_per_frame < 0 ? std::string("-")
+                                     : fmt::format("{:.1f}", r->allocations_per_frame));
     out["runs"].push_back(Json(*r, baseline.fps()));
   }
   if (!json_path.empty()) {
