@@ -13,7 +13,8 @@ endif()
 add_test(NAME daemon/scene COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/make_scene.sh ${scene_tool} ${scene_dir})
 set_tests_properties(daemon/scene PROPERTIES FIXTURES_SETUP daemon_scene TIMEOUT 600)
 
-sextant_add_test(daemon end_to_end SOURCES daemon_test.cc DEPS sextant::dds sextant_testing)
+sextant_add_test(daemon end_to_end SOURCES daemon_test.cc
+  DEPS sextant::dds sextant::localize sextant_testing)
 set_tests_properties(daemon/end_to_end PROPERTIES
   FIXTURES_REQUIRED daemon_scene
   ENVIRONMENT "SEXTANT_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEXTANT_BINARY_DIR=${PROJECT_BINARY_DIR};SEXTANT_TEST_SCENE=${scene_dir}"
@@ -27,7 +28,8 @@ add_test(NAME daemon/systemd_unit
                  $<TARGET_FILE:sextantd> 2.0)
 set_tests_properties(daemon/systemd_unit PROPERTIES LABELS daemon)
 
-sextant_add_test(daemon faults SOURCES faults_test.cc DEPS sextant::dds sextant_testing)
+sextant_add_test(daemon faults SOURCES faults_test.cc
+  DEPS sextant::dds sextant::localize sextant_testing)
 set_tests_properties(daemon/faults PROPERTIES
   FIXTURES_REQUIRED daemon_scene
   ENVIRONMENT "SEXTANT_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEXTANT_BINARY_DIR=${PROJECT_BINARY_DIR};SEXTANT_TEST_SCENE=${scene_dir}"

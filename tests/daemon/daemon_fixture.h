@@ -11,6 +11,7 @@
 
 #include "process.h"
 #include "sextant/dds/subscriber.h"
+#include "sextant/localize/evaluation.h"
 #include "sextant/testing/data.h"
 
 namespace sextant {
@@ -27,16 +28,11 @@ struct Truth {
   Eigen::Quaterniond rotation;  // world_from_cam
 };
 
-std::vector<Truth> ReadGroundTruth(const std::filesystem::path& file) {
+// The TUM ground truth of the scene's video, as camera centres and world_from_cam rotations.
+inline std::vector<Truth> ReadGroundTruth(const std::filesystem::path& file) {
   std::vector<Truth> truth;
-  std::ifstream in(file);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream s(line);
-    double t, x, y, z, qx, qy, qz, qw;
-    s >> t >> x >> y >> z >> qx >> qy >> qz >> qw;
-    truth.push_back({{x, y, z}, Eigen::Quaterniond(qw, qx, qy, qz)});
+  for (const TimedPose& p : ReadTumTrajectory(file)) {
+    truth.push_back({p.cam_from_world.Centre(), p.cam_from_world.rotation.conjugate()});
   }
   return truth;
 }
