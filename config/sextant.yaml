@@ -46,16 +46,20 @@ intrinsics:
   p1: 0
   p2: 0
 
-# The feature extractor: must be the one the map was built with (the daemon refuses a map of
-# another extractor; `sextant map info` shows it).
+# The feature extractor. "map": the one the map was built with (`sextant map info` shows it);
+# the other keys then only matter for max_features. Naming one (opencv-sift, sextant-sift) makes
+# the daemon refuse maps of another extractor. sextant-sift is ~8x faster than opencv-sift at
+# 640x480 (docs/features.md): build real-time maps with `sextant map build --extractor
+# sextant-sift`.
 extractor:
-  implementation: opencv-sift
+  implementation: map
   max_features: 0          # keep the strongest N keypoints; 0: all
   num_octave_layers: 3
   contrast_threshold: 0.04
   edge_threshold: 10
   sigma: 1.6
   normalization: sift      # sift or rootsift
+  first_octave: 0          # sextant-sift: 0 starts at full resolution, -1 doubles the image first
 
 matcher:
   index: auto              # auto, exact or kdtree (global matching, when tracking is lost)

@@ -178,21 +178,25 @@ void ReadReplay(const Reader& r, const YAML::Node& node, DaemonConfig* c) {
   }
 }
 
-void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l) {
+void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l, bool* from_map) {
   if (const YAML::Node e = r.Section(root, "extractor", ""); e) {
     r.Keys(e, "extractor",
            {"implementation", "max_features", "num_octave_layers", "contrast_threshold",
-            "edge_threshold", "sigma", "normalization"});
-    r.Get(e, "implementation", "extractor", &l->extractor.implementation);
+            "edge_threshold", "sigma", "normalization", "first_octave"});
+    std::string implementation = "map";
+    r.Get(e, "implementation", "extractor", &implementation);
+    *from_map = implementation == "map";
+    if (!*from_map) l->extractor.implementation = implementation;
     r.Get(e, "max_features", "extractor", &l->extractor.max_features);
     r.Get(e, "num_octave_layers", "extractor", &l->extractor.num_octave_layers);
     r.Get(e, "contrast_threshold", "extractor", &l->extractor.contrast_threshold);
     r.Get(e, "edge_threshold", "extractor", &l->extractor.edge_threshold);
     r.Get(e, "sigma", "extractor", &l->extractor.sigma);
+    r.Get(e, "first_octave", "extractor", &l->extractor.sextant_sift.first_octave);
     r.Choice(e, "normalization", "extractor", &l->extractor.normalization,
              {{"sift", DescriptorNormalization::kSift},
               {"rootsift", DescriptorNormalization::kRootSift}});
-    r.Checked(e, "extractor", [&] { l->extractor.Check(); });
+    if (!*from_map) r.Checked(e, "extractor", [&] { l->extractor.Check(); });
   }
   if (const YAML::Node m = r.Section(root, "matcher", ""); m) {
     r.Keys(m, "matcher", {"index", "ratio", "mutual", "guided_window_px", "kd_trees", "kd_checks"});
@@ -326,7 +330,7 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
     }
     if (i.fx < 0 || i.fy < 0) r.Fail(n, "intrinsics", "fx and fy must be >= 0 (0: the map's)");
   }
-  ReadLocalizer(r, root, &c.localizer);
+  ReadLocalizer(r, root, &c.localizer, &c.extractor_from_map);
   if (const YAML::Node t = r.Section(root, "tracking", ""); t) {
     r.Keys(t, "tracking", {"constant_velocity", "max_prediction_gap_s"});
     r.Get(t, "constant_velocity", "tracking", &c.tracking.constant_velocity);

@@ -43,6 +43,9 @@ struct DaemonConfig {
   ReplayOptions replay;
   bool exit_at_end = true;  // replay without loop: stop when it ends
   Intrinsics intrinsics;
+  // extractor.implementation "map" (the default): extract what the map was built with
+  // (ExtractorOptionsFromInfo); otherwise localizer.extractor, which the map must match.
+  bool extractor_from_map = true;
   LocalizerOptions localizer;
   TrackingOptions tracking;
   PipelineOptions pipeline;

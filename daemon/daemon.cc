@@ -123,7 +123,8 @@ class Daemon {
     source_ = OpenSource(config_);
     spdlog::info("source: {}", source_->Describe());
     camera_ = ChooseCamera(config_, *loaded.map, source_->width(), source_->height());
-    auto localizer = std::make_unique<Localizer>(loaded.map, config_.localizer);
+    localizer_options_ = LocalizerOptionsFor(*loaded.map);
+    auto localizer = std::make_unique<Localizer>(loaded.map, localizer_options_);
     dds::PublisherOptions dds_options;
     dds_options.domain = config_.dds.domain;
     dds_options.camera = config_.camera_name;
@@ -140,7 +141,7 @@ class Daemon {
     pipeline_options.before_stage = StallHookFromEnvironment();
     pipeline_ = std::make_unique<Pipeline>(
         pipeline_options, source_.get(),
-        std::make_unique<ExtractStage>(CreateFeatureExtractor(config_.localizer.extractor)),
+        std::make_unique<ExtractStage>(CreateFeatureExtractor(localizer_options_.extractor)),
         std::make_unique<LocateStage>(std::move(localizer), camera_, config_.tracking),
         sink_.get());
     PublishStatus("starting", "");
@@ -197,6 +198,15 @@ class Daemon {
         return;
       }
     }
+  }
+
+  LocalizerOptions LocalizerOptionsFor(const KeypointMap& map) const {
+    LocalizerOptions options = config_.localizer;
+    if (config_.extractor_from_map) {
+      options.extractor = ExtractorOptionsFromInfo(map.extractor);
+      options.extractor.max_features = config_.localizer.extractor.max_features;
+    }
+    return options;
   }
 
   void WaitForReaders() {
@@ -283,11 +293,12 @@ class Daemon {
     spdlog::info("SIGHUP: reloading the map {}", config_.map.string());
     try {
       LoadedMap loaded = LoadMap(config_.map);
-      auto localizer = std::make_unique<Localizer>(loaded.map, config_.localizer);
+      // The extract stage keeps its extractor: a map of another one cannot be used.
+      auto localizer = std::make_unique<Localizer>(loaded.map, localizer_options_);
       // Waits (briefly) for a swap still pending from an earlier reload to be taken.
       while (!pipeline_->locate().OfferLocalizer(std::move(localizer))) {
         std::this_thread::sleep_for(std::chrono::milliseconds(5));
-        localizer = std::make_unique<Localizer>(loaded.map, config_.localizer);
+        localizer = std::make_unique<Localizer>(loaded.map, localizer_options_);
       }
       map_id_ = loaded.id;
       message_ = fmt::format("map reloaded ({} keypoints)", loaded.map->size());
@@ -311,6 +322,7 @@ class Daemon {
   }
 
   const DaemonConfig& config_;
+  LocalizerOptions localizer_options_;
   sigset_t signals_{};
   Clock::time_point start_;
   std::string map_id_;

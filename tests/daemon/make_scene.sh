@@ -7,7 +7,8 @@ set -euo pipefail
 sextant=$1
 out=$2
 options="--train-views 16 --query-views 0 --video-seconds 2 --supersample 2"
-stamp="$("$sextant" --version) $options"
+map_options="--extractor sextant-sift"  # the real-time extractor, as a camera box would use
+stamp="$("$sextant" --version) $options $map_options"
 if [[ -f "$out/desk.smap" && "$(cat "$out/stamp" 2>/dev/null)" == "$stamp" ]]; then
   echo "make_scene: $out is up to date"
   exit 0
@@ -17,5 +18,5 @@ mkdir -p "$out"
 # shellcheck disable=SC2086
 "$sextant" synth --out "$out/desk" $options --no-progress
 "$sextant" map build --sfm "$out/desk/train/colmap/sparse_txt" --images "$out/desk/train/images" \
-  --out "$out/desk.smap"
+  --out "$out/desk.smap" $map_options --no-progress
 echo "$stamp" > "$out/stamp"

@@ -121,10 +121,8 @@ void RegisterLocate(CLI::App& app, int* exit_code) {
     auto map = std::make_shared<const KeypointMap>(ReadMap(args->map));
     if (map->images.empty()) ThrowInputError(args->map, "the map records no training camera");
     LocalizerOptions options;
-    if (map->extractor.settings.find("descriptor=rootsift") != std::string::npos ||
-        args->rootsift) {
-      options.extractor.normalization = DescriptorNormalization::kRootSift;
-    }
+    options.extractor = ExtractorOptionsFromInfo(map->extractor);  // what the map was built with
+    if (args->rootsift) options.extractor.normalization = DescriptorNormalization::kRootSift;
     Localizer localizer(map, options);
     const std::vector<std::filesystem::path> images = ListImages(args->images);
 

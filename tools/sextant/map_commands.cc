@@ -96,6 +96,15 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
                    "all")
       ->check(CLI::IsMember({"mean", "renormalized-mean", "medoid", "all"}));
   build->add_flag("--rootsift", args->rootsift, "RootSIFT descriptors");
+  build
+      ->add_option("--extractor", extractor->implementation,
+                   "opencv-sift (default) or sextant-sift (~8x faster at 640x480: for real-time "
+                   "maps; docs/features.md)")
+      ->check(CLI::IsMember({"opencv-sift", "sextant-sift"}));
+  build
+      ->add_option("--first-octave", extractor->sextant_sift.first_octave,
+                   "sextant-sift: 0 starts at full resolution (default), -1 doubles the image")
+      ->check(CLI::Range(-1, 0));
   build->add_option("--max-features", extractor->max_features,
                     "strongest SIFT keypoints kept per image (0 = all)");
   build->add_option("--threads", options->num_threads, "worker threads (0 = one per core)");

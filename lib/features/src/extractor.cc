@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "sextant/core/error.h"
+#include "sextant/features/sextant_sift.h"
 
 namespace sextant {
 namespace {
@@ -65,12 +66,13 @@ class OpenCvSiftExtractor final : public FeatureExtractor {
 }  // namespace
 
 void ExtractorOptions::Check() const {
-  if (implementation != "opencv-sift") {
+  if (implementation != "opencv-sift" && implementation != "sextant-sift") {
     throw InputError(
         fmt::format("extractor.implementation: unknown extractor '{}' (known: "
-                    "opencv-sift)",
+                    "opencv-sift, sextant-sift)",
                     implementation));
   }
+  if (implementation == "sextant-sift") sextant_sift.Check();
   if (max_features < 0) throw InputError("extractor.max_features must be >= 0");
   if (num_octave_layers < 1 || num_octave_layers > 10) {
     throw InputError("extractor.num_octave_layers must be in [1, 10]");
@@ -82,8 +84,55 @@ void ExtractorOptions::Check() const {
   if (!(sigma > 0 && sigma < 10)) throw InputError("extractor.sigma must be in (0, 10)");
 }
 
+ExtractorOptions ExtractorOptionsFromInfo(const ExtractorInfo& info) {
+  ExtractorOptions options;
+  options.implementation = info.name;
+  std::size_t start = 0;
+  while (start < info.settings.size()) {
+    std::size_t end = info.settings.find(';', start);
+    if (end == std::string::npos) end = info.settings.size();
+    const std::string item = info.settings.substr(start, end - start);
+    start = end + 1;
+    const std::size_t equals = item.find('=');
+    if (equals == std::string::npos) {
+      throw InputError(
+          fmt::format("extractor settings '{}': '{}' is not key=value", info.settings, item));
+    }
+    const std::string key = item.substr(0, equals), value = item.substr(equals + 1);
+    try {
+      if (key == "layers") {
+        options.num_octave_layers = std::stoi(value);
+      } else if (key == "contrast") {
+        options.contrast_threshold = std::stod(value);
+      } else if (key == "edge") {
+        options.edge_threshold = std::stod(value);
+      } else if (key == "sigma") {
+        options.sigma = std::stod(value);
+      } else if (key == "first_octave") {
+        options.sextant_sift.first_octave = std::stoi(value);
+      } else if (key == "descriptor") {
+        if (value == "rootsift") {
+          options.normalization = DescriptorNormalization::kRootSift;
+        } else if (value != "sift") {
+          throw InputError("unknown descriptor");
+        }
+      } else {
+        throw InputError("unknown key");
+      }
+    } catch (const std::exception&) {
+      throw InputError(
+          fmt::format("extractor settings '{}': cannot use '{}'", info.settings, item));
+    }
+  }
+  options.Check();
+  return options;
+}
+
 std::unique_ptr<FeatureExtractor> CreateFeatureExtractor(const ExtractorOptions& options) {
   options.Check();
+  if (options.implementation == "sextant-sift") {
+    return std::make_unique<SextantSiftExtractor>(options);
+  }
   return std::make_unique<OpenCvSiftExtractor>(options);
 }
 

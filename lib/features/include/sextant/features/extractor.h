@@ -7,6 +7,7 @@
 #include <string>
 
 #include "sextant/features/features.h"
+#include "sextant/features/sift_options.h"
 
 namespace sextant {
 
@@ -16,13 +17,14 @@ enum class DescriptorNormalization {
 };
 
 struct ExtractorOptions {
-  std::string implementation = "opencv-sift";  // the only one so far
+  std::string implementation = "opencv-sift";  // or "sextant-sift" (docs/features.md)
   int max_features = 0;                        // keep the strongest N, 0 = all
   int num_octave_layers = 3;                   // scales per octave (Lowe's s)
   double contrast_threshold = 0.04;  // DoG contrast, OpenCV's units (divided by s internally)
   double edge_threshold = 10;        // ratio of principal curvatures
   double sigma = 1.6;                // blur of the first octave's base image
   DescriptorNormalization normalization = DescriptorNormalization::kSift;
+  SextantSiftOptions sextant_sift;  // read by "sextant-sift" only
 
   void Check() const;  // throws InputError naming the bad field
 };
@@ -36,6 +38,11 @@ class FeatureExtractor {
 };
 
 std::unique_ptr<FeatureExtractor> CreateFeatureExtractor(const ExtractorOptions& options);
+
+// The options that reproduce the extractor a map records (its name and "key=value;..."
+// settings), so that the tracker extracts what the map was built with. Throws InputError naming
+// the setting when the identity cannot be reproduced (an unknown extractor or key).
+ExtractorOptions ExtractorOptionsFromInfo(const ExtractorInfo& info);
 
 // Reads an image as 8-bit grey; throws InputError naming the file when it is missing or not an
 // image OpenCV can decode.

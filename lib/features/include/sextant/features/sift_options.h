@@ -1,0 +1,15 @@
+// Options of Sextant's own SIFT ("sextant-sift") beyond those every SIFT shares.
+#pragma once
+
+namespace sextant {
+
+struct SextantSiftOptions {
+  // Resolution of the first octave: 0 = the image itself (4x fewer pyramid pixels than -1,
+  // the real-time default); -1 = the image doubled first, as Lowe and OpenCV do (more small
+  // keypoints, docs/features.md measures both).
+  int first_octave = 0;
+
+  void Check() const;  // throws InputError naming the bad field
+};
+
+}  // namespace sextant
