@@ -35,8 +35,8 @@ class Publisher {
   Publisher& operator=(const Publisher&) = delete;
 
   // Writes the pose to its three topics; a lost frame (state kLost) only to <camera>/camera_pose,
-  // so that the ROS topics carry real poses only. Call from one thread at a time. Allocates nothing once
-  // warm (the samples are reused and the writers preallocate their history); false when a
+  // so that the ROS topics carry real poses only. Call from one thread at a time. Allocates nothing
+  // once warm (the samples are reused and the writers preallocate their history); false when a
   // writer refused the sample.
   bool PublishPose(const PoseSample& sample) noexcept;
   // Writes <camera>/status (RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1: a late joiner gets the last
