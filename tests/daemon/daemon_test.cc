@@ -96,7 +96,13 @@ TEST_F(DaemonTest, SigtermStopsCleanlyWithinASecond) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   ASSERT_TRUE(code.has_value()) << daemon->Log();
   EXPECT_EQ(*code, 0) << daemon->Log();
+#ifdef SEXTANT_SANITIZED
+  // Sanitized Debug builds run the teardown several times slower; the 1 s bound is the release
+  // suite's.
+  EXPECT_LT(seconds, 5.0);
+#else
   EXPECT_LT(seconds, 1.0);
+#endif
   EXPECT_TRUE(WaitFor([&] { return received_.HasStatus("stopping"); }, 2s)) << "no final status";
   for (const auto& entry : std::filesystem::directory_iterator("/dev/shm")) {
     EXPECT_EQ(entry.path().filename().string().rfind("fastrtps_", 0), std::string::npos)
