@@ -30,9 +30,6 @@ if(SEXTANT_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-if(SEXTANT_SANITIZE OR SEXTANT_TSAN)
-  add_compile_definitions(SEXTANT_SANITIZED)  # tests relax wall-clock bounds
-endif()
 if(SEXTANT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

@@ -22,6 +22,10 @@ set_tests_properties(daemon/end_to_end PROPERTIES
 add_dependencies(test_daemon_end_to_end sextantd cyclone_pose_listener)
 target_compile_definitions(test_daemon_end_to_end PRIVATE
                            CYCLONE_POSE_LISTENER="$<TARGET_FILE:cyclone_pose_listener>")
+if(SEXTANT_SANITIZE OR SEXTANT_TSAN)
+  # Sanitized builds are slower; the wall-clock bound of a clean stop is the release suite's.
+  target_compile_definitions(test_daemon_end_to_end PRIVATE SEXTANT_SANITIZED)
+endif()
 
 add_test(NAME daemon/systemd_unit
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_unit.sh ${PROJECT_BINARY_DIR}/systemd/sextant.service
