@@ -154,6 +154,7 @@ class Daemon {
     pipeline_->Stop();
     ReadLast();
     PublishStatus("stopping", "");
+    publisher_->FlushStatus(0.3);  // reliable readers get the final status before we vanish
     LogSummary();
     pipeline_.reset();
     publisher_.reset();  // deletes the participant: no DDS state left behind

@@ -195,6 +195,18 @@ bool Publisher::PublishStatus(const StatusSample& status) noexcept {
   return impl_->status_writer->write(&impl_->status_msg);
 }
 
+bool Publisher::FlushStatus(double seconds) noexcept {
+  try {
+    const auto nanoseconds = static_cast<std::int64_t>(seconds * 1e9);
+    const eprosima::fastrtps::Duration_t timeout(
+        static_cast<std::int32_t>(nanoseconds / 1000000000),
+        static_cast<std::uint32_t>(nanoseconds % 1000000000));
+    return impl_->status_writer->wait_for_acknowledgments(timeout) == ReturnCode_t::RETCODE_OK;
+  } catch (...) {
+    return false;
+  }
+}
+
 int Publisher::matched_pose_readers() const {
   int most = 0;
   for (fdds::DataWriter* writer :

@@ -43,6 +43,9 @@ class Publisher {
   // one). Not for the per-frame path: copies the strings. Call from one thread at a time (it may
   // be another than PublishPose's).
   bool PublishStatus(const StatusSample& status) noexcept;
+  // Waits up to `seconds` until every matched reader has acknowledged the last status (before
+  // the participant goes away at shutdown); false at the timeout.
+  bool FlushStatus(double seconds) noexcept;
 
   // Readers matched now on the busiest of the pose topics (pose, pose_cov, camera_pose).
   int matched_pose_readers() const;
