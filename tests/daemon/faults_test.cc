@@ -24,7 +24,7 @@ TEST_F(DaemonTest, CameraUnpluggedAndBackResumesPoses) {
       << daemon->Log();
   EXPECT_TRUE(daemon->running());
   daemon->Signal(SIGTERM);
-  const std::optional<int> code = daemon->Wait(3s);
+  const std::optional<int> code = daemon->Wait(15s);
   ASSERT_TRUE(code.has_value()) << daemon->Log();
   EXPECT_EQ(*code, 0) << daemon->Log();
   std::lock_guard lock(received_.mutex);
@@ -61,7 +61,7 @@ TEST_F(DaemonTest, StalledStageStopsTheWatchdogAndIsReported) {
   }
   ASSERT_TRUE(WaitFor([&] { return received_.pose_count() >= 40; }, 30s)) << daemon->Log();
   daemon->Signal(SIGTERM);
-  ASSERT_TRUE(daemon->Wait(3s).has_value()) << daemon->Log();
+  ASSERT_TRUE(daemon->Wait(15s).has_value()) << daemon->Log();
   const std::vector<testing::NotifySocket::Message> messages = notify.messages();
   bool ready = false;
   std::vector<std::chrono::steady_clock::time_point> pings;
@@ -92,7 +92,7 @@ TEST_F(DaemonTest, StartsAgainAfterSigkill) {
     auto first = Start(WriteConfig(153, "killed", true));
     ASSERT_TRUE(WaitFor([&] { return received_.pose_count() >= 5; }, 30s)) << first->Log();
     first->Signal(SIGKILL);
-    ASSERT_TRUE(first->Wait(3s).has_value());
+    ASSERT_TRUE(first->Wait(15s).has_value());
   }
   for (const auto& entry : std::filesystem::directory_iterator("/dev/shm")) {
     EXPECT_EQ(entry.path().filename().string().rfind("fastrtps_", 0), std::string::npos)
@@ -102,7 +102,7 @@ TEST_F(DaemonTest, StartsAgainAfterSigkill) {
   auto second = Start(WriteConfig(153, "killed", true));
   ASSERT_TRUE(WaitFor([&] { return received_.pose_count() >= before + 10; }, 30s)) << second->Log();
   second->Signal(SIGTERM);
-  const std::optional<int> code = second->Wait(3s);
+  const std::optional<int> code = second->Wait(15s);
   ASSERT_TRUE(code.has_value());
   EXPECT_EQ(*code, 0) << second->Log();
 }

@@ -72,11 +72,12 @@ struct World {
 
 void RunToEnd(Pipeline& pipeline) {
   pipeline.Start();
-  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  // Generous: a sanitized Debug build locates a frame in ~0.4 s.
+  const auto deadline = std::chrono::steady_clock::now() + 300s;
   while (!pipeline.Finished() && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(5ms);
   }
-  ASSERT_TRUE(pipeline.Finished()) << "the pipeline did not drain within 60 s";
+  ASSERT_TRUE(pipeline.Finished()) << "the pipeline did not drain within 300 s";
   pipeline.Stop();
 }
 
