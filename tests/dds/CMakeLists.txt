@@ -15,10 +15,10 @@ sextant_add_test(dds dds_test
 # profiles_test and qos_log_test reach the QoS helpers in lib/dds/src.
 target_include_directories(test_dds_dds_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/dds/src)
 
-# Replaces the global operator new (counting on the publishing thread only).
+# Links the operator-new counter (counting on the publishing thread only).
 sextant_add_test(dds alloc_test
   SOURCES alloc_test.cc
-  DEPS sextant_dds_test_util fastrtps)
+  DEPS sextant_dds_test_util sextant_alloc_counter fastrtps)
 
 # Cyclone DDS interop: a C reader built from the same IDL by idlc, run by the test as a child.
 idlc_generate(TARGET sextant_cyclone_types FILES ${PROJECT_SOURCE_DIR}/idl/sextant.idl

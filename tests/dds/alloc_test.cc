@@ -1,6 +1,6 @@
-// PublishPose allocates nothing once warm. This executable replaces the global operator new and
-// counts the calls made on the thread that publishes, while it publishes (Fast DDS's own threads
-// are not counted: they are not the per-frame path).
+// PublishPose allocates nothing once warm. This executable links the shared operator-new counter
+// and counts the calls made on the thread that publishes, while it publishes (Fast DDS's own
+// threads are not counted: they are not the per-frame path).
 #include <gtest/gtest.h>
 
 #include <fastrtps/xmlparser/XMLProfileManager.h>
@@ -15,66 +15,15 @@
 #include "sextant/dds/publisher.h"
 #include "sextant/dds/subscriber.h"
 #include "sextant/dds/topics.h"
+#include "sextant/testing/alloc_counter.h"
 #include "sextant/testing/data.h"
 
 namespace {
 
-thread_local bool counting = false;
-thread_local std::uint64_t counted = 0;
-
-void* Allocate(std::size_t size, std::size_t alignment) {
-  if (counting) ++counted;
-  if (size == 0) size = 1;
-  void* p = alignment <= alignof(std::max_align_t)
-                ? std::malloc(size)
-                : std::aligned_alloc(alignment, (size + alignment - 1) / alignment * alignment);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-
 // Counts operator new on this thread while alive.
-class CountAllocations {
- public:
-  CountAllocations() {
-    counted = 0;
-    counting = true;
-  }
-  ~CountAllocations() { counting = false; }
-  std::uint64_t count() const { return counted; }
-};
+using CountAllocations = sextant::testing::ThreadAllocations;
 
 }  // namespace
-
-void* operator new(std::size_t size) { return Allocate(size, alignof(std::max_align_t)); }
-void* operator new[](std::size_t size) { return Allocate(size, alignof(std::max_align_t)); }
-void* operator new(std::size_t size, std::align_val_t a) {
-  return Allocate(size, static_cast<std::size_t>(a));
-}
-void* operator new[](std::size_t size, std::align_val_t a) {
-  return Allocate(size, static_cast<std::size_t>(a));
-}
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  try {
-    return Allocate(size, alignof(std::max_align_t));
-  } catch (...) {
-    return nullptr;
-  }
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  try {
-    return Allocate(size, alignof(std::max_align_t));
-  } catch (...) {
-    return nullptr;
-  }
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace sextant::dds {
 namespace {

@@ -1,5 +1,5 @@
-// sextant-sift against known geometry and against OpenCV's SIFT. This executable replaces the
-// global operator new to count allocations made on the test thread.
+// sextant-sift against known geometry and against OpenCV's SIFT. This executable links the shared
+// operator-new counter to count allocations made on the test thread.
 #include "sextant/features/sextant_sift.h"
 
 #include <gtest/gtest.h>
@@ -16,26 +16,8 @@
 
 #include "sextant/core/error.h"
 #include "sextant/features/extractor.h"
+#include "sextant/testing/alloc_counter.h"
 #include "sextant/testing/data.h"
-
-// GCC cannot see that the replaced operator new pairs with the free() below.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-namespace {
-thread_local bool g_count_allocations = false;
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  if (g_count_allocations) ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace sextant {
 namespace {
@@ -299,11 +281,13 @@ TEST(SextantSiftTest, SecondExtractOfTheSameSizeAllocatesNothing) {
     ASSERT_GT(features.size(), 100u);
     features.keypoints.reserve(2 * features.size());
     features.descriptors.reserve(2 * features.descriptors.size());
-    g_allocations = 0;
-    g_count_allocations = true;
-    extractor.Extract(image, &features);
-    g_count_allocations = false;
-    EXPECT_EQ(g_allocations.load(), 0) << "first_octave " << first_octave;
+    std::uint64_t allocations = 0;
+    {
+      const testing::ThreadAllocations count;
+      extractor.Extract(image, &features);
+      allocations = count.count();
+    }
+    EXPECT_EQ(allocations, 0u) << "first_octave " << first_octave;
   }
 }
 

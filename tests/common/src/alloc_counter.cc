@@ -7,9 +7,11 @@
 
 namespace {
 std::atomic<std::uint64_t> allocations{0};
+thread_local std::uint64_t thread_allocations = 0;
 
 void* Allocate(std::size_t size, std::size_t alignment) {
   allocations.fetch_add(1, std::memory_order_relaxed);
+  ++thread_allocations;
   if (size == 0) size = 1;
   void* p = alignment <= alignof(std::max_align_t)
                 ? std::malloc(size)
@@ -21,6 +23,7 @@ void* Allocate(std::size_t size, std::size_t alignment) {
 
 namespace sextant::testing {
 std::uint64_t AllocationCount() { return allocations.load(std::memory_order_relaxed); }
+std::uint64_t ThreadAllocationCount() { return thread_allocations; }
 }  // namespace sextant::testing
 
 void* operator new(std::size_t size) { return Allocate(size, alignof(std::max_align_t)); }
@@ -32,6 +35,13 @@ void* operator new[](std::size_t size, std::align_val_t a) {
   return Allocate(size, static_cast<std::size_t>(a));
 }
 void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+  try {
+    return Allocate(size, alignof(std::max_align_t));
+  } catch (...) {
+    return nullptr;
+  }
+}
+void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
   try {
     return Allocate(size, alignof(std::max_align_t));
   } catch (...) {
