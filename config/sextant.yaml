@@ -91,6 +91,8 @@ pipeline:
   max_keypoints: 8192      # feature buffers reserved per frame
   stall_timeout_ms: 3000   # a stage busy with one frame longer than this has stalled: the status
                            # says which, and the systemd watchdog is no longer pinged
+  stop_timeout_ms: 5000    # SIGTERM: a stop still waiting for a stage after this is logged
+                           # (which stage) and ends with exit code 1
 
 dds:
   domain: 0

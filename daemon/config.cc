@@ -228,6 +228,11 @@ void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l,
   }
 }
 
+void CheckStopTimeout(int ms) {
+  if (ms < 100 || ms > 600000)
+    throw InputError("pipeline.stop_timeout_ms must be in [100, 600000]");
+}
+
 const std::regex& RosName() {
   static const std::regex name("[A-Za-z][A-Za-z0-9_]*");
   return name;
@@ -267,6 +272,7 @@ void DaemonConfig::Check() const {
   if (!std::regex_match(dds.frame_id, RosName())) {
     throw InputError(fmt::format("dds.frame_id: '{}' is not a ROS name", dds.frame_id));
   }
+  CheckStopTimeout(stop_timeout_ms);
   if (status_period_ms < 50 || status_period_ms > 60000) {
     throw InputError("status.period_ms must be in [50, 60000]");
   }
@@ -338,13 +344,19 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
     r.Checked(t, "tracking", [&] { c.tracking.Check(); });
   }
   if (const YAML::Node p = r.Section(root, "pipeline", ""); p) {
-    r.Keys(p, "pipeline", {"drop_policy", "queue_capacity", "max_keypoints", "stall_timeout_ms"});
+    r.Keys(
+        p, "pipeline",
+        {"drop_policy", "queue_capacity", "max_keypoints", "stall_timeout_ms", "stop_timeout_ms"});
     r.Choice(p, "drop_policy", "pipeline", &c.pipeline.policy,
              {{"newest_wins", DropPolicy::kNewestWins}, {"lossless", DropPolicy::kLossless}});
     r.Get(p, "queue_capacity", "pipeline", &c.pipeline.queue_capacity);
     r.Get(p, "max_keypoints", "pipeline", &c.pipeline.max_keypoints);
     r.Get(p, "stall_timeout_ms", "pipeline", &c.pipeline.stall_timeout_ms);
-    r.Checked(p, "pipeline", [&] { c.pipeline.Check(); });
+    r.Get(p, "stop_timeout_ms", "pipeline", &c.stop_timeout_ms);
+    r.Checked(p, "pipeline", [&] {
+      c.pipeline.Check();
+      CheckStopTimeout(c.stop_timeout_ms);
+    });
   }
   if (const YAML::Node d = r.Section(root, "dds", ""); d) {
     r.Keys(d, "dds",

@@ -51,6 +51,9 @@ struct DaemonConfig {
   PipelineOptions pipeline;
   DdsConfig dds;
   int status_period_ms = 1000;
+  // SIGTERM: a stop that takes longer (a stage stuck in a driver or in DDS) is logged with what
+  // it waits for and ends with exit code 1, rather than holding systemd until it kills.
+  int stop_timeout_ms = 5000;
   std::string log_level = "info";
 
   // Cross-field checks and every component's Check(); throws InputError naming the field.

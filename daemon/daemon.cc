@@ -9,8 +9,11 @@
 #include <xxhash.h>
 
 #include <chrono>
+#include <condition_variable>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
+#include <mutex>
 #include <optional>
 #include <sstream>
 #include <thread>
@@ -151,17 +154,78 @@ class Daemon {
                  config_.pipeline.policy == DropPolicy::kLossless ? "lossless" : "newest-wins");
     Loop();
     Notify("STOPPING=1");
+    StopGuard guard(pipeline_.get(), config_.stop_timeout_ms);
+    guard.Step("stopping the pipeline");
     pipeline_->Stop();
     ReadLast();
+    guard.Step("publishing the final status");
     PublishStatus("stopping", "");
     publisher_->FlushStatus(0.3);  // reliable readers get the final status before we vanish
     LogSummary();
+    guard.Step("deleting the pipeline", true);
     pipeline_.reset();
+    guard.Step("deleting the DDS participant");
     publisher_.reset();  // deletes the participant: no DDS state left behind
     return 0;
   }
 
  private:
+  // Bounds the stop: if it still waits after stop_timeout_ms (a stage stuck in a driver or in
+  // DDS), says on what and ends the process with exit code 1 instead of holding systemd until
+  // TimeoutStopSec. A plain thread and a condition variable: this is the way out, not the hot
+  // path.
+  class StopGuard {
+   public:
+    StopGuard(const Pipeline* pipeline, int timeout_ms)
+        : pipeline_(pipeline), timeout_ms_(timeout_ms), thread_([this] { Watch(); }) {}
+    ~StopGuard() {
+      {
+        std::lock_guard lock(mutex_);
+        done_ = true;
+      }
+      wake_.notify_all();
+      thread_.join();
+    }
+    StopGuard(const StopGuard&) = delete;
+    StopGuard& operator=(const StopGuard&) = delete;
+    // `pipeline_gone`: the pipeline is about to be deleted, so it is no longer asked.
+    void Step(const char* step, bool pipeline_gone = false) {
+      std::lock_guard lock(mutex_);
+      step_ = step;
+      if (pipeline_gone) pipeline_ = nullptr;
+    }
+
+   private:
+    void Watch() {
+      std::unique_lock lock(mutex_);
+      const auto timeout = std::chrono::milliseconds(timeout_ms_);
+      if (wake_.wait_for(lock, timeout, [this] { return done_; })) return;
+      std::string detail;
+      if (pipeline_ != nullptr) {
+        if (const std::optional<Stage> stalled = pipeline_->Stalled(MonotonicNowNs())) {
+          detail = fmt::format("stalled: {}; ", StageName(*stalled));
+        }
+        std::string running;
+        for (Stage stage : pipeline_->Unfinished()) {
+          running += fmt::format("{}{}", running.empty() ? "" : ", ", StageName(stage));
+        }
+        detail = " (" + detail + "threads still running: " + running + ")";
+      }
+      spdlog::error("stop timed out after {} ms while {}{}; exiting with code 1", timeout_ms_,
+                    step_, detail);
+      spdlog::default_logger()->flush();
+      std::_Exit(1);
+    }
+
+    const Pipeline* pipeline_;
+    const int timeout_ms_;
+    std::mutex mutex_;
+    std::condition_variable wake_;
+    const char* step_ = "stopping";
+    bool done_ = false;
+    std::thread thread_;  // last: starts once the members above exist
+  };
+
   void Loop() {
     std::uint64_t watchdog_usec = 0;
     const bool watchdog = sd_watchdog_enabled(0, &watchdog_usec) > 0;

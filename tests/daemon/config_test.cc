@@ -78,6 +78,11 @@ TEST_F(ConfigTest, ErrorsNameFileLineAndField) {
   const std::string range = ErrorOf("map: m.smap\ndds:\n  domain: 300\n");
   EXPECT_NE(range.find("dds.domain must be in [0, 232]"), std::string::npos) << range;
 
+  const std::string stop = ErrorOf("map: m.smap\npipeline:\n  stop_timeout_ms: 10\n");
+  EXPECT_NE(stop.find(":3: pipeline: pipeline.stop_timeout_ms must be in [100, 600000]"),
+            std::string::npos)
+      << stop;
+
   const std::string choice = ErrorOf("map: m.smap\npipeline:\n  drop_policy: oldest\n");
   EXPECT_NE(choice.find(":3: pipeline.drop_policy: 'oldest' is not one of: newest_wins, lossless"),
             std::string::npos)

@@ -77,6 +77,9 @@ class DaemonTest : public ::testing::Test {
     out << "camera_name: " << camera << "\nmap: " << map_.string() << "\n"
         << (source.empty() ? ReplaySource(scene_ / "desk/video/rgb.txt", loop) : source)
         << "pipeline:\n  drop_policy: lossless\n"
+        // A stop that hangs outlives the tests' waits, so that they print every thread's stack.
+        << (pipeline.find("stop_timeout_ms") == std::string::npos ? "  stop_timeout_ms: 30000\n"
+                                                                  : "")
         << pipeline << "dds:\n  domain: " << domain
         << "\n  profiles: " << (source_ / "config/dds/sextant-loopback.xml")
         << "\n  wait_for_readers: 1\n"

@@ -84,6 +84,30 @@ TEST_F(DaemonTest, StalledStageStopsTheWatchdogAndIsReported) {
       << daemon->Log();
 }
 
+// A stop that cannot finish (a stage stuck far longer than the stop timeout) ends the process
+// with exit code 1 and a log that names what it waited for, instead of hanging until systemd
+// kills it.
+TEST_F(DaemonTest, StopThatHangsIsBoundedAndSaysWhy) {
+  Subscribe(154, "stuck");
+  setenv("SEXTANT_TEST_STALL", "extract:10:20000", 1);
+  auto daemon = Start(
+      WriteConfig(154, "stuck", true, "", "", "  stall_timeout_ms: 300\n  stop_timeout_ms: 500\n"));
+  unsetenv("SEXTANT_TEST_STALL");
+  ASSERT_TRUE(WaitFor([&] { return received_.HasStatus("stalled"); }, 30s)) << daemon->Log();
+  const auto sent = std::chrono::steady_clock::now();
+  daemon->Signal(SIGTERM);
+  const std::optional<int> code = daemon->Wait(15s);
+  ASSERT_TRUE(code.has_value()) << daemon->Log();
+  EXPECT_EQ(*code, 1) << daemon->Log();
+  EXPECT_LT(std::chrono::steady_clock::now() - sent, 10s) << "the stop was not bounded";
+  const std::string log = daemon->Log();
+  EXPECT_NE(log.find("stop timed out after 500 ms while stopping the pipeline"), std::string::npos)
+      << log;
+  EXPECT_NE(log.find("(stalled: extract; threads still running: capture, extract"),
+            std::string::npos)
+      << log;
+}
+
 // A SIGKILL skips every clean-up: the next start must still work, and nothing may be left in
 // /dev/shm (the loopback profile is UDP only).
 TEST_F(DaemonTest, StartsAgainAfterSigkill) {

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -66,7 +67,10 @@ class Process {
         status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
         break;
       }
-      if (std::chrono::steady_clock::now() > deadline) return std::nullopt;
+      if (std::chrono::steady_clock::now() > deadline) {
+        if (hang_report_.empty()) hang_report_ = Backtraces();
+        return std::nullopt;
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     return status_;
@@ -75,13 +79,29 @@ class Process {
     std::ifstream in(log_);
     std::stringstream s;
     s << in.rdbuf();
-    return s.str();
+    return s.str() + hang_report_;
   }
 
  private:
+  // Every thread's stack of a child that did not exit in time, so that a hang in CI says where
+  // it is (gdb is installed by scripts/test; without it, the report says so).
+  std::string Backtraces() const {
+    const std::string command = "DEBUGINFOD_URLS= timeout 60 gdb -p " + std::to_string(pid_) +
+                                " -batch -nx -ex 'thread apply all bt' 2>&1 </dev/null";
+    std::string report = "\n--- the process did not exit in time; its threads:\n";
+    FILE* pipe = popen(command.c_str(), "r");
+    if (pipe == nullptr) return report + "(could not run gdb)\n";
+    char buffer[4096];
+    std::size_t n = 0;
+    while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) report.append(buffer, n);
+    pclose(pipe);
+    return report;
+  }
+
   std::filesystem::path log_;
   pid_t pid_ = -1;
   std::optional<int> status_;
+  std::string hang_report_;
 };
 
 }  // namespace sextant::testing

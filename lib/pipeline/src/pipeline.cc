@@ -204,4 +204,15 @@ std::optional<Stage> Pipeline::Stalled(std::int64_t now_ns) const {
   return std::nullopt;
 }
 
+std::vector<Stage> Pipeline::Unfinished() const {
+  std::vector<Stage> running;
+  if (!started_) return running;
+  const std::array<const std::atomic<bool>*, kNumStages> done = {&capture_done_, &extract_done_,
+                                                                 &locate_done_, &finished_};
+  for (int i = 0; i < kNumStages; ++i) {
+    if (!done[i]->load(std::memory_order_acquire)) running.push_back(static_cast<Stage>(i));
+  }
+  return running;
+}
+
 }  // namespace sextant

@@ -10,6 +10,7 @@
 #include <memory>
 #include <string_view>
 #include <thread>
+#include <vector>
 
 #include "sextant/capture/frame_source.h"
 #include "sextant/pipeline/frame.h"
@@ -73,6 +74,8 @@ class Pipeline {
   // The first stage that has been busy with one frame for longer than the stall timeout, or
   // nothing; `now_ns` on the monotonic clock.
   std::optional<Stage> Stalled(std::int64_t now_ns) const;
+  // The stages whose thread has not ended yet (after Stop() began: what a slow stop waits for).
+  std::vector<Stage> Unfinished() const;
   LocateStage& locate() { return *locate_; }
   SourceState source_state() const { return source_->state(); }
 
