@@ -1,9 +1,11 @@
 // libFuzzer target: the line-based lists Sextant reads (cameras_w2c.txt, pose lists in
-// images.txt form, TUM trajectories); the first byte picks which.
+// images.txt form, TUM trajectories, TUM-style rgb.txt replay lists); the first byte picks
+// which.
 #include <cstdint>
 #include <sstream>
 #include <string>
 
+#include "sextant/capture/replay.h"
 #include "sextant/core/error.h"
 #include "sextant/localize/evaluation.h"
 #include "sextant/sfm/posed_cameras.h"
@@ -12,15 +14,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size < 1) return 0;
   std::istringstream in(std::string(reinterpret_cast<const char*>(data) + 1, size - 1));
   try {
-    switch (data[0] % 3) {
+    switch (data[0] % 4) {
       case 0:
         sextant::ReadPosedCameras(in, "cameras_w2c.txt");
         break;
       case 1:
         sextant::ReadPoseList(in, "poses.txt");
         break;
-      default:
+      case 2:
         sextant::ReadTumTrajectory(in, "groundtruth.txt");
+        break;
+      default:
+        sextant::ReadReplayList(in, "rgb.txt", "frames");
         break;
     }
   } catch (const sextant::InputError&) {

@@ -340,22 +340,10 @@ class ReplaySource final : public FrameSource {
   void ReadList() {
     std::ifstream in(options_.path);
     if (!in) ThrowInputError(options_.path, "cannot open the list");
-    const fs::path folder = options_.path.parent_path();
-    internal::LineReader reader(in, options_.path.string());
-    std::string_view line;
-    double previous = -std::numeric_limits<double>::infinity();
-    while (reader.NextData(&line)) {
-      internal::Fields fields(reader, line);
-      const double time_s = fields.Double("a timestamp in seconds");
-      const std::string_view name = fields.Token("an image file name after the timestamp");
-      fields.ExpectEnd("the file name (expected \"timestamp filename\")");
-      if (time_s < previous) {
-        reader.Fail(fmt::format("timestamp {} is before the previous line's {}", time_s, previous));
-      }
-      previous = time_s;
-      entries_.push_back({(folder / fs::path(name)).string(), time_s});
+    for (ReplayListEntry& entry :
+         ReadReplayList(in, options_.path.string(), options_.path.parent_path())) {
+      entries_.push_back({std::move(entry.path), entry.time_s});
     }
-    if (entries_.empty()) ThrowInputError(options_.path, "the list has no frames");
   }
 
   void ProbeImageSize() {
@@ -579,6 +567,27 @@ void ReplayOptions::Check() const {
 std::unique_ptr<FrameSource> OpenReplay(const ReplayOptions& options) {
   options.Check();
   return std::make_unique<ReplaySource>(options);
+}
+
+std::vector<ReplayListEntry> ReadReplayList(std::istream& in, const std::string& name,
+                                            const fs::path& folder) {
+  internal::LineReader reader(in, name);
+  std::vector<ReplayListEntry> entries;
+  std::string_view line;
+  double previous = -std::numeric_limits<double>::infinity();
+  while (reader.NextData(&line)) {
+    internal::Fields fields(reader, line);
+    const double time_s = fields.Double("a timestamp in seconds");
+    const std::string_view file = fields.Token("an image file name after the timestamp");
+    fields.ExpectEnd("the file name (expected \"timestamp filename\")");
+    if (time_s < previous) {
+      reader.Fail(fmt::format("timestamp {} is before the previous line's {}", time_s, previous));
+    }
+    previous = time_s;
+    entries.push_back({(folder / fs::path(file)).string(), time_s});
+  }
+  if (entries.empty()) ThrowInputError(name, "the list has no frames");
+  return entries;
 }
 
 bool ParseReplayPacing(const std::string& text, ReplayPacing* pacing) {

@@ -32,10 +32,8 @@ namespace {
 namespace fs = std::filesystem;
 using internal::TokenReader;
 
-std::vector<std::string> ReadListTxt(const fs::path& list_txt) {
-  std::ifstream in(list_txt);
-  if (!in) ThrowInputError(list_txt, "cannot open for reading");
-  internal::LineReader reader(in, list_txt.string());
+std::vector<std::string> ReadListTxt(std::istream& in, const std::string& list_name) {
+  internal::LineReader reader(in, list_name);
   std::vector<std::string> names;
   std::string_view line;
   while (reader.NextRaw(&line)) {
@@ -77,11 +75,28 @@ BundlerCamera ReadCamera(TokenReader& tokens, std::uint64_t index) {
 
 Reconstruction ReadBundler(const fs::path& bundle_out, const fs::path& list_txt,
                            const fs::path& image_dir) {
-  const std::vector<std::string> names = ReadListTxt(list_txt);
-
+  std::ifstream list(list_txt);
+  if (!list) ThrowInputError(list_txt, "cannot open for reading");
   std::ifstream in(bundle_out);
   if (!in) ThrowInputError(bundle_out, "cannot open for reading");
-  TokenReader tokens(in, bundle_out.string());
+  return ReadBundler(in, bundle_out.string(), list, list_txt.string(),
+                     [&](std::uint64_t camera, const std::string& name) {
+                       const fs::path path = image_dir / name;
+                       const auto size = internal::ReadImageSize(path);
+                       if (!size) {
+                         ThrowInputError(path, fmt::format("cannot read the image of camera {} to "
+                                                           "get its size (bundle.out does not "
+                                                           "record it)",
+                                                           camera));
+                       }
+                       return size;
+                     });
+}
+
+Reconstruction ReadBundler(std::istream& in, const std::string& bundle_name, std::istream& list_txt,
+                           const std::string& list_name, const ImageSizeLookup& image_size) {
+  const std::vector<std::string> names = ReadListTxt(list_txt, list_name);
+  TokenReader tokens(in, bundle_name);
   const std::string_view header = internal::Trim(tokens.Line("the header '# Bundle file v0.3'"));
   if (!header.starts_with("# Bundle file v0.3")) {
     tokens.Fail("expected the header '# Bundle file v0.3', got " + internal::Quote(header));
@@ -89,24 +104,24 @@ Reconstruction ReadBundler(const fs::path& bundle_out, const fs::path& list_txt,
   const auto num_cameras = tokens.Integer<std::uint64_t>("the number of cameras");
   const auto num_points = tokens.Integer<std::uint64_t>("the number of points");
   if (num_cameras > names.size()) {
-    tokens.Fail(fmt::format("{} cameras, but {} names only {} images", num_cameras,
-                            list_txt.string(), names.size()));
+    tokens.Fail(fmt::format("{} cameras, but {} names only {} images", num_cameras, list_name,
+                            names.size()));
   }
 
   Reconstruction rec;
-  rec.source = "bundler " + bundle_out.string();
+  rec.source = "bundler " + bundle_name;
   const Eigen::Matrix3d flip = Eigen::Vector3d(1, -1, -1).asDiagonal();
   std::vector<bool> registered(num_cameras, false);  // bounded by the names of list.txt
   for (std::uint64_t i = 0; i < num_cameras; ++i) {
     const BundlerCamera c = ReadCamera(tokens, i);
     if (c.f == 0) continue;  // not registered by Bundler
     registered[i] = true;
-    const fs::path image_path = image_dir / names[i];
-    const auto size = internal::ReadImageSize(image_path);
+    const auto size = image_size(i, names[i]);
     if (!size) {
-      ThrowInputError(image_path, fmt::format("cannot read the image of camera {} to get its size "
-                                              "(bundle.out does not record it)",
-                                              i));
+      tokens.Fail(
+          fmt::format("camera {}: no size for its image '{}' (bundle.out does not "
+                      "record it)",
+                      i, names[i]));
     }
     Camera camera;
     camera.model = CameraModel::kRadial;

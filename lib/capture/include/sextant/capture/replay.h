@@ -4,7 +4,10 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <istream>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "sextant/capture/frame_source.h"
 
@@ -36,6 +39,16 @@ struct ReplayOptions {
 // folder has no images, a list line is malformed, no frame can be decoded, or the video cannot
 // be opened; never after that.
 std::unique_ptr<FrameSource> OpenReplay(const ReplayOptions& options);
+
+// One line of a TUM-style list: "timestamp filename", the name resolved against `folder`.
+struct ReplayListEntry {
+  std::string path;
+  double time_s = 0;
+};
+// Reads a list (OpenReplay's .txt case). Throws InputError "NAME:LINE: ..." for a malformed
+// line or a timestamp before the previous one, and when the list has no frames.
+std::vector<ReplayListEntry> ReadReplayList(std::istream& in, const std::string& name,
+                                            const std::filesystem::path& folder);
 
 // ReplayPacing from "recorded", "fixed" or "fast"; false for anything else.
 bool ParseReplayPacing(const std::string& text, ReplayPacing* pacing);

@@ -5,7 +5,13 @@
 // convention. bundle.out does not record image sizes, so they are read from the image files.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <istream>
+#include <optional>
+#include <string>
+#include <utility>
 
 #include "sextant/sfm/reconstruction.h"
 
@@ -16,5 +22,14 @@ namespace sextant {
 Reconstruction ReadBundler(const std::filesystem::path& bundle_out,
                            const std::filesystem::path& list_txt,
                            const std::filesystem::path& image_dir);
+
+// The same from streams (the fuzz target reads from memory): `image_size` gives an image's
+// width and height from the camera's index and its list.txt name, or nothing when it cannot (an
+// InputError follows).
+using ImageSizeLookup =
+    std::function<std::optional<std::pair<int, int>>(std::uint64_t camera, const std::string&)>;
+Reconstruction ReadBundler(std::istream& bundle_out, const std::string& bundle_name,
+                           std::istream& list_txt, const std::string& list_name,
+                           const ImageSizeLookup& image_size);
 
 }  // namespace sextant
