@@ -36,7 +36,10 @@ class Reader {
     const std::set<std::string> names(known.begin(), known.end());
     std::set<std::string> seen;
     for (const auto& item : map) {
-      const std::string key = item.first.as<std::string>();
+      if (!item.first.IsScalar()) {
+        Fail(item.first, path.empty() ? "(top level)" : path, "a key must be plain text");
+      }
+      const std::string key = item.first.Scalar();
       // YAML parsers keep one of two equal keys silently; a second section would be ignored.
       if (!seen.insert(key).second) Fail(item.first, Join(path, key), "duplicate key");
       if (!names.count(key)) {
@@ -302,89 +305,96 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
   } catch (const YAML::Exception& e) {
     ThrowInputError(file, std::string("cannot read: ") + e.what());
   }
-  DaemonConfig c;
-  c.file = file;
-  const Reader r(file);
-  if (!root || root.IsNull()) return c;  // an empty file: every default
-  r.Keys(root, "",
-         {"camera_name", "map", "source", "intrinsics", "extractor", "matcher", "pose", "tracking",
-          "pipeline", "dds", "status", "log"});
-  r.Get(root, "camera_name", "", &c.camera_name);
-  r.Get(root, "map", "", &c.map);
-  if (const YAML::Node s = r.Section(root, "source", ""); s) {
-    r.Keys(s, "source", {"type", "v4l2", "replay"});
-    r.Choice(s, "type", "source", &c.source,
-             {{"v4l2", SourceType::kV4l2}, {"replay", SourceType::kReplay}});
-    if (const YAML::Node v = r.Section(s, "v4l2", "source"); v) {
-      ReadV4l2(r, v, &c.v4l2);
-      if (c.source == SourceType::kV4l2) r.Checked(v, "source.v4l2", [&] { c.v4l2.Check(); });
+  // A yaml-cpp exception that the checks below missed still becomes an InputError with its
+  // line (found by fuzz_config: a key that is itself a mapping).
+  try {
+    DaemonConfig c;
+    c.file = file;
+    const Reader r(file);
+    if (!root || root.IsNull()) return c;  // an empty file: every default
+    r.Keys(root, "",
+           {"camera_name", "map", "source", "intrinsics", "extractor", "matcher", "pose",
+            "tracking", "pipeline", "dds", "status", "log"});
+    r.Get(root, "camera_name", "", &c.camera_name);
+    r.Get(root, "map", "", &c.map);
+    if (const YAML::Node s = r.Section(root, "source", ""); s) {
+      r.Keys(s, "source", {"type", "v4l2", "replay"});
+      r.Choice(s, "type", "source", &c.source,
+               {{"v4l2", SourceType::kV4l2}, {"replay", SourceType::kReplay}});
+      if (const YAML::Node v = r.Section(s, "v4l2", "source"); v) {
+        ReadV4l2(r, v, &c.v4l2);
+        if (c.source == SourceType::kV4l2) r.Checked(v, "source.v4l2", [&] { c.v4l2.Check(); });
+      }
+      if (const YAML::Node p = r.Section(s, "replay", "source"); p) ReadReplay(r, p, &c);
     }
-    if (const YAML::Node p = r.Section(s, "replay", "source"); p) ReadReplay(r, p, &c);
-  }
-  if (const YAML::Node n = r.Section(root, "intrinsics", ""); n) {
-    r.Keys(n, "intrinsics", {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"});
-    Intrinsics& i = c.intrinsics;
-    for (auto [key, value] : {std::pair{"fx", &i.fx},
-                              {"fy", &i.fy},
-                              {"cx", &i.cx},
-                              {"cy", &i.cy},
-                              {"k1", &i.k1},
-                              {"k2", &i.k2},
-                              {"p1", &i.p1},
-                              {"p2", &i.p2}}) {
-      r.Get(n, key, "intrinsics", value);
+    if (const YAML::Node n = r.Section(root, "intrinsics", ""); n) {
+      r.Keys(n, "intrinsics", {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"});
+      Intrinsics& i = c.intrinsics;
+      for (auto [key, value] : {std::pair{"fx", &i.fx},
+                                {"fy", &i.fy},
+                                {"cx", &i.cx},
+                                {"cy", &i.cy},
+                                {"k1", &i.k1},
+                                {"k2", &i.k2},
+                                {"p1", &i.p1},
+                                {"p2", &i.p2}}) {
+        r.Get(n, key, "intrinsics", value);
+      }
+      if (i.fx < 0 || i.fy < 0) r.Fail(n, "intrinsics", "fx and fy must be >= 0 (0: the map's)");
     }
-    if (i.fx < 0 || i.fy < 0) r.Fail(n, "intrinsics", "fx and fy must be >= 0 (0: the map's)");
+    ReadLocalizer(r, root, &c.localizer, &c.extractor_from_map);
+    if (const YAML::Node t = r.Section(root, "tracking", ""); t) {
+      r.Keys(t, "tracking", {"constant_velocity", "max_prediction_gap_s"});
+      r.Get(t, "constant_velocity", "tracking", &c.tracking.constant_velocity);
+      r.Get(t, "max_prediction_gap_s", "tracking", &c.tracking.max_prediction_gap_s);
+      r.Checked(t, "tracking", [&] { c.tracking.Check(); });
+    }
+    if (const YAML::Node p = r.Section(root, "pipeline", ""); p) {
+      r.Keys(p, "pipeline",
+             {"drop_policy", "queue_capacity", "max_keypoints", "stall_timeout_ms",
+              "stop_timeout_ms"});
+      r.Choice(p, "drop_policy", "pipeline", &c.pipeline.policy,
+               {{"newest_wins", DropPolicy::kNewestWins}, {"lossless", DropPolicy::kLossless}});
+      r.Get(p, "queue_capacity", "pipeline", &c.pipeline.queue_capacity);
+      r.Get(p, "max_keypoints", "pipeline", &c.pipeline.max_keypoints);
+      r.Get(p, "stall_timeout_ms", "pipeline", &c.pipeline.stall_timeout_ms);
+      r.Get(p, "stop_timeout_ms", "pipeline", &c.stop_timeout_ms);
+      r.Checked(p, "pipeline", [&] {
+        c.pipeline.Check();
+        CheckStopTimeout(c.stop_timeout_ms);
+      });
+    }
+    if (const YAML::Node d = r.Section(root, "dds", ""); d) {
+      r.Keys(d, "dds",
+             {"domain", "frame_id", "profiles", "allow_lan", "deadline_ms", "wait_for_readers",
+              "wait_for_readers_s"});
+      r.Get(d, "domain", "dds", &c.dds.domain);
+      r.Get(d, "frame_id", "dds", &c.dds.frame_id);
+      r.Get(d, "profiles", "dds", &c.dds.profiles);
+      r.Get(d, "allow_lan", "dds", &c.dds.allow_lan);
+      r.Get(d, "deadline_ms", "dds", &c.dds.deadline_ms);
+      r.Get(d, "wait_for_readers", "dds", &c.dds.wait_for_readers);
+      r.Get(d, "wait_for_readers_s", "dds", &c.dds.wait_for_readers_s);
+    }
+    if (const YAML::Node s = r.Section(root, "status", ""); s) {
+      r.Keys(s, "status", {"period_ms"});
+      r.Get(s, "period_ms", "status", &c.status_period_ms);
+    }
+    if (const YAML::Node l = r.Section(root, "log", ""); l) {
+      r.Keys(l, "log", {"level"});
+      r.Get(l, "level", "log", &c.log_level);
+    }
+    // A relative map, replay or profiles path is relative to the config file's folder.
+    const std::filesystem::path base = file.parent_path();
+    for (std::filesystem::path* p : {&c.map, &c.replay.path, &c.dds.profiles}) {
+      if (!p->empty() && p->is_relative()) *p = base / *p;
+    }
+    r.Checked(root, "(config)", [&] { c.Check(); });
+    return c;
+  } catch (const YAML::Exception& e) {
+    if (e.mark.is_null()) ThrowInputError(file, "YAML: " + e.msg);
+    ThrowInputError(file, static_cast<std::size_t>(e.mark.line) + 1, "YAML: " + e.msg);
   }
-  ReadLocalizer(r, root, &c.localizer, &c.extractor_from_map);
-  if (const YAML::Node t = r.Section(root, "tracking", ""); t) {
-    r.Keys(t, "tracking", {"constant_velocity", "max_prediction_gap_s"});
-    r.Get(t, "constant_velocity", "tracking", &c.tracking.constant_velocity);
-    r.Get(t, "max_prediction_gap_s", "tracking", &c.tracking.max_prediction_gap_s);
-    r.Checked(t, "tracking", [&] { c.tracking.Check(); });
-  }
-  if (const YAML::Node p = r.Section(root, "pipeline", ""); p) {
-    r.Keys(
-        p, "pipeline",
-        {"drop_policy", "queue_capacity", "max_keypoints", "stall_timeout_ms", "stop_timeout_ms"});
-    r.Choice(p, "drop_policy", "pipeline", &c.pipeline.policy,
-             {{"newest_wins", DropPolicy::kNewestWins}, {"lossless", DropPolicy::kLossless}});
-    r.Get(p, "queue_capacity", "pipeline", &c.pipeline.queue_capacity);
-    r.Get(p, "max_keypoints", "pipeline", &c.pipeline.max_keypoints);
-    r.Get(p, "stall_timeout_ms", "pipeline", &c.pipeline.stall_timeout_ms);
-    r.Get(p, "stop_timeout_ms", "pipeline", &c.stop_timeout_ms);
-    r.Checked(p, "pipeline", [&] {
-      c.pipeline.Check();
-      CheckStopTimeout(c.stop_timeout_ms);
-    });
-  }
-  if (const YAML::Node d = r.Section(root, "dds", ""); d) {
-    r.Keys(d, "dds",
-           {"domain", "frame_id", "profiles", "allow_lan", "deadline_ms", "wait_for_readers",
-            "wait_for_readers_s"});
-    r.Get(d, "domain", "dds", &c.dds.domain);
-    r.Get(d, "frame_id", "dds", &c.dds.frame_id);
-    r.Get(d, "profiles", "dds", &c.dds.profiles);
-    r.Get(d, "allow_lan", "dds", &c.dds.allow_lan);
-    r.Get(d, "deadline_ms", "dds", &c.dds.deadline_ms);
-    r.Get(d, "wait_for_readers", "dds", &c.dds.wait_for_readers);
-    r.Get(d, "wait_for_readers_s", "dds", &c.dds.wait_for_readers_s);
-  }
-  if (const YAML::Node s = r.Section(root, "status", ""); s) {
-    r.Keys(s, "status", {"period_ms"});
-    r.Get(s, "period_ms", "status", &c.status_period_ms);
-  }
-  if (const YAML::Node l = r.Section(root, "log", ""); l) {
-    r.Keys(l, "log", {"level"});
-    r.Get(l, "level", "log", &c.log_level);
-  }
-  // A relative map, replay or profiles path is relative to the config file's folder.
-  const std::filesystem::path base = file.parent_path();
-  for (std::filesystem::path* p : {&c.map, &c.replay.path, &c.dds.profiles}) {
-    if (!p->empty() && p->is_relative()) *p = base / *p;
-  }
-  r.Checked(root, "(config)", [&] { c.Check(); });
-  return c;
 }
 
 void ApplyOverrides(const Overrides& o, DaemonConfig* c) {

@@ -83,6 +83,10 @@ TEST_F(ConfigTest, ErrorsNameFileLineAndField) {
             std::string::npos)
       << stop;
 
+  // fuzz_config's finding: a key that is itself a mapping used to escape as a yaml-cpp exception.
+  const std::string key = ErrorOf("map: m.smap\npipeline:\n  ? {a: 1}\n  : 2\n");
+  EXPECT_NE(key.find(":3: pipeline: a key must be plain text"), std::string::npos) << key;
+
   const std::string choice = ErrorOf("map: m.smap\npipeline:\n  drop_policy: oldest\n");
   EXPECT_NE(choice.find(":3: pipeline.drop_policy: 'oldest' is not one of: newest_wins, lossless"),
             std::string::npos)

@@ -117,7 +117,7 @@ void RegisterLocate(CLI::App& app, int* exit_code) {
   locate->add_option("--out", args->out, "poses, COLMAP images.txt lines")->required();
   locate->add_option("--json", args->json, "per-image report (status, inliers, covariance, ms)");
   locate->add_flag("--rootsift", args->rootsift, "the map holds RootSIFT descriptors");
-  OnRun(locate, exit_code, [args, exit_code] {
+  OnRun(locate, exit_code, [args] {
     auto map = std::make_shared<const KeypointMap>(ReadMap(args->map));
     if (map->images.empty()) ThrowInputError(args->map, "the map records no training camera");
     LocalizerOptions options;
