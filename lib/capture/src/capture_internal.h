@@ -74,11 +74,22 @@ class SourceStatus {
     std::lock_guard<std::mutex> lock(mutex_);
     return error_;
   }
+  // What the source is (device, size, format, rate): set at open and on each reopen by the
+  // reader thread, read by the status reporter (TSan found the unguarded version).
+  void SetDescription(std::string text) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    description_.swap(text);
+  }
+  std::string description() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return description_;
+  }
 
  private:
   std::atomic<SourceState> state_{SourceState::kStreaming};
   mutable std::mutex mutex_;
   std::string error_;
+  std::string description_;
 };
 
 // Grey rows `bytesperline` apart into *gray (already width x height CV_8UC1).

@@ -93,7 +93,7 @@ class V4l2Source final : public FrameSource {
   int width() const override { return options_.width; }
   int height() const override { return options_.height; }
   double nominal_fps() const override { return nominal_fps_; }
-  std::string Describe() const override { return description_; }
+  std::string Describe() const override { return status_.description(); }
   SourceCounters counters() const override { return status_.Snapshot(); }
   SourceState state() const override { return status_.state(); }
   std::string last_error() const override { return status_.error(); }
@@ -162,6 +162,7 @@ class V4l2Source final : public FrameSource {
     streaming_ = true;
     description_ = fmt::format("v4l2 {} {}x{} {} {:g} fps", options_.device, options_.width,
                                options_.height, FourccName(pixel_format_), nominal_fps_);
+    status_.SetDescription(description_);
     return {};
   }
 
