@@ -28,6 +28,9 @@ if(SEXTANT_FUZZ)
   endif()
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # The usual libFuzzer convention: lets the map reader skip its checksum, which random
+  # mutations would otherwise never pass, so the fuzzer reaches the sections behind it.
+  add_compile_definitions(FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
 endif()
 
 if(SEXTANT_SANITIZE)

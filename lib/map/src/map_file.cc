@@ -168,9 +168,12 @@ class MapParser {
                        bytes_.size(), file_size));
     }
     const std::size_t body = bytes_.size() - sizeof(std::uint64_t);
-    if (Get<std::uint64_t>(body) != XXH3_64bits(bytes_.data(), body)) {
-      Fail("checksum mismatch: the file is corrupted");
-    }
+    const bool checksum_ok = Get<std::uint64_t>(body) == XXH3_64bits(bytes_.data(), body);
+#ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION  // fuzzing: reach what the checksum guards
+    if (!checksum_ok) Fail("checksum mismatch: the file is corrupted");
+#else
+    (void)checksum_ok;
+#endif
     if (section_count > kMaxSections || kHeaderSize + section_count * kSectionEntrySize > body) {
       Fail(fmt::format("implausible section count {}", section_count));
     }
