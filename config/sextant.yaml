@@ -2,7 +2,7 @@
 # Checked at start: an unknown key, a wrong type or a value out of range stops the daemon with
 # "FILE:LINE: field: problem". Relative paths are relative to this file's folder.
 # Command-line overrides: --map, --replay PATH, --fps N|max, --dds-domain N, --camera-name,
-# --log-level. `sextantd --check-config -c FILE` validates a file and exits.
+# --wait-for-readers N, --log-level. `sextantd --check-config -c FILE` validates a file and exits.
 
 # This camera box's name on the DDS network. It prefixes every topic (rt/<name>/pose,
 # rt/<name>/pose_cov, <name>/camera_pose, <name>/status) and keys the rich CameraPose type.

@@ -421,6 +421,7 @@ void ApplyOverrides(const Overrides& o, DaemonConfig* c) {
   if (o.dds_domain) c->dds.domain = *o.dds_domain;
   if (o.camera_name) c->camera_name = *o.camera_name;
   if (o.log_level) c->log_level = *o.log_level;
+  if (o.wait_for_readers) c->dds.wait_for_readers = *o.wait_for_readers;
   c->Check();
 }
 

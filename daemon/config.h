@@ -73,6 +73,7 @@ struct Overrides {
   std::optional<int> dds_domain;
   std::optional<std::string> camera_name;
   std::optional<std::string> log_level;
+  std::optional<int> wait_for_readers;
 };
 // Throws InputError naming the option.
 void ApplyOverrides(const Overrides& overrides, DaemonConfig* config);

@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
   std::string config_file = "/etc/sextant/sextant.yaml";
   sextant::daemon::Overrides o;
   std::string map, replay, fps, camera, level;
-  int domain = -1;
+  int domain = -1, wait_for_readers = -1;
   bool check_only = false;
   app.add_option("-c,--config", config_file, "configuration file (YAML)")->capture_default_str();
   app.add_option("--map", map, "map file, instead of the config's `map`");
@@ -60,6 +60,8 @@ int main(int argc, char** argv) {
                  "replay (or camera) rate: a number, or 'max' for as fast as possible");
   app.add_option("--dds-domain", domain, "DDS domain id, instead of the config's dds.domain");
   app.add_option("--camera-name", camera, "camera name (topic prefix), instead of the config's");
+  app.add_option("--wait-for-readers", wait_for_readers,
+                 "start tracking once N pose readers have matched (deterministic replays)");
   app.add_option("--log-level", level, "trace, debug, info, warn, error or off");
   app.add_flag("--check-config", check_only, "validate the configuration and exit");
   CLI11_PARSE(app, argc, argv);
@@ -69,6 +71,7 @@ int main(int argc, char** argv) {
   if (domain >= 0) o.dds_domain = domain;
   if (!camera.empty()) o.camera_name = camera;
   if (!level.empty()) o.log_level = level;
+  if (wait_for_readers >= 0) o.wait_for_readers = wait_for_readers;
 
   sextant::daemon::DaemonConfig config;
   try {

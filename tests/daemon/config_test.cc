@@ -126,8 +126,10 @@ TEST_F(ConfigTest, CommandLineOverrides) {
   o.replay = "/videos/run1";
   o.fps = "max";
   o.dds_domain = 7;
+  o.wait_for_readers = 2;
   ApplyOverrides(o, &c);
   EXPECT_EQ(c.map, "/maps/other.smap");
+  EXPECT_EQ(c.dds.wait_for_readers, 2);
   EXPECT_EQ(c.source, SourceType::kReplay);
   EXPECT_EQ(c.replay.path, "/videos/run1");
   EXPECT_EQ(c.replay.pacing, ReplayPacing::kAsFastAsPossible);
