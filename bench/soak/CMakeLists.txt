@@ -1,5 +1,5 @@
 add_executable(bench_soak soak.cc)
-target_link_libraries(bench_soak PRIVATE sextant::dds CLI11::CLI11 fmt::fmt
+target_link_libraries(bench_soak PRIVATE sextant::dds sextant::plot CLI11::CLI11 fmt::fmt
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(bench_soak PRIVATE SEXTANT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(bench_soak sextantd)

@@ -2,7 +2,9 @@
 // with a subscriber attached. Reports the daemon's resident memory at start and end, poses
 // received, drops, and latency percentiles per minute; memory and latency must stay flat.
 //
-//   bench_soak --scene DIR [--minutes 10] [--fps 30] [--domain 198] [--json OUT]
+//   bench_soak --scene DIR [--minutes 10] [--fps 30] [--domain 198] [--json OUT] [--plot DIR]
+//
+// --plot writes soak_latency and soak_memory (PNG, SVG and JSON) per minute into DIR.
 //
 // DIR is a folder made by tests/daemon/make_scene.sh (build/release/test-scenes/daemon after
 // ctest). The daemon is this build's daemon/sextantd.
@@ -20,6 +22,7 @@
 #include <thread>
 
 #include "sextant/dds/subscriber.h"
+#include "sextant/plot/chart.h"
 
 extern char** environ;
 
@@ -58,7 +61,7 @@ struct Minute {
 
 int main(int argc, char** argv) {
   CLI::App app{"bench_soak: sextantd under a long paced replay with a subscriber"};
-  std::filesystem::path scene, json_path;
+  std::filesystem::path scene, json_path, plot_dir;
   double minutes = 10, fps = 30;
   int domain = 198;
   app.add_option("--scene", scene, "folder from tests/daemon/make_scene.sh")->required();
@@ -66,6 +69,7 @@ int main(int argc, char** argv) {
   app.add_option("--fps", fps, "replay rate (default 30)");
   app.add_option("--domain", domain, "DDS domain (loopback only)");
   app.add_option("--json", json_path, "write the results as JSON");
+  app.add_option("--plot", plot_dir, "write latency and memory charts (PNG, SVG, JSON) here");
   CLI11_PARSE(app, argc, argv);
   scene = std::filesystem::absolute(scene);
   const std::filesystem::path binary_dir =
@@ -96,9 +100,9 @@ int main(int argc, char** argv) {
       [&](const sextant::dds::ReceivedPose& p) {
         if (!started.load()) return;
         std::lock_guard lock(mutex);
-        const auto m = static_cast<std::size_t>(
-            std::chrono::duration<double>(Clock::now() - start).count() / 60);
-        Minute& minute = per_minute[std::min(m, per_minute.size() - 1)];
+        const double elapsed_s = std::chrono::duration<double>(Clock::now() - start).count();
+        if (elapsed_s >= minutes * 60) return;  // in flight at the end: no full minute
+        Minute& minute = per_minute[static_cast<std::size_t>(elapsed_s / 60)];
         ++minute.poses;
         minute.tracked += p.pose.state != sextant::dds::TrackingState::kLost;
         minute.latency_ms.push_back(p.pose.latency.total_ms);
@@ -175,6 +179,7 @@ int main(int argc, char** argv) {
                                  {"poses", m.poses},
                                  {"tracked", m.tracked},
                                  {"p50_ms", Percentile(m.latency_ms, 50)},
+                                 {"p90_ms", Percentile(m.latency_ms, 90)},
                                  {"p99_ms", Percentile(m.latency_ms, 99)},
                                  {"max_ms", Percentile(m.latency_ms, 100)},
                                  {"rss_kib", m.rss_kib}});
@@ -185,5 +190,35 @@ int main(int argc, char** argv) {
       rss_start, rss_end, last_status.frames_captured, last_status.poses_published,
       last_status.drops[0], last_status.drops[1], last_status.drops[2], last_status.drops[3]);
   if (!json_path.empty()) std::ofstream(json_path) << out.dump(2) << "\n";
+  if (!plot_dir.empty()) {
+    sextant::plot::Chart latency, memory;
+    std::vector<double> p50, p90, p99, rss;
+    for (const auto& m : out["per_minute"]) {
+      latency.x.push_back(m["minute"].get<double>());
+      p50.push_back(m["p50_ms"].get<double>());
+      p90.push_back(m["p90_ms"].get<double>());
+      p99.push_back(m["p99_ms"].get<double>());
+      rss.push_back(m["rss_kib"].get<double>() / 1024);
+    }
+    if (!latency.x.empty()) {
+      memory.x = latency.x;
+      latency.title = fmt::format("sextantd soak at {} fps: capture-to-publish latency", fps);
+      latency.x_label = "minute";
+      latency.y_label = "ms";
+      latency.series = {sextant::plot::LineSeries("p50", p50),
+                        sextant::plot::LineSeries("p90", p90),
+                        sextant::plot::LineSeries("p99", p99)};
+      memory.title = "sextantd soak: resident memory";
+      memory.x_label = "minute";
+      memory.y_label = "MiB";
+      memory.series = {sextant::plot::LineSeries("resident", rss)};
+      std::filesystem::create_directories(plot_dir);
+      sextant::plot::WriteChart(latency, plot_dir / "soak_latency",
+                                sextant::plot::ChartFormats::kPngAndSvg);
+      sextant::plot::WriteChart(memory, plot_dir / "soak_memory",
+                                sextant::plot::ChartFormats::kPngAndSvg);
+      fmt::print("charts: {}/soak_latency.png, soak_memory.png\n", plot_dir.string());
+    }
+  }
   return 0;
 }
