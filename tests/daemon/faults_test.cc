@@ -89,11 +89,19 @@ TEST_F(DaemonTest, StalledStageStopsTheWatchdogAndIsReported) {
 // kills it.
 TEST_F(DaemonTest, StopThatHangsIsBoundedAndSaysWhy) {
   Subscribe(154, "stuck");
-  setenv("SEXTANT_TEST_STALL", "extract:10:20000", 1);
-  auto daemon = Start(
-      WriteConfig(154, "stuck", true, "", "", "  stall_timeout_ms: 300\n  stop_timeout_ms: 500\n"));
+  setenv("SEXTANT_TEST_STALL", "extract:10:60000", 1);
+  // A stall timeout well above a sanitized build's slowest frame, so that only the hook stalls.
+  auto daemon = Start(WriteConfig(154, "stuck", true, "", "",
+                                  "  stall_timeout_ms: 2000\n  stop_timeout_ms: 500\n"));
   unsetenv("SEXTANT_TEST_STALL");
-  ASSERT_TRUE(WaitFor([&] { return received_.HasStatus("stalled"); }, 30s)) << daemon->Log();
+  const auto extract_stalled = [&] {
+    std::lock_guard lock(received_.mutex);
+    return std::any_of(received_.statuses.begin(), received_.statuses.end(),
+                       [](const dds::StatusSample& s) {
+                         return s.state == "stalled" && s.stalled_stage == "extract";
+                       });
+  };
+  ASSERT_TRUE(WaitFor(extract_stalled, 60s)) << daemon->Log();
   const auto sent = std::chrono::steady_clock::now();
   daemon->Signal(SIGTERM);
   const std::optional<int> code = daemon->Wait(15s);
@@ -103,9 +111,8 @@ TEST_F(DaemonTest, StopThatHangsIsBoundedAndSaysWhy) {
   const std::string log = daemon->Log();
   EXPECT_NE(log.find("stop timed out after 500 ms while stopping the pipeline"), std::string::npos)
       << log;
-  EXPECT_NE(log.find("(stalled: extract; threads still running: capture, extract"),
-            std::string::npos)
-      << log;
+  EXPECT_NE(log.find("(stalled: extract; threads still running: "), std::string::npos) << log;
+  EXPECT_NE(log.find("extract, locate, publish)"), std::string::npos) << log;
 }
 
 // A SIGKILL skips every clean-up: the next start must still work, and nothing may be left in
