@@ -298,13 +298,14 @@ class Daemon {
     if (stalled) {
       state = "stalled";
       stage = std::string(StageName(*stalled));
-      if (!stall_logged_) {
+      // Once per stage and stall: a slow frame in one stage may run into a stall of the next.
+      if (stall_logged_stage_ != stage) {
         spdlog::error("the {} stage has been stuck on one frame for more than {} ms", stage,
                       config_.pipeline.stall_timeout_ms);
-        stall_logged_ = true;
+        stall_logged_stage_ = stage;
       }
     } else {
-      stall_logged_ = false;
+      stall_logged_stage_.clear();
       if (source_->state() == SourceState::kReopening) {
         state = "camera_lost";
       } else if (last_.published == 0) {
@@ -398,7 +399,7 @@ class Daemon {
   std::unique_ptr<Pipeline> pipeline_;
   LastFrame last_;
   bool ready_ = false;
-  bool stall_logged_ = false;
+  std::string stall_logged_stage_;  // the stage whose stall was logged; empty: none
   std::string last_state_;
   std::string message_;
   double fps_ = 0;

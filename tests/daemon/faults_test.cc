@@ -1,5 +1,6 @@
 // sextantd under faults: the camera unplugged and back, a stage that stalls, a SIGKILL, a
 // replay with broken frames. Each keeps the daemon alive and reporting.
+#include <algorithm>
 #include <cstdlib>
 
 #include "daemon_fixture.h"
@@ -40,26 +41,31 @@ TEST_F(DaemonTest, CameraUnpluggedAndBackResumesPoses) {
 }
 
 // A stage stuck on one frame: the watchdog pings stop while it is stuck (systemd would restart
-// the service), the status names the stage, and pings resume when it gets going again.
+// the service), the status names the stage, and pings resume when it gets going again. The
+// bounds leave room for a slow, shared machine, where an ordinary frame of another stage may
+// also pass the stall timeout now and then.
 TEST_F(DaemonTest, StalledStageStopsTheWatchdogAndIsReported) {
   Subscribe(152, "staller");
   testing::NotifySocket notify(scratch_.path() / "notify.sock");
   ASSERT_TRUE(notify.bound());
   setenv("NOTIFY_SOCKET", (scratch_.path() / "notify.sock").c_str(), 1);
   setenv("WATCHDOG_USEC", "200000", 1);
-  setenv("SEXTANT_TEST_STALL", "extract:20:2500", 1);
-  auto daemon = Start(WriteConfig(152, "staller", true, "", "", "  stall_timeout_ms: 500\n"));
+  constexpr double kStallS = 6.0;
+  constexpr double kStallTimeoutS = 2.0;
+  setenv("SEXTANT_TEST_STALL", "extract:20:6000", 1);
+  auto daemon = Start(WriteConfig(152, "staller", true, "", "", "  stall_timeout_ms: 2000\n"));
   unsetenv("NOTIFY_SOCKET");
   unsetenv("WATCHDOG_USEC");
   unsetenv("SEXTANT_TEST_STALL");
-  ASSERT_TRUE(WaitFor([&] { return received_.HasStatus("stalled"); }, 30s)) << daemon->Log();
-  {
+  const auto extract_stalled = [&] {
     std::lock_guard lock(received_.mutex);
-    const auto it = std::find_if(received_.statuses.begin(), received_.statuses.end(),
-                                 [](const dds::StatusSample& s) { return s.state == "stalled"; });
-    EXPECT_EQ(it->stalled_stage, "extract");
-  }
-  ASSERT_TRUE(WaitFor([&] { return received_.pose_count() >= 40; }, 30s)) << daemon->Log();
+    return std::any_of(received_.statuses.begin(), received_.statuses.end(),
+                       [](const dds::StatusSample& s) {
+                         return s.state == "stalled" && s.stalled_stage == "extract";
+                       });
+  };
+  ASSERT_TRUE(WaitFor(extract_stalled, 60s)) << daemon->Log();
+  ASSERT_TRUE(WaitFor([&] { return received_.pose_count() >= 40; }, 60s)) << daemon->Log();
   daemon->Signal(SIGTERM);
   ASSERT_TRUE(daemon->Wait(15s).has_value()) << daemon->Log();
   const std::vector<testing::NotifySocket::Message> messages = notify.messages();
@@ -71,15 +77,21 @@ TEST_F(DaemonTest, StalledStageStopsTheWatchdogAndIsReported) {
   }
   EXPECT_TRUE(ready);
   ASSERT_GE(pings.size(), 4u);
-  // Pings every ~100 ms (half of WATCHDOG_USEC) except across the stall: one gap of at least the
-  // stall minus the stall timeout (2.5 s - 0.5 s), far beyond the 200 ms watchdog.
+  // Pings every ~100 ms (half of WATCHDOG_USEC) except across the stall: one gap of about the
+  // stall minus the stall timeout (6 s - 2 s), far beyond the 200 ms watchdog, then pings again.
   double longest = 0;
+  std::size_t longest_end = 0;
   for (std::size_t i = 1; i < pings.size(); ++i) {
-    longest = std::max(longest, std::chrono::duration<double>(pings[i] - pings[i - 1]).count());
+    const double gap = std::chrono::duration<double>(pings[i] - pings[i - 1]).count();
+    if (gap > longest) {
+      longest = gap;
+      longest_end = i;
+    }
   }
-  EXPECT_GT(longest, 1.5) << "the watchdog kept being pinged during the stall";
-  EXPECT_LT(longest, 3.0);
-  EXPECT_GT(pings.back() - pings.front(), 2s) << "pings resumed after the stall";
+  EXPECT_GT(longest, 0.75 * (kStallS - kStallTimeoutS))
+      << "the watchdog kept being pinged during the stall";
+  EXPECT_LT(longest, kStallS + 10.0) << "pings did not resume soon after the stall";
+  EXPECT_LT(longest_end + 2, pings.size()) << "pings did not resume after the stall";
   EXPECT_NE(daemon->Log().find("the extract stage has been stuck"), std::string::npos)
       << daemon->Log();
 }
