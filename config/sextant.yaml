@@ -31,6 +31,9 @@ source:
     fps: 30              # for fixed pacing, and for folders
     loop: false
     preload: false       # decode every frame at start (no decoding on the per-frame path)
+    drop_late: true      # paced, newest_wins only: when the daemon falls behind the replay's
+                         # clock, frames it is late for are passed over (drops.capture), as a
+                         # camera would drop them; false: each is delivered, however late
     exit_at_end: true    # stop the daemon when a replay without loop has ended
 
 # The camera's intrinsics in OpenCV's pixel convention (centre of the top-left pixel = (0,0)),

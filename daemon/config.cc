@@ -165,7 +165,7 @@ void ReadV4l2(const Reader& r, const YAML::Node& node, V4l2Options* v) {
 
 void ReadReplay(const Reader& r, const YAML::Node& node, DaemonConfig* c) {
   const std::string path = "source.replay";
-  r.Keys(node, path, {"path", "pacing", "fps", "loop", "preload", "exit_at_end"});
+  r.Keys(node, path, {"path", "pacing", "fps", "loop", "preload", "drop_late", "exit_at_end"});
   r.Get(node, "path", path, &c->replay.path);
   r.Choice(node, "pacing", path, &c->replay.pacing,
            {{"recorded", ReplayPacing::kRecorded},
@@ -174,6 +174,7 @@ void ReadReplay(const Reader& r, const YAML::Node& node, DaemonConfig* c) {
   r.Get(node, "fps", path, &c->replay.fps);
   r.Get(node, "loop", path, &c->replay.loop);
   r.Get(node, "preload", path, &c->replay.preload);
+  r.Get(node, "drop_late", path, &c->replay.drop_late);
   r.Get(node, "exit_at_end", path, &c->exit_at_end);
   // Checked here (with the section's line) only when it is the source in use.
   if (c->source == SourceType::kReplay && !c->replay.path.empty()) {

@@ -34,13 +34,20 @@ struct DdsConfig {
   double wait_for_readers_s = 10;
 };
 
+// The daemon's replays behave like a camera unless told otherwise: late frames are dropped.
+inline ReplayOptions DaemonReplayDefaults() {
+  ReplayOptions options;
+  options.drop_late = true;
+  return options;
+}
+
 struct DaemonConfig {
   std::filesystem::path file;  // where it was read from (empty: defaults)
   std::string camera_name = "sextant";
   std::filesystem::path map;
   SourceType source = SourceType::kV4l2;
   V4l2Options v4l2;
-  ReplayOptions replay;
+  ReplayOptions replay = DaemonReplayDefaults();
   bool exit_at_end = true;  // replay without loop: stop when it ends
   Intrinsics intrinsics;
   // extractor.implementation "map" (the default): extract what the map was built with

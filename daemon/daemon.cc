@@ -74,7 +74,12 @@ Camera ChooseCamera(const DaemonConfig& config, const KeypointMap& map, int widt
 }
 
 std::unique_ptr<FrameSource> OpenSource(const DaemonConfig& config) {
-  if (config.source == SourceType::kReplay) return OpenReplay(config.replay);
+  if (config.source == SourceType::kReplay) {
+    // Lossless back-pressure promises every frame: the replay must not drop late ones.
+    ReplayOptions replay = config.replay;
+    replay.drop_late = replay.drop_late && config.pipeline.policy == DropPolicy::kNewestWins;
+    return OpenReplay(replay);
+  }
   return OpenV4l2(config.v4l2);
 }
 

@@ -9,6 +9,7 @@
 #include <numeric>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <thread>
 #include <vector>
 
 #include "sextant/core/error.h"
@@ -452,6 +453,74 @@ TEST(ReplayTest, VideoFileReplaysEveryFrame) {
     EXPECT_EQ(delivery.numbers[32], 2);
     EXPECT_EQ(delivery.stamps[32].sequence, 32u);
     EXPECT_EQ(source->counters().loops, 2u);
+  }
+}
+
+// A reader that falls behind a paced replay (here: one 200 ms nap at 50 fps) passes over the
+// frames it is late for, like a camera, and gets the one due now: nothing is lost from the
+// count, frame numbers and sequence jump together, and lateness stays within a frame period.
+TEST(ReplayTest, DropLateCatchesUpWithTheClock) {
+  constexpr int kFrames = 22;  // as many as NumberedFrame tells apart
+  ScratchDir dir;
+  const std::string video = (dir / "clip.avi").string();
+  {
+    cv::VideoWriter writer(video, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 50, cv::Size(64, 48),
+                           true);
+    ASSERT_TRUE(writer.isOpened());
+    cv::Mat bgr;
+    for (int i = 0; i < kFrames; ++i) {
+      cv::cvtColor(NumberedFrame(i), bgr, cv::COLOR_GRAY2BGR);
+      writer.write(bgr);
+    }
+  }
+  std::filesystem::create_directory(dir / "folder");
+  for (int i = 0; i < kFrames; ++i) {
+    cv::imwrite((dir / "folder" / (std::to_string(100 + i) + ".png")).string(), NumberedFrame(i));
+  }
+  for (const bool is_video : {false, true}) {
+    for (const bool preload : {false, true}) {
+      SCOPED_TRACE(std::string(is_video ? "video" : "folder") + (preload ? ", preloaded" : ""));
+      ReplayOptions options;
+      options.path = is_video ? std::filesystem::path(video) : dir / "folder";
+      options.pacing = ReplayPacing::kFixedRate;
+      options.fps = 50;
+      options.preload = preload;
+      options.drop_late = true;
+      const auto source = OpenReplay(options);
+      cv::Mat gray;
+      FrameStamp stamp;
+      std::vector<int> numbers;
+      std::vector<std::uint64_t> sequences;
+      double lateness_after_nap_ms = -1;
+      for (;;) {
+        const ReadStatus status = source->Read(&gray, &stamp);
+        if (status == ReadStatus::kEndOfStream) break;
+        if (status == ReadStatus::kNoFrame) continue;
+        ASSERT_EQ(status, ReadStatus::kFrame);
+        if (numbers.size() == 5) {
+          const auto now = std::chrono::steady_clock::now().time_since_epoch();
+          lateness_after_nap_ms = static_cast<double>(std::chrono::nanoseconds(now).count() -
+                                                      stamp.capture_monotonic_ns) *
+                                  1e-6;
+        }
+        numbers.push_back(FrameNumberOf(gray));
+        sequences.push_back(stamp.sequence);
+        if (numbers.size() == 5) std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      }
+      const SourceCounters counters = source->counters();
+      // 200 ms at 20 ms a frame: about 9 passed over (fewer if this machine was slow anyway).
+      EXPECT_GE(counters.skipped_late, 5u);
+      EXPECT_EQ(numbers.size() + counters.skipped_late, static_cast<std::size_t>(kFrames));
+      EXPECT_EQ(counters.frames, numbers.size());
+      for (std::size_t i = 0; i < numbers.size(); ++i) {
+        EXPECT_EQ(static_cast<std::uint64_t>(numbers[i]), sequences[i]) << "frame " << i;
+        if (i > 0) {
+          EXPECT_GT(numbers[i], numbers[i - 1]);
+        }
+      }
+      EXPECT_GT(numbers[5] - numbers[4], 5) << "the frame after the nap is the one due now";
+      EXPECT_LT(lateness_after_nap_ms, 20.0 + 40.0) << "within a period (and scheduling slack)";
+    }
   }
 }
 

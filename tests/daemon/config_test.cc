@@ -41,13 +41,14 @@ TEST_F(ConfigTest, ShippedConfigLoads) {
   EXPECT_EQ(c.source, SourceType::kV4l2);
   EXPECT_EQ(c.v4l2.width, 640);
   EXPECT_EQ(c.pipeline.policy, DropPolicy::kNewestWins);
+  EXPECT_TRUE(c.replay.drop_late);
   EXPECT_EQ(c.dds.profiles, std::filesystem::path(source) / "config/dds/sextant-loopback.xml");
 }
 
 TEST_F(ConfigTest, ReadsValuesAndResolvesRelativePaths) {
   const DaemonConfig c = LoadConfig(Write(
       "camera_name: cam2\nmap: maps/desk.smap\nsource:\n  type: replay\n  replay:\n"
-      "    path: video/rgb.txt\n    pacing: max\n    loop: true\npipeline:\n"
+      "    path: video/rgb.txt\n    pacing: max\n    loop: true\n    drop_late: false\npipeline:\n"
       "  drop_policy: lossless\ndds:\n  domain: 42\n  profiles: ''\nmatcher:\n  ratio: 0.7\n"));
   EXPECT_EQ(c.camera_name, "cam2");
   EXPECT_EQ(c.map, scratch_.path() / "maps/desk.smap");
@@ -55,6 +56,7 @@ TEST_F(ConfigTest, ReadsValuesAndResolvesRelativePaths) {
   EXPECT_EQ(c.replay.path, scratch_.path() / "video/rgb.txt");
   EXPECT_EQ(c.replay.pacing, ReplayPacing::kAsFastAsPossible);
   EXPECT_TRUE(c.replay.loop);
+  EXPECT_FALSE(c.replay.drop_late);
   EXPECT_EQ(c.pipeline.policy, DropPolicy::kLossless);
   EXPECT_EQ(c.dds.domain, 42);
   EXPECT_TRUE(c.dds.profiles.empty());

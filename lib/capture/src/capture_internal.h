@@ -46,6 +46,7 @@ constexpr std::int64_t kMaxWaitNs = 100'000'000;  // the longest a Read may bloc
 class SourceStatus {
  public:
   std::atomic<std::uint64_t> frames{0}, skipped_corrupt{0}, skipped_missing{0}, skipped_size{0};
+  std::atomic<std::uint64_t> skipped_late{0};
   std::atomic<std::uint64_t> device_lost{0}, reopen_attempts{0}, reopens{0}, loops{0};
 
   static void Bump(std::atomic<std::uint64_t>& counter) {
@@ -57,6 +58,7 @@ class SourceStatus {
     c.skipped_corrupt = skipped_corrupt.load(std::memory_order_relaxed);
     c.skipped_missing = skipped_missing.load(std::memory_order_relaxed);
     c.skipped_size = skipped_size.load(std::memory_order_relaxed);
+    c.skipped_late = skipped_late.load(std::memory_order_relaxed);
     c.device_lost = device_lost.load(std::memory_order_relaxed);
     c.reopen_attempts = reopen_attempts.load(std::memory_order_relaxed);
     c.reopens = reopens.load(std::memory_order_relaxed);

@@ -233,6 +233,8 @@ class ReplaySource final : public FrameSource {
     } else if (kind_ == Kind::kList) {
       pass_duration_s_ = 1.0 / options_.fps;
     }
+    const double fps = nominal_fps();
+    period_ns_ = fps > 0 ? static_cast<std::int64_t>(1e9 / fps) : 0;
     status_.set_state(SourceState::kStreaming);
   }
 
@@ -251,6 +253,10 @@ class ReplaySource final : public FrameSource {
         internal::SleepUntilMonotonic(std::min(due_ns, now_ns + internal::kMaxWaitNs));
         now_ns = MonotonicNs();
         if (now_ns < due_ns) return ReadStatus::kNoFrame;
+      }
+      if (paced && options_.drop_late && now_ns - due_ns > period_ns_) {
+        if (!PassOver()) return ReadStatus::kEndOfStream;
+        continue;
       }
       const char* why = "";
       cv::Size got;
@@ -442,6 +448,23 @@ class ReplaySource final : public FrameSource {
     return LoadResult::kOk;
   }
 
+  // Moves past the current frame without decoding it (a video must still grab it), counted as
+  // late. False when the stream ends here.
+  bool PassOver() {
+    if (kind_ == Kind::kVideo && !options_.preload) {
+      bool grabbed = false;
+      try {
+        grabbed = video_.grab();
+      } catch (const cv::Exception&) {
+      }
+      if (!grabbed) return EndPass();
+    }
+    ++position_;
+    ++index_;
+    SourceStatus::Bump(status_.skipped_late);
+    return true;
+  }
+
   // False when the stream ends here.
   bool EndPass() {
     const auto end = [this](std::string error) {
@@ -538,6 +561,7 @@ class ReplaySource final : public FrameSource {
   bool video_pass_counted_ = false;
   std::size_t pass_length_ = 0;
   double pass_duration_s_ = 0;  // lists: recorded span plus one mean frame period
+  std::int64_t period_ns_ = 0;  // the nominal frame period: how late a frame may be (drop_late)
 
   std::int64_t start_ns_ = 0;  // the replay clock starts at the first Read
   std::size_t position_ = 0;   // in the pass

@@ -102,11 +102,11 @@ Rigid3 ApplyUpdate(const Rigid3& pose, const Eigen::Matrix<double, 6, 1>& delta)
 
 double AbsolutePoseEstimator::Score(const Rigid3& pose, std::span<const Eigen::Vector2d> x,
                                     std::span<const Eigen::Vector3d> X, double fx, double fy,
-                                    int* inliers) {
+                                    int* inliers, double bound) {
   const double threshold2 = options_.max_error_px * options_.max_error_px;
   double cost = 0;
   int count = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
+  for (std::size_t i = 0; i < x.size() && cost < bound; ++i) {
     const double e2 = SquaredError(pose, x[i], X[i], fx, fy);
     if (e2 < threshold2) {
       cost += e2;
@@ -181,7 +181,20 @@ bool AbsolutePoseEstimator::Estimate(std::span<const Eigen::Vector2d> x,
   double best_cost = std::numeric_limits<double>::infinity();
   int best_inliers = 0;
   const double log_failure = std::log(1 - options_.confidence);
-  int needed = options_.max_iterations;
+  // Hypotheses needed to draw an all-inlier sample at this inlier ratio, with the confidence.
+  const auto iterations_for = [&](double inlier_ratio) {
+    const double all_inlier_sample = std::pow(inlier_ratio, 3);
+    if (all_inlier_sample >= 1) return 0;
+    if (!(all_inlier_sample > 0)) return options_.max_iterations;
+    return static_cast<int>(std::min<double>(
+        options_.max_iterations, std::ceil(log_failure / std::log1p(-all_inlier_sample))));
+  };
+  // Searching longer than it takes to find the weakest pose that would still be accepted
+  // (min_inliers_weak inliers) could only find poses that are rejected: that bounds hopeless
+  // frames (a wrong prior, a view off the map) to a few thousand hypotheses.
+  const int cap = iterations_for(
+      std::min(1.0, static_cast<double>(options_.min_inliers_weak) / static_cast<double>(n)));
+  int needed = cap;
   int iteration = 0;
   for (; iteration < std::max(needed, options_.min_iterations); ++iteration) {
     std::size_t index[3];
@@ -197,7 +210,8 @@ bool AbsolutePoseEstimator::Estimate(std::span<const Eigen::Vector2d> x,
     const int solutions = SolveP3P(bearings, sample_points, &candidates);
     for (int s = 0; s < solutions; ++s) {
       int count = 0;
-      const double cost = Score(candidates[static_cast<std::size_t>(s)], x, X, fx, fy, &count);
+      const double cost =
+          Score(candidates[static_cast<std::size_t>(s)], x, X, fx, fy, &count, best_cost);
       if (cost >= best_cost) continue;
       best = candidates[static_cast<std::size_t>(s)];
       best_cost = cost;
@@ -216,21 +230,15 @@ bool AbsolutePoseEstimator::Estimate(std::span<const Eigen::Vector2d> x,
         const Rigid3 refined =
             Refine(inlier_normalized_, inlier_points_, fx, fy, best, options_.max_error_px);
         int refined_count = 0;
-        const double refined_cost = Score(refined, x, X, fx, fy, &refined_count);
+        const double refined_cost = Score(refined, x, X, fx, fy, &refined_count, best_cost);
         if (refined_cost < best_cost) {
           best = refined;
           best_cost = refined_cost;
           best_inliers = refined_count;
         }
       }
-      const double inlier_ratio = static_cast<double>(best_inliers) / static_cast<double>(n);
-      const double all_inlier_sample = std::pow(inlier_ratio, 3);
-      if (all_inlier_sample >= 1) {
-        needed = 0;
-      } else if (all_inlier_sample > 0) {
-        needed = static_cast<int>(std::min<double>(
-            options_.max_iterations, std::ceil(log_failure / std::log1p(-all_inlier_sample))));
-      }
+      needed =
+          std::min(cap, iterations_for(static_cast<double>(best_inliers) / static_cast<double>(n)));
     }
   }
   estimate->iterations = iteration;

@@ -191,7 +191,8 @@ PipelineCounters Pipeline::Counters() const {
   const SourceCounters source = source_->counters();
   counters.read_skipped = source.skipped_corrupt + source.skipped_missing + source.skipped_size;
   counters.pool_exhausted = pool_exhausted_.load(std::memory_order_relaxed);
-  counters.stages[Index(Stage::kCapture)].dropped = counters.pool_exhausted;
+  // Frames the capture stage never got to: no free buffer, or a replay catching up.
+  counters.stages[Index(Stage::kCapture)].dropped = counters.pool_exhausted + source.skipped_late;
   return counters;
 }
 

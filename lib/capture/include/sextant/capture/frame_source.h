@@ -31,6 +31,7 @@ struct FrameStamp {
 
 struct SourceCounters {  // monotone totals since open
   std::uint64_t frames = 0, skipped_corrupt = 0, skipped_missing = 0, skipped_size = 0;
+  std::uint64_t skipped_late = 0;  // replay frames passed over to catch up (drop_late)
   std::uint64_t device_lost = 0, reopen_attempts = 0, reopens = 0, loops = 0;
 };
 

@@ -28,6 +28,11 @@ struct ReplayOptions {
   double fps = 30;  // for kFixedRate, for folders under kRecorded, and for videos without fps
   bool loop = false;
   bool preload = false;  // decode every frame at open so Read() never allocates
+  // Paced replays only. A reader more than one frame period behind passes over the frames it
+  // is late for (skipped_late, without decoding them) and gets the one due now, as a camera's
+  // driver drops the frames nobody dequeued: latency stays bounded on a starved machine.
+  // false: every frame is delivered, stamped at its due time, however late.
+  bool drop_late = false;
   // Expected frame size; 0 = the first decodable frame's size. Frames of another size are
   // skipped (skipped_size).
   int width = 0, height = 0;

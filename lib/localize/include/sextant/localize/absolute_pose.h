@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <string_view>
 #include <vector>
@@ -72,9 +73,12 @@ class AbsolutePoseEstimator {
   void Reseed(std::uint64_t seed) { rng_state_ = seed | 1; }
 
  private:
-  // Squared pixel errors of every correspondence under `pose`; returns the MSAC cost.
+  // The MSAC cost of `pose` over every correspondence, and its inlier count. Stops as soon as
+  // the cost reaches `bound` (the best so far), since such a pose is rejected anyway: the
+  // returned cost is then only at least `bound`, and the count partial.
   double Score(const Rigid3& pose, std::span<const Eigen::Vector2d> normalized,
-               std::span<const Eigen::Vector3d> points, double fx, double fy, int* inliers);
+               std::span<const Eigen::Vector3d> points, double fx, double fy, int* inliers,
+               double bound = std::numeric_limits<double>::infinity());
   std::uint64_t NextRandom();
 
   PoseEstimationOptions options_;
