@@ -36,6 +36,10 @@ endif()
 if(SEXTANT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # GCC 12 with ASan at -O1 gives false positives: maybe-uninitialized inside libstdc++'s
+  # <regex>, and mismatched-new-delete on the allocation tests' replacement operator new and
+  # delete (which ASan checks at run time anyway). The release build keeps both warnings.
+  add_compile_options(-Wno-maybe-uninitialized -Wno-mismatched-new-delete)
 endif()
 
 if(SEXTANT_TSAN)

@@ -418,19 +418,23 @@ TEST(ReplayTest, LoopOverOnlyBadFramesEnds) {
   EXPECT_THAT(source->last_error(), HasSubstr("no frame could be delivered in a whole pass"));
 }
 
+// An MJPEG video of NumberedFrame(0 .. count-1) at `fps`; false when it cannot be written.
+bool WriteNumberedVideo(const std::string& path, double fps, int count) {
+  cv::VideoWriter writer(path, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), fps, cv::Size(64, 48),
+                         true);
+  if (!writer.isOpened()) return false;
+  cv::Mat bgr;
+  for (int i = 0; i < count; ++i) {
+    cv::cvtColor(NumberedFrame(i), bgr, cv::COLOR_GRAY2BGR);
+    writer.write(bgr);
+  }
+  return true;
+}
+
 TEST(ReplayTest, VideoFileReplaysEveryFrame) {
   ScratchDir dir;
   const std::string path = (dir / "clip.avi").string();
-  {
-    cv::VideoWriter writer(path, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25, cv::Size(64, 48),
-                           true);
-    ASSERT_TRUE(writer.isOpened());
-    cv::Mat bgr;
-    for (int i = 0; i < 15; ++i) {
-      cv::cvtColor(NumberedFrame(i), bgr, cv::COLOR_GRAY2BGR);
-      writer.write(bgr);
-    }
-  }
+  ASSERT_TRUE(WriteNumberedVideo(path, 25, 15));
   for (const bool preload : {false, true}) {
     SCOPED_TRACE(preload ? "preloaded" : "decoded per read");
     auto source = Open(path, ReplayPacing::kRecorded, false, preload);
@@ -463,16 +467,7 @@ TEST(ReplayTest, DropLateCatchesUpWithTheClock) {
   constexpr int kFrames = 22;  // as many as NumberedFrame tells apart
   ScratchDir dir;
   const std::string video = (dir / "clip.avi").string();
-  {
-    cv::VideoWriter writer(video, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 50, cv::Size(64, 48),
-                           true);
-    ASSERT_TRUE(writer.isOpened());
-    cv::Mat bgr;
-    for (int i = 0; i < kFrames; ++i) {
-      cv::cvtColor(NumberedFrame(i), bgr, cv::COLOR_GRAY2BGR);
-      writer.write(bgr);
-    }
-  }
+  ASSERT_TRUE(WriteNumberedVideo(video, 50, kFrames));
   std::filesystem::create_directory(dir / "folder");
   for (int i = 0; i < kFrames; ++i) {
     cv::imwrite((dir / "folder" / (std::to_string(100 + i) + ".png")).string(), NumberedFrame(i));
