@@ -3,8 +3,11 @@
 // received, drops, and latency percentiles per minute; memory and latency must stay flat.
 //
 //   bench_soak --scene DIR [--minutes 10] [--fps 30] [--domain 198] [--json OUT] [--plot DIR]
+//              [--keep-late]
 //
 // --plot writes soak_latency and soak_memory (PNG, SVG and JSON) per minute into DIR.
+// --keep-late sets replay.drop_late: false (every frame delivered however late; the default
+// drops the frames the daemon is late for, as a camera would).
 //
 // DIR is a folder made by tests/daemon/make_scene.sh (build/release/test-scenes/daemon after
 // ctest). The daemon is this build's daemon/sextantd.
@@ -70,6 +73,8 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain, "DDS domain (loopback only)");
   app.add_option("--json", json_path, "write the results as JSON");
   app.add_option("--plot", plot_dir, "write latency and memory charts (PNG, SVG, JSON) here");
+  bool keep_late = false;
+  app.add_flag("--keep-late", keep_late, "replay.drop_late: false");
   CLI11_PARSE(app, argc, argv);
   scene = std::filesystem::absolute(scene);
   const std::filesystem::path binary_dir =
@@ -80,7 +85,8 @@ int main(int argc, char** argv) {
   std::ofstream(config) << "camera_name: soak\nmap: " << (scene / "desk.smap") << "\n"
                         << "source:\n  type: replay\n  replay:\n    path: "
                         << (scene / "desk/video/rgb.txt") << "\n    pacing: fixed\n    fps: " << fps
-                        << "\n    loop: true\n"
+                        << "\n    loop: true\n    drop_late: " << (keep_late ? "false" : "true")
+                        << "\n"
                         << "dds:\n  domain: " << domain
                         << "\n  profiles: " << (source_dir / "config/dds/sextant-loopback.xml")
                         << "\n  wait_for_readers: 1\nstatus:\n  period_ms: 1000\n";
