@@ -52,6 +52,13 @@ struct Received {
       return s.state == state && s.message.find(message_part) != std::string::npos;
     });
   }
+  // A status said "stalled" and named `stage`.
+  bool HasStalled(const std::string& stage) {
+    std::lock_guard lock(mutex);
+    return std::any_of(statuses.begin(), statuses.end(), [&](const dds::StatusSample& s) {
+      return s.state == "stalled" && s.stalled_stage == stage;
+    });
+  }
 };
 
 class DaemonTest : public ::testing::Test {

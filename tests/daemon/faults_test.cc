@@ -57,14 +57,7 @@ TEST_F(DaemonTest, StalledStageStopsTheWatchdogAndIsReported) {
   unsetenv("NOTIFY_SOCKET");
   unsetenv("WATCHDOG_USEC");
   unsetenv("SEXTANT_TEST_STALL");
-  const auto extract_stalled = [&] {
-    std::lock_guard lock(received_.mutex);
-    return std::any_of(received_.statuses.begin(), received_.statuses.end(),
-                       [](const dds::StatusSample& s) {
-                         return s.state == "stalled" && s.stalled_stage == "extract";
-                       });
-  };
-  ASSERT_TRUE(WaitFor(extract_stalled, 60s)) << daemon->Log();
+  ASSERT_TRUE(WaitFor([&] { return received_.HasStalled("extract"); }, 60s)) << daemon->Log();
   ASSERT_TRUE(WaitFor([&] { return received_.pose_count() >= 40; }, 60s)) << daemon->Log();
   daemon->Signal(SIGTERM);
   ASSERT_TRUE(daemon->Wait(15s).has_value()) << daemon->Log();
@@ -106,14 +99,7 @@ TEST_F(DaemonTest, StopThatHangsIsBoundedAndSaysWhy) {
   auto daemon = Start(WriteConfig(154, "stuck", true, "", "",
                                   "  stall_timeout_ms: 2000\n  stop_timeout_ms: 500\n"));
   unsetenv("SEXTANT_TEST_STALL");
-  const auto extract_stalled = [&] {
-    std::lock_guard lock(received_.mutex);
-    return std::any_of(received_.statuses.begin(), received_.statuses.end(),
-                       [](const dds::StatusSample& s) {
-                         return s.state == "stalled" && s.stalled_stage == "extract";
-                       });
-  };
-  ASSERT_TRUE(WaitFor(extract_stalled, 60s)) << daemon->Log();
+  ASSERT_TRUE(WaitFor([&] { return received_.HasStalled("extract"); }, 60s)) << daemon->Log();
   const auto sent = std::chrono::steady_clock::now();
   daemon->Signal(SIGTERM);
   const std::optional<int> code = daemon->Wait(15s);
