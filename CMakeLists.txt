@@ -18,9 +18,16 @@ option(SEXTANT_TSAN "Build with ThreadSanitizer (the pipeline, DDS and daemon te
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
-  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  # ccache hits across clones (CI builds a fresh clone in a new folder): paths under the tree
+  # are hashed relative to it and the working directory is not hashed.
+  set(launcher ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} CCACHE_NOHASHDIR=1
+               ${CCACHE_PROGRAM})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${launcher})
+  set(CMAKE_C_COMPILER_LAUNCHER ${launcher})
 endif()
+# Paths in debug info and __FILE__ relative to the source tree, so that two clones compile to
+# the same objects (and gdb finds the sources from the tree's root).
+add_compile_options(-ffile-prefix-map=${CMAKE_SOURCE_DIR}=.)
 
 if(SEXTANT_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

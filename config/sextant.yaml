@@ -88,8 +88,10 @@ tracking:
   max_prediction_gap_s: 0.5
 
 pipeline:
-  drop_policy: newest_wins # newest_wins (real time: a late stage skips to the newest frame,
-                           # drops are counted) or lossless (every frame, the source waits)
+  drop_policy: auto        # newest_wins (real time: a late stage skips to the newest frame,
+                           # drops are counted), lossless (every frame, the source waits) or
+                           # auto: lossless for a replay paced max (no clock to keep up with),
+                           # newest_wins for a camera or a paced replay
   queue_capacity: 1        # frames waiting before each stage (1: lowest latency)
   max_keypoints: 8192      # feature buffers reserved per frame
   stall_timeout_ms: 3000   # a stage busy with one frame longer than this has stalled: the status

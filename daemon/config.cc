@@ -354,8 +354,13 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
       r.Keys(p, "pipeline",
              {"drop_policy", "queue_capacity", "max_keypoints", "stall_timeout_ms",
               "stop_timeout_ms"});
-      r.Choice(p, "drop_policy", "pipeline", &c.pipeline.policy,
-               {{"newest_wins", DropPolicy::kNewestWins}, {"lossless", DropPolicy::kLossless}});
+      std::optional<DropPolicy> policy;
+      r.Choice(p, "drop_policy", "pipeline", &policy,
+               {{"auto", std::nullopt},
+                {"newest_wins", DropPolicy::kNewestWins},
+                {"lossless", DropPolicy::kLossless}});
+      c.drop_policy_auto = !policy.has_value();
+      if (policy) c.pipeline.policy = *policy;
       r.Get(p, "queue_capacity", "pipeline", &c.pipeline.queue_capacity);
       r.Get(p, "max_keypoints", "pipeline", &c.pipeline.max_keypoints);
       r.Get(p, "stall_timeout_ms", "pipeline", &c.pipeline.stall_timeout_ms);
@@ -390,6 +395,7 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
     for (std::filesystem::path* p : {&c.map, &c.replay.path, &c.dds.profiles}) {
       if (!p->empty() && p->is_relative()) *p = base / *p;
     }
+    ResolveDropPolicy(&c);
     r.Checked(root, "(config)", [&] { c.Check(); });
     return c;
   } catch (const YAML::Exception& e) {
@@ -423,7 +429,15 @@ void ApplyOverrides(const Overrides& o, DaemonConfig* c) {
   if (o.camera_name) c->camera_name = *o.camera_name;
   if (o.log_level) c->log_level = *o.log_level;
   if (o.wait_for_readers) c->dds.wait_for_readers = *o.wait_for_readers;
+  ResolveDropPolicy(c);
   c->Check();
+}
+
+void ResolveDropPolicy(DaemonConfig* c) {
+  if (!c->drop_policy_auto) return;
+  const bool unpaced_replay =
+      c->source == SourceType::kReplay && c->replay.pacing == ReplayPacing::kAsFastAsPossible;
+  c->pipeline.policy = unpaced_replay ? DropPolicy::kLossless : DropPolicy::kNewestWins;
 }
 
 }  // namespace sextant::daemon

@@ -56,6 +56,11 @@ struct DaemonConfig {
   LocalizerOptions localizer;
   TrackingOptions tracking;
   PipelineOptions pipeline;
+  // pipeline.drop_policy "auto" (the default): lossless for a replay paced "max", which has no
+  // clock to keep up with, so every frame is tracked; newest_wins for a camera or a paced
+  // replay. An explicit newest_wins or lossless is kept (ResolveDropPolicy sets
+  // pipeline.policy).
+  bool drop_policy_auto = true;
   DdsConfig dds;
   int status_period_ms = 1000;
   // SIGTERM: a stop that takes longer (a stage stuck in a driver or in DDS) is logged with what
@@ -82,7 +87,9 @@ struct Overrides {
   std::optional<std::string> log_level;
   std::optional<int> wait_for_readers;
 };
-// Throws InputError naming the option.
+// Throws InputError naming the option. Resolves the drop policy again (--fps max).
 void ApplyOverrides(const Overrides& overrides, DaemonConfig* config);
+// pipeline.policy from drop_policy_auto, the source and its pacing.
+void ResolveDropPolicy(DaemonConfig* config);
 
 }  // namespace sextant::daemon

@@ -9,3 +9,8 @@ endforeach()
 add_subdirectory(fuzz)
 
 add_test(NAME style/clang-format COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/format_check.sh ${PROJECT_SOURCE_DIR})
+# Every header and shared library of the build comes from a listed Debian package (issue 13).
+add_test(NAME install/check-deps
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/check_deps_test.sh ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR})
+set_tests_properties(install/check-deps PROPERTIES LABELS install)

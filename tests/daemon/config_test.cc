@@ -90,8 +90,9 @@ TEST_F(ConfigTest, ErrorsNameFileLineAndField) {
   EXPECT_NE(key.find(":3: pipeline: a key must be plain text"), std::string::npos) << key;
 
   const std::string choice = ErrorOf("map: m.smap\npipeline:\n  drop_policy: oldest\n");
-  EXPECT_NE(choice.find(":3: pipeline.drop_policy: 'oldest' is not one of: newest_wins, lossless"),
-            std::string::npos)
+  EXPECT_NE(
+      choice.find(":3: pipeline.drop_policy: 'oldest' is not one of: auto, newest_wins, lossless"),
+      std::string::npos)
       << choice;
 
   const std::string syntax = ErrorOf("map: [unclosed\n");
@@ -119,6 +120,37 @@ TEST_F(ConfigTest, ErrorsNameFileLineAndField) {
 
 TEST_F(ConfigTest, MissingFileIsAnError) {
   EXPECT_THROW(LoadConfig(scratch_.path() / "nope.yaml"), InputError);
+}
+
+// A replay paced "max" has no clock to keep up with: under the default "auto" it is lossless,
+// so every frame is tracked; an explicit newest_wins is kept.
+TEST_F(ConfigTest, AnUnpacedReplayIsLosslessUnlessAskedOtherwise) {
+  const std::string replay = "map: m.smap\nsource:\n  type: replay\n  replay:\n    path: v\n";
+  EXPECT_EQ(LoadConfig(Write(replay + "    pacing: max\n")).pipeline.policy, DropPolicy::kLossless);
+  EXPECT_EQ(LoadConfig(Write(replay + "    pacing: recorded\n")).pipeline.policy,
+            DropPolicy::kNewestWins);
+  EXPECT_EQ(LoadConfig(Write(replay + "    pacing: max\npipeline:\n  drop_policy: auto\n"))
+                .pipeline.policy,
+            DropPolicy::kLossless);
+  DaemonConfig asked =
+      LoadConfig(Write(replay + "    pacing: max\npipeline:\n  drop_policy: newest_wins\n"));
+  EXPECT_EQ(asked.pipeline.policy, DropPolicy::kNewestWins);
+  // --fps on the command line decides too, in both directions.
+  DaemonConfig c = LoadConfig(Write(replay));
+  EXPECT_EQ(c.pipeline.policy, DropPolicy::kNewestWins);
+  Overrides o;
+  o.fps = "max";
+  ApplyOverrides(o, &c);
+  EXPECT_EQ(c.pipeline.policy, DropPolicy::kLossless);
+  o.fps = "30";
+  ApplyOverrides(o, &c);
+  EXPECT_EQ(c.pipeline.policy, DropPolicy::kNewestWins);
+  o.fps = "max";
+  ApplyOverrides(o, &asked);
+  EXPECT_EQ(asked.pipeline.policy, DropPolicy::kNewestWins);
+  EXPECT_NE(ErrorOf("map: m.smap\npipeline:\n  drop_policy: fastest\n")
+                .find("'fastest' is not one of: auto, newest_wins, lossless"),
+            std::string::npos);
 }
 
 TEST_F(ConfigTest, CommandLineOverrides) {

@@ -65,6 +65,7 @@ MapBuilderOptions Options(int th_v, double th_d = 5) {
   MapBuilderOptions o;
   o.th_v = th_v;
   o.th_d = th_d;
+  o.th_d_from_model = false;
   o.min_detection_ratio = 0;  // the paper's rule; the ratio has a test of its own
   o.show_progress = false;
   o.num_threads = 2;
@@ -267,6 +268,72 @@ TEST(BuilderTest, ReportCountsEachRadius) {
   EXPECT_EQ(s.detected_low_per_image[0], (std::vector<std::uint32_t>{1, 1}));
 }
 
+// Scene() with tracks: each point observed in every view, its 2D point `offset_px` below the
+// exact projection, so that the model reprojects with exactly that error.
+Reconstruction SceneWithTracks(int num_images, std::vector<Eigen::Vector3d> points,
+                               double offset_px) {
+  Reconstruction rec = Scene(num_images, points);
+  for (auto& [id, image] : rec.images) {
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const Eigen::Vector2d exact = rec.cameras[1].ImageFromCam(points[i]);
+      image.points2d.push_back(
+          {exact + Eigen::Vector2d(0, offset_px), static_cast<std::int64_t>(i + 1)});
+      rec.points[i].track.push_back({id, static_cast<std::uint32_t>(i)});
+    }
+  }
+  return rec;
+}
+
+TEST(BuilderTest, ThDFollowsTheModelsReprojectionError) {
+  MapBuilderOptions o;
+  ModelStatistics model;
+  EXPECT_EQ(MatchRadiusFor(o, model), o.th_d);  // nothing measured: as given
+  model.observations = 100;
+  model.reprojection_median_px = 0.3;  // bundle-adjusted stills: the floor
+  EXPECT_EQ(MatchRadiusFor(o, model), 1.5);
+  model.reprojection_median_px = 1.2;  // triangulated from given poses
+  EXPECT_NEAR(MatchRadiusFor(o, model), 3.6, 1e-12);
+  model.reprojection_median_px = 10;  // hopeless: capped
+  EXPECT_EQ(MatchRadiusFor(o, model), o.th_d_max);
+  o.th_d_from_model = false;  // --th-d given
+  EXPECT_EQ(MatchRadiusFor(o, model), 1.5);
+}
+
+// A model whose points reproject 1 px off: with a fixed 1.5 px the keypoints found 2.5 px away
+// are missed, and the build warns; following the model (3 px) it keeps them, and the map records
+// the error level of its keypoints against their observations.
+TEST(BuilderTest, AnInaccurateModelWidensTheRadiusOrIsWarnedAbout) {
+  const Reconstruction rec = SceneWithTracks(3, {{0, 0, 5}, {0.5, 0, 5}}, 1.0);
+  FakeFeatures f;
+  for (int j = 0; j < 3; ++j) {
+    f.Add("view" + std::to_string(j) + ".png", 99.5f, 49.5f + 2.5f, Descriptor(1));
+    f.Add("view" + std::to_string(j) + ".png", 109.5f, 49.5f + 2.5f, Descriptor(2));
+  }
+  MapBuilderOptions o = Options(1, 1.5);
+  o.th_d_from_model = true;
+  const MapBuildResult adaptive = BuildKeypointMap(rec, f.Source(), kInfo, o);
+  EXPECT_NEAR(adaptive.statistics.model.reprojection_median_px, 1.0, 1e-6);
+  EXPECT_NEAR(adaptive.statistics.th_d, 3.0, 1e-6);
+  EXPECT_EQ(adaptive.map.size(), 2u);
+  EXPECT_NEAR(adaptive.map.observation_rms_px, 2.5, 1e-5);
+  EXPECT_NEAR(ObservationRmsError(adaptive.map), 2.5, 1e-5);
+  EXPECT_THAT(adaptive.map.settings_json, ::testing::HasSubstr("\"reprojection_median_px\":1"));
+  EXPECT_TRUE(BuildWarnings(adaptive.statistics, adaptive.map.size()).empty());
+
+  o.th_d_from_model = false;
+  const MapBuildResult fixed = BuildKeypointMap(rec, f.Source(), kInfo, o);
+  EXPECT_EQ(fixed.statistics.th_d, 1.5);
+  EXPECT_EQ(fixed.map.size(), 0u);
+  const std::vector<std::string> warnings = BuildWarnings(fixed.statistics, fixed.map.size());
+  ASSERT_EQ(warnings.size(), 1u);  // 0 of 2 kept; the model's 1 px is within 1.5 px
+  EXPECT_THAT(warnings[0], ::testing::HasSubstr("only 0 of 2 points"));
+  EXPECT_THAT(warnings[0], ::testing::HasSubstr("median error of 1.00 px"));
+
+  o.th_d = 0.8;  // below the model's own error: a second warning says so
+  const MapBuildResult tight = BuildKeypointMap(rec, f.Source(), kInfo, o);
+  EXPECT_EQ(BuildWarnings(tight.statistics, tight.map.size()).size(), 2u);
+}
+
 TEST(BuilderTest, OptionsAreChecked) {
   MapBuilderOptions o;
   o.th_d = -1;
@@ -277,8 +344,15 @@ TEST(BuilderTest, OptionsAreChecked) {
   o = {};
   o.min_detection_ratio = 2;
   EXPECT_THROW(o.Check(), InputError);
+  o = {};
+  o.th_d_max = 1;  // below th_d
+  EXPECT_THROW(o.Check(), InputError);
+  o = {};
+  o.th_d_error_factor = 0;
+  EXPECT_THROW(o.Check(), InputError);
   const MapBuilderOptions paper = MapBuilderOptions::Paper();
   EXPECT_EQ(paper.th_d, 5);
+  EXPECT_FALSE(paper.th_d_from_model);
   EXPECT_EQ(paper.th_v, 7);
   EXPECT_EQ(paper.duplicates, DuplicateRule::kLiteral);
 }

@@ -60,7 +60,7 @@ TEST_F(FountainQuarter, MapHoldsItsInvariants) {
       const TrainingImage& im = map.images[obs.image_index];
       const Eigen::Vector2d projected =
           im.camera.ImageFromCam(im.cam_from_world * map.positions[i]);
-      ASSERT_LT((projected - Eigen::Vector2d(obs.x, obs.y)).norm(), defaults.th_d);
+      ASSERT_LT((projected - Eigen::Vector2d(obs.x, obs.y)).norm(), result_->statistics.th_d);
       images.insert(obs.image_index);
     }
     ASSERT_EQ(images.size(), map.num_detected[i]) << "one observation per image";

@@ -83,6 +83,21 @@ TEST(MapFileTest, RoundTripsThroughAFile) {
   EXPECT_EQ(entries, 1);
 }
 
+TEST(MapFileTest, TheErrorLevelIsRecordedOrComputed) {
+  testing::ScratchDir dir;
+  KeypointMap map = SmallMap();
+  map.observation_rms_px = 1.25;
+  WriteMap(map, dir / "m.smap");
+  EXPECT_EQ(ReadMap(dir / "m.smap").observation_rms_px, 1.25);
+  // A map that does not record it (written before the builder did) gets it from its
+  // observations when read.
+  map.observation_rms_px = -1;
+  WriteMap(map, dir / "old.smap");
+  const KeypointMap old = ReadMap(dir / "old.smap");
+  EXPECT_GT(old.observation_rms_px, 0);
+  EXPECT_DOUBLE_EQ(old.observation_rms_px, ObservationRmsError(old));
+}
+
 TEST(MapFileTest, EveryFlippedByteIsRefused) {
   const std::string bytes = SerializeMap(SmallMap());
   for (std::size_t at = 0; at < bytes.size(); at += 7) {

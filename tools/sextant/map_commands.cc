@@ -72,7 +72,7 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
       build->add_option("--th-v", options->th_v, "keep a point when n_i2 > th_v (default 1)");
   auto* th_d = build->add_option("--th-d", options->th_d,
                                  "pixels: a projection matches a unique keypoint this close "
-                                 "(default 1.5)");
+                                 "(default: 3x the model's median reprojection error, 1.5 to 6)");
   auto* ratio = build->add_option("--min-ratio", options->min_detection_ratio,
                                   "also require n_i2 >= ratio * n_i1 (default 0.3; 0 disables)");
   build->add_flag("--paper", args->paper,
@@ -117,11 +117,15 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
       o = MapBuilderOptions::Paper();
       // Flags given explicitly win over --paper's values.
       if (th_v->count()) o.th_v = options->th_v;
-      if (th_d->count()) o.th_d = options->th_d;
       if (ratio->count()) o.min_detection_ratio = options->min_detection_ratio;
       o.max_view_angle_deg = options->max_view_angle_deg;
       o.occlusion_test = options->occlusion_test;
       o.num_threads = options->num_threads;
+    }
+    // A radius given on the command line is used as is; otherwise it follows the model.
+    if (th_d->count()) {
+      o.th_d = options->th_d;
+      o.th_d_from_model = false;
     }
     if (duplicates->count()) {
       o.duplicates = args->duplicates == "literal" ? DuplicateRule::kLiteral
@@ -136,11 +140,6 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
     o.back_face_culling = !args->no_culling;
     o.show_progress = !args->no_progress;
     o.collect_report = !args->report.empty();
-    // The report shows the build's own th_d beside the paper's radii.
-    if (std::find(o.report_radii.begin(), o.report_radii.end(), o.th_d) == o.report_radii.end()) {
-      o.report_radii.push_back(o.th_d);
-      std::sort(o.report_radii.rbegin(), o.report_radii.rend());
-    }
     if (!args->exclude.empty()) o.exclude_images = ParseNameList(args->exclude);
     ExtractorOptions e = *extractor;
     if (args->rootsift) e.normalization = DescriptorNormalization::kRootSift;
@@ -159,11 +158,26 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
     const MapBuildResult result = BuildKeypointMap(rec, args->images, o, e);
     WriteMap(result.map, args->out);
     const BuildStatistics& s = result.statistics;
+    if (s.model.HasReprojection()) {
+      spdlog::info(
+          "model: reprojection error median {:.2f} px, mean {:.2f}, p90 {:.2f} over {} "
+          "observations; tracks of {:.1f} images on average; th_d {:.2f} px{}",
+          s.model.reprojection_median_px, s.model.reprojection_mean_px, s.model.reprojection_p90_px,
+          s.model.observations, s.model.track_length_mean, s.th_d,
+          o.th_d_from_model ? " (from the model)" : "");
+    }
     spdlog::info(
-        "{}: {} keypoints from {} points in, {} training images, {:.2f} s per image "
-        "({:.2f} s of it SIFT)",
-        args->out, result.map.size(), result.map.points_in, s.training_images, s.seconds_per_image,
-        s.seconds_extraction / static_cast<double>(s.training_images));
+        "{}: {} keypoints from {} points in ({:.1f} %), {} training images; keypoints reproject "
+        "within {:.2f} px RMS of their observations; {:.1f} s wall, {:.2f} s of SIFT CPU time "
+        "per image",
+        args->out, result.map.size(), result.map.points_in,
+        100.0 * static_cast<double>(result.map.size()) /
+            static_cast<double>(std::max<std::uint64_t>(1, result.map.points_in)),
+        s.training_images, result.map.observation_rms_px, s.seconds_total,
+        s.cpu_seconds_extraction / static_cast<double>(s.training_images));
+    for (const std::string& warning : BuildWarnings(s, result.map.size())) {
+      spdlog::warn("{}", warning);
+    }
     if (!args->report.empty()) {
       WriteBuildReport(s, o, args->report);
       spdlog::info("report written to {}", args->report);
@@ -184,6 +198,7 @@ nlohmann::json InfoJson(const KeypointMap& map, const std::string& path, double 
           {"descriptors", map.num_descriptors()},
           {"observations", map.observations.size()},
           {"mean_n_i2", mean_detected},
+          {"observation_rms_px", map.observation_rms_px},
           {"training_images", map.images.size()},
           {"images", images},
           {"extractor",
@@ -216,6 +231,8 @@ void RegisterInfo(CLI::App* map, int* exit_code) {
     fmt::print("observations  {} (mean n_i2 {:.2f})\n", m.observations.size(),
                j["mean_n_i2"].get<double>());
     fmt::print("training      {} images\n", m.images.size());
+    fmt::print("error level   {:.2f} px RMS (keypoints against their observations)\n",
+               m.observation_rms_px);
     fmt::print("extractor     {}\n", m.extractor.ToString());
     fmt::print("settings      {}\n", j["settings"].dump());
     fmt::print("loaded in     {:.1f} ms\n", ms);

@@ -22,6 +22,12 @@ namespace sextant {
 void MapBuilderOptions::Check() const {
   auto fail = [](const std::string& what) { throw InputError("map builder option " + what); };
   if (!(th_d > 0 && th_d < 1000)) fail(fmt::format("th_d must be in (0, 1000) px, got {}", th_d));
+  if (!(th_d_error_factor > 0 && th_d_error_factor < 100)) {
+    fail(fmt::format("th_d_error_factor must be in (0, 100), got {}", th_d_error_factor));
+  }
+  if (!(th_d_max >= th_d && th_d_max < 1000)) {
+    fail(fmt::format("th_d_max must be in [th_d, 1000) px, got {}", th_d_max));
+  }
   if (th_v < 0 || th_v > 65534) fail(fmt::format("th_v must be in [0, 65534], got {}", th_v));
   if (!(min_detection_ratio >= 0 && min_detection_ratio <= 1)) {
     fail(fmt::format("min_detection_ratio must be in [0, 1], got {}", min_detection_ratio));
@@ -48,6 +54,7 @@ void MapBuilderOptions::Check() const {
 MapBuilderOptions MapBuilderOptions::Paper() {
   MapBuilderOptions o;
   o.th_d = 5;
+  o.th_d_from_model = false;
   o.th_v = 7;
   o.min_detection_ratio = 0;
   o.duplicates = DuplicateRule::kLiteral;
@@ -397,9 +404,20 @@ void ChooseConsistentCandidates(std::vector<const Correspondence*>& views,
 }
 
 nlohmann::json OptionsJson(const MapBuilderOptions& o, const Reconstruction& rec,
-                           std::size_t training_images) {
+                           std::size_t training_images, const ModelStatistics& model) {
   return {
       {"th_d", o.th_d},
+      {"th_d_rule", o.th_d_from_model && model.HasReprojection()
+                        ? fmt::format("max({:g}, {:g} x model median error), at most {:g}", o.th_d,
+                                      o.th_d_error_factor, o.th_d_max)
+                        : std::string("given")},
+      {"model",
+       {{"reprojection_median_px", model.reprojection_median_px},
+        {"reprojection_mean_px", model.reprojection_mean_px},
+        {"reprojection_p90_px", model.reprojection_p90_px},
+        {"observations", model.observations},
+        {"track_length_median", model.track_length_median},
+        {"track_length_mean", model.track_length_mean}}},
       {"th_v", o.th_v},
       {"min_detection_ratio", o.min_detection_ratio},
       {"max_view_angle_deg", o.max_view_angle_deg},
@@ -415,10 +433,53 @@ nlohmann::json OptionsJson(const MapBuilderOptions& o, const Reconstruction& rec
 
 }  // namespace
 
+double MatchRadiusFor(const MapBuilderOptions& options, const ModelStatistics& model) {
+  if (!options.th_d_from_model || !model.HasReprojection()) return options.th_d;
+  const double from_model = options.th_d_error_factor * model.reprojection_median_px;
+  return std::max(options.th_d, std::min(from_model, options.th_d_max));
+}
+
+std::vector<std::string> BuildWarnings(const BuildStatistics& s, std::size_t keypoints_kept) {
+  std::vector<std::string> warnings;
+  // A usable map keeps a few percent of the points or more (docs/map-builder.md's table).
+  constexpr double kTinyShare = 0.02;
+  if (s.points_in > 0 &&
+      static_cast<double>(keypoints_kept) < kTinyShare * static_cast<double>(s.points_in)) {
+    warnings.push_back(fmt::format(
+        "only {} of {} points ({:.2f} %) became keypoints: few of the model's points coincide "
+        "with a unique keypoint of this extractor within th_d = {:.2f} px{}",
+        keypoints_kept, s.points_in,
+        100.0 * static_cast<double>(keypoints_kept) / static_cast<double>(s.points_in), s.th_d,
+        s.model.HasReprojection()
+            ? fmt::format(" (the model reprojects with a median error of {:.2f} px)",
+                          s.model.reprojection_median_px)
+            : ""));
+  }
+  if (s.model.HasReprojection() && s.model.reprojection_median_px > s.th_d) {
+    warnings.push_back(fmt::format(
+        "the model's median reprojection error, {:.2f} px, exceeds th_d = {:.2f} px: most of its "
+        "points cannot find their keypoint; a larger --th-d (or the default, which follows the "
+        "model) keeps more",
+        s.model.reprojection_median_px, s.th_d));
+  }
+  return warnings;
+}
+
 MapBuildResult BuildKeypointMap(const Reconstruction& rec, const FeatureSource& features_of,
-                                const ExtractorInfo& extractor, const MapBuilderOptions& options) {
-  options.Check();
+                                const ExtractorInfo& extractor, const MapBuilderOptions& given) {
+  given.Check();
   const auto start = std::chrono::steady_clock::now();
+  const ModelStatistics model = MeasureModel(rec);
+  MapBuilderOptions options = given;
+  options.th_d = MatchRadiusFor(given, model);
+  if (options.collect_report && options.report_radii.size() < 8 &&
+      std::find(options.report_radii.begin(), options.report_radii.end(), options.th_d) ==
+          options.report_radii.end()) {
+    // The report shows the build's own th_d beside the paper's radii.
+    options.report_radii.push_back(options.th_d);
+    std::sort(options.report_radii.rbegin(), options.report_radii.rend());
+  }
+  options.Check();
 
   // Training images: the model's, minus the excluded ones, in id order.
   const std::set<std::string> excluded(options.exclude_images.begin(),
@@ -513,7 +574,7 @@ MapBuildResult BuildKeypointMap(const Reconstruction& rec, const FeatureSource& 
   MapBuildResult result;
   KeypointMap& map = result.map;
   map.extractor = extractor;
-  map.settings_json = OptionsJson(options, rec, m).dump();
+  map.settings_json = OptionsJson(options, rec, m, model).dump();
   for (const Image* image : training) {
     map.images.push_back({image->name, rec.cameras.at(image->camera_id), image->cam_from_world});
   }
@@ -540,7 +601,11 @@ MapBuildResult BuildKeypointMap(const Reconstruction& rec, const FeatureSource& 
     map.observation_offsets.push_back(static_cast<std::uint32_t>(map.observations.size()));
   }
 
+  map.observation_rms_px = ObservationRmsError(map);
+
   BuildStatistics& s = result.statistics;
+  s.model = model;
+  s.th_d = options.th_d;
   s.points_in = map.points_in;
   s.training_images = m;
   for (const Image* image : training) s.image_names.push_back(image->name);
@@ -625,7 +690,7 @@ MapBuildResult BuildKeypointMap(const Reconstruction& rec, const std::filesystem
     throw;
   }
   cv::setNumThreads(previous_cv_threads);
-  result.statistics.seconds_extraction = extraction_seconds;
+  result.statistics.cpu_seconds_extraction = extraction_seconds;
   return result;
 }
 

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
 namespace sextant {
 
 std::string_view DescriptorAggregationName(DescriptorAggregation a) {
@@ -66,6 +68,23 @@ std::string KeypointMap::Validate() const {
     if (o.image_index >= images.size()) return "observation names a missing training image";
   }
   return {};
+}
+
+double ObservationRmsError(const KeypointMap& map) {
+  double sum = 0;
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < map.size(); ++i) {
+    for (std::uint32_t o = map.observation_offsets[i]; o < map.observation_offsets[i + 1]; ++o) {
+      const KeypointObservation& obs = map.observations[o];
+      if (obs.image_index >= map.images.size()) continue;
+      const TrainingImage& image = map.images[obs.image_index];
+      const Eigen::Vector3d x = image.cam_from_world * map.positions[i];
+      if (!(x.z() > 0)) continue;
+      sum += (image.camera.ImageFromCam(x) - Eigen::Vector2d(obs.x, obs.y)).squaredNorm();
+      ++count;
+    }
+  }
+  return count > 0 ? std::sqrt(sum / static_cast<double>(count)) : 0.0;
 }
 
 }  // namespace sextant

@@ -86,6 +86,7 @@ nlohmann::json MetaJson(const KeypointMap& map) {
             {"settings", map.extractor.settings}}},
           {"points_in", map.points_in},
           {"keypoints", map.size()},
+          {"observation_rms_px", map.observation_rms_px},
           {"settings", settings},
           {"images", images}};
 }
@@ -204,6 +205,9 @@ class MapParser {
     Read(kObservationOffsets, 4, &map.observation_offsets);
     Read(kObservations, sizeof(KeypointObservation), &map.observations);
     if (std::string problem = map.Validate(); !problem.empty()) Fail("inconsistent: " + problem);
+    if (!(map.observation_rms_px >= 0 && map.observation_rms_px < 1e6)) {
+      map.observation_rms_px = ObservationRmsError(map);
+    }
     return map;
   }
 
@@ -254,6 +258,8 @@ class MapParser {
       map->extractor.version = meta.at("extractor").at("version").get<std::string>();
       map->extractor.settings = meta.at("extractor").at("settings").get<std::string>();
       map->points_in = meta.at("points_in").get<std::uint64_t>();
+      // Maps written before the builder recorded it: computed after loading.
+      map->observation_rms_px = meta.value("observation_rms_px", -1.0);
       map->settings_json = meta.at("settings").dump();
       for (const nlohmann::json& im : meta.at("images")) {
         TrainingImage t;

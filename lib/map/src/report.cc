@@ -128,7 +128,8 @@ void WriteBuildReport(const BuildStatistics& s, const MapBuilderOptions& options
       {"seconds_total", s.seconds_total},
       {"seconds_per_image", s.seconds_per_image},
       {"seconds_sift_per_image",
-       s.seconds_extraction / static_cast<double>(std::max<std::size_t>(1, s.training_images))}};
+       s.cpu_seconds_extraction /
+           static_cast<double>(std::max<std::size_t>(1, s.training_images))}};
   const std::string text = summary.dump(2) + "\n";
   WriteFileAtomically(dir / "summary.json", [&](std::ostream& out) { out << text; });
 
@@ -150,7 +151,7 @@ void WriteBuildReport(const BuildStatistics& s, const MapBuilderOptions& options
   md += fmt::format(
       "\nBuild: {:.2f} s per image (wall, all cores); SIFT {:.2f} s per image (one core).\n",
       s.seconds_per_image,
-      s.seconds_extraction / static_cast<double>(std::max<std::size_t>(1, s.training_images)));
+      s.cpu_seconds_extraction / static_cast<double>(std::max<std::size_t>(1, s.training_images)));
   WriteFileAtomically(dir / "summary.md", [&](std::ostream& out) { out << md; });
 }
 

@@ -10,6 +10,7 @@
 
 #include "sextant/features/extractor.h"
 #include "sextant/map/keypoint_map.h"
+#include "sextant/sfm/model_statistics.h"
 #include "sextant/sfm/reconstruction.h"
 
 namespace sextant {
@@ -23,8 +24,15 @@ enum class DuplicateRule {
 
 struct MapBuilderOptions {
   // Fig. 1, line 9: a projection corresponds to a 2D keypoint when exactly one lies closer than
-  // th_d pixels. (Defaults chosen by held-out localization, docs/map-builder.md.)
+  // th_d pixels. With th_d_from_model (the default) the radius follows the model's own accuracy,
+  // max(th_d, th_d_error_factor x its median reprojection error), at most th_d_max: a model
+  // triangulated from given poses reprojects within 1-2 px, where 1.5 px finds few unique
+  // detections. Without a measurable model (no tracks) th_d is used as given.
+  // (Chosen by held-out localization on stills and video, docs/map-builder.md.)
   double th_d = 1.5;
+  bool th_d_from_model = true;
+  double th_d_error_factor = 3.0;
+  double th_d_max = 6.0;
   // Fig. 1, line 17: a point is a 3D keypoint when n_i2 > th_v.
   int th_v = 1;
   // Beyond the paper: also require n_i2 >= min_detection_ratio * n_i1, i.e. that the point be
@@ -57,8 +65,13 @@ struct MapBuilderOptions {
   static MapBuilderOptions Paper();
 };
 
+// The th_d that a build of this model uses (see MapBuilderOptions::th_d_from_model).
+double MatchRadiusFor(const MapBuilderOptions& options, const ModelStatistics& model);
+
 // What the report and the notes need, beyond the map itself.
 struct BuildStatistics {
+  ModelStatistics model;  // the input's own accuracy and tracks
+  double th_d = 0;        // the radius used
   std::size_t points_in = 0;
   std::size_t training_images = 0;
   std::vector<std::string> image_names;
@@ -72,10 +85,15 @@ struct BuildStatistics {
   std::vector<std::vector<std::uint32_t>> detected_low_per_image;   // [radius][image]
   std::vector<std::vector<std::uint32_t>> detected_high_per_image;  // [radius][image]
   std::vector<std::uint32_t> keypoints_per_image;                   // SIFT keypoints found
-  double seconds_total = 0;
-  double seconds_extraction = 0;  // summed over threads
-  double seconds_per_image = 0;   // wall time / images
+  double seconds_total = 0;                                         // wall time of the build
+  double cpu_seconds_extraction = 0;  // feature extraction, summed over threads
+  double seconds_per_image = 0;       // wall time / images
 };
+
+// Warnings a build deserves (a tiny share of the points kept, a model far less accurate than
+// th_d allows), one sentence each; empty when all is well.
+std::vector<std::string> BuildWarnings(const BuildStatistics& statistics,
+                                       std::size_t keypoints_kept);
 
 struct MapBuildResult {
   KeypointMap map;

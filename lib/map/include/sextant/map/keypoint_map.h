@@ -55,10 +55,20 @@ struct KeypointMap {
   std::vector<std::uint32_t> observation_offsets;  // size() + 1 entries
   std::vector<KeypointObservation> observations;
 
+  // How far the keypoints reproject from their own observations in the training images (RMS,
+  // pixels): the error level of the map and its training camera, which the tracker's verdict
+  // follows. Set by the builder and recorded in the file; negative when not measured (the reader
+  // then computes it with ObservationRmsError).
+  double observation_rms_px = -1;
+
   std::size_t size() const { return positions.size(); }
   std::size_t num_descriptors() const { return descriptors.size() / kDescriptorSize; }
   // Empty when the arrays agree with each other, otherwise the first inconsistency.
   std::string Validate() const;
 };
+
+// The RMS distance between each keypoint's projection into a training image and its observation
+// there, over every observation (0 for a map without any). The map must be valid.
+double ObservationRmsError(const KeypointMap& map);
 
 }  // namespace sextant
