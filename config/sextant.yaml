@@ -81,7 +81,8 @@ pose:
   refinement_iterations: 30
   min_inliers_ok: 30       # verdict ok: this many inliers and an RMS error of at most max_rms_ok_px
   min_inliers_weak: 12     # verdict weak: this many; fewer is lost
-  max_rms_ok_px: 2.0
+  max_rms_ok_px: 2.0       # at least; raised to rms_ok_per_map_error x the map's own error
+  rms_ok_per_map_error: 1.5 # level (`sextant map info`: keypoints against their observations)
 
 tracking:
   constant_velocity: true  # predict the next pose from the last two (else: the last pose)

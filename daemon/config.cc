@@ -218,7 +218,8 @@ void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l,
   if (const YAML::Node p = r.Section(root, "pose", ""); p) {
     r.Keys(p, "pose",
            {"max_error_px", "confidence", "min_iterations", "max_iterations", "robust_scale_px",
-            "refinement_iterations", "min_inliers_ok", "min_inliers_weak", "max_rms_ok_px"});
+            "refinement_iterations", "min_inliers_ok", "min_inliers_weak", "max_rms_ok_px",
+            "rms_ok_per_map_error"});
     r.Get(p, "max_error_px", "pose", &l->pose.max_error_px);
     r.Get(p, "confidence", "pose", &l->pose.confidence);
     r.Get(p, "min_iterations", "pose", &l->pose.min_iterations);
@@ -228,7 +229,13 @@ void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l,
     r.Get(p, "min_inliers_ok", "pose", &l->pose.min_inliers_ok);
     r.Get(p, "min_inliers_weak", "pose", &l->pose.min_inliers_weak);
     r.Get(p, "max_rms_ok_px", "pose", &l->pose.max_rms_ok_px);
-    r.Checked(p, "pose", [&] { l->pose.Check(); });
+    r.Get(p, "rms_ok_per_map_error", "pose", &l->rms_ok_per_map_error);
+    r.Checked(p, "pose", [&] {
+      l->pose.Check();
+      LocalizerOptions verdict_only;  // checks rms_ok_per_map_error alone
+      verdict_only.rms_ok_per_map_error = l->rms_ok_per_map_error;
+      verdict_only.Check();
+    });
   }
 }
 

@@ -316,7 +316,7 @@ class Daemon {
       } else if (last_.published == 0) {
         state = "starting";
       } else {
-        state = last_.state == dds::TrackingState::kLost ? "lost" : "tracking";
+        state = dds::TrackingStateName(last_.state);  // the last pose's verdict
       }
     }
     if (state != last_state_) {
@@ -384,11 +384,13 @@ class Daemon {
   void LogSummary() {
     const PipelineCounters c = pipeline_->Counters();
     spdlog::info(
-        "stopped after {:.1f} s: {} frames captured, {} poses published, drops capture {} "
-        "extract {} locate {} publish {}, {} frames skipped by the source",
+        "stopped after {:.1f} s: {} frames captured, {} poses published ({} tracked: {} ok, {} "
+        "weak; {} lost), drops capture {} extract {} locate {} publish {}, {} frames skipped "
+        "by the source",
         std::chrono::duration<double>(Clock::now() - start_).count(), c.stages[0].processed,
-        last_.published, c.stages[0].dropped, c.stages[1].dropped, c.stages[2].dropped,
-        c.stages[3].dropped, c.read_skipped);
+        last_.published, last_.ok + last_.weak, last_.ok, last_.weak,
+        last_.published - last_.ok - last_.weak, c.stages[0].dropped, c.stages[1].dropped,
+        c.stages[2].dropped, c.stages[3].dropped, c.read_skipped);
     if (sink_->failures() > 0) spdlog::warn("{} pose samples refused by DDS", sink_->failures());
   }
 

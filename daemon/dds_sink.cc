@@ -52,7 +52,9 @@ void DdsSink::Publish(const Frame& frame) noexcept {
   FillPoseSample(frame, &sample_);
   if (!publisher_->PublishPose(sample_)) failures_.fetch_add(1, std::memory_order_relaxed);
   ++published_;
-  last_.Publish({published_, sample_.state, sample_.latency.total_ms});
+  ok_ += sample_.state == dds::TrackingState::kTracking;
+  weak_ += sample_.state == dds::TrackingState::kWeak;
+  last_.Publish({published_, ok_, weak_, sample_.state, sample_.latency.total_ms});
 }
 
 }  // namespace sextant::daemon

@@ -15,6 +15,8 @@ namespace sextant::daemon {
 // What the status report needs to know of the latest frame.
 struct LastFrame {
   std::uint64_t published = 0;  // frames published so far
+  std::uint64_t ok = 0;         // of them with a pose, by verdict
+  std::uint64_t weak = 0;
   dds::TrackingState state = dds::TrackingState::kLost;
   float total_ms = 0;
 };
@@ -34,7 +36,7 @@ class DdsSink : public PoseSink {
  private:
   dds::Publisher* publisher_;
   dds::PoseSample sample_;
-  std::uint64_t published_ = 0;
+  std::uint64_t published_ = 0, ok_ = 0, weak_ = 0;
   LatestValue<LastFrame> last_;
   std::atomic<std::uint64_t> failures_{0};
 };

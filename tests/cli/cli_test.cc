@@ -2,9 +2,11 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <fmt/format.h>
 #include <array>
 #include <cstdio>
 #include <fstream>
+
 #include <nlohmann/json.hpp>
 
 #include "sextant/testing/data.h"
@@ -183,6 +185,53 @@ TEST(CliTest, LocateRefusesBadIntrinsicsAndReportsUnreadableImages) {
   r = Sextant("eval --poses " + (dir / "missing.txt").string() + " --truth " +
               (scene / "cameras_w2c.txt").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
+}
+
+// What real data met: a 100 Hz motion-capture truth with gaps, a run whose poses are fewer
+// than the truth's samples, and a run that tracked nothing.
+TEST(CliTest, EvalCountsFramesAndSurvivesGapsAndEmptyRuns) {
+  sextant::testing::ScratchDir dir;
+  {
+    std::ofstream truth(dir / "groundtruth.txt");
+    truth << "# timestamp tx ty tz qx qy qz qw\n";
+    for (int i = 0; i < 300; ++i) {  // 100 Hz for 3 s, with a gap from 0.97 to 1.49 s
+      const double t = i * 0.01;
+      if (t > 0.965 && t < 1.495) continue;
+      truth << fmt::format("{:.2f} {:.3f} 0 0 0 0 0 1\n", t, 0.1 * t);
+    }
+    std::ofstream frames(dir / "rgb.txt");
+    for (int i = 0; i < 90; ++i) frames << fmt::format("{:.6f} rgb/{:03d}.png\n", i / 30.0, i);
+    std::ofstream poses(dir / "poses.txt");
+    for (int i = 0; i < 60;
+         ++i) {  // 60 of the 90 frames tracked, 15 of them (1.0 to 1.47 s) in the gap
+      const double t = i / 30.0;
+      poses << fmt::format("{:.6f} {:.3f} 0 0 0 0 0 1\n", t, 0.1 * t);
+    }
+    std::ofstream(dir / "empty.txt") << "# nothing tracked\n";
+  }
+  CommandResult r = Sextant("eval --poses " + (dir / "poses.txt").string() + " --truth " +
+                            (dir / "groundtruth.txt").string() + " --frames " +
+                            (dir / "rgb.txt").string() + " --json " + (dir / "e.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("registered 60/90 (67%)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("15 pose(s) without ground truth"), std::string::npos) << r.output;
+  const nlohmann::json e = nlohmann::json::parse(std::ifstream(dir / "e.json"));
+  EXPECT_EQ(e["queried"], 90);
+  EXPECT_EQ(e["without_truth"].size(), 15u);
+  EXPECT_LT(e["median_centre_m"].get<double>(), 1e-3);
+  // Without --frames the truth's samples are no frame count: only the poses are counted.
+  r = Sextant("eval --poses " + (dir / "poses.txt").string() + " --truth " +
+              (dir / "groundtruth.txt").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find("/247"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("60 poses (give --frames"), std::string::npos) << r.output;
+  // Nothing tracked: 0 of 90, no "nan", exit 0.
+  r = Sextant("eval --poses " + (dir / "empty.txt").string() + " --truth " +
+              (dir / "groundtruth.txt").string() + " --frames " + (dir / "rgb.txt").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("registered 0/90 (0%); no pose to compare"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("nan"), std::string::npos) << r.output;
 }
 
 TEST(CliTest, EvalPaperRunsThePaperExperiment) {

@@ -117,7 +117,7 @@ TEST_F(DaemonTest, SighupReloadsTheMapWithoutLosingFrames) {
   auto daemon = Start(WriteConfig(143, "reloader", false));
   ASSERT_TRUE(WaitFor([&] { return received_.pose_count() >= 10; }, 30s)) << daemon->Log();
   daemon->Signal(SIGHUP);  // the same map again: accepted
-  ASSERT_TRUE(WaitFor([&] { return received_.HasStatus("tracking", "map reloaded"); }, 5s))
+  ASSERT_TRUE(WaitFor([&] { return received_.HasStatus("ok", "map reloaded"); }, 5s))
       << daemon->Log();
   const std::string good = [&] {
     std::ifstream in(map_, std::ios::binary);
@@ -125,8 +125,7 @@ TEST_F(DaemonTest, SighupReloadsTheMapWithoutLosingFrames) {
   }();
   std::ofstream(map_, std::ios::binary | std::ios::trunc) << good.substr(0, good.size() / 2);
   daemon->Signal(SIGHUP);
-  ASSERT_TRUE(WaitFor([&] { return received_.HasStatus("tracking", "refused"); }, 5s))
-      << daemon->Log();
+  ASSERT_TRUE(WaitFor([&] { return received_.HasStatus("ok", "refused"); }, 5s)) << daemon->Log();
   std::ofstream(map_, std::ios::binary | std::ios::trunc) << "not a map at all";
   daemon->Signal(SIGHUP);
   const std::optional<int> code = daemon->Wait(60s);

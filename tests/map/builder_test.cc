@@ -66,6 +66,7 @@ MapBuilderOptions Options(int th_v, double th_d = 5) {
   o.th_v = th_v;
   o.th_d = th_d;
   o.th_d_from_model = false;
+  o.aggregation = DescriptorAggregation::kMean;  // eq. (2)
   o.min_detection_ratio = 0;  // the paper's rule; the ratio has a test of its own
   o.show_progress = false;
   o.num_threads = 2;

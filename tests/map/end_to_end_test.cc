@@ -47,7 +47,8 @@ TEST_F(FountainQuarter, MapHoldsItsInvariants) {
   // A useful map: hundreds of keypoints, a minority of the points in.
   EXPECT_GT(map.size(), 300u);
   EXPECT_LT(map.size(), map.points_in / 2);
-  EXPECT_EQ(map.num_descriptors(), map.size());  // mean aggregation: one per keypoint
+  // Every view's descriptor (the default aggregation): one per observation.
+  EXPECT_EQ(map.num_descriptors(), map.observations.size());
   for (std::size_t i = 0; i < map.size(); ++i) {
     ASSERT_GT(map.num_detected[i], defaults.th_v) << i;
     ASSERT_GE(map.num_detected[i], defaults.min_detection_ratio * map.num_visible[i]) << i;

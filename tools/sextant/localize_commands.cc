@@ -178,13 +178,21 @@ void RegisterLocate(CLI::App& app, int* exit_code) {
     WritePoseList(poses, args->out);
     if (!args->json.empty()) {
       const nlohmann::json j = {{"map", args->map},
+                                {"map_error_rms_px", map->observation_rms_px},
+                                {"max_rms_ok_px", localizer.pose_options().max_rms_ok_px},
                                 {"images", report},
                                 {"registered", registered},
                                 {"total", images.size()}};
       const std::string text = j.dump(2) + "\n";
       WriteFileAtomically(args->json, [&](std::ostream& out) { out << text; });
     }
-    spdlog::info("{} of {} images registered, poses in {}", registered, images.size(), args->out);
+    int ok = 0;
+    for (const nlohmann::json& e : report) ok += e.value("status", "") == "ok";
+    spdlog::info(
+        "{} of {} images registered ({} ok, {} weak; ok needs an RMS error of at most "
+        "{:.2f} px, the map's error level being {:.2f} px), poses in {}",
+        registered, images.size(), ok, registered - ok, localizer.pose_options().max_rms_ok_px,
+        map->observation_rms_px, args->out);
     if (unreadable > 0) {
       throw InputError(fmt::format("{} image(s) could not be read (listed above)", unreadable));
     }
@@ -199,7 +207,7 @@ double Median(std::vector<double> v) {
 }
 
 struct EvalArguments {
-  std::string poses, truth, report, json, baseline, baseline_name = "baseline", paper, out;
+  std::string poses, truth, report, json, baseline, baseline_name = "baseline", paper, out, frames;
   bool align = false, no_progress = false;
   int repeats = 30;
 };
@@ -209,16 +217,20 @@ struct ImageError {
   PoseError error;
 };
 
-// Errors of every pose of the list against the truth, Sim(3)-aligned first when asked.
+// Errors of every pose of the list that has a ground truth, Sim(3)-aligned first when asked.
+// Poses without one (motion capture has gaps) are counted and named in `without_truth`.
 std::vector<ImageError> Evaluate(const std::vector<PoseEntry>& poses,
-                                 const std::map<std::string, const PosedCamera*>& truth,
-                                 const std::string& truth_path, bool align, double* scale) {
+                                 const std::map<std::string, const PosedCamera*>& truth, bool align,
+                                 double* scale, std::vector<std::string>* without_truth) {
   std::vector<Eigen::Vector3d> estimated_centres, true_centres;
+  std::vector<const PoseEntry*> evaluated;
   for (const PoseEntry& p : poses) {
     const auto it = truth.find(p.name);
     if (it == truth.end()) {
-      ThrowInputError(truth_path, fmt::format("no ground truth for image '{}'", p.name));
+      without_truth->push_back(p.name);
+      continue;
     }
+    evaluated.push_back(&p);
     estimated_centres.push_back(p.cam_from_world.Centre());
     true_centres.push_back(it->second->cam_from_world.Centre());
   }
@@ -226,11 +238,25 @@ std::vector<ImageError> Evaluate(const std::vector<PoseEntry>& poses,
   if (align) alignment = AlignCentres(estimated_centres, true_centres);
   *scale = alignment.scale;
   std::vector<ImageError> errors;
-  for (const PoseEntry& p : poses) {
-    const Rigid3 estimate = align ? alignment.TransformPose(p.cam_from_world) : p.cam_from_world;
-    errors.push_back({p.name, ComparePoses(estimate, truth.at(p.name)->cam_from_world)});
+  for (const PoseEntry* p : evaluated) {
+    const Rigid3 estimate = align ? alignment.TransformPose(p->cam_from_world) : p->cam_from_world;
+    errors.push_back({p->name, ComparePoses(estimate, truth.at(p->name)->cam_from_world)});
   }
   return errors;
+}
+
+// The frames a run was given: data lines of a TUM rgb.txt (`timestamp path`) or of a list of
+// images, for the share of frames tracked (a truth sampled at 100 Hz is no frame count).
+std::size_t CountFrames(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) ThrowInputError(path, "cannot open the frame list");
+  std::size_t count = 0;
+  std::string line;
+  while (std::getline(in, line)) {
+    const std::size_t first = line.find_first_not_of(" \t\r");
+    if (first != std::string::npos && line[first] != '#') ++count;
+  }
+  return count;
 }
 
 struct Summary {
@@ -238,7 +264,9 @@ struct Summary {
   std::size_t registered;
 };
 
-Summary Summarize(const std::vector<ImageError>& errors, std::size_t queried) {
+// `registered`: the poses given, with or without a ground truth.
+Summary Summarize(const std::vector<ImageError>& errors, std::size_t registered,
+                  std::size_t queried) {
   std::vector<double> rot, rel, centre;
   for (const ImageError& e : errors) {
     rot.push_back(e.error.rotation_deg);
@@ -246,8 +274,8 @@ Summary Summarize(const std::vector<ImageError>& errors, std::size_t queried) {
     centre.push_back(e.error.centre_m);
   }
   return {Median(rot), Median(rel), Median(centre),
-          queried > 0 ? static_cast<double>(errors.size()) / static_cast<double>(queried) : 0,
-          errors.size()};
+          queried > 0 ? static_cast<double>(registered) / static_cast<double>(queried) : 0,
+          registered};
 }
 
 nlohmann::json SummaryJson(const Summary& s, const std::vector<ImageError>& errors) {
@@ -286,6 +314,9 @@ void RegisterEval(CLI::App& app, int* exit_code) {
   truth_option->needs(poses);
   poses->excludes(paper);
   truth_option->excludes(paper);
+  eval->add_option("--frames", args->frames,
+                   "the frames the run was given (rgb.txt or a list of images): registration is "
+                   "counted against them");
   eval->add_option("--report", args->report,
                    "the locate JSON report: which images were queried (for the registration "
                    "rate)");
@@ -320,6 +351,8 @@ void RegisterEval(CLI::App& app, int* exit_code) {
         truth.push_back({fmt::format("{:.6f}", t.timestamp), Camera{}, t.cam_from_world});
       }
       auto named = [&](const std::string& path) {
+        std::vector<PoseEntry> entries;
+        if (HasNoDataLines(path)) return entries;  // nothing tracked
         if (!LooksLikeTumTrajectory(path)) {
           ThrowInputError(path,
                           "the truth is a TUM trajectory, so the poses must be one too "
@@ -327,14 +360,12 @@ void RegisterEval(CLI::App& app, int* exit_code) {
         }
         const std::vector<TimedPose> estimates = ReadTumTrajectory(path);
         const std::vector<int> match = AssociateByTime(estimates, truth_timed, 0.02);
-        std::vector<PoseEntry> entries;
         for (std::size_t i = 0; i < estimates.size(); ++i) {
-          if (match[i] < 0) {
-            ThrowInputError(path, fmt::format("no ground truth within 20 ms of time {:.6f}",
-                                              estimates[i].timestamp));
-          }
+          // A pose with no truth within 20 ms keeps its own time as its name: Evaluate counts
+          // and lists it, and the others are still evaluated.
           entries.push_back({static_cast<std::uint32_t>(i + 1), estimates[i].cam_from_world, 1,
-                             truth[static_cast<std::size_t>(match[i])].name});
+                             match[i] < 0 ? fmt::format("t={:.6f}", estimates[i].timestamp)
+                                          : truth[static_cast<std::size_t>(match[i])].name});
         }
         return entries;
       };
@@ -342,13 +373,24 @@ void RegisterEval(CLI::App& app, int* exit_code) {
       if (!args->baseline.empty()) baseline_poses = named(args->baseline);
     } else {
       truth = ReadPosedCameras(args->truth);
-      our_poses = ReadPoseList(args->poses);
-      if (!args->baseline.empty()) baseline_poses = ReadPoseList(args->baseline);
+      auto read = [](const std::string& path) {
+        return HasNoDataLines(path) ? std::vector<PoseEntry>{} : ReadPoseList(path);
+      };
+      our_poses = read(args->poses);
+      if (!args->baseline.empty()) baseline_poses = read(args->baseline);
     }
     std::map<std::string, const PosedCamera*> truth_by_name;
     for (const PosedCamera& c : truth) truth_by_name[c.name] = &c;
-    std::size_t queried = truth.size();
-    if (!args->report.empty()) {
+    // What registration is counted against: the frames given, the locate report's images, or
+    // else the truth's entries when they name images (a timed truth is sampled at its own rate,
+    // so then only the poses themselves are counted).
+    std::size_t queried = timed ? our_poses.size() : truth.size();
+    bool frames_known = !timed;
+    if (!args->frames.empty()) {
+      queried = CountFrames(args->frames);
+      frames_known = true;
+    } else if (!args->report.empty()) {
+      frames_known = true;
       std::ifstream in(args->report);
       if (!in) ThrowInputError(args->report, "cannot open report");
       try {
@@ -358,12 +400,14 @@ void RegisterEval(CLI::App& app, int* exit_code) {
       }
     }
     double scale = 1, baseline_scale = 1;
+    std::vector<std::string> without_truth, baseline_without_truth;
     const std::vector<ImageError> ours =
-        Evaluate(our_poses, truth_by_name, args->truth, args->align, &scale);
+        Evaluate(our_poses, truth_by_name, args->align, &scale, &without_truth);
     std::vector<ImageError> theirs;
     std::map<std::string, const ImageError*> theirs_by_name;
     if (!args->baseline.empty()) {
-      theirs = Evaluate(baseline_poses, truth_by_name, args->truth, args->align, &baseline_scale);
+      theirs = Evaluate(baseline_poses, truth_by_name, args->align, &baseline_scale,
+                        &baseline_without_truth);
       for (const ImageError& e : theirs) theirs_by_name[e.name] = &e;
     }
     const bool compare = !args->baseline.empty();
@@ -384,25 +428,41 @@ void RegisterEval(CLI::App& app, int* exit_code) {
       fmt::print("| {} | {:.4f} | {:.4f} | {:.4f} |{}\n", e.name, e.error.rotation_deg,
                  100 * e.error.translation_relative, e.error.centre_m, extra);
     }
-    auto print_summary = [&](const std::string& who, const Summary& s, double sim3_scale) {
-      fmt::print(
-          "{}: registered {}/{} ({:.0f}%); median rotation {:.4f} deg, median eq. 3 "
-          "{:.4f} %, median centre error {:.4f} m{}\n",
-          who, s.registered, queried, 100 * s.rate, s.rotation_deg, s.translation_percent,
-          s.centre_m,
-          args->align ? fmt::format(" (after Sim(3) alignment, scale {:.6f})", sim3_scale) : "");
+    auto print_summary = [&](const std::string& who, const Summary& s, double sim3_scale,
+                             const std::vector<std::string>& missing) {
+      const std::string count =
+          frames_known
+              ? fmt::format("registered {}/{} ({:.0f}%)", s.registered, queried, 100 * s.rate)
+              : fmt::format("{} poses (give --frames for the share of frames tracked)",
+                            s.registered);
+      const std::string errors =
+          s.registered == missing.size()
+              ? "no pose to compare with the truth"
+              : fmt::format(
+                    "median rotation {:.4f} deg, median eq. 3 {:.4f} %, median centre error "
+                    "{:.4f} m{}",
+                    s.rotation_deg, s.translation_percent, s.centre_m,
+                    args->align ? fmt::format(" (after Sim(3) alignment, scale {:.6f})", sim3_scale)
+                                : "");
+      fmt::print("{}: {}; {}{}\n", who, count, errors,
+                 missing.empty() ? ""
+                                 : fmt::format("; {} pose(s) without ground truth (not in the "
+                                               "errors), first: {}",
+                                               missing.size(), missing.front()));
     };
-    const Summary our_summary = Summarize(ours, queried);
+    const Summary our_summary = Summarize(ours, our_poses.size(), queried);
     fmt::print("\n");
-    print_summary("sextant", our_summary, scale);
+    print_summary("sextant", our_summary, scale, without_truth);
     Summary their_summary{};
     if (compare) {
-      their_summary = Summarize(theirs, queried);
-      print_summary(other, their_summary, baseline_scale);
+      their_summary = Summarize(theirs, baseline_poses.size(), queried);
+      print_summary(other, their_summary, baseline_scale, baseline_without_truth);
     }
     if (!args->json.empty()) {
       nlohmann::json j = SummaryJson(our_summary, ours);
       j["queried"] = queried;
+      j["frames_known"] = frames_known;
+      j["without_truth"] = without_truth;
       j["aligned"] = args->align;
       if (compare) j["baseline"] = SummaryJson(their_summary, theirs), j["baseline_name"] = other;
       const std::string text = j.dump(2) + "\n";

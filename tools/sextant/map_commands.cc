@@ -92,8 +92,8 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
   build->add_flag("--occlusion", options->occlusion_test, "depth test against the cloud");
   build
       ->add_option("--aggregate", args->aggregate,
-                   "descriptor of a keypoint: mean (eq. 2, default), renormalized-mean, medoid, "
-                   "all")
+                   "descriptors of a keypoint: all (every view's, default), mean (eq. 2), "
+                   "renormalized-mean, medoid")
       ->check(CLI::IsMember({"mean", "renormalized-mean", "medoid", "all"}));
   build->add_flag("--rootsift", args->rootsift, "RootSIFT descriptors");
   build
@@ -105,6 +105,11 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
       ->add_option("--first-octave", extractor->sextant_sift.first_octave,
                    "sextant-sift: 0 starts at full resolution (default), -1 doubles the image")
       ->check(CLI::Range(-1, 0));
+  build
+      ->add_option("--contrast-threshold", extractor->contrast_threshold,
+                   "SIFT's DoG contrast threshold (default 0.04; lower finds more keypoints on "
+                   "low-contrast video)")
+      ->check(CLI::Range(0.001, 0.5));
   build->add_option("--max-features", extractor->max_features,
                     "strongest SIFT keypoints kept per image (0 = all)");
   build->add_option("--threads", options->num_threads, "worker threads (0 = one per core)");

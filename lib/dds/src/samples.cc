@@ -5,7 +5,7 @@ namespace sextant::dds {
 std::string_view TrackingStateName(TrackingState state) {
   switch (state) {
     case TrackingState::kTracking:
-      return "tracking";
+      return "ok";  // the verdict's own word (PoseVerdictName): one vocabulary
     case TrackingState::kWeak:
       return "weak";
     case TrackingState::kLost:

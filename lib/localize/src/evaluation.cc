@@ -113,6 +113,14 @@ bool LooksLikeTumTrajectory(const std::filesystem::path& path) {
   return true;
 }
 
+bool HasNoDataLines(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) return false;
+  internal::LineReader reader(in, path.string());
+  std::string_view line;
+  return !reader.NextData(&line);
+}
+
 std::vector<int> AssociateByTime(const std::vector<TimedPose>& estimates,
                                  const std::vector<TimedPose>& truth, double max_difference) {
   std::vector<int> match(estimates.size(), -1);

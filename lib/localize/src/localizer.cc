@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include "sextant/core/error.h"
@@ -20,6 +21,19 @@ void LocalizerOptions::Check() const {
   extractor.Check();
   matcher.Check();
   pose.Check();
+  if (!(rms_ok_per_map_error >= 0 && rms_ok_per_map_error < 100)) {
+    throw InputError(fmt::format(
+        "localizer option rms_ok_per_map_error must be in [0, 100), got {}", rms_ok_per_map_error));
+  }
+}
+
+PoseEstimationOptions PoseOptionsForMap(const LocalizerOptions& options, const KeypointMap& map) {
+  PoseEstimationOptions pose = options.pose;
+  if (map.observation_rms_px > 0) {
+    pose.max_rms_ok_px =
+        std::max(pose.max_rms_ok_px, options.rms_ok_per_map_error * map.observation_rms_px);
+  }
+  return pose;
 }
 
 Localizer::Localizer(std::shared_ptr<const KeypointMap> map, const LocalizerOptions& options)
@@ -27,7 +41,7 @@ Localizer::Localizer(std::shared_ptr<const KeypointMap> map, const LocalizerOpti
       options_(options),
       extractor_(CreateFeatureExtractor(options.extractor)),
       matcher_(*map_, options.matcher),
-      estimator_(options.pose, 1 << 14) {
+      estimator_(PoseOptionsForMap(options, *map_), 1 << 14) {
   const ExtractorInfo mine = extractor_->Info();
   if (!(map_->extractor == mine)) {
     throw InputError(fmt::format("the map was built with {} but this localizer extracts {}",
@@ -59,7 +73,10 @@ LocalizationResult Localizer::LocalizeFeatures(const Features& features, const C
     result.timings.matching_ms = MillisecondsSince(start);
     result.mode = MatchingMode::kGuided;
     Solve(features, camera, &result);
-    if (result.pose.verdict != PoseVerdict::kLost) return result;
+    if (result.pose.verdict != PoseVerdict::kLost) {
+      Rematch(features, camera, &result);
+      return result;
+    }
   }
   // Global matching: no prior, or the guided pose was lost (relocalization).
   const auto start = std::chrono::steady_clock::now();
@@ -67,7 +84,30 @@ LocalizationResult Localizer::LocalizeFeatures(const Features& features, const C
   result.timings.matching_ms += MillisecondsSince(start);
   result.mode = MatchingMode::kGlobal;
   Solve(features, camera, &result);
+  if (result.pose.verdict != PoseVerdict::kLost) Rematch(features, camera, &result);
   return result;
+}
+
+void Localizer::Rematch(const Features& features, const Camera& camera,
+                        LocalizationResult* result) {
+  if (!options_.rematch) return;
+  const auto start = std::chrono::steady_clock::now();
+  // Matches made with a pose are near their projections: a small window with a looser ratio
+  // finds the correct matches that the whole-map ratio test or the wide guided window rejected.
+  matcher_.MatchGuided(features, camera, result->pose.cam_from_world,
+                       options_.matcher.rematch_window_px, options_.matcher.rematch_ratio,
+                       &matches_);
+  result->timings.matching_ms += MillisecondsSince(start);
+  if (static_cast<int>(matches_.size()) <= result->pose.num_inliers) return;
+  LocalizationResult again = *result;
+  Solve(features, camera, &again);
+  if (again.pose.verdict != PoseVerdict::kLost &&
+      again.pose.num_inliers > result->pose.num_inliers) {
+    again.rematched = true;
+    *result = again;
+  } else {
+    result->timings.pose_ms = again.timings.pose_ms;
+  }
 }
 
 void Localizer::Solve(const Features& features, const Camera& camera, LocalizationResult* result) {

@@ -17,6 +17,15 @@ void MatcherOptions::Check() const {
   if (kd_trees < 1 || kd_trees > 32) fail("kd_trees must be in [1, 32]");
   if (kd_checks < 1) fail("kd_checks must be >= 1");
   if (!(exact_max_pairs >= 0)) fail("exact_max_pairs must be >= 0");
+  if (!(guided_window_px >= 1 && guided_window_px <= 1000)) {
+    fail(fmt::format("guided_window_px must be in [1, 1000], got {}", guided_window_px));
+  }
+  if (!(rematch_window_px >= 1 && rematch_window_px <= 1000)) {
+    fail(fmt::format("rematch_window_px must be in [1, 1000], got {}", rematch_window_px));
+  }
+  if (!(rematch_ratio > 0 && rematch_ratio <= 1)) {
+    fail(fmt::format("rematch_ratio must be in (0, 1], got {}", rematch_ratio));
+  }
 }
 
 DescriptorMatcher::DescriptorMatcher(const KeypointMap& map, const MatcherOptions& options)
@@ -143,8 +152,14 @@ std::int32_t SquaredDistance(const std::uint8_t* a, const std::uint8_t* b) {
 
 void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
                                     const Rigid3& predicted, std::vector<Match2D3D>* matches) {
+  MatchGuided(query, camera, predicted, options_.guided_window_px, options_.ratio, matches);
+}
+
+void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
+                                    const Rigid3& predicted, double window_px, double ratio,
+                                    std::vector<Match2D3D>* matches) {
   matches->clear();
-  const double window = options_.guided_window_px;
+  const double window = window_px;
   const int columns = static_cast<int>(camera.width / window) + 1;
   const int rows = static_cast<int>(camera.height / window) + 1;
   auto cell_of = [&](double x, double y) {
@@ -167,7 +182,7 @@ void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
   claim_keypoint_.assign(query.size(), 0);
 
   const double window2 = window * window;
-  const float ratio2 = static_cast<float>(options_.ratio * options_.ratio);
+  const float ratio2 = static_cast<float>(ratio * ratio);
   for (std::size_t i = 0; i < map_.size(); ++i) {
     const Eigen::Vector3d p = predicted * map_.positions[i];
     if (!(p.z() > 0)) continue;

@@ -35,6 +35,9 @@ std::vector<TimedPose> ReadTumTrajectory(std::istream& in, const std::string& na
 void WriteTumTrajectory(const std::vector<TimedPose>& poses, const std::filesystem::path& path);
 // True when the file's first data line has the 8 numbers of a TUM trajectory line.
 bool LooksLikeTumTrajectory(const std::filesystem::path& path);
+// True when the file can be read and has no data line (only comments and blank lines): an empty
+// pose list or trajectory, which is "nothing tracked" rather than a format error.
+bool HasNoDataLines(const std::filesystem::path& path);
 // For each estimate, the index of the truth entry nearest in time if within max_difference
 // seconds (the TUM tools' association), else -1. `truth` sorted by time.
 std::vector<int> AssociateByTime(const std::vector<TimedPose>& estimates,

@@ -21,8 +21,20 @@ struct LocalizerOptions {
   ExtractorOptions extractor;  // must describe the extractor the map was built with
   MatcherOptions matcher;
   PoseEstimationOptions pose;
+  // The verdict follows the map's error level (KeypointMap::observation_rms_px): a pose is ok
+  // up to an RMS error of max(pose.max_rms_ok_px, rms_ok_per_map_error x that level). A map
+  // triangulated from given poses reprojects 1-2 px off its own keypoints, and a correct pose
+  // cannot fit it better than that. 0: the fixed threshold alone.
+  double rms_ok_per_map_error = 1.5;
+  // After a pose is found, re-match near the map's projections by that pose
+  // (matcher.rematch_window_px, rematch_ratio) and estimate again on the larger set; kept when
+  // it has more inliers (docs/localization.md).
+  bool rematch = true;
   void Check() const;
 };
+
+// The pose options a localizer uses with this map (the verdict threshold above applied).
+PoseEstimationOptions PoseOptionsForMap(const LocalizerOptions& options, const KeypointMap& map);
 
 struct LocalizationTimings {
   double extraction_ms = 0;
@@ -40,8 +52,9 @@ std::string_view MatchingModeName(MatchingMode mode);
 struct LocalizationResult {
   PoseEstimate pose;
   MatchingMode mode = MatchingMode::kGlobal;
-  int keypoints = 0;  // query keypoints
-  int matches = 0;    // 2D-3D matches passed to RANSAC
+  int keypoints = 0;       // query keypoints
+  int matches = 0;         // 2D-3D matches passed to RANSAC (the re-matched ones when rematched)
+  bool rematched = false;  // the pose comes from re-matching with a first pose
   LocalizationTimings timings;
   const char* failure = "";  // why the pose is lost, empty otherwise
 };
@@ -61,9 +74,12 @@ class Localizer {
                                       const Rigid3* predicted = nullptr);
 
   const KeypointMap& map() const { return *map_; }
+  // The options in force: the map's error level applied to the verdict.
+  const PoseEstimationOptions& pose_options() const { return estimator_.options(); }
 
  private:
   void Solve(const Features& features, const Camera& camera, LocalizationResult* result);
+  void Rematch(const Features& features, const Camera& camera, LocalizationResult* result);
 
   std::shared_ptr<const KeypointMap> map_;
   LocalizerOptions options_;

@@ -30,6 +30,11 @@ struct MatcherOptions {
   // Guided matching: a map keypoint is compared only with the query keypoints within this many
   // pixels of its projection by the predicted pose.
   double guided_window_px = 20;
+  // Re-matching after a pose is found (Localizer): the map is projected with that pose and each
+  // keypoint compared with the query keypoints this close, with this ratio; a pose found from a
+  // fraction of the matches then refines on all that agree with it.
+  double rematch_window_px = 6;
+  double rematch_ratio = 0.9;
 
   void Check() const;  // throws InputError naming the field
 };
@@ -57,6 +62,10 @@ class DescriptorMatcher {
   // keypoints are in the pixels of `camera`.
   void MatchGuided(const Features& query, const Camera& camera,
                    const Rigid3& predicted_cam_from_world, std::vector<Match2D3D>* matches);
+  // The same with another window and ratio (re-matching with a found pose).
+  void MatchGuided(const Features& query, const Camera& camera,
+                   const Rigid3& predicted_cam_from_world, double window_px, double ratio,
+                   std::vector<Match2D3D>* matches);
 
  private:
   void MatchExact(const Features& query, std::vector<Match2D3D>* matches) const;

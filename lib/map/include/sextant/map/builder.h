@@ -50,7 +50,11 @@ struct MapBuilderOptions {
   bool occlusion_test = false;
   double occlusion_cell_px = 4.0;
   double occlusion_depth_tolerance = 0.02;  // relative: hidden when depth > (1 + tol) * nearest
-  DescriptorAggregation aggregation = DescriptorAggregation::kMean;
+  // Beyond the paper: every view's descriptor is kept (kAll), not their mean (eq. 2). Video
+  // sees a point from many viewpoints, and the mean of descriptors that differ blurs them: on the
+  // kitchen video the held-out registration went from 84 to 100 of 100 (docs/map-builder.md),
+  // while the stills did not change.
+  DescriptorAggregation aggregation = DescriptorAggregation::kAll;
   // Training images left out (names as in the model); their observations leave the tracks, and
   // points that fewer than two remaining images observed, or that none sees, are dropped.
   std::vector<std::string> exclude_images;
