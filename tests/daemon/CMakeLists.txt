@@ -39,3 +39,12 @@ set_tests_properties(daemon/faults PROPERTIES
   ENVIRONMENT "SEXTANT_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEXTANT_BINARY_DIR=${PROJECT_BINARY_DIR};SEXTANT_TEST_SCENE=${scene_dir}"
   TIMEOUT 300)
 add_dependencies(test_daemon_faults sextantd)
+
+# Real hand-held video from the shared data (SEXTANT_DATA): map, replay, accuracy.
+sextant_add_test(daemon real_video SOURCES real_video_test.cc
+  DEPS sextant::dds sextant::localize sextant_testing)
+set_tests_properties(daemon/real_video PROPERTIES
+  FIXTURES_REQUIRED daemon_scene
+  ENVIRONMENT "SEXTANT_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEXTANT_BINARY_DIR=${PROJECT_BINARY_DIR};SEXTANT_TEST_SCENE=${scene_dir}"
+  TIMEOUT 600)
+add_dependencies(test_daemon_real_video sextantd sextant)
