@@ -225,6 +225,22 @@ TEST(CliTest, EvalCountsFramesAndSurvivesGapsAndEmptyRuns) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(r.output.find("/247"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("60 poses (give --frames"), std::string::npos) << r.output;
+  // The picture of the run: trajectories and errors over time, the 30 untracked frames marked.
+  r = Sextant("eval --poses " + (dir / "poses.txt").string() + " --truth " +
+              (dir / "groundtruth.txt").string() + " --frames " + (dir / "rgb.txt").string() +
+              " --plot " + (dir / "plot").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* chart : {"trajectory", "rotation_error", "centre_error"}) {
+    for (const char* ext : {".png", ".svg", ".json"}) {
+      EXPECT_TRUE(std::filesystem::exists(dir / "plot" / (std::string(chart) + ext)))
+          << chart << ext;
+    }
+  }
+  const nlohmann::json errors =
+      nlohmann::json::parse(std::ifstream(dir / "plot" / "centre_error.json"));
+  ASSERT_EQ(errors["series"].size(), 2u);  // the errors and the lost frames
+  EXPECT_EQ(errors["series"][1]["name"], "lost (30 of 90 frames)");
+  EXPECT_EQ(errors["series"][0]["values"].size(), 90u);
   // Nothing tracked: 0 of 90, no "nan", exit 0.
   r = Sextant("eval --poses " + (dir / "empty.txt").string() + " --truth " +
               (dir / "groundtruth.txt").string() + " --frames " + (dir / "rgb.txt").string());

@@ -173,6 +173,40 @@ TEST(WriteChart, GroupedStackedAndLogChartsRender) {
   EXPECT_THAT(RenderSvg(stacked), HasSubstr("<svg"));
 }
 
+// A trajectory seen from above: lines through (x, y) points of their own, a NaN a gap. The
+// left half holds a line, the right half only the gap between x = 5 and 10; JSON keeps the gap
+// as null.
+TEST(WriteChart, XYLinesWithGapsRender) {
+  const sextant::testing::ScratchDir scratch;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Chart chart;
+  chart.title = "Trajectory";
+  chart.series.push_back(XYLineSeries("estimate", {0, 1, 2, 3, 4, 5, 10}, {0, 1, 0, 1, 0, nan, 0}));
+  chart.series.push_back(XYLineSeries("truth", {0, 4}, {0.5, 0.5}));
+  ASSERT_EQ(chart.Validate(), "");
+  WriteChart(chart, scratch / "xy", ChartFormats::kPngAndSvg);
+  const cv::Mat image = cv::imread((scratch / "xy.png").string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(image.empty());
+  const int y0 = image.rows / 5, y1 = image.rows * 9 / 10;
+  EXPECT_GT(CountColouredPixels(image, image.cols / 8, image.cols * 3 / 8, y0, y1), 200);
+  EXPECT_EQ(CountColouredPixels(image, image.cols * 5 / 8, image.cols * 7 / 8, y0, y1), 0);
+  const nlohmann::json json = nlohmann::json::parse(ReadAll(scratch / "xy.json"));
+  EXPECT_TRUE(json["series"][0]["values"][5].is_null());
+  EXPECT_EQ(json["series"][1]["x"].size(), 2u);
+}
+
+TEST(ChartValidate, OwnXOnlyForLinesAndNotOnlyGaps) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Chart chart;
+  chart.series.push_back(XYLineSeries("", {0, 1}, {nan, nan}));
+  EXPECT_THAT(chart.Validate(), HasSubstr("no value to draw"));
+  chart.series[0].values = {1, 2, 3};
+  EXPECT_THAT(chart.Validate(), HasSubstr("3 values for 2 own x values"));
+  chart = TwoBarChart();
+  chart.series[0].x = {0, 1};
+  EXPECT_THAT(chart.Validate(), HasSubstr("only lines on numeric x"));
+}
+
 TEST(ChartValidate, AcceptsAValidChart) { EXPECT_EQ(TwoBarChart().Validate(), ""); }
 
 TEST(ChartValidate, RefusesMismatchedLengths) {

@@ -14,6 +14,7 @@
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
 #include "sextant/experiment/paper_experiment.h"
+#include "sextant/experiment/run_plots.h"
 #include "sextant/localize/evaluation.h"
 #include "sextant/localize/localizer.h"
 #include "sextant/map/map_file.h"
@@ -103,7 +104,7 @@ nlohmann::json PoseJson(const Rigid3& pose) {
 
 struct LocateArguments {
   std::string map, images, intrinsics, out, json;
-  bool rootsift = false;
+  bool rootsift = false, no_rematch = false;
 };
 
 void RegisterLocate(CLI::App& app, int* exit_code) {
@@ -117,12 +118,15 @@ void RegisterLocate(CLI::App& app, int* exit_code) {
   locate->add_option("--out", args->out, "poses, COLMAP images.txt lines")->required();
   locate->add_option("--json", args->json, "per-image report (status, inliers, covariance, ms)");
   locate->add_flag("--rootsift", args->rootsift, "the map holds RootSIFT descriptors");
+  locate->add_flag("--no-rematch", args->no_rematch,
+                   "no re-matching with the found pose (to measure what it brings)");
   OnRun(locate, exit_code, [args] {
     auto map = std::make_shared<const KeypointMap>(ReadMap(args->map));
     if (map->images.empty()) ThrowInputError(args->map, "the map records no training camera");
     LocalizerOptions options;
     options.extractor = ExtractorOptionsFromInfo(map->extractor);  // what the map was built with
     if (args->rootsift) options.extractor.normalization = DescriptorNormalization::kRootSift;
+    options.rematch = !args->no_rematch;
     Localizer localizer(map, options);
     const std::vector<std::filesystem::path> images = ListImages(args->images);
 
@@ -207,7 +211,8 @@ double Median(std::vector<double> v) {
 }
 
 struct EvalArguments {
-  std::string poses, truth, report, json, baseline, baseline_name = "baseline", paper, out, frames;
+  std::string poses, truth, report, json, baseline, baseline_name = "baseline", paper, out, frames,
+                                                    plot;
   bool align = false, no_progress = false;
   int repeats = 30;
 };
@@ -221,7 +226,7 @@ struct ImageError {
 // Poses without one (motion capture has gaps) are counted and named in `without_truth`.
 std::vector<ImageError> Evaluate(const std::vector<PoseEntry>& poses,
                                  const std::map<std::string, const PosedCamera*>& truth, bool align,
-                                 double* scale, std::vector<std::string>* without_truth) {
+                                 Similarity3* alignment, std::vector<std::string>* without_truth) {
   std::vector<Eigen::Vector3d> estimated_centres, true_centres;
   std::vector<const PoseEntry*> evaluated;
   for (const PoseEntry& p : poses) {
@@ -234,12 +239,11 @@ std::vector<ImageError> Evaluate(const std::vector<PoseEntry>& poses,
     estimated_centres.push_back(p.cam_from_world.Centre());
     true_centres.push_back(it->second->cam_from_world.Centre());
   }
-  Similarity3 alignment;
-  if (align) alignment = AlignCentres(estimated_centres, true_centres);
-  *scale = alignment.scale;
+  *alignment = Similarity3{};
+  if (align) *alignment = AlignCentres(estimated_centres, true_centres);
   std::vector<ImageError> errors;
   for (const PoseEntry* p : evaluated) {
-    const Rigid3 estimate = align ? alignment.TransformPose(p->cam_from_world) : p->cam_from_world;
+    const Rigid3 estimate = align ? alignment->TransformPose(p->cam_from_world) : p->cam_from_world;
     errors.push_back({p->name, ComparePoses(estimate, truth.at(p->name)->cam_from_world)});
   }
   return errors;
@@ -247,16 +251,38 @@ std::vector<ImageError> Evaluate(const std::vector<PoseEntry>& poses,
 
 // The frames a run was given: data lines of a TUM rgb.txt (`timestamp path`) or of a list of
 // images, for the share of frames tracked (a truth sampled at 100 Hz is no frame count).
-std::size_t CountFrames(const std::filesystem::path& path) {
+struct FrameEntry {
+  double time = 0;   // the rgb.txt timestamp, else the line's index
+  std::string name;  // the image's file name
+  bool has_time = false;
+};
+std::vector<FrameEntry> ReadFrameList(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) ThrowInputError(path, "cannot open the frame list");
-  std::size_t count = 0;
+  std::vector<FrameEntry> frames;
   std::string line;
   while (std::getline(in, line)) {
-    const std::size_t first = line.find_first_not_of(" \t\r");
-    if (first != std::string::npos && line[first] != '#') ++count;
+    std::istringstream fields(line);
+    std::vector<std::string> tokens;
+    for (std::string t; fields >> t;) tokens.push_back(t);
+    if (tokens.empty() || tokens[0][0] == '#') continue;
+    FrameEntry f{static_cast<double>(frames.size()),
+                 std::filesystem::path(tokens.back()).filename().string()};
+    if (tokens.size() >= 2) {
+      std::size_t used = 0;
+      try {
+        f.time = std::stod(tokens[0], &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != tokens[0].size() || !std::isfinite(f.time)) {
+        ThrowInputError(path, frames.size() + 1, fmt::format("'{}' is not a timestamp", tokens[0]));
+      }
+      f.has_time = true;
+    }
+    frames.push_back(std::move(f));
   }
-  return count;
+  return frames;
 }
 
 struct Summary {
@@ -326,6 +352,9 @@ void RegisterEval(CLI::App& app, int* exit_code) {
   eval->add_option("--baseline-name", args->baseline_name, "the other tool's name in the table");
   eval->add_flag("--align", args->align, "Sim(3)-align the estimates to the truth first");
   eval->add_option("--json", args->json, "write the metrics as JSON");
+  eval->add_option("--plot", args->plot,
+                   "folder for the run's picture: trajectories seen from above, rotation and "
+                   "centre error over time with the lost frames (PNG, SVG, JSON)");
   OnRun(eval, exit_code, [args, paper, poses] {
     if (paper->count() > 0) {
       PaperExperimentOptions o;
@@ -345,12 +374,14 @@ void RegisterEval(CLI::App& app, int* exit_code) {
     const bool timed = LooksLikeTumTrajectory(args->truth);
     std::vector<PosedCamera> truth;
     std::vector<PoseEntry> our_poses, baseline_poses;
+    std::vector<double> our_times;       // timed: each pose's timestamp
+    std::vector<TimedPose> truth_timed;  // timed: the truth, in the order of `truth`
     if (timed) {
-      const std::vector<TimedPose> truth_timed = ReadTumTrajectory(args->truth);
+      truth_timed = ReadTumTrajectory(args->truth);
       for (const TimedPose& t : truth_timed) {
         truth.push_back({fmt::format("{:.6f}", t.timestamp), Camera{}, t.cam_from_world});
       }
-      auto named = [&](const std::string& path) {
+      auto named = [&](const std::string& path, std::vector<double>* times) {
         std::vector<PoseEntry> entries;
         if (HasNoDataLines(path)) return entries;  // nothing tracked
         if (!LooksLikeTumTrajectory(path)) {
@@ -363,14 +394,16 @@ void RegisterEval(CLI::App& app, int* exit_code) {
         for (std::size_t i = 0; i < estimates.size(); ++i) {
           // A pose with no truth within 20 ms keeps its own time as its name: Evaluate counts
           // and lists it, and the others are still evaluated.
+          times->push_back(estimates[i].timestamp);
           entries.push_back({static_cast<std::uint32_t>(i + 1), estimates[i].cam_from_world, 1,
                              match[i] < 0 ? fmt::format("t={:.6f}", estimates[i].timestamp)
                                           : truth[static_cast<std::size_t>(match[i])].name});
         }
         return entries;
       };
-      our_poses = named(args->poses);
-      if (!args->baseline.empty()) baseline_poses = named(args->baseline);
+      our_poses = named(args->poses, &our_times);
+      std::vector<double> baseline_times;
+      if (!args->baseline.empty()) baseline_poses = named(args->baseline, &baseline_times);
     } else {
       truth = ReadPosedCameras(args->truth);
       auto read = [](const std::string& path) {
@@ -386,8 +419,10 @@ void RegisterEval(CLI::App& app, int* exit_code) {
     // so then only the poses themselves are counted).
     std::size_t queried = timed ? our_poses.size() : truth.size();
     bool frames_known = !timed;
+    std::vector<FrameEntry> frame_list;
     if (!args->frames.empty()) {
-      queried = CountFrames(args->frames);
+      frame_list = ReadFrameList(args->frames);
+      queried = frame_list.size();
       frames_known = true;
     } else if (!args->report.empty()) {
       frames_known = true;
@@ -399,14 +434,15 @@ void RegisterEval(CLI::App& app, int* exit_code) {
         ThrowInputError(args->report, fmt::format("not a locate report: {}", e.what()));
       }
     }
-    double scale = 1, baseline_scale = 1;
+    Similarity3 alignment, baseline_alignment;
     std::vector<std::string> without_truth, baseline_without_truth;
     const std::vector<ImageError> ours =
-        Evaluate(our_poses, truth_by_name, args->align, &scale, &without_truth);
+        Evaluate(our_poses, truth_by_name, args->align, &alignment, &without_truth);
+    const double scale = alignment.scale;
     std::vector<ImageError> theirs;
     std::map<std::string, const ImageError*> theirs_by_name;
     if (!args->baseline.empty()) {
-      theirs = Evaluate(baseline_poses, truth_by_name, args->align, &baseline_scale,
+      theirs = Evaluate(baseline_poses, truth_by_name, args->align, &baseline_alignment,
                         &baseline_without_truth);
       for (const ImageError& e : theirs) theirs_by_name[e.name] = &e;
     }
@@ -456,7 +492,69 @@ void RegisterEval(CLI::App& app, int* exit_code) {
     Summary their_summary{};
     if (compare) {
       their_summary = Summarize(theirs, baseline_poses.size(), queried);
-      print_summary(other, their_summary, baseline_scale, baseline_without_truth);
+      print_summary(other, their_summary, baseline_alignment.scale, baseline_without_truth);
+    }
+    if (!args->plot.empty()) {
+      std::map<std::string, const ImageError*> errors_by_name;
+      for (const ImageError& e : ours) errors_by_name[e.name] = &e;
+      // The frames in time order: the list given, else the poses themselves.
+      if (frame_list.empty()) {
+        for (std::size_t i = 0; i < our_poses.size(); ++i) {
+          frame_list.push_back(
+              {timed ? our_times[i] : static_cast<double>(i), our_poses[i].name, timed});
+        }
+      }
+      std::map<std::string, const PoseEntry*> pose_by_name;
+      for (const PoseEntry& p : our_poses) pose_by_name[p.name] = &p;
+      std::vector<TimedPose> estimates, frame_times;
+      for (std::size_t i = 0; i < our_poses.size() && timed; ++i) {
+        estimates.push_back({our_times[i], our_poses[i].cam_from_world});
+      }
+      for (const FrameEntry& f : frame_list) frame_times.push_back({f.time, Rigid3{}});
+      // Timed: a frame's pose is the one within 5 ms of its time (echo --tum keeps the frame's
+      // own stamp); by name otherwise.
+      const std::vector<int> pose_of =
+          timed ? AssociateByTime(frame_times, estimates, 0.005) : std::vector<int>{};
+      const std::vector<int> truth_of_frame =
+          timed ? AssociateByTime(frame_times, truth_timed, 0.02) : std::vector<int>{};
+      std::vector<RunFrame> rows;
+      for (std::size_t i = 0; i < frame_list.size(); ++i) {
+        RunFrame row;
+        row.time = frame_list[i].time;
+        const PoseEntry* pose = nullptr;
+        if (timed) {
+          if (pose_of[i] >= 0) pose = &our_poses[static_cast<std::size_t>(pose_of[i])];
+        } else if (const auto it = pose_by_name.find(frame_list[i].name);
+                   it != pose_by_name.end()) {
+          pose = it->second;
+        }
+        const PosedCamera* truth_of = nullptr;
+        if (timed) {
+          if (truth_of_frame[i] >= 0)
+            truth_of = &truth[static_cast<std::size_t>(truth_of_frame[i])];
+        } else if (const auto it = truth_by_name.find(frame_list[i].name);
+                   it != truth_by_name.end()) {
+          truth_of = it->second;
+        }
+        if (pose != nullptr) {
+          row.posed = true;
+          row.estimated_centre =
+              (args->align ? alignment.TransformPose(pose->cam_from_world) : pose->cam_from_world)
+                  .Centre();
+          if (const auto e = errors_by_name.find(pose->name); e != errors_by_name.end()) {
+            row.rotation_error_deg = e->second->error.rotation_deg;
+            row.centre_error_m = e->second->error.centre_m;
+          }
+        }
+        if (truth_of != nullptr) {
+          row.has_truth = true;
+          row.true_centre = truth_of->cam_from_world.Centre();
+        }
+        rows.push_back(row);
+      }
+      WriteRunPlots(rows, std::filesystem::path(args->poses).filename().string(),
+                    frame_list.front().has_time ? "time (s)" : "image (in list order)", args->plot);
+      spdlog::info("plots (trajectory, rotation_error, centre_error) in {}", args->plot);
     }
     if (!args->json.empty()) {
       nlohmann::json j = SummaryJson(our_summary, ours);

@@ -46,21 +46,43 @@ std::string Chart::Validate() const {
     return fmt::format("chart size {}x{} is outside [200, 10000] x [150, 10000]", width, height);
   }
   if (series.empty()) return "chart has no series";
-  if (categories.empty() && x.empty()) return "chart has neither categories nor x values";
+  bool all_own_x = true;
+  for (const Series& s : series) all_own_x = all_own_x && !s.x.empty();
+  if (categories.empty() && x.empty() && !all_own_x) {
+    return "chart has neither categories nor x values";
+  }
   if (!categories.empty() && !x.empty()) return "chart has both categories and x values";
   if (std::string bad = CheckFinite(x, "x value"); !bad.empty()) return bad;
-  const std::size_t points = categories.empty() ? x.size() : categories.size();
-  const char* axis = categories.empty() ? "x values" : "categories";
+  bool any_point = false;
   for (std::size_t k = 0; k < series.size(); ++k) {
     const Series& s = series[k];
     const std::string label = SeriesLabel(s, k);
+    if (!s.x.empty() && (s.kind != SeriesKind::kLine || !categories.empty())) {
+      return fmt::format("{} has its own x, which only lines on numeric x can have", label);
+    }
+    for (std::size_t i = 0; i < s.x.size(); ++i) {  // a NaN x is a gap too
+      if (std::isinf(s.x[i])) return fmt::format("{} x value {} is infinite", label, i);
+    }
+    const std::size_t points =
+        !s.x.empty() ? s.x.size() : (categories.empty() ? x.size() : categories.size());
+    const char* axis = !s.x.empty()         ? "own x values"
+                       : categories.empty() ? "x values"
+                                            : "categories";
     if (s.values.size() != points) {
       return fmt::format("{} has {} values for {} {}", label, s.values.size(), points, axis);
     }
     if (!s.errors.empty() && s.errors.size() != points) {
       return fmt::format("{} has {} errors for {} {}", label, s.errors.size(), points, axis);
     }
-    if (std::string bad = CheckFinite(s.values, label + " value"); !bad.empty()) return bad;
+    // A line's NaN is a gap; other numbers must be finite.
+    for (std::size_t i = 0; i < s.values.size(); ++i) {
+      const double v = s.values[i];
+      if (std::isinf(v)) return fmt::format("{} value {} is infinite", label, i);
+      if (std::isnan(v) && s.kind != SeriesKind::kLine) {
+        return fmt::format("{} value {} is NaN", label, i);
+      }
+      any_point = any_point || (!std::isnan(v) && (s.x.empty() || !std::isnan(s.x[i])));
+    }
     if (std::string bad = CheckFinite(s.errors, label + " error"); !bad.empty()) return bad;
     for (std::size_t i = 0; i < s.errors.size(); ++i) {
       if (s.errors[i] < 0) return fmt::format("{} error {} is negative", label, i);
@@ -70,13 +92,14 @@ std::string Chart::Validate() const {
     }
     if (log_y) {
       for (std::size_t i = 0; i < s.values.size(); ++i) {
-        if (s.values[i] <= 0) {
+        if (s.values[i] <= 0) {  // false for a gap (NaN)
           return fmt::format("{} value {} is {}, which a log-scale y axis cannot show", label, i,
                              s.values[i]);
         }
       }
     }
   }
+  if (!any_point) return "chart has no value to draw (every value is a gap)";
   return {};
 }
 
@@ -101,7 +124,8 @@ std::string ChartDataJson(const Chart& chart) {
     nlohmann::ordered_json entry;
     entry["name"] = s.name;
     entry["kind"] = KindName(s.kind);
-    entry["values"] = s.values;
+    if (!s.x.empty()) entry["x"] = s.x;
+    entry["values"] = s.values;  // a gap (NaN) is written as null
     if (!s.errors.empty()) entry["errors"] = s.errors;
     json["series"].push_back(std::move(entry));
   }

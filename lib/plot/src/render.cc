@@ -249,8 +249,7 @@ std::vector<std::vector<double>> StackBases(const Chart& chart, std::size_t poin
   return bases;
 }
 
-Axis MakeYAxis(const Chart& chart, const std::vector<std::vector<double>>& stack_bases,
-               std::size_t points) {
+Axis MakeYAxis(const Chart& chart, const std::vector<std::vector<double>>& stack_bases) {
   double lo = std::numeric_limits<double>::infinity();
   double hi = -lo;
   bool bars = false;
@@ -262,7 +261,8 @@ Axis MakeYAxis(const Chart& chart, const std::vector<std::vector<double>>& stack
   for (std::size_t k = 0; k < chart.series.size(); ++k) {
     const Series& s = chart.series[k];
     bars = bars || IsBar(s.kind);
-    for (std::size_t i = 0; i < points; ++i) {
+    for (std::size_t i = 0; i < s.values.size(); ++i) {
+      if (std::isnan(s.values[i]) || (!s.x.empty() && std::isnan(s.x[i]))) continue;  // a gap
       const double top =
           s.kind == SeriesKind::kStackedBars ? stack_bases[k][i] + s.values[i] : s.values[i];
       include(top);
@@ -413,11 +413,17 @@ void Draw(cairo_t* cr, const Chart& chart) {
   const std::size_t points = chart.categories.empty() ? chart.x.size() : chart.categories.size();
   const bool categorical = !chart.categories.empty();
   const std::vector<std::vector<double>> stack_bases = StackBases(chart, points);
-  const Axis y_axis = MakeYAxis(chart, stack_bases, points);
+  const Axis y_axis = MakeYAxis(chart, stack_bases);
   Axis x_axis;
   if (!categorical) {
-    const auto [lo, hi] = std::minmax_element(chart.x.begin(), chart.x.end());
-    x_axis = LinearAxis(*lo, *hi, 8);
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const double v : chart.x) lo = std::min(lo, v), hi = std::max(hi, v);
+    for (const Series& s : chart.series) {
+      for (const double v : s.x) {
+        if (!std::isnan(v)) lo = std::min(lo, v), hi = std::max(hi, v);
+      }
+    }
+    x_axis = LinearAxis(lo, hi, 8);
   }
   const Layout layout = MakeLayout(cr, chart, y_axis, categorical ? nullptr : &x_axis);
   const double plot_width = layout.right - layout.left;
@@ -517,24 +523,39 @@ void Draw(cairo_t* cr, const Chart& chart) {
     if (s.kind != SeriesKind::kLine) continue;
     const Rgb& colour = kPalette[k % kPalette.size()];
     SetColour(cr, colour);
+    const auto sx = [&](std::size_t i) { return s.x.empty() ? px(i) : x_of(s.x[i]); };
+    const std::size_t n = s.values.size();
+    const auto gap = [&](std::size_t i) {
+      return std::isnan(s.values[i]) || (!s.x.empty() && std::isnan(s.x[i]));
+    };
     if (!s.errors.empty()) {
-      for (std::size_t i = 0; i < points; ++i) {
-        if (s.errors[i] <= 0) continue;
-        error_bar(px(i), s.values[i], s.errors[i], 7);
+      for (std::size_t i = 0; i < n; ++i) {
+        if (s.errors[i] <= 0 || gap(i)) continue;
+        error_bar(sx(i), s.values[i], s.errors[i], 7);
       }
     }
-    cairo_set_line_width(cr, 2);
-    for (std::size_t i = 0; i < points; ++i) {
-      if (i == 0) {
-        cairo_move_to(cr, px(i), py(s.values[i]));
+    cairo_set_line_width(cr, s.markers ? 2 : 1.5);
+    bool drawing = false;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (gap(i)) {  // the line breaks
+        drawing = false;
+        continue;
+      }
+      if (!drawing) {
+        cairo_move_to(cr, sx(i), py(s.values[i]));
+        // A point between two gaps still shows, as a dot.
+        cairo_line_to(cr, sx(i) + 0.01, py(s.values[i]));
+        drawing = true;
       } else {
-        cairo_line_to(cr, px(i), py(s.values[i]));
+        cairo_line_to(cr, sx(i), py(s.values[i]));
       }
     }
+    cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
     cairo_stroke(cr);
+    cairo_set_line_cap(cr, CAIRO_LINE_CAP_BUTT);
     const Marker marker = kMarkers[marker_of[k] % kMarkers.size()];
-    for (std::size_t i = 0; i < points; ++i) {
-      DrawMarker(cr, marker, px(i), py(s.values[i]), kMarkerRadius);
+    for (std::size_t i = 0; i < n && s.markers; ++i) {
+      if (!gap(i)) DrawMarker(cr, marker, sx(i), py(s.values[i]), kMarkerRadius);
     }
   }
 
@@ -633,8 +654,10 @@ void Draw(cairo_t* cr, const Chart& chart) {
         cairo_move_to(cr, x, y_mid);
         cairo_line_to(cr, x + kSwatchWidth, y_mid);
         cairo_stroke(cr);
-        DrawMarker(cr, kMarkers[marker_of[item.series] % kMarkers.size()], x + kSwatchWidth / 2,
-                   y_mid, kMarkerRadius);
+        if (s.markers) {
+          DrawMarker(cr, kMarkers[marker_of[item.series] % kMarkers.size()], x + kSwatchWidth / 2,
+                     y_mid, kMarkerRadius);
+        }
       }
       SetColour(cr, kInk);
       DrawText(cr, s.name, x + kSwatchWidth + kSwatchGap, y_mid, 0, VAlign::kMiddle);

@@ -28,27 +28,37 @@ enum class SeriesKind {
 
 struct Series {
   std::string name;            // shown in the legend; a chart whose series are all unnamed has none
-  std::vector<double> values;  // y per category, or per entry of Chart::x
+  std::vector<double> values;  // y per category, or per entry of Chart::x (or of this x)
   std::vector<double> errors;  // empty, or one std dev per value, drawn as a +-error bar
   SeriesKind kind = SeriesKind::kBars;
+  // Lines on numeric x only: this series' own x (a trajectory seen from above, series of other
+  // lengths), instead of Chart::x. In a line a NaN value is a gap: the line breaks there.
+  std::vector<double> x;
+  bool markers = true;  // lines: a marker at every point
 };
 
 // Shorthands (designated initialisers that skip fields trip GCC's -Wmissing-field-initializers).
 inline Series BarSeries(std::string name, std::vector<double> values,
                         std::vector<double> errors = {}) {
-  return {std::move(name), std::move(values), std::move(errors), SeriesKind::kBars};
+  return {std::move(name), std::move(values), std::move(errors), SeriesKind::kBars, {}, true};
 }
 inline Series StackedBarSeries(std::string name, std::vector<double> values,
                                std::vector<double> errors = {}) {
-  return {std::move(name), std::move(values), std::move(errors), SeriesKind::kStackedBars};
+  return {
+      std::move(name), std::move(values), std::move(errors), SeriesKind::kStackedBars, {}, true};
 }
 inline Series LineSeries(std::string name, std::vector<double> values,
                          std::vector<double> errors = {}) {
-  return {std::move(name), std::move(values), std::move(errors), SeriesKind::kLine};
+  return {std::move(name), std::move(values), std::move(errors), SeriesKind::kLine, {}, true};
+}
+// A line through the points (x[i], y[i]), without markers (trajectories, long time series).
+inline Series XYLineSeries(std::string name, std::vector<double> x, std::vector<double> y) {
+  return {std::move(name), std::move(y), {}, SeriesKind::kLine, std::move(x), false};
 }
 
-// What to draw. Exactly one of `categories` (categorical x) and `x` (numeric x) is non-empty;
-// bar kinds need categorical x, lines take either (on categories they sit at the centres).
+// What to draw. Exactly one of `categories` (categorical x) and `x` (numeric x) is non-empty,
+// unless every series has its own x; bar kinds need categorical x, lines take either (on
+// categories they sit at the centres).
 // When category labels are too wide for their slots, only every k-th one is labelled.
 struct Chart {
   std::string title;

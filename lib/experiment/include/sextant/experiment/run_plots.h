@@ -1,0 +1,31 @@
+// The picture of a run that people judge a tracker by: the estimated and true trajectories seen
+// from above, and the rotation and centre errors over time with the lost frames marked.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace sextant {
+
+// One frame of a run, in time order.
+struct RunFrame {
+  double time = 0;         // seconds (or the frame's index when the run has no clock)
+  bool posed = false;      // the run gave it a pose
+  bool has_truth = false;  // a ground truth lies close enough in time (or has its name)
+  Eigen::Vector3d estimated_centre = Eigen::Vector3d::Zero();  // when posed
+  Eigen::Vector3d true_centre = Eigen::Vector3d::Zero();       // when has_truth
+  double rotation_error_deg = 0;                               // when posed and has_truth
+  double centre_error_m = 0;
+};
+
+// Writes trajectory, rotation_error and centre_error as PNG, SVG and JSON into `dir` (made if
+// missing). "Above" is the plane of the truth's two main directions (PCA of its centres), since
+// a world frame need not have a known up. `time_label` names the x axis of the error charts.
+// Throws InputError when no frame has a ground truth.
+void WriteRunPlots(const std::vector<RunFrame>& frames, const std::string& title,
+                   const std::string& time_label, const std::filesystem::path& dir);
+
+}  // namespace sextant

@@ -1,0 +1,97 @@
+#include "sextant/experiment/run_plots.h"
+
+#include <fmt/format.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <limits>
+
+#include "sextant/core/error.h"
+#include "sextant/plot/chart.h"
+
+namespace sextant {
+namespace {
+
+constexpr double kGap = std::numeric_limits<double>::quiet_NaN();
+
+}  // namespace
+
+void WriteRunPlots(const std::vector<RunFrame>& frames, const std::string& title,
+                   const std::string& time_label, const std::filesystem::path& dir) {
+  // The plane seen from above: the truth's two main directions.
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  int truths = 0;
+  for (const RunFrame& f : frames) {
+    if (f.has_truth) mean += f.true_centre, ++truths;
+  }
+  if (truths == 0) throw InputError("--plot: no frame has a ground truth to draw");
+  mean /= truths;
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const RunFrame& f : frames) {
+    if (f.has_truth) scatter += (f.true_centre - mean) * (f.true_centre - mean).transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> pca(scatter);
+  const Eigen::Vector3d u = pca.eigenvectors().col(2), v = pca.eigenvectors().col(1);
+
+  std::vector<double> truth_u, truth_v, estimate_u, estimate_v, lost_u, lost_v;
+  std::vector<double> times, rotation, centre, lost_marks;
+  int lost = 0;
+  for (const RunFrame& f : frames) {
+    if (f.has_truth) {
+      truth_u.push_back(u.dot(f.true_centre - mean));
+      truth_v.push_back(v.dot(f.true_centre - mean));
+    }
+    // The estimate breaks where frames were lost; the truth's path is marked there.
+    estimate_u.push_back(f.posed ? u.dot(f.estimated_centre - mean) : kGap);
+    estimate_v.push_back(f.posed ? v.dot(f.estimated_centre - mean) : kGap);
+    const bool mark = !f.posed && f.has_truth;
+    lost_u.push_back(mark ? u.dot(f.true_centre - mean) : kGap);
+    lost_v.push_back(mark ? v.dot(f.true_centre - mean) : kGap);
+    times.push_back(f.time);
+    const bool measured = f.posed && f.has_truth;
+    rotation.push_back(measured ? f.rotation_error_deg : kGap);
+    centre.push_back(measured ? f.centre_error_m : kGap);
+    lost_marks.push_back(f.posed ? kGap : 0.0);
+    lost += !f.posed;
+  }
+
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error) ThrowInputError(dir, "cannot create the plot folder: " + error.message());
+  const std::string lost_name = fmt::format("lost ({} of {} frames)", lost, frames.size());
+  plot::Chart trajectory;
+  trajectory.title = title + ": trajectory seen from above";
+  trajectory.x_label = "main direction of the truth (m)";
+  trajectory.y_label = "second direction (m)";
+  trajectory.width = 800;
+  trajectory.height = 700;
+  trajectory.series.push_back(plot::XYLineSeries("truth", truth_u, truth_v));
+  trajectory.series.push_back(plot::XYLineSeries("estimate", estimate_u, estimate_v));
+  if (lost > 0) {
+    plot::Series marks = plot::XYLineSeries(lost_name, lost_u, lost_v);
+    marks.markers = true;
+    trajectory.series.push_back(marks);
+  }
+  plot::WriteChart(trajectory, dir / "trajectory", plot::ChartFormats::kPngAndSvg);
+
+  auto over_time = [&](const std::vector<double>& values, const std::string& what,
+                       const std::string& unit, const std::string& file) {
+    plot::Chart chart;
+    chart.title = title + ": " + what + " over time";
+    chart.x_label = time_label;
+    chart.y_label = what + " (" + unit + ")";
+    chart.width = 1000;
+    chart.height = 450;
+    chart.series.push_back(plot::XYLineSeries(what, times, values));
+    if (lost > 0) {
+      plot::Series marks = plot::XYLineSeries(lost_name, times, lost_marks);
+      marks.markers = true;
+      chart.series.push_back(marks);
+    }
+    plot::WriteChart(chart, dir / file, plot::ChartFormats::kPngAndSvg);
+  };
+  over_time(rotation, "rotation error", "deg", "rotation_error");
+  over_time(centre, "centre error", "m", "centre_error");
+}
+
+}  // namespace sextant
