@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
@@ -239,20 +240,33 @@ nlohmann::json Json(const RunResult& r, double baseline_fps) {
 int main(int argc, char** argv) {
   using namespace sextant;
   CLI::App app{"bench_pipeline: sextantd's pipeline against a single-threaded OpenCV loop"};
-  std::filesystem::path scene, map_path, json_path;
+  std::filesystem::path scene, map_path, json_path, video, truth_path;
   std::string extractor = "opencv-sift";
   double paced_seconds = 10;
   int domain = 199;
-  app.add_option("--scene", scene, "folder from tests/daemon/make_scene.sh")->required();
+  auto* scene_option = app.add_option("--scene", scene, "folder from tests/daemon/make_scene.sh");
+  auto* video_option = app.add_option(
+      "--video", video, "another video: a TUM rgb.txt (with --truth and --map), e.g. real video");
+  app.add_option("--truth", truth_path, "with --video: its TUM groundtruth.txt, one line per frame")
+      ->needs(video_option);
+  scene_option->excludes(video_option);
   app.add_option("--map", map_path, "map (default SCENE/desk.smap)");
   app.add_option("--extractor", extractor, "the map's extractor implementation");
   app.add_option("--paced-seconds", paced_seconds, "length of the paced 30 fps run");
   app.add_option("--domain", domain, "DDS domain of the writers (loopback only)");
   app.add_option("--json", json_path, "write the results as JSON");
   CLI11_PARSE(app, argc, argv);
+  if (scene.empty() == video.empty() ||
+      (!video.empty() && (truth_path.empty() || map_path.empty()))) {
+    std::fprintf(stderr, "bench_pipeline: give --scene, or --video with --truth and --map\n");
+    return 2;
+  }
   if (map_path.empty()) map_path = scene / "desk.smap";
-  const std::filesystem::path video = scene / "desk/video/rgb.txt";
-  const std::vector<Truth> truth = ReadGroundTruth(scene / "desk/video/groundtruth.txt");
+  if (video.empty()) {
+    video = scene / "desk/video/rgb.txt";
+    truth_path = scene / "desk/video/groundtruth.txt";
+  }
+  const std::vector<Truth> truth = ReadGroundTruth(truth_path);
   auto map = std::make_shared<const KeypointMap>(ReadMap(map_path));
   const Camera camera = map->images.front().camera;
   LocalizerOptions localizer;
