@@ -159,7 +159,9 @@ TEST(CliTest, LocateAndEvalTheQuarterFountainQueries) {
   r = Sextant("eval --align --poses " + (dir / "poses.txt").string() + " --truth " +
               (scene / "cameras_w2c.txt").string());
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("scale 1.0"), std::string::npos) << r.output;
+  const std::size_t at = r.output.find("scale ");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  EXPECT_NEAR(std::stod(r.output.substr(at + 6)), 1.0, 1e-3) << r.output;
 }
 
 TEST(CliTest, LocateRefusesBadIntrinsicsAndReportsUnreadableImages) {

@@ -96,20 +96,25 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
                    "renormalized-mean, medoid")
       ->check(CLI::IsMember({"mean", "renormalized-mean", "medoid", "all"}));
   build->add_flag("--rootsift", args->rootsift, "RootSIFT descriptors");
+  // The real-time extractor by default, so that a map built with defaults runs at frame rate
+  // in sextantd; with contrast 0.02 it matches opencv-sift's accuracy on every shared scene
+  // (docs/map-builder.md).
+  extractor->implementation = "sextant-sift";
   build
       ->add_option("--extractor", extractor->implementation,
-                   "opencv-sift (default) or sextant-sift (~8x faster at 640x480: for real-time "
-                   "maps; docs/features.md)")
+                   "sextant-sift (default: ~8x faster than OpenCV's at 640x480, for real-time "
+                   "tracking; docs/features.md) or opencv-sift")
       ->check(CLI::IsMember({"opencv-sift", "sextant-sift"}));
   build
       ->add_option("--first-octave", extractor->sextant_sift.first_octave,
                    "sextant-sift: 0 starts at full resolution (default), -1 doubles the image")
       ->check(CLI::Range(-1, 0));
-  build
-      ->add_option("--contrast-threshold", extractor->contrast_threshold,
-                   "SIFT's DoG contrast threshold (default 0.04; lower finds more keypoints on "
-                   "low-contrast video)")
-      ->check(CLI::Range(0.001, 0.5));
+  auto* contrast =
+      build
+          ->add_option("--contrast-threshold", extractor->contrast_threshold,
+                       "SIFT's DoG contrast threshold (default 0.02 for sextant-sift, 0.04 for "
+                       "opencv-sift)")
+          ->check(CLI::Range(0.001, 0.5));
   build->add_option("--max-features", extractor->max_features,
                     "strongest SIFT keypoints kept per image (0 = all)");
   build->add_option("--threads", options->num_threads, "worker threads (0 = one per core)");
@@ -147,6 +152,9 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
     o.collect_report = !args->report.empty();
     if (!args->exclude.empty()) o.exclude_images = ParseNameList(args->exclude);
     ExtractorOptions e = *extractor;
+    // sextant-sift at full resolution finds fewer keypoints than OpenCV's (which doubles the
+    // image first); a lower contrast threshold restores them at a small cost per frame.
+    if (!contrast->count() && e.implementation == "sextant-sift") e.contrast_threshold = 0.02;
     if (args->rootsift) e.normalization = DescriptorNormalization::kRootSift;
     o.Check();
     e.Check();
