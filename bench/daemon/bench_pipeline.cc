@@ -251,7 +251,7 @@ int main(int argc, char** argv) {
       ->needs(video_option);
   scene_option->excludes(video_option);
   app.add_option("--map", map_path, "map (default SCENE/desk.smap)");
-  app.add_option("--extractor", extractor, "the map's extractor implementation");
+  app.add_option("--extractor", extractor, "ignored: the map's own extractor is used");
   app.add_option("--paced-seconds", paced_seconds, "length of the paced 30 fps run");
   app.add_option("--domain", domain, "DDS domain of the writers (loopback only)");
   app.add_option("--json", json_path, "write the results as JSON");
@@ -270,7 +270,9 @@ int main(int argc, char** argv) {
   auto map = std::make_shared<const KeypointMap>(ReadMap(map_path));
   const Camera camera = map->images.front().camera;
   LocalizerOptions localizer;
-  localizer.extractor.implementation = extractor;
+  // What the map was built with (its settings: contrast, first octave), as sextantd does.
+  localizer.extractor = ExtractorOptionsFromInfo(map->extractor);
+  extractor = localizer.extractor.implementation;
 
   // The same frames for the baseline, decoded once.
   std::vector<cv::Mat> frames;

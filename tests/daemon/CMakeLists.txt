@@ -13,13 +13,19 @@ endif()
 add_test(NAME daemon/scene COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/make_scene.sh ${scene_tool} ${scene_dir})
 set_tests_properties(daemon/scene PROPERTIES FIXTURES_SETUP daemon_scene TIMEOUT 600)
 
-sextant_add_test(daemon end_to_end SOURCES daemon_test.cc
-  DEPS sextant::dds sextant::localize sextant_testing)
-set_tests_properties(daemon/end_to_end PROPERTIES
-  FIXTURES_REQUIRED daemon_scene
-  ENVIRONMENT "SEXTANT_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEXTANT_BINARY_DIR=${PROJECT_BINARY_DIR};SEXTANT_TEST_SCENE=${scene_dir}"
-  TIMEOUT 300)
-add_dependencies(test_daemon_end_to_end sextantd cyclone_pose_listener)
+# daemon_process_test(NAME SOURCE TIMEOUT DEPENDS...): a test that runs the real sextantd on
+# the scene made by daemon/scene.
+function(daemon_process_test name source timeout)
+  sextant_add_test(daemon ${name} SOURCES ${source}
+    DEPS sextant::dds sextant::localize sextant_testing)
+  set_tests_properties(daemon/${name} PROPERTIES
+    FIXTURES_REQUIRED daemon_scene
+    ENVIRONMENT "SEXTANT_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEXTANT_BINARY_DIR=${PROJECT_BINARY_DIR};SEXTANT_TEST_SCENE=${scene_dir}"
+    TIMEOUT ${timeout})
+  add_dependencies(test_daemon_${name} sextantd ${ARGN})
+endfunction()
+
+daemon_process_test(end_to_end daemon_test.cc 300 cyclone_pose_listener)
 target_compile_definitions(test_daemon_end_to_end PRIVATE
                            CYCLONE_POSE_LISTENER="$<TARGET_FILE:cyclone_pose_listener>")
 if(SEXTANT_SANITIZE OR SEXTANT_TSAN)
@@ -32,19 +38,7 @@ add_test(NAME daemon/systemd_unit
                  $<TARGET_FILE:sextantd> 2.0)
 set_tests_properties(daemon/systemd_unit PROPERTIES LABELS daemon)
 
-sextant_add_test(daemon faults SOURCES faults_test.cc
-  DEPS sextant::dds sextant::localize sextant_testing)
-set_tests_properties(daemon/faults PROPERTIES
-  FIXTURES_REQUIRED daemon_scene
-  ENVIRONMENT "SEXTANT_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEXTANT_BINARY_DIR=${PROJECT_BINARY_DIR};SEXTANT_TEST_SCENE=${scene_dir}"
-  TIMEOUT 300)
-add_dependencies(test_daemon_faults sextantd)
+daemon_process_test(faults faults_test.cc 300)
 
 # Real hand-held video from the shared data (SEXTANT_DATA): map, replay, accuracy.
-sextant_add_test(daemon real_video SOURCES real_video_test.cc
-  DEPS sextant::dds sextant::localize sextant_testing)
-set_tests_properties(daemon/real_video PROPERTIES
-  FIXTURES_REQUIRED daemon_scene
-  ENVIRONMENT "SEXTANT_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEXTANT_BINARY_DIR=${PROJECT_BINARY_DIR};SEXTANT_TEST_SCENE=${scene_dir}"
-  TIMEOUT 600)
-add_dependencies(test_daemon_real_video sextantd sextant)
+daemon_process_test(real_video real_video_test.cc 600 sextant)
