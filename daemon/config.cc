@@ -229,13 +229,8 @@ void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l,
     r.Get(p, "min_inliers_ok", "pose", &l->pose.min_inliers_ok);
     r.Get(p, "min_inliers_weak", "pose", &l->pose.min_inliers_weak);
     r.Get(p, "max_rms_ok_px", "pose", &l->pose.max_rms_ok_px);
-    r.Get(p, "rms_ok_per_map_error", "pose", &l->rms_ok_per_map_error);
-    r.Checked(p, "pose", [&] {
-      l->pose.Check();
-      LocalizerOptions verdict_only;  // checks rms_ok_per_map_error alone
-      verdict_only.rms_ok_per_map_error = l->rms_ok_per_map_error;
-      verdict_only.Check();
-    });
+    r.Get(p, "rms_ok_per_map_error", "pose", &l->pose.rms_ok_per_map_error);
+    r.Checked(p, "pose", [&] { l->pose.Check(); });
   }
 }
 

@@ -25,6 +25,9 @@ void PoseEstimationOptions::Check() const {
     fail("need 4 <= min_inliers_weak <= min_inliers_ok");
   }
   if (!(max_rms_ok_px > 0)) fail("max_rms_ok_px must be > 0");
+  if (!(rms_ok_per_map_error >= 0 && rms_ok_per_map_error < 100)) {
+    fail(fmt::format("rms_ok_per_map_error must be in [0, 100), got {}", rms_ok_per_map_error));
+  }
 }
 
 std::string_view PoseVerdictName(PoseVerdict verdict) {

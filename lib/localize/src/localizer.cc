@@ -21,17 +21,13 @@ void LocalizerOptions::Check() const {
   extractor.Check();
   matcher.Check();
   pose.Check();
-  if (!(rms_ok_per_map_error >= 0 && rms_ok_per_map_error < 100)) {
-    throw InputError(fmt::format(
-        "localizer option rms_ok_per_map_error must be in [0, 100), got {}", rms_ok_per_map_error));
-  }
 }
 
 PoseEstimationOptions PoseOptionsForMap(const LocalizerOptions& options, const KeypointMap& map) {
   PoseEstimationOptions pose = options.pose;
   if (map.observation_rms_px > 0) {
     pose.max_rms_ok_px =
-        std::max(pose.max_rms_ok_px, options.rms_ok_per_map_error * map.observation_rms_px);
+        std::max(pose.max_rms_ok_px, pose.rms_ok_per_map_error * map.observation_rms_px);
   }
   return pose;
 }

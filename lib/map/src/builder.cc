@@ -403,13 +403,14 @@ void ChooseConsistentCandidates(std::vector<const Correspondence*>& views,
   }
 }
 
-nlohmann::json OptionsJson(const MapBuilderOptions& o, const Reconstruction& rec,
+// `o` holds the radius used; `th_d_floor` is the one given, the floor of the model's rule.
+nlohmann::json OptionsJson(const MapBuilderOptions& o, double th_d_floor, const Reconstruction& rec,
                            std::size_t training_images, const ModelStatistics& model) {
   return {
       {"th_d", o.th_d},
       {"th_d_rule", o.th_d_from_model && model.HasReprojection()
-                        ? fmt::format("max({:g}, {:g} x model median error), at most {:g}", o.th_d,
-                                      o.th_d_error_factor, o.th_d_max)
+                        ? fmt::format("max({:g}, {:g} x model median error), at most {:g}",
+                                      th_d_floor, o.th_d_error_factor, o.th_d_max)
                         : std::string("given")},
       {"model",
        {{"reprojection_median_px", model.reprojection_median_px},
@@ -574,7 +575,7 @@ MapBuildResult BuildKeypointMap(const Reconstruction& rec, const FeatureSource& 
   MapBuildResult result;
   KeypointMap& map = result.map;
   map.extractor = extractor;
-  map.settings_json = OptionsJson(options, rec, m, model).dump();
+  map.settings_json = OptionsJson(options, given.th_d, rec, m, model).dump();
   for (const Image* image : training) {
     map.images.push_back({image->name, rec.cameras.at(image->camera_id), image->cam_from_world});
   }

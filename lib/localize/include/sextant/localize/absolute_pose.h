@@ -28,6 +28,10 @@ struct PoseEstimationOptions {
   int min_inliers_ok = 30;
   int min_inliers_weak = 12;
   double max_rms_ok_px = 2.0;
+  // Applied by the Localizer, not here: with a map, max_rms_ok_px becomes at least this times
+  // the map's error level (KeypointMap::observation_rms_px). A map triangulated from given poses
+  // reprojects 1-2 px off its own keypoints, and a correct pose cannot fit it better. 0: off.
+  double rms_ok_per_map_error = 1.5;
 
   void Check() const;  // throws InputError naming the field
 };

@@ -21,11 +21,6 @@ struct LocalizerOptions {
   ExtractorOptions extractor;  // must describe the extractor the map was built with
   MatcherOptions matcher;
   PoseEstimationOptions pose;
-  // The verdict follows the map's error level (KeypointMap::observation_rms_px): a pose is ok
-  // up to an RMS error of max(pose.max_rms_ok_px, rms_ok_per_map_error x that level). A map
-  // triangulated from given poses reprojects 1-2 px off its own keypoints, and a correct pose
-  // cannot fit it better than that. 0: the fixed threshold alone.
-  double rms_ok_per_map_error = 1.5;
   // After a pose is found, re-match near the map's projections by that pose
   // (matcher.rematch_window_px, rematch_ratio) and estimate again on the larger set; kept when
   // it has more inliers (docs/localization.md).
