@@ -57,8 +57,24 @@ if(SEXTANT_TSAN)
   add_link_options(-fsanitize=thread)
 endif()
 
+# Instrumented builds are for the tests; the others are what scripts/package ships.
+if(SEXTANT_SANITIZE OR SEXTANT_TSAN OR SEXTANT_FUZZ)
+  set(SEXTANT_INSTRUMENTED ON)
+else()
+  set(SEXTANT_INSTRUMENTED OFF)
+  # Debian's hardening for what ships: relocations read-only, every symbol bound at start.
+  add_link_options(LINKER:-z,relro LINKER:-z,now)
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(SextantHelpers)
+# Installed where Debian puts packaged software (scripts/package, the unit's paths), unless
+# the prefix is given.
+if(CMAKE_INSTALL_PREFIX_INITIALIZED_TO_DEFAULT)
+  set(CMAKE_INSTALL_PREFIX /usr CACHE PATH "Install prefix" FORCE)
+endif()
+# Debian's docs folder is named after the package (GNUInstallDirs would use PROJECT_NAME).
+set(CMAKE_INSTALL_DOCDIR share/doc/sextant)
 include(GNUInstallDirs)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -109,3 +125,4 @@ install(FILES config/dds/sextant-loopback.xml config/dds/sextant-lan.xml
         DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/sextant/dds)
 install(FILES idl/sextant.idl DESTINATION ${CMAKE_INSTALL_DATADIR}/sextant/idl)
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} FILES_MATCHING PATTERN "*.md")
+include(SextantPackage)

@@ -46,8 +46,10 @@ void SetUpLogging(const std::string& level) {
 
 int main(int argc, char** argv) {
   CLI::App app{
-      "sextantd: tracks a camera against a 3D keypoint map and publishes its pose over DDS"};
-  app.set_version_flag("--version", std::string("sextantd ") + sextant::kVersion);
+      "sextantd: tracks a camera against a 3D keypoint map and publishes its pose over DDS",
+      "sextantd"};
+  app.set_version_flag("--version", std::string("sextantd ") + sextant::kVersion + " (" +
+                                        sextant::kGitDescribe + ")");
   std::string config_file = "/etc/sextant/sextant.yaml";
   sextant::daemon::Overrides o;
   std::string map, replay, fps, camera, level;

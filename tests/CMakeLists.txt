@@ -14,3 +14,10 @@ add_test(NAME install/check-deps
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/check_deps_test.sh ${PROJECT_SOURCE_DIR}
                  ${PROJECT_BINARY_DIR})
 set_tests_properties(install/check-deps PROPERTIES LABELS install)
+# The Debian package of this build (scripts/package), for the builds that ship.
+if(NOT SEXTANT_INSTRUMENTED)
+  add_test(NAME install/package
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/package_test.sh ${PROJECT_SOURCE_DIR}
+                   ${PROJECT_BINARY_DIR})
+  set_tests_properties(install/package PROPERTIES LABELS install)
+endif()
