@@ -1,17 +1,16 @@
 #include "daemon.h"
 
 #include "dds_sink.h"
+#include "map_loader.h"
 
 #include <fmt/format.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
 #include <systemd/sd-daemon.h>
-#include <xxhash.h>
 
 #include <chrono>
 #include <condition_variable>
 #include <cstdlib>
-#include <fstream>
 #include <functional>
 #include <mutex>
 #include <optional>
@@ -22,29 +21,11 @@
 #include "sextant/capture/v4l2.h"
 #include "sextant/core/error.h"
 #include "sextant/dds/publisher.h"
-#include "sextant/map/map_file.h"
 
 namespace sextant::daemon {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-struct LoadedMap {
-  std::shared_ptr<const KeypointMap> map;
-  std::string id;  // XXH3 of the file: tells reloads apart in the status
-};
-
-LoadedMap LoadMap(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) ThrowInputError(path, "cannot open the map");
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  const std::string data = bytes.str();
-  LoadedMap loaded;
-  loaded.map = std::make_shared<const KeypointMap>(DeserializeMap(data, path.string()));
-  loaded.id = fmt::format("{:016x}", XXH3_64bits(data.data(), data.size()));
-  return loaded;
-}
 
 Camera ChooseCamera(const DaemonConfig& config, const KeypointMap& map, int width, int height) {
   if (config.intrinsics.given()) {
@@ -119,20 +100,11 @@ class Daemon {
   int Run() {
     start_ = Clock::now();
     // Every thread started from here on inherits the blocked set: the signals wait for the main
-    // loop's sigtimedwait, never interrupt a stage.
+    // loop's sigtimedwait, never interrupt a stage or the map loader.
     sigemptyset(&signals_);
     for (int s : {SIGTERM, SIGINT, SIGHUP}) sigaddset(&signals_, s);
     pthread_sigmask(SIG_BLOCK, &signals_, nullptr);
 
-    LoadedMap loaded = LoadMap(config_.map);
-    map_id_ = loaded.id;
-    spdlog::info("map {}: {} keypoints, extractor {} (id {})", config_.map.string(),
-                 loaded.map->size(), loaded.map->extractor.ToString(), map_id_);
-    source_ = OpenSource(config_);
-    spdlog::info("source: {}", source_->Describe());
-    camera_ = ChooseCamera(config_, *loaded.map, source_->width(), source_->height());
-    localizer_options_ = LocalizerOptionsFor(*loaded.map);
-    auto localizer = std::make_unique<Localizer>(loaded.map, localizer_options_);
     dds::PublisherOptions dds_options;
     dds_options.domain = config_.dds.domain;
     dds_options.camera = config_.camera_name;
@@ -144,34 +116,22 @@ class Daemon {
     spdlog::info("DDS domain {}: publishing rt/{}/pose, rt/{}/pose_cov, {}/camera_pose, {}/status",
                  config_.dds.domain, config_.camera_name, config_.camera_name, config_.camera_name,
                  config_.camera_name);
-    sink_ = std::make_unique<DdsSink>(publisher_.get());
-    PipelineOptions pipeline_options = config_.pipeline;
-    pipeline_options.before_stage = StallHookFromEnvironment();
-    pipeline_ = std::make_unique<Pipeline>(
-        pipeline_options, source_.get(),
-        std::make_unique<ExtractStage>(CreateFeatureExtractor(localizer_options_.extractor)),
-        std::make_unique<LocateStage>(std::move(localizer), camera_, config_.tracking),
-        sink_.get());
+    source_ = OpenSource(config_);
+    spdlog::info("source: {}", source_->Describe());
+    // The loader's thread builds each map's localizer, sized for this source's frames.
+    const int width = source_->width(), height = source_->height();
+    loader_ = std::make_unique<MapLoader>(
+        config_.map,
+        [this, width, height](const std::shared_ptr<const KeypointMap>& map, Camera* camera) {
+          *camera = ChooseCamera(config_, *map, width, height);
+          auto localizer = std::make_unique<Localizer>(map, LocalizerOptionsFor(*map));
+          localizer->Reserve(static_cast<std::size_t>(config_.pipeline.max_keypoints), *camera);
+          return localizer;
+        });
+    spdlog::info("loading the map {}", config_.map.string());
+    loader_->Request();
     PublishStatus("starting", "");
-    WaitForReaders();
-    pipeline_->Start();
-    spdlog::info("tracking started ({} policy)",
-                 config_.pipeline.policy == DropPolicy::kLossless ? "lossless" : "newest-wins");
-    Loop();
-    Notify("STOPPING=1");
-    StopGuard guard(pipeline_.get(), config_.stop_timeout_ms);
-    guard.Step("stopping the pipeline");
-    pipeline_->Stop();
-    ReadLast();
-    guard.Step("publishing the final status");
-    PublishStatus("stopping", "");
-    publisher_->FlushStatus(0.3);  // reliable readers get the final status before we vanish
-    LogSummary();
-    guard.Step("deleting the pipeline", true);
-    pipeline_.reset();
-    guard.Step("deleting the DDS participant");
-    publisher_.reset();  // deletes the participant: no DDS state left behind
-    return 0;
+    return Stop(Loop());
   }
 
  private:
@@ -231,7 +191,10 @@ class Daemon {
     std::thread thread_;  // last: starts once the members above exist
   };
 
-  void Loop() {
+  // Until a stop signal, the end of a replay (exit_at_end) or a first map that cannot be
+  // loaded; returns the exit code. Every pass takes at most ~50 ms in every phase, so that the
+  // status keeps its period, the watchdog its pings and the signals their answer.
+  int Loop() {
     std::uint64_t watchdog_usec = 0;
     const bool watchdog = sd_watchdog_enabled(0, &watchdog_usec) > 0;
     const auto status_period = std::chrono::milliseconds(config_.status_period_ms);
@@ -243,10 +206,14 @@ class Daemon {
       const int signal = sigtimedwait(&signals_, &info, &wait);
       if (signal == SIGTERM || signal == SIGINT) {
         spdlog::info("{}: stopping", signal == SIGTERM ? "SIGTERM" : "SIGINT");
-        return;
+        return 0;
       }
-      if (signal == SIGHUP) Reload();
-      pipeline_->locate().TakeRetired();  // frees a replaced map off the hot path
+      if (signal == SIGHUP) RequestReload();
+      if (std::optional<MapLoader::Result> result = loader_->Take()) {
+        if (!Apply(std::move(*result))) return 1;
+      }
+      if (phase_ == Phase::kWaitingForReaders) MaybeStartTracking();
+      if (pipeline_) FollowSwaps();
       ReadLast();
       if (!ready_ && last_.published > 0) {
         ready_ = true;
@@ -254,7 +221,8 @@ class Daemon {
         spdlog::info("first frame published: ready");
       }
       const auto now = Clock::now();
-      const std::optional<Stage> stalled = pipeline_->Stalled(MonotonicNowNs());
+      const std::optional<Stage> stalled =
+          pipeline_ ? pipeline_->Stalled(MonotonicNowNs()) : std::nullopt;
       if (watchdog && !stalled && now >= next_ping) {
         Notify("WATCHDOG=1");
         next_ping = now + std::chrono::microseconds(watchdog_usec / 2);
@@ -263,11 +231,157 @@ class Daemon {
         Report(stalled);
         next_status = now + status_period;
       }
-      if (config_.exit_at_end && pipeline_->Finished()) {
+      if (config_.exit_at_end && phase_ == Phase::kRunning && pipeline_->Finished()) {
         spdlog::info("the replay ended");
-        return;
+        return 0;
       }
     }
+  }
+
+  // A finished load: the first map starts the pipeline; a later one is offered to the locate
+  // stage, or refused with the old map kept. False when the first map cannot be used.
+  bool Apply(MapLoader::Result result) {
+    if (phase_ == Phase::kLoading) {
+      if (!result.localizer) {
+        spdlog::error("{}", result.error);
+        return false;
+      }
+      const KeypointMap& map = *result.loaded.map;
+      map_id_ = result.loaded.id;
+      spdlog::info("map {}: {} keypoints, extractor {} (id {}), loaded in {:.2f} s",
+                   config_.map.string(), map.size(), map.extractor.ToString(), map_id_,
+                   result.seconds);
+      camera_ = result.camera;
+      extractor_ = map.extractor;
+      localizer_options_ = LocalizerOptionsFor(map);
+      sink_ = std::make_unique<DdsSink>(publisher_.get());
+      PipelineOptions pipeline_options = config_.pipeline;
+      pipeline_options.before_stage = StallHookFromEnvironment();
+      pipeline_ = std::make_unique<Pipeline>(
+          pipeline_options, source_.get(),
+          std::make_unique<ExtractStage>(CreateFeatureExtractor(localizer_options_.extractor)),
+          std::make_unique<LocateStage>(std::move(result.localizer), camera_, config_.tracking),
+          sink_.get());
+      phase_ = Phase::kWaitingForReaders;
+      readers_deadline_ =
+          Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                             std::chrono::duration<double>(config_.dds.wait_for_readers_s));
+      MaybeStartTracking();
+      FinishReload();
+      return true;
+    }
+    std::string refusal = result.error;
+    if (refusal.empty() && !(result.loaded.map->extractor == extractor_)) {
+      // The extract stage keeps its extractor: descriptors of another one do not compare.
+      refusal = fmt::format("the map was built with {} but sextantd extracts {}; restart it",
+                            result.loaded.map->extractor.ToString(), extractor_.ToString());
+    }
+    if (refusal.empty() && !SameCamera(result.camera, camera_)) {
+      refusal = "the map's training camera differs from the one in use; restart sextantd";
+    }
+    if (!refusal.empty()) {
+      message_ = "map reload refused, the old map is kept: " + refusal;
+      spdlog::error("{}", message_);
+    } else {
+      auto swap = std::make_unique<LocateStage::LocalizerSwap>();
+      swap->localizer = std::move(result.localizer);
+      swap->generation = result.generation;
+      // A pending map that no frame took yet is replaced, and freed here, on the main thread.
+      if (std::unique_ptr<LocateStage::LocalizerSwap> replaced =
+              pipeline_->locate().OfferLocalizer(std::move(swap))) {
+        spdlog::info("map {} replaced by a newer load before any frame used it", pending_id_);
+      }
+      pending_id_ = result.loaded.id;
+      pending_generation_ = result.generation;
+      pending_keypoints_ = result.loaded.map->size();
+      message_ = fmt::format("map loaded ({} keypoints, {:.2f} s), waiting for a frame",
+                             pending_keypoints_, result.seconds);
+      spdlog::info("map {} loaded in {:.2f} s: {} keypoints; swapped in before the next frame",
+                   pending_id_, result.seconds, pending_keypoints_);
+    }
+    FinishReload();
+    return true;
+  }
+
+  static bool SameCamera(const Camera& a, const Camera& b) {
+    return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy &&
+           a.cx == b.cx && a.cy == b.cy && a.k1 == b.k1 && a.k2 == b.k2 && a.p1 == b.p1 &&
+           a.p2 == b.p2;
+  }
+
+  void RequestReload() {
+    spdlog::info("SIGHUP: reloading the map {}", config_.map.string());
+    if (!reloading_) Notify("RELOADING=1");
+    reloading_ = true;
+    loader_->Request();
+  }
+
+  // systemd hears READY=1 again once no load is left (the last one applied or refused).
+  void FinishReload() {
+    if (reloading_ && !loader_->busy()) {
+      reloading_ = false;
+      Notify("READY=1");
+    }
+  }
+
+  // Frees the localizer a swap replaced (here, not on the locate thread), and follows the
+  // pending map into use.
+  void FollowSwaps() {
+    pipeline_->locate().TakeRetired();
+    if (pending_generation_ != 0 &&
+        pipeline_->locate().active_generation() == pending_generation_) {
+      map_id_ = pending_id_;
+      pending_id_.clear();
+      pending_generation_ = 0;
+      message_ = fmt::format("map reloaded ({} keypoints)", pending_keypoints_);
+      spdlog::info("{}, id {}", message_, map_id_);
+    }
+  }
+
+  // Tracking starts once enough pose readers have matched (deterministic replays), or at once.
+  void MaybeStartTracking() {
+    const int wanted = config_.dds.wait_for_readers;
+    const int matched = publisher_->matched_pose_readers();
+    if (wanted > 0 && matched < wanted) {
+      if (Clock::now() <= readers_deadline_) return;
+      spdlog::warn("{} of {} pose readers matched after {} s: starting anyway", matched, wanted,
+                   config_.dds.wait_for_readers_s);
+    } else if (wanted > 0) {
+      spdlog::info("{} pose reader(s) matched", matched);
+    }
+    pipeline_->Start();
+    phase_ = Phase::kRunning;
+    spdlog::info("tracking started ({} policy)",
+                 config_.pipeline.policy == DropPolicy::kLossless ? "lossless" : "newest-wins");
+  }
+
+  // The way out, from any phase: the pipeline drained, a final status, the DDS participant
+  // deleted. A map still loading cannot be interrupted (a large KD-tree is built in one call);
+  // it holds nothing but memory, so the process ends without waiting for it.
+  int Stop(int code) {
+    Notify("STOPPING=1");
+    StopGuard guard(pipeline_.get(), config_.stop_timeout_ms);
+    if (pipeline_) {
+      guard.Step("stopping the pipeline");
+      pipeline_->Stop();
+      ReadLast();
+    }
+    guard.Step("publishing the final status");
+    PublishStatus("stopping", "");
+    publisher_->FlushStatus(0.3);  // reliable readers get the final status before we vanish
+    if (pipeline_) LogSummary();
+    guard.Step("deleting the pipeline", true);
+    pipeline_.reset();
+    guard.Step("deleting the DDS participant");
+    publisher_.reset();  // deletes the participant: no DDS state left behind
+    if (loader_->loading()) {
+      spdlog::info("exiting with a map load unfinished");
+      spdlog::default_logger()->flush();
+      std::_Exit(code);
+    }
+    guard.Step("stopping the map loader");
+    loader_.reset();
+    return code;
   }
 
   LocalizerOptions LocalizerOptionsFor(const KeypointMap& map) const {
@@ -279,23 +393,9 @@ class Daemon {
     return options;
   }
 
-  void WaitForReaders() {
-    const int wanted = config_.dds.wait_for_readers;
-    if (wanted <= 0) return;
-    const auto deadline =
-        Clock::now() + std::chrono::duration<double>(config_.dds.wait_for_readers_s);
-    while (publisher_->matched_pose_readers() < wanted) {
-      if (Clock::now() > deadline) {
-        spdlog::warn("{} of {} pose readers matched after {} s: starting anyway",
-                     publisher_->matched_pose_readers(), wanted, config_.dds.wait_for_readers_s);
-        return;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    spdlog::info("{} pose reader(s) matched", publisher_->matched_pose_readers());
+  void ReadLast() {
+    if (sink_) sink_->last().TakeNewest(&last_);
   }
-
-  void ReadLast() { sink_->last().TakeNewest(&last_); }
 
   void Report(std::optional<Stage> stalled) {
     std::string state;
@@ -345,6 +445,8 @@ class Daemon {
     status.stalled_stage = stalled_stage;
     status.map_path = config_.map.string();
     status.map_id = map_id_;
+    status.pending_map_id = pending_id_;
+    status.map_loading = loader_ && loader_->busy();
     status.source = source_ ? source_->Describe() : "";
     status.message = message_;
     status.fps = fps_;
@@ -357,28 +459,6 @@ class Daemon {
     }
     status.poses_published = last_.published;
     publisher_->PublishStatus(status);
-  }
-
-  void Reload() {
-    Notify("RELOADING=1");
-    spdlog::info("SIGHUP: reloading the map {}", config_.map.string());
-    try {
-      LoadedMap loaded = LoadMap(config_.map);
-      // The extract stage keeps its extractor: a map of another one cannot be used.
-      auto localizer = std::make_unique<Localizer>(loaded.map, localizer_options_);
-      // Waits (briefly) for a swap still pending from an earlier reload to be taken.
-      while (!pipeline_->locate().OfferLocalizer(std::move(localizer))) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(5));
-        localizer = std::make_unique<Localizer>(loaded.map, localizer_options_);
-      }
-      map_id_ = loaded.id;
-      message_ = fmt::format("map reloaded ({} keypoints)", loaded.map->size());
-      spdlog::info("{}, id {}", message_, map_id_);
-    } catch (const std::exception& e) {
-      message_ = std::string("map reload refused, the old map is kept: ") + e.what();
-      spdlog::error("{}", message_);
-    }
-    Notify("READY=1");
   }
 
   void LogSummary() {
@@ -394,8 +474,18 @@ class Daemon {
     if (sink_->failures() > 0) spdlog::warn("{} pose samples refused by DDS", sink_->failures());
   }
 
+  enum class Phase { kLoading, kWaitingForReaders, kRunning };
+
   const DaemonConfig& config_;
+  Phase phase_ = Phase::kLoading;
   LocalizerOptions localizer_options_;
+  ExtractorInfo extractor_;  // the extract stage's; a reloaded map must have been built with it
+  std::unique_ptr<MapLoader> loader_;
+  bool reloading_ = false;  // RELOADING=1 told to systemd, READY=1 not yet
+  std::string pending_id_;  // a loaded map offered to the locate stage, not yet in use
+  std::uint64_t pending_generation_ = 0;
+  std::size_t pending_keypoints_ = 0;
+  Clock::time_point readers_deadline_;
   sigset_t signals_{};
   Clock::time_point start_;
   std::string map_id_;

@@ -198,7 +198,10 @@ TEST(Pipeline, SwapsTheMapBetweenFramesWithoutLosingOne) {
   auto next = world.MakeLocalizer(moved);
   pipeline->Start();
   while (sink.count() < 50) std::this_thread::sleep_for(1ms);
-  ASSERT_TRUE(pipeline->locate().OfferLocalizer(std::move(next)));
+  auto swap = std::make_unique<LocateStage::LocalizerSwap>();
+  swap->localizer = std::move(next);
+  swap->generation = 7;
+  ASSERT_EQ(pipeline->locate().OfferLocalizer(std::move(swap)), nullptr);
   while (!pipeline->Finished()) std::this_thread::sleep_for(2ms);
   pipeline->Stop();
   EXPECT_EQ(pipeline->locate().swaps(), 1u);
@@ -221,6 +224,57 @@ TEST(Pipeline, SwapsTheMapBetweenFramesWithoutLosingOne) {
   }
   EXPECT_GE(before, 50);
   EXPECT_GT(after, 0);
+}
+
+// A map swap on the locate thread: a newer offer replaces a pending one (handed back to the
+// caller), the stage takes no second swap until the replaced localizer has been collected, and
+// the frames that swap free nothing.
+TEST(LocateStage, SwapsFreeNothingAndANewerOfferReplacesAPendingOne) {
+  World world;
+  LocateStage stage(world.MakeLocalizer(world.map), WorldCamera(), TrackingOptions{});
+  WorldExtractor extractor(world.map, kFps);
+  FramePool pool(1, 640, 480, 2048);
+  Frame* frame = pool.Acquire();
+  int number = 0;
+  // Locates the next frame; returns how many frees the locate thread (this one) made.
+  auto locate = [&] {
+    testing::StampFrameNumber(&frame->gray, static_cast<std::uint32_t>(number));
+    frame->stamp.source_time_s = number / kFps;
+    ++number;
+    extractor.Extract(frame->gray, &frame->features);
+    const std::uint64_t before = testing::ThreadFreeCount();
+    stage.Process(frame);
+    return testing::ThreadFreeCount() - before;
+  };
+  auto offer = [&](std::uint64_t generation) {
+    auto swap = std::make_unique<LocateStage::LocalizerSwap>();
+    swap->localizer = world.MakeLocalizer(world.map);
+    swap->localizer->Reserve(2048, WorldCamera());  // as the daemon's loader does
+    swap->generation = generation;
+    return stage.OfferLocalizer(std::move(swap));
+  };
+  for (int i = 0; i < 5; ++i) locate();  // warm: the buffers have their size
+  EXPECT_EQ(offer(1), nullptr);
+  const std::unique_ptr<LocateStage::LocalizerSwap> replaced = offer(2);
+  ASSERT_NE(replaced, nullptr) << "a newer offer must hand back the pending one";
+  EXPECT_EQ(replaced->generation, 1u);
+  EXPECT_EQ(stage.active_generation(), 0u);
+  EXPECT_EQ(locate(), 0u) << "the swapping frame freed memory on the locate thread";
+  EXPECT_EQ(stage.active_generation(), 2u);
+  EXPECT_EQ(frame->result.pose.verdict, PoseVerdict::kOk);
+  // The replaced localizer is not collected yet: a third map waits.
+  EXPECT_EQ(offer(3), nullptr);
+  EXPECT_EQ(locate(), 0u);
+  EXPECT_EQ(stage.active_generation(), 2u) << "swapped before the last one was collected";
+  const std::unique_ptr<LocateStage::LocalizerSwap> retired = stage.TakeRetired();
+  ASSERT_NE(retired, nullptr);
+  ASSERT_NE(retired->localizer, nullptr) << "the retired swap carries the old localizer out";
+  EXPECT_EQ(locate(), 0u);
+  EXPECT_EQ(stage.active_generation(), 3u);
+  EXPECT_EQ(stage.swaps(), 2u);
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(locate(), 0u) << "frame " << number;
+  EXPECT_EQ(frame->result.pose.verdict, PoseVerdict::kOk);
+  pool.Release(frame);
 }
 
 // The hot path: once tracking, no thread of the pipeline allocates (source, extraction stand-in,

@@ -86,6 +86,8 @@ class Printer {
                                 {"stalled_stage", s.stalled_stage},
                                 {"map_path", s.map_path},
                                 {"map_id", s.map_id},
+                                {"pending_map_id", s.pending_map_id},
+                                {"map_loading", s.map_loading},
                                 {"source", s.source},
                                 {"fps", s.fps},
                                 {"frames_captured", s.frames_captured},
@@ -102,9 +104,12 @@ class Printer {
     } else {
       fmt::print(
           stdout,
-          "{} status {}{} fps {:.1f} captured {} published {} drops {}/{}/{}/{} skipped {} "
+          "{} status {}{}{} fps {:.1f} captured {} published {} drops {}/{}/{}/{} skipped {} "
           "uptime {:.0f} s{}\n",
           camera, s.state, s.stalled_stage.empty() ? "" : " (stalled: " + s.stalled_stage + ")",
+          s.map_loading              ? " (loading a map)"
+          : s.pending_map_id.empty() ? ""
+                                     : " (map " + s.pending_map_id + " pending)",
           s.fps, s.frames_captured, s.poses_published, s.drops[0], s.drops[1], s.drops[2],
           s.drops[3], s.skipped_frames, s.uptime_s, s.message.empty() ? "" : " " + s.message);
     }

@@ -104,6 +104,8 @@ void ToWire(const StatusSample& status, wire::Status_* w) {
   w->skipped_frames(status.skipped_frames);
   w->uptime_s(status.uptime_s);
   w->message(status.message);
+  w->pending_map_id(status.pending_map_id);
+  w->map_loading(status.map_loading);
 }
 
 StatusSample FromWire(const wire::Status_& w) {
@@ -114,6 +116,8 @@ StatusSample FromWire(const wire::Status_& w) {
   s.map_id = w.map_id();
   s.source = w.source();
   s.message = w.message();
+  s.pending_map_id = w.pending_map_id();
+  s.map_loading = w.map_loading();
   s.fps = w.fps();
   s.uptime_s = w.uptime_s();
   s.frames_captured = w.frames_captured();

@@ -45,6 +45,13 @@ Localizer::Localizer(std::shared_ptr<const KeypointMap> map, const LocalizerOpti
   }
 }
 
+void Localizer::Reserve(std::size_t max_keypoints, const Camera& camera) {
+  matches_.reserve(max_keypoints);
+  normalized_.reserve(max_keypoints);
+  points_.reserve(max_keypoints);
+  matcher_.Reserve(max_keypoints, camera);
+}
+
 std::string_view MatchingModeName(MatchingMode mode) {
   return mode == MatchingMode::kGuided ? "guided" : "global";
 }

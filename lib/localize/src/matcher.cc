@@ -150,6 +150,18 @@ std::int32_t SquaredDistance(const std::uint8_t* a, const std::uint8_t* b) {
 
 }  // namespace
 
+void DescriptorMatcher::Reserve(std::size_t max_query, const Camera& camera) {
+  // The smaller window has the finer grid.
+  const double window = std::min(options_.guided_window_px, options_.rematch_window_px);
+  const auto cells = static_cast<std::size_t>((static_cast<int>(camera.width / window) + 1) *
+                                              (static_cast<int>(camera.height / window) + 1));
+  cell_start_.reserve(cells + 1);
+  cell_fill_.reserve(cells + 1);
+  cell_items_.reserve(max_query);
+  claim_distance_.reserve(max_query);
+  claim_keypoint_.reserve(max_query);
+}
+
 void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
                                     const Rigid3& predicted, std::vector<Match2D3D>* matches) {
   MatchGuided(query, camera, predicted, options_.guided_window_px, options_.ratio, matches);

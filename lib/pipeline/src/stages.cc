@@ -66,29 +66,27 @@ LocateStage::~LocateStage() {
   delete retired_.exchange(nullptr);
 }
 
-bool LocateStage::OfferLocalizer(std::unique_ptr<Localizer> localizer) {
-  Localizer* expected = nullptr;
-  if (!pending_.compare_exchange_strong(expected, localizer.get(), std::memory_order_acq_rel)) {
-    return false;
-  }
-  localizer.release();
-  return true;
+std::unique_ptr<LocateStage::LocalizerSwap> LocateStage::OfferLocalizer(
+    std::unique_ptr<LocalizerSwap> swap) {
+  return std::unique_ptr<LocalizerSwap>(
+      pending_.exchange(swap.release(), std::memory_order_acq_rel));
 }
 
-std::unique_ptr<Localizer> LocateStage::TakeRetired() {
-  return std::unique_ptr<Localizer>(retired_.exchange(nullptr, std::memory_order_acq_rel));
+std::unique_ptr<LocateStage::LocalizerSwap> LocateStage::TakeRetired() {
+  return std::unique_ptr<LocalizerSwap>(retired_.exchange(nullptr, std::memory_order_acq_rel));
 }
 
 void LocateStage::Process(Frame* frame) noexcept {
   frame->times.locate_start_ns = MonotonicNowNs();
-  if (Localizer* next = pending_.load(std::memory_order_acquire); next != nullptr) {
-    Localizer* old = localizer_.release();
-    localizer_.reset(pending_.exchange(nullptr, std::memory_order_acq_rel));
-    // The old one is freed by whoever takes it; if the last retired one was never taken, it
-    // is freed here (rare: two reloads between status ticks).
-    delete retired_.exchange(old, std::memory_order_acq_rel);
-    motion_.Reset();  // a new map may have a new frame of reference
-    swaps_.fetch_add(1, std::memory_order_acq_rel);
+  // Only once the last replaced localizer has been taken: the stage never frees one itself.
+  if (retired_.load(std::memory_order_acquire) == nullptr) {
+    if (LocalizerSwap* swap = pending_.exchange(nullptr, std::memory_order_acq_rel)) {
+      std::swap(localizer_, swap->localizer);
+      active_generation_.store(swap->generation, std::memory_order_release);
+      retired_.store(swap, std::memory_order_release);
+      motion_.Reset();  // a new map may have a new frame of reference
+      swaps_.fetch_add(1, std::memory_order_acq_rel);
+    }
   }
   const double t = frame->stamp.source_time_s;
   LocalizationResult& result = frame->result;

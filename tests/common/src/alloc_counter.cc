@@ -8,6 +8,12 @@
 namespace {
 std::atomic<std::uint64_t> allocations{0};
 thread_local std::uint64_t thread_allocations = 0;
+thread_local std::uint64_t thread_frees = 0;
+
+void Free(void* p) noexcept {
+  if (p != nullptr) ++thread_frees;
+  std::free(p);
+}
 
 void* Allocate(std::size_t size, std::size_t alignment) {
   allocations.fetch_add(1, std::memory_order_relaxed);
@@ -24,6 +30,7 @@ void* Allocate(std::size_t size, std::size_t alignment) {
 namespace sextant::testing {
 std::uint64_t AllocationCount() { return allocations.load(std::memory_order_relaxed); }
 std::uint64_t ThreadAllocationCount() { return thread_allocations; }
+std::uint64_t ThreadFreeCount() { return thread_frees; }
 }  // namespace sextant::testing
 
 void* operator new(std::size_t size) { return Allocate(size, alignof(std::max_align_t)); }
@@ -48,11 +55,11 @@ void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
     return nullptr;
   }
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept { Free(p); }
+void operator delete[](void* p) noexcept { Free(p); }
+void operator delete(void* p, std::size_t) noexcept { Free(p); }
+void operator delete[](void* p, std::size_t) noexcept { Free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { Free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { Free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { Free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { Free(p); }

@@ -57,8 +57,10 @@ struct StatusSample {
   std::string state;  // starting, tracking, lost, camera_lost, stalled, stopping
   std::string stalled_stage;
   std::string map_path;
-  std::string map_id;
-  std::string source;  // the capture source's description
+  std::string map_id;          // the map in use
+  std::string pending_map_id;  // loaded, waiting for a frame to be swapped in
+  bool map_loading = false;    // a map is being read
+  std::string source;          // the capture source's description
   std::string message;
   double fps = 0;
   double uptime_s = 0;

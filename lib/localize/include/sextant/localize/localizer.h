@@ -68,6 +68,11 @@ class Localizer {
   LocalizationResult LocalizeFeatures(const Features& features, const Camera& camera,
                                       const Rigid3* predicted = nullptr);
 
+  // Sizes the per-frame buffers for up to `max_keypoints` query keypoints in images of
+  // `camera`: a localizer built off the hot path (a map reload) then neither allocates nor frees
+  // on its first frames.
+  void Reserve(std::size_t max_keypoints, const Camera& camera);
+
   const KeypointMap& map() const { return *map_; }
   // The options in force: the map's error level applied to the verdict.
   const PoseEstimationOptions& pose_options() const { return estimator_.options(); }

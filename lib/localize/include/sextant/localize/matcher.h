@@ -55,6 +55,9 @@ class DescriptorMatcher {
   // Matches every query descriptor against the whole map (global matching).
   void Match(const Features& query, std::vector<Match2D3D>* matches) const;
   bool UsesKdTree(std::size_t num_query) const;
+  // Sizes guided matching's buffers for up to `max_query` keypoints in images of `camera`, so
+  // that the first frames on a new map allocate (and free) nothing.
+  void Reserve(std::size_t max_query, const Camera& camera);
 
   // Prior-guided matching for video: projects the map's keypoints with a predicted pose and
   // compares each only with the query keypoints near its projection; the ratio test is taken

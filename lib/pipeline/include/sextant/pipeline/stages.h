@@ -61,22 +61,36 @@ class LocateStage {
   ~LocateStage();
   void Process(Frame* frame) noexcept;
 
-  // Any thread: hands over a localizer for a new map. The stage swaps it in before its next
-  // frame, so no frame is lost or sees half a map. False when an earlier one is still pending.
-  bool OfferLocalizer(std::unique_ptr<Localizer> localizer);
-  // Any thread: the localizer replaced by the last swap, for the caller to free off the hot path.
-  std::unique_ptr<Localizer> TakeRetired();
-  // How many swaps have happened.
+  // A localizer on its way in or out of the stage. The same object carries the new localizer
+  // in and the replaced one back out, so that the swap neither allocates nor frees.
+  struct LocalizerSwap {
+    std::unique_ptr<Localizer> localizer;
+    std::uint64_t generation = 0;  // the caller's number for the map, see active_generation()
+  };
+
+  // Any thread but the stage's: hands over a localizer for a new map. The stage swaps it in
+  // before one of its next frames, so no frame is lost or sees half a map. A swap still
+  // pending (no frame has come since) is replaced and returned, for the caller to free.
+  std::unique_ptr<LocalizerSwap> OfferLocalizer(std::unique_ptr<LocalizerSwap> swap);
+  // Any thread but the stage's: the localizer replaced by the last swap, for the caller to free
+  // off the hot path. Until it is taken, the stage takes no further swap.
+  std::unique_ptr<LocalizerSwap> TakeRetired();
+  // How many swaps have happened, and the generation of the localizer now in use (0: the
+  // first).
   std::uint64_t swaps() const { return swaps_.load(std::memory_order_acquire); }
+  std::uint64_t active_generation() const {
+    return active_generation_.load(std::memory_order_acquire);
+  }
   const Localizer& localizer() const { return *localizer_; }
 
  private:
   std::unique_ptr<Localizer> localizer_;
   Camera camera_;
   MotionModel motion_;
-  std::atomic<Localizer*> pending_{nullptr};
-  std::atomic<Localizer*> retired_{nullptr};
+  std::atomic<LocalizerSwap*> pending_{nullptr};
+  std::atomic<LocalizerSwap*> retired_{nullptr};
   std::atomic<std::uint64_t> swaps_{0};
+  std::atomic<std::uint64_t> active_generation_{0};
 };
 
 // Where finished frames go (the DDS writers in the daemon, a recorder in tests). Called on the

@@ -1,6 +1,6 @@
-// Counts calls of the global operator new in a test executable that links
-// sextant_alloc_counter (which replaces operator new and delete). Used to prove that the
-// per-frame path allocates nothing in steady state.
+// Counts calls of the global operator new and delete in a test executable that links
+// sextant_alloc_counter (which replaces them). Used to prove that the per-frame path allocates
+// and frees nothing in steady state.
 #pragma once
 
 #include <cstdint>
@@ -11,6 +11,8 @@ namespace sextant::testing {
 std::uint64_t AllocationCount();
 // Allocations by the calling thread since it started.
 std::uint64_t ThreadAllocationCount();
+// Frees (operator delete of a non-null pointer) by the calling thread since it started.
+std::uint64_t ThreadFreeCount();
 
 // Counts the calling thread's allocations while it lives.
 class ThreadAllocations {
