@@ -28,10 +28,6 @@ endfunction()
 daemon_process_test(end_to_end daemon_test.cc 300 cyclone_pose_listener)
 target_compile_definitions(test_daemon_end_to_end PRIVATE
                            CYCLONE_POSE_LISTENER="$<TARGET_FILE:cyclone_pose_listener>")
-if(SEXTANT_SANITIZE OR SEXTANT_TSAN)
-  # Sanitized builds are slower; the wall-clock bound of a clean stop is the release suite's.
-  target_compile_definitions(test_daemon_end_to_end PRIVATE SEXTANT_SANITIZED)
-endif()
 
 add_test(NAME daemon/systemd_unit
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_unit.sh ${PROJECT_BINARY_DIR}/systemd/sextant.service
@@ -40,5 +36,14 @@ set_tests_properties(daemon/systemd_unit PROPERTIES LABELS daemon)
 
 daemon_process_test(faults faults_test.cc 300)
 
+# Signals (SIGHUP, a burst, SIGTERM, SIGINT) in every state of the daemon, and memory over
+# reloads.
+daemon_process_test(signals signals_test.cc 1200)
+
 # Real hand-held video from the shared data (SEXTANT_DATA): map, replay, accuracy.
 daemon_process_test(real_video real_video_test.cc 600 sextant)
+if(SEXTANT_SANITIZE OR SEXTANT_TSAN)
+  # Sanitized builds are slower; the wall-clock bounds of a clean stop are the release suite's.
+  target_compile_definitions(test_daemon_end_to_end PRIVATE SEXTANT_SANITIZED)
+  target_compile_definitions(test_daemon_signals PRIVATE SEXTANT_SANITIZED)
+endif()

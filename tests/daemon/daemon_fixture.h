@@ -8,6 +8,7 @@
 #include <fstream>
 #include <functional>
 #include <mutex>
+#include <set>
 
 #include "process.h"
 #include "sextant/dds/subscriber.h"
@@ -18,9 +19,28 @@ namespace sextant {
 
 using namespace std::chrono_literals;
 
-std::filesystem::path EnvPath(const char* name) {
+inline std::filesystem::path EnvPath(const char* name) {
   const char* value = std::getenv(name);
   return value ? std::filesystem::path(value) : std::filesystem::path();
+}
+
+// The /dev/shm files a process has mapped or open (Fast DDS's shared-memory segments and their
+// locks are the only kind it makes).
+inline std::set<std::string> SharedMemoryFilesOf(pid_t pid) {
+  std::set<std::string> files;
+  const std::string proc = "/proc/" + std::to_string(pid);
+  std::ifstream maps(proc + "/maps");
+  std::string line;
+  while (std::getline(maps, line)) {
+    const std::size_t at = line.find("/dev/shm/");
+    if (at != std::string::npos) files.insert(line.substr(at));
+  }
+  std::error_code error;
+  for (const auto& fd : std::filesystem::directory_iterator(proc + "/fd", error)) {
+    const std::filesystem::path target = std::filesystem::read_symlink(fd.path(), error);
+    if (!error && target.string().rfind("/dev/shm/", 0) == 0) files.insert(target.string());
+  }
+  return files;
 }
 
 struct Truth {
@@ -42,6 +62,7 @@ struct Received {
   std::mutex mutex;
   std::vector<dds::ReceivedPose> poses;
   std::vector<dds::StatusSample> statuses;
+  std::vector<std::chrono::steady_clock::time_point> status_times;  // when each arrived
   std::size_t pose_count() {
     std::lock_guard lock(mutex);
     return poses.size();
@@ -117,6 +138,7 @@ class DaemonTest : public ::testing::Test {
         [this](const std::string&, const dds::StatusSample& s) {
           std::lock_guard lock(received_.mutex);
           received_.statuses.push_back(s);
+          received_.status_times.push_back(std::chrono::steady_clock::now());
         });
   }
 

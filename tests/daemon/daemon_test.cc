@@ -89,6 +89,8 @@ TEST_F(DaemonTest, SigtermStopsCleanlyWithinASecond) {
   Subscribe(142, "stopper");
   auto daemon = Start(WriteConfig(142, "stopper", true));
   ASSERT_TRUE(WaitFor([&] { return received_.pose_count() >= 10; }, 30s)) << daemon->Log();
+  // Only this process's files: other DDS programs (a ROS 2 node) may have theirs in /dev/shm.
+  const std::set<std::string> shm = SharedMemoryFilesOf(daemon->pid());
   const auto start = std::chrono::steady_clock::now();
   daemon->Signal(SIGTERM);
   const std::optional<int> code = daemon->Wait(3s);
@@ -104,9 +106,8 @@ TEST_F(DaemonTest, SigtermStopsCleanlyWithinASecond) {
   EXPECT_LT(seconds, 1.0);
 #endif
   EXPECT_TRUE(WaitFor([&] { return received_.HasStatus("stopping"); }, 2s)) << "no final status";
-  for (const auto& entry : std::filesystem::directory_iterator("/dev/shm")) {
-    EXPECT_EQ(entry.path().filename().string().rfind("fastrtps_", 0), std::string::npos)
-        << "left in /dev/shm: " << entry.path();
+  for (const std::string& file : shm) {
+    EXPECT_FALSE(std::filesystem::exists(file)) << "left in /dev/shm: " << file;
   }
 }
 

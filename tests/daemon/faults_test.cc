@@ -113,19 +113,18 @@ TEST_F(DaemonTest, StopThatHangsIsBoundedAndSaysWhy) {
   EXPECT_NE(log.find("extract, locate, publish)"), std::string::npos) << log;
 }
 
-// A SIGKILL skips every clean-up: the next start must still work, and nothing may be left in
-// /dev/shm (the loopback profile is UDP only).
+// A SIGKILL skips every clean-up: the next start must still work, and the daemon must have had
+// nothing in /dev/shm that a SIGKILL could leave behind (the loopback profile is UDP only). Only
+// this process's files count: other DDS programs may have theirs there.
 TEST_F(DaemonTest, StartsAgainAfterSigkill) {
   Subscribe(153, "killed");
   {
     auto first = Start(WriteConfig(153, "killed", true));
     ASSERT_TRUE(WaitFor([&] { return received_.pose_count() >= 5; }, 30s)) << first->Log();
+    const std::set<std::string> shm = SharedMemoryFilesOf(first->pid());
+    EXPECT_TRUE(shm.empty()) << "sextantd on the loopback profile uses " << *shm.begin();
     first->Signal(SIGKILL);
     ASSERT_TRUE(first->Wait(15s).has_value());
-  }
-  for (const auto& entry : std::filesystem::directory_iterator("/dev/shm")) {
-    EXPECT_EQ(entry.path().filename().string().rfind("fastrtps_", 0), std::string::npos)
-        << "left in /dev/shm: " << entry.path();
   }
   const std::size_t before = received_.pose_count();
   auto second = Start(WriteConfig(153, "killed", true));

@@ -53,6 +53,7 @@ class Process {
   Process& operator=(const Process&) = delete;
 
   bool started() const { return pid_ > 0; }
+  pid_t pid() const { return pid_; }
   bool running() const { return pid_ > 0 && !status_; }
   void Signal(int signal) const {
     if (running()) kill(pid_, signal);
