@@ -3,8 +3,11 @@
 // received, drops, and latency percentiles per minute; memory and latency must stay flat.
 //
 //   bench_soak --scene DIR [--minutes 10] [--fps 30] [--domain 198] [--json OUT] [--plot DIR]
-//              [--keep-late]
+//              [--keep-late] [--reload-every S] [--camera --unplug-every S --unplug-ms MS]
 //
+// --reload-every sends SIGHUP (a map reload) every S seconds. --camera replaces the replay by
+// the fake V4L2 camera cycling the same video, unplugged every --unplug-every seconds for
+// --unplug-ms (then replugged).
 // --plot writes soak_latency and soak_memory (PNG, SVG and JSON) per minute into DIR.
 // --keep-late sets replay.drop_late: false (every frame delivered however late; the default
 // drops the frames the daemon is late for, as a camera would).
@@ -58,6 +61,9 @@ struct Minute {
   std::vector<double> latency_ms;  // capture to publish, from the rich sample
   std::size_t poses = 0, tracked = 0;
   long rss_kib = 0;
+  int reloads = 0;          // SIGHUPs sent
+  int camera_lost = 0;      // status changes to camera_lost
+  std::uint64_t drops = 0;  // all stages, during the minute
 };
 
 }  // namespace
@@ -75,6 +81,13 @@ int main(int argc, char** argv) {
   app.add_option("--plot", plot_dir, "write latency and memory charts (PNG, SVG, JSON) here");
   bool keep_late = false;
   app.add_flag("--keep-late", keep_late, "replay.drop_late: false");
+  double reload_every_s = 0, unplug_every_s = 30;
+  int unplug_ms = 1000;
+  bool camera = false;
+  app.add_option("--reload-every", reload_every_s, "send SIGHUP every S seconds (0: never)");
+  app.add_flag("--camera", camera, "the fake V4L2 camera instead of the replay");
+  app.add_option("--unplug-every", unplug_every_s, "--camera: unplug every S seconds (30)");
+  app.add_option("--unplug-ms", unplug_ms, "--camera: for this long (1000)");
   CLI11_PARSE(app, argc, argv);
   scene = std::filesystem::absolute(scene);
   const std::filesystem::path binary_dir =
@@ -82,12 +95,22 @@ int main(int argc, char** argv) {
   const std::filesystem::path sextantd = binary_dir / "daemon/sextantd";
   const std::filesystem::path source_dir = SEXTANT_SOURCE_DIR;
   const std::filesystem::path config = std::filesystem::temp_directory_path() / "sextant-soak.yaml";
+  std::string source;
+  if (camera) {
+    const auto frames = static_cast<long>(unplug_every_s * fps);
+    source = fmt::format(
+        "source:\n  type: v4l2\n  v4l2:\n    device: \"fake:{}?formats=YUYV&unplug_at={}&"
+        "unplug_ms={}&unplug_every={}\"\n    fps: {}\n    reopen_min_ms: 50\n"
+        "    reopen_max_ms: 400\n",
+        (scene / "desk/video/rgb.txt").string(), frames, unplug_ms, frames, fps);
+  } else {
+    source = fmt::format(
+        "source:\n  type: replay\n  replay:\n    path: {}\n    pacing: fixed\n    fps: {}\n"
+        "    loop: true\n    drop_late: {}\n",
+        (scene / "desk/video/rgb.txt").string(), fps, keep_late ? "false" : "true");
+  }
   std::ofstream(config) << "camera_name: soak\nmap: " << (scene / "desk.smap") << "\n"
-                        << "source:\n  type: replay\n  replay:\n    path: "
-                        << (scene / "desk/video/rgb.txt") << "\n    pacing: fixed\n    fps: " << fps
-                        << "\n    loop: true\n    drop_late: " << (keep_late ? "false" : "true")
-                        << "\n"
-                        << "dds:\n  domain: " << domain
+                        << source << "dds:\n  domain: " << domain
                         << "\n  profiles: " << (source_dir / "config/dds/sextant-loopback.xml")
                         << "\n  wait_for_readers: 1\nstatus:\n  period_ms: 1000\n";
 
@@ -115,6 +138,11 @@ int main(int argc, char** argv) {
       },
       [&](const std::string&, const sextant::dds::StatusSample& s) {
         std::lock_guard lock(mutex);
+        if (started.load() && s.state == "camera_lost" && last_status.state != "camera_lost") {
+          const double elapsed_s = std::chrono::duration<double>(Clock::now() - start).count();
+          if (elapsed_s < minutes * 60)
+            ++per_minute[static_cast<std::size_t>(elapsed_s / 60)].camera_lost;
+        }
         last_status = s;
       });
 
@@ -142,20 +170,44 @@ int main(int argc, char** argv) {
              minutes, fps, rss_start);
   const auto end = start + std::chrono::duration<double>(minutes * 60);
   std::size_t shown = 0;
+  auto next_reload = start + std::chrono::duration_cast<Clock::duration>(
+                                 std::chrono::duration<double>(reload_every_s));
+  auto total_drops = [&] {
+    std::uint64_t n = 0;
+    for (std::uint64_t d : last_status.drops) n += d;
+    return n;
+  };
+  std::uint64_t drops_before = 0;
   while (Clock::now() < end) {
-    std::this_thread::sleep_for(std::chrono::seconds(1));
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    const auto now = Clock::now();
     const auto m =
-        static_cast<std::size_t>(std::chrono::duration<double>(Clock::now() - start).count() / 60);
+        std::min(static_cast<std::size_t>(std::chrono::duration<double>(now - start).count() / 60),
+                 per_minute.size() - 1);
     std::lock_guard lock(mutex);
-    per_minute[std::min(m, per_minute.size() - 1)].rss_kib = ResidentKiB(pid);
+    if (reload_every_s > 0 && now >= next_reload) {
+      kill(pid, SIGHUP);
+      ++per_minute[m].reloads;
+      next_reload += std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double>(reload_every_s));
+    }
+    per_minute[m].rss_kib = ResidentKiB(pid);
     if (m > shown) {
-      const Minute& done = per_minute[shown];
-      fmt::print("minute {}: {} poses, p50 {:.1f} p99 {:.1f} ms, resident {} KiB\n", shown + 1,
-                 done.poses, Percentile(done.latency_ms, 50), Percentile(done.latency_ms, 99),
-                 done.rss_kib);
+      Minute& done = per_minute[shown];
+      done.drops = total_drops() - drops_before;
+      drops_before = total_drops();
+      fmt::print(
+          "minute {}: {} poses, p50 {:.1f} p99 {:.1f} ms, {} drops, {} reloads, {} camera "
+          "losses, resident {} KiB\n",
+          shown + 1, done.poses, Percentile(done.latency_ms, 50), Percentile(done.latency_ms, 99),
+          done.drops, done.reloads, done.camera_lost, done.rss_kib);
       std::fflush(stdout);
       shown = m;
     }
+  }
+  {
+    std::lock_guard lock(mutex);
+    per_minute[shown].drops = total_drops() - drops_before;
   }
   const long rss_end = ResidentKiB(pid);
   kill(pid, SIGTERM);
@@ -173,14 +225,15 @@ int main(int argc, char** argv) {
                         {"drops", last_status.drops},
                         {"per_minute", nlohmann::json::array()}};
   fmt::print(
-      "\n| minute | poses | tracked | latency p50 / p90 / p99 / max ms | resident KiB "
-      "|\n|---|---|---|---|---|\n");
+      "\n| minute | poses | tracked | latency p50 / p90 / p99 / max ms | drops | reloads | "
+      "camera losses | resident KiB |\n|---|---|---|---|---|---|---|---|\n");
   for (std::size_t i = 0; i < per_minute.size(); ++i) {
     const Minute& m = per_minute[i];
     if (m.poses == 0) continue;
-    fmt::print("| {} | {} | {} | {:.1f} / {:.1f} / {:.1f} / {:.1f} | {} |\n", i + 1, m.poses,
-               m.tracked, Percentile(m.latency_ms, 50), Percentile(m.latency_ms, 90),
-               Percentile(m.latency_ms, 99), Percentile(m.latency_ms, 100), m.rss_kib);
+    fmt::print("| {} | {} | {} | {:.1f} / {:.1f} / {:.1f} / {:.1f} | {} | {} | {} | {} |\n", i + 1,
+               m.poses, m.tracked, Percentile(m.latency_ms, 50), Percentile(m.latency_ms, 90),
+               Percentile(m.latency_ms, 99), Percentile(m.latency_ms, 100), m.drops, m.reloads,
+               m.camera_lost, m.rss_kib);
     out["per_minute"].push_back({{"minute", i + 1},
                                  {"poses", m.poses},
                                  {"tracked", m.tracked},
@@ -188,13 +241,18 @@ int main(int argc, char** argv) {
                                  {"p90_ms", Percentile(m.latency_ms, 90)},
                                  {"p99_ms", Percentile(m.latency_ms, 99)},
                                  {"max_ms", Percentile(m.latency_ms, 100)},
+                                 {"drops", m.drops},
+                                 {"reloads", m.reloads},
+                                 {"camera_losses", m.camera_lost},
                                  {"rss_kib", m.rss_kib}});
   }
   fmt::print(
       "\nresident memory {} KiB at start, {} KiB at end; {} frames captured, {} poses "
-      "published, drops capture/extract/locate/publish {}/{}/{}/{}\n",
+      "published, drops capture/extract/locate/publish {}/{}/{}/{}; exit code {}; last status "
+      "message: {}\n",
       rss_start, rss_end, last_status.frames_captured, last_status.poses_published,
-      last_status.drops[0], last_status.drops[1], last_status.drops[2], last_status.drops[3]);
+      last_status.drops[0], last_status.drops[1], last_status.drops[2], last_status.drops[3],
+      WIFEXITED(status) ? WEXITSTATUS(status) : -1, last_status.message);
   if (!json_path.empty()) std::ofstream(json_path) << out.dump(2) << "\n";
   if (!plot_dir.empty()) {
     sextant::plot::Chart latency, memory;

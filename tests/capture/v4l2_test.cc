@@ -319,6 +319,30 @@ TEST(V4l2StreamTest, CorruptFramesAreCountedSkippedAndRequeued) {
   }
 }
 
+// unplug_every (the soak's camera): unplugged at frame 5, then every 10 frames, back each time.
+TEST(V4l2ReopenTest, UnplugsAgainEveryNFrames) {
+  FakeV4l2Options fake = FakeOptions({V4L2_PIX_FMT_YUYV});
+  fake.unplug_at_frame = 5;
+  fake.unplug_ms = 30;
+  fake.unplug_every = 10;
+  V4l2Options options = CameraOptions();
+  options.reopen_min_ms = 5;
+  options.reopen_max_ms = 20;
+  const Camera camera = OpenFake(fake, options);
+  cv::Mat gray;
+  FrameStamp stamp;
+  int frames = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (camera.source->counters().device_lost < 3 || frames < 26) {
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline)
+        << frames << " frames, " << camera.source->counters().device_lost << " losses";
+    frames += camera.source->Read(&gray, &stamp) == ReadStatus::kFrame;
+  }
+  // Frames 0-4, 5-14 and 15-24 between the first three losses.
+  EXPECT_GE(camera.source->counters().reopens, 2u);
+  EXPECT_GE(camera.fake->stats().closes, 3u);
+}
+
 // Unplugged at frame 10 for 400 ms: lost once, reopened with growing gaps, then frames again.
 TEST(V4l2ReopenTest, UnplugMidStreamThenReturn) {
   FakeV4l2Options fake = FakeOptions({V4L2_PIX_FMT_YUYV});

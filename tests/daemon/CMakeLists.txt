@@ -25,7 +25,7 @@ function(daemon_process_test name source timeout)
   add_dependencies(test_daemon_${name} sextantd ${ARGN})
 endfunction()
 
-daemon_process_test(end_to_end daemon_test.cc 300 cyclone_pose_listener)
+daemon_process_test(end_to_end daemon_test.cc 300 cyclone_pose_listener sextant)
 target_compile_definitions(test_daemon_end_to_end PRIVATE
                            CYCLONE_POSE_LISTENER="$<TARGET_FILE:cyclone_pose_listener>")
 

@@ -1,5 +1,8 @@
 // sextantd end to end, as systemd would run it: a real process replaying the built-in scene's
 // video, real DDS subscribers on loopback, signals for reload and stop.
+#include <map>
+#include <set>
+
 #include "daemon_fixture.h"
 
 namespace sextant {
@@ -143,6 +146,87 @@ TEST_F(DaemonTest, SighupReloadsTheMapWithoutLosingFrames) {
   EXPECT_GE(tracked, 57);
   const std::string log = daemon->Log();
   EXPECT_NE(log.find("map reload refused"), std::string::npos) << log;
+}
+
+// Two cameras on one DDS domain: each camera's readers get that camera's poses only, on the
+// rich topic and on the ROS one, and `sextant echo --camera all` sees both.
+TEST_F(DaemonTest, TwoCamerasOnOneDomainKeepTheirPosesApart) {
+  constexpr int kDomain = 147;
+  auto config_for = [&](const std::string& camera) {
+    const std::filesystem::path written = WriteConfig(kDomain, camera, true);
+    const std::filesystem::path own = scratch_.path() / (camera + ".yaml");
+    std::filesystem::rename(written, own);
+    return own;
+  };
+  struct Reader {
+    std::mutex mutex;
+    std::vector<dds::ReceivedPose> poses;
+    std::unique_ptr<dds::Subscriber> subscriber;
+    std::size_t count() {
+      std::lock_guard lock(mutex);
+      return poses.size();
+    }
+  };
+  std::map<std::string, Reader> readers;  // "<camera>" rich, "<camera>/ros" geometry_msgs
+  for (const std::string camera : {"left", "right"}) {
+    for (const bool ros : {false, true}) {
+      Reader& reader = readers[ros ? camera + "/ros" : camera];
+      dds::SubscriberOptions options;
+      options.domain = kDomain;
+      options.profiles = source_ / "config/dds/sextant-loopback.xml";
+      options.reliable = true;
+      if (ros) {
+        options.topic = "rt/" + camera + "/pose";
+      } else {
+        options.camera = camera;
+      }
+      reader.subscriber = dds::Subscriber::Create(options, [&reader](const dds::ReceivedPose& p) {
+        std::lock_guard lock(reader.mutex);
+        reader.poses.push_back(p);
+      });
+    }
+  }
+  const std::filesystem::path left = config_for("left"), right = config_for("right");
+  testing::Process echo({(EnvPath("SEXTANT_BINARY_DIR") / "tools/sextant").string(), "echo",
+                         "--domain", std::to_string(kDomain), "--camera", "all", "--format",
+                         "jsonl", "--count", "60", "--timeout", "60"},
+                        scratch_.path() / "echo.jsonl");
+  ASSERT_TRUE(echo.started());
+  auto left_daemon = Start(left);
+  auto right_daemon = std::make_unique<testing::Process>(
+      std::vector<std::string>{binary_.string(), "--config", right.string()},
+      scratch_.path() / "right.log");
+  for (const char* name : {"left", "right", "left/ros", "right/ros"}) {
+    ASSERT_TRUE(WaitFor([&] { return readers[name].count() >= 20; }, 60s))
+        << name << "\n"
+        << left_daemon->Log() << right_daemon->Log();
+  }
+  const std::optional<int> echo_code = echo.Wait(60s);
+  ASSERT_TRUE(echo_code.has_value()) << echo.Log();
+  EXPECT_EQ(*echo_code, 0) << echo.Log();
+  for (auto* daemon : {left_daemon.get(), right_daemon.get()}) {
+    daemon->Signal(SIGTERM);
+    const std::optional<int> code = daemon->Wait(10s);
+    ASSERT_TRUE(code.has_value()) << daemon->Log();
+    EXPECT_EQ(*code, 0) << daemon->Log();
+  }
+  for (auto& [name, reader] : readers) {
+    const std::string camera = name.substr(0, name.find('/'));
+    std::lock_guard lock(reader.mutex);
+    for (const dds::ReceivedPose& p : reader.poses) {
+      ASSERT_EQ(p.camera, camera) << "a reader of " << name << " got a pose of " << p.camera;
+    }
+  }
+  std::set<std::string> echoed;
+  std::istringstream lines(echo.Log());
+  for (std::string line; std::getline(lines, line);) {
+    for (const char* camera : {"left", "right"}) {
+      if (line.find(std::string("\"camera\":\"") + camera + "\"") != std::string::npos) {
+        echoed.insert(camera);
+      }
+    }
+  }
+  EXPECT_EQ(echoed, (std::set<std::string>{"left", "right"})) << echo.Log();
 }
 
 TEST_F(DaemonTest, BadConfigExitsNonZeroNamingTheField) {

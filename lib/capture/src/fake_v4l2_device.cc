@@ -103,10 +103,12 @@ void FakeV4l2Options::Check() const {
   }
   if (unplug_at_frame < -1) throw InputError("fake.unplug_at_frame must be >= -1");
   if (unplug_ms < 0) throw InputError("fake.unplug_ms must be >= 0");
+  if (unplug_every < 0) throw InputError("fake.unplug_every must be >= 0");
 }
 
 FakeV4l2Device::FakeV4l2Device(FakeV4l2Options options) : options_(std::move(options)) {
   options_.Check();
+  next_unplug_frame_ = options_.unplug_at_frame;
   if (options_.formats.empty()) {
     const cv::Mat first = options_.generator(0);
     if (first.empty()) throw InputError("fake.generator: frame 0 is empty");
@@ -439,9 +441,9 @@ void FakeV4l2Device::StreamOff() {
 void FakeV4l2Device::Produce(std::int64_t now_ns, bool one_now) {
   if (!stats_.streaming) return;
   const auto produce_one = [&](std::int64_t timestamp_ns) {
-    if (!unplug_triggered_ && options_.unplug_at_frame >= 0 &&
-        next_frame_ >= static_cast<std::uint64_t>(options_.unplug_at_frame)) {
-      unplug_triggered_ = true;
+    if (next_unplug_frame_ >= 0 && next_frame_ >= static_cast<std::uint64_t>(next_unplug_frame_)) {
+      next_unplug_frame_ =
+          options_.unplug_every > 0 ? next_unplug_frame_ + options_.unplug_every : -1;
       Unplug(options_.unplug_ms);
       return false;
     }
@@ -667,7 +669,8 @@ std::vector<std::string_view> Split(std::string_view text, char separator) {
 FakeV4l2Options ParseFakeV4l2DeviceString(const std::string& device) {
   constexpr std::string_view kPrefix = "fake:";
   constexpr const char* kKeys =
-      "formats, sizes, max_fps, paced, padding, quality, buffers, unplug_at, unplug_ms, corrupt";
+      "formats, sizes, max_fps, paced, padding, quality, buffers, unplug_at, unplug_ms, "
+      "unplug_every, corrupt";
   if (!device.starts_with(kPrefix)) {
     throw InputError("v4l2.device '" + device + "' is not a fake device (fake:...)");
   }
@@ -736,6 +739,8 @@ FakeV4l2Options ParseFakeV4l2DeviceString(const std::string& device) {
         options.unplug_at_frame = integer(key, value, 0, std::numeric_limits<long>::max());
       } else if (key == "unplug_ms") {
         options.unplug_ms = static_cast<int>(integer(key, value, 0, 3'600'000));
+      } else if (key == "unplug_every") {
+        options.unplug_every = integer(key, value, 1, std::numeric_limits<long>::max());
       } else if (key == "corrupt") {
         for (const std::string_view frame : Split(value, ',')) {
           options.corrupt_frames.push_back(

@@ -45,10 +45,12 @@ struct FakeV4l2Options {
   int row_padding = 0;  // extra bytes per line for GREY, YUYV and RGB3 (bytesperline > width)
   int jpeg_quality = 90;
   int max_buffers = 8;  // REQBUFS gives between 2 and this many
-  // Unplug when frame `unplug_at_frame` (counted since creation) is due; -1 = never. It happens
-  // once; the device comes back after unplug_ms, or on Replug() when unplug_ms is 0.
+  // Unplug when frame `unplug_at_frame` (counted since creation) is due; -1 = never. The device
+  // comes back after unplug_ms, or on Replug() when unplug_ms is 0. With unplug_every > 0 it
+  // unplugs again every that many frames (soak runs); otherwise once.
   std::int64_t unplug_at_frame = -1;
   int unplug_ms = 0;
+  std::int64_t unplug_every = 0;
   // Frames (counted since creation) delivered damaged: MJPEG truncated and overwritten in the
   // middle, other formats flagged V4L2_BUF_FLAG_ERROR.
   std::vector<std::uint64_t> corrupt_frames;
@@ -117,7 +119,7 @@ class FakeV4l2Device final : public V4l2Device {
   std::atomic<std::uint64_t> kill_generation_{0};  // an unplug kills the session opened before
   std::atomic<bool> unplugged_{false};
   std::atomic<std::int64_t> replug_at_ns_{0};  // 0 = only Replug()
-  bool unplug_triggered_ = false;
+  std::int64_t next_unplug_frame_ = -1;        // -1: no more unplugs
 
   std::uint32_t pixel_format_ = 0;
   int width_ = 0, height_ = 0, bytesperline_ = 0;
@@ -139,7 +141,7 @@ class FakeV4l2Device final : public V4l2Device {
 //   formats=GREY,YUYV,MJPEG,RGB3   offered formats in order (default YUYV,MJPEG)
 //   sizes=WxH[,WxH...]             offered sizes (default: the frames' size; pattern 640x480)
 //   max_fps=F  paced=0|1  padding=BYTES  quality=1..100  buffers=N
-//   unplug_at=FRAME  unplug_ms=MS  corrupt=FRAME[,FRAME...]
+//   unplug_at=FRAME  unplug_ms=MS  unplug_every=FRAMES  corrupt=FRAME[,FRAME...]
 // Throws InputError naming the bad key or value.
 FakeV4l2Options ParseFakeV4l2DeviceString(const std::string& device);
 
