@@ -8,12 +8,12 @@
 #include <fstream>
 #include <functional>
 #include <mutex>
-#include <set>
 
 #include "process.h"
 #include "sextant/dds/subscriber.h"
 #include "sextant/localize/evaluation.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/dev_shm.h"
 
 namespace sextant {
 
@@ -22,25 +22,6 @@ using namespace std::chrono_literals;
 inline std::filesystem::path EnvPath(const char* name) {
   const char* value = std::getenv(name);
   return value ? std::filesystem::path(value) : std::filesystem::path();
-}
-
-// The /dev/shm files a process has mapped or open (Fast DDS's shared-memory segments and their
-// locks are the only kind it makes).
-inline std::set<std::string> SharedMemoryFilesOf(pid_t pid) {
-  std::set<std::string> files;
-  const std::string proc = "/proc/" + std::to_string(pid);
-  std::ifstream maps(proc + "/maps");
-  std::string line;
-  while (std::getline(maps, line)) {
-    const std::size_t at = line.find("/dev/shm/");
-    if (at != std::string::npos) files.insert(line.substr(at));
-  }
-  std::error_code error;
-  for (const auto& fd : std::filesystem::directory_iterator(proc + "/fd", error)) {
-    const std::filesystem::path target = std::filesystem::read_symlink(fd.path(), error);
-    if (!error && target.string().rfind("/dev/shm/", 0) == 0) files.insert(target.string());
-  }
-  return files;
 }
 
 struct Truth {

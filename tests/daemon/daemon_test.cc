@@ -93,7 +93,7 @@ TEST_F(DaemonTest, SigtermStopsCleanlyWithinASecond) {
   auto daemon = Start(WriteConfig(142, "stopper", true));
   ASSERT_TRUE(WaitFor([&] { return received_.pose_count() >= 10; }, 30s)) << daemon->Log();
   // Only this process's files: other DDS programs (a ROS 2 node) may have theirs in /dev/shm.
-  const std::set<std::string> shm = SharedMemoryFilesOf(daemon->pid());
+  const std::vector<std::string> shm = testing::DevShmFilesOfProcess(daemon->pid());
   const auto start = std::chrono::steady_clock::now();
   daemon->Signal(SIGTERM);
   const std::optional<int> code = daemon->Wait(3s);

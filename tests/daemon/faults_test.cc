@@ -121,7 +121,7 @@ TEST_F(DaemonTest, StartsAgainAfterSigkill) {
   {
     auto first = Start(WriteConfig(153, "killed", true));
     ASSERT_TRUE(WaitFor([&] { return received_.pose_count() >= 5; }, 30s)) << first->Log();
-    const std::set<std::string> shm = SharedMemoryFilesOf(first->pid());
+    const std::vector<std::string> shm = testing::DevShmFilesOfProcess(first->pid());
     EXPECT_TRUE(shm.empty()) << "sextantd on the loopback profile uses " << *shm.begin();
     first->Signal(SIGKILL);
     ASSERT_TRUE(first->Wait(15s).has_value());

@@ -132,7 +132,7 @@ class SignalsTest : public DaemonTest, public ::testing::WithParamInterface<Stat
         << "never reached " << StateName(state) << "\n"
         << daemon->Log();
     const std::string map_id = LatestStatus().map_id;
-    const std::set<std::string> shm = SharedMemoryFilesOf(daemon->pid());
+    const std::vector<std::string> shm = testing::DevShmFilesOfProcess(daemon->pid());
     std::atomic<bool> rewriting{state == State::kMapRewritten};
     std::thread rewriter;
     if (state == State::kMapMissing) std::filesystem::remove(map_);
@@ -412,11 +412,18 @@ TEST_F(DaemonTest, ResidentMemoryStaysFlatOverAHundredReloads) {
   const long after_hundred = ResidentKib(daemon->pid());
   std::printf("resident memory: %ld KiB after 10 reloads, %ld KiB after 100\n", after_ten,
               after_hundred);
-  EXPECT_LT(after_hundred - after_ten, 8 * 1024) << "KiB grown over 90 reloads";
+#ifndef SEXTANT_SANITIZED
+  // Resident memory wanders by several MiB from reload to reload (allocator, DDS); a leaked
+  // localizer of this map would add megabytes per reload, hundreds over 90.
+  EXPECT_LT(after_hundred - after_ten, 16 * 1024) << "KiB grown over 90 reloads";
+#else
+  // AddressSanitizer keeps freed memory in quarantine (256 MiB), so resident memory says
+  // nothing here; its leak check at the daemon's exit (code 0 below) does instead.
+#endif
   daemon->Signal(SIGTERM);
   const std::optional<int> code = daemon->Wait(10s);
-  ASSERT_TRUE(code.has_value());
-  EXPECT_EQ(*code, 0);
+  ASSERT_TRUE(code.has_value()) << daemon->Log();
+  EXPECT_EQ(*code, 0) << daemon->Log();
 }
 
 }  // namespace

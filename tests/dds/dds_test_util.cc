@@ -105,23 +105,6 @@ bool Inbox::WaitForStatuses(std::size_t n, std::chrono::milliseconds timeout) co
   return arrived_.wait_for(lock, timeout, [&] { return statuses_.size() >= n; });
 }
 
-std::vector<std::string> DevShmFilesOfProcess(int pid) {
-  std::set<std::string> files;
-  const std::string proc = "/proc/" + std::to_string(pid);
-  std::ifstream maps(proc + "/maps");
-  std::string line;
-  while (std::getline(maps, line)) {
-    const std::size_t at = line.find("/dev/shm/");
-    if (at != std::string::npos) files.insert(line.substr(at));
-  }
-  std::error_code error;
-  for (const auto& entry : std::filesystem::directory_iterator(proc + "/fd", error)) {
-    const std::string target = std::filesystem::read_symlink(entry.path(), error).string();
-    if (!error && target.starts_with("/dev/shm/")) files.insert(target);
-  }
-  return {files.begin(), files.end()};
-}
-
 std::vector<std::string> DevShmPortFilesOfDomain(int domain) {
   std::vector<std::string> found;
   const int first = 7400 + 250 * domain;

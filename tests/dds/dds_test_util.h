@@ -15,6 +15,8 @@
 #include "sextant/dds/samples.h"
 #include "sextant/dds/subscriber.h"
 
+#include "sextant/testing/dev_shm.h"
+
 namespace sextant::dds::testing {
 
 // config/dds/<name> of the source tree.
@@ -47,9 +49,7 @@ class Inbox {
   std::vector<std::pair<std::string, StatusSample>> statuses_;
 };
 
-// /dev/shm files this process has mapped or open (Fast DDS's shared-memory transport and data
-// sharing keep theirs mapped while the participant lives).
-std::vector<std::string> DevShmFilesOfProcess(int pid);
+using sextant::testing::DevShmFilesOfProcess;
 // /dev/shm/fastrtps_port<N> files for the ports of `domain` (the RTPS port mapping gives each
 // domain 250 ports from 7400 + 250 * domain).
 std::vector<std::string> DevShmPortFilesOfDomain(int domain);
