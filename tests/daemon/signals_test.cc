@@ -233,15 +233,11 @@ class SignalsTest : public DaemonTest, public ::testing::WithParamInterface<Stat
 
   std::string PrepareState(State state, int domain, const std::string& camera) {
     RestoreMap();
-    std::string extra, source, pipeline;
-    bool loop = true;
+    std::string source;  // empty: the scene's video in a loop
     const std::string rgb = (scene_ / "desk/video/rgb.txt").string();
     switch (state) {
-      case State::kStarting:
-        extra = "";  // wait_for_readers below
-        break;
       case State::kLost:
-        source = ReplaySourceOf(NoiseFrames().string());
+        source = ReplaySource(NoiseFrames(), true);
         break;
       case State::kCameraUnplugged:
       case State::kCameraGone: {
@@ -253,10 +249,7 @@ class SignalsTest : public DaemonTest, public ::testing::WithParamInterface<Stat
         break;
       }
       case State::kReplayEnded:
-        loop = false;
-        extra = "";
-        source = ReplaySource(rgb, false);
-        source += "    exit_at_end: false\n";
+        source = ReplaySource(rgb, false) + "    exit_at_end: false\n";
         break;
       case State::kBigMapLoading:
         WriteBigMap(1'000'000);
@@ -264,7 +257,7 @@ class SignalsTest : public DaemonTest, public ::testing::WithParamInterface<Stat
       default:
         break;
     }
-    std::filesystem::path config = WriteConfig(domain, camera, loop, extra, source, pipeline);
+    const std::filesystem::path config = WriteConfig(domain, camera, true, "", source);
     if (state == State::kStarting) {
       // Two readers wanted, one present: the daemon waits.
       std::string text = ReadFile(config);
@@ -298,11 +291,6 @@ class SignalsTest : public DaemonTest, public ::testing::WithParamInterface<Stat
   dds::StatusSample LatestStatus() {
     std::lock_guard lock(received_.mutex);
     return received_.statuses.empty() ? dds::StatusSample{} : received_.statuses.back();
-  }
-
-  static std::string ReplaySourceOf(const std::string& path) {
-    return "source:\n  type: replay\n  replay:\n    path: \"" + path +
-           "\"\n    pacing: fixed\n    fps: 30\n    loop: true\n";
   }
 
   static std::string ReadFile(const std::filesystem::path& path) {
