@@ -94,6 +94,11 @@ pipeline:
                            # auto: lossless for a replay paced max (no clock to keep up with),
                            # newest_wins for a camera or a paced replay
   queue_capacity: 1        # frames waiting before each stage (1: lowest latency)
+  extract_workers: auto    # threads extracting features, frames in turn (throughput up to the
+                           # cores; each takes ~15 MB of buffers at 640x480)
+  extract_threads: auto    # threads on each frame (sextant-sift; lower latency). auto: 2 workers
+                           # x 1 thread when lossless, 1 x 2 for newest_wins (both numbers or
+                           # both auto; docs/daemon.md measures them)
   max_keypoints: 8192      # feature buffers reserved per frame
   stall_timeout_ms: 3000   # a stage busy with one frame longer than this has stalled: the status
                            # says which, and the systemd watchdog is no longer pinged

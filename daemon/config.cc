@@ -354,8 +354,8 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
     }
     if (const YAML::Node p = r.Section(root, "pipeline", ""); p) {
       r.Keys(p, "pipeline",
-             {"drop_policy", "queue_capacity", "max_keypoints", "stall_timeout_ms",
-              "stop_timeout_ms"});
+             {"drop_policy", "queue_capacity", "extract_workers", "extract_threads",
+              "max_keypoints", "stall_timeout_ms", "stop_timeout_ms"});
       std::optional<DropPolicy> policy;
       r.Choice(p, "drop_policy", "pipeline", &policy,
                {{"auto", std::nullopt},
@@ -364,6 +364,21 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
       c.drop_policy_auto = !policy.has_value();
       if (policy) c.pipeline.policy = *policy;
       r.Get(p, "queue_capacity", "pipeline", &c.pipeline.queue_capacity);
+      // "auto" (the default) or a number; a number turns auto off for both.
+      for (const char* key : {"extract_workers", "extract_threads"}) {
+        if (p[key] && !(p[key].IsScalar() && p[key].Scalar() == "auto")) c.extraction_auto = false;
+      }
+      if (!c.extraction_auto) {
+        for (const auto& [key, value] :
+             {std::pair{"extract_workers", &c.pipeline.extract_workers},
+              std::pair{"extract_threads", &c.pipeline.extract_threads}}) {
+          if (p[key] && p[key].Scalar() == "auto") {
+            r.Fail(p[key], std::string("pipeline.") + key,
+                   "\"auto\" goes with auto: set both extract_workers and extract_threads");
+          }
+          r.Get(p, key, "pipeline", value);
+        }
+      }
       r.Get(p, "max_keypoints", "pipeline", &c.pipeline.max_keypoints);
       r.Get(p, "stall_timeout_ms", "pipeline", &c.pipeline.stall_timeout_ms);
       r.Get(p, "stop_timeout_ms", "pipeline", &c.stop_timeout_ms);
@@ -436,10 +451,18 @@ void ApplyOverrides(const Overrides& o, DaemonConfig* c) {
 }
 
 void ResolveDropPolicy(DaemonConfig* c) {
-  if (!c->drop_policy_auto) return;
   const bool unpaced_replay =
       c->source == SourceType::kReplay && c->replay.pacing == ReplayPacing::kAsFastAsPossible;
-  c->pipeline.policy = unpaced_replay ? DropPolicy::kLossless : DropPolicy::kNewestWins;
+  if (c->drop_policy_auto) {
+    c->pipeline.policy = unpaced_replay ? DropPolicy::kLossless : DropPolicy::kNewestWins;
+  }
+  if (c->extraction_auto) {
+    // Measured in docs/daemon.md ("Extraction on two cores"): frames in turn on two workers give
+    // the most frames per second; two threads on each frame give the lowest latency.
+    const bool throughput = c->pipeline.policy == DropPolicy::kLossless;
+    c->pipeline.extract_workers = throughput ? 2 : 1;
+    c->pipeline.extract_threads = throughput ? 1 : 2;
+  }
 }
 
 }  // namespace sextant::daemon

@@ -61,6 +61,9 @@ struct DaemonConfig {
   // replay. An explicit newest_wins or lossless is kept (ResolveDropPolicy sets
   // pipeline.policy).
   bool drop_policy_auto = true;
+  // pipeline.extract_workers and extract_threads "auto" (the default): for lossless, two
+  // workers of one thread (throughput); for newest_wins, one worker of two threads (latency).
+  bool extraction_auto = true;
   DdsConfig dds;
   int status_period_ms = 1000;
   // SIGTERM: a stop that takes longer (a stage stuck in a driver or in DDS) is logged with what
@@ -89,7 +92,8 @@ struct Overrides {
 };
 // Throws InputError naming the option. Resolves the drop policy again (--fps max).
 void ApplyOverrides(const Overrides& overrides, DaemonConfig* config);
-// pipeline.policy from drop_policy_auto, the source and its pacing.
+// pipeline.policy from drop_policy_auto, the source and its pacing; then the extraction's
+// workers and threads from extraction_auto and the policy.
 void ResolveDropPolicy(DaemonConfig* config);
 
 }  // namespace sextant::daemon

@@ -259,7 +259,8 @@ class Daemon {
       pipeline_options.before_stage = StallHookFromEnvironment();
       pipeline_ = std::make_unique<Pipeline>(
           pipeline_options, source_.get(),
-          std::make_unique<ExtractStage>(CreateFeatureExtractor(localizer_options_.extractor)),
+          MakeExtractStages(localizer_options_.extractor, pipeline_options.extract_workers,
+                            pipeline_options.extract_threads),
           std::make_unique<LocateStage>(std::move(result.localizer), camera_, config_.tracking),
           sink_.get());
       phase_ = Phase::kWaitingForReaders;

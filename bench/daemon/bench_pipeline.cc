@@ -4,10 +4,13 @@
 //   2. max: sextantd's pipeline (threads, rings, DDS writers on loopback), lossless, as fast as
 //      it goes: frames per second with SIFT on every frame;
 //   3. paced: the pipeline at 30 fps (newest wins), looping the video: capture-to-publish
-//      latency percentiles and drops.
+//      latency percentiles and drops;
+// 2 and 3 for each design of extraction: extract workers taking frames in turn
+// (--extract-workers, default 1 and 2) times threads on each frame (--extract-threads).
 // Each run's poses are compared with the scene's ground truth.
 //
-//   bench_pipeline --scene DIR [--map MAP] [--extractor NAME] [--paced-seconds S] [--json OUT]
+//   bench_pipeline --scene DIR [--map MAP] [--extract-workers N...] [--extract-threads N...]
+//                  [--paced-seconds S] [--json OUT]
 //
 // DIR is a folder made by tests/daemon/make_scene.sh (desk/video/ and desk.smap), for example
 // build/release/test-scenes/daemon after ctest, or scripts/bench-scene.
@@ -68,6 +71,10 @@ struct RunResult {
   std::vector<double> position_err_m;  // tracked frames against the ground truth
   std::vector<double> rotation_err_deg;
   double allocations_per_frame = -1;  // steady state (after the first 20 frames), all threads
+  // Where the latency goes, ms per frame: waiting for an extract worker, extraction, waiting
+  // for locate (order restored), locate, waiting for publish.
+  std::vector<double> wait_extract_ms, extract_ms, wait_locate_ms, locate_ms, wait_publish_ms;
+  std::vector<double> matching_ms, pose_ms, keypoints, matches;  // inside locate
   double fps() const { return seconds > 0 ? static_cast<double>(published) / seconds : 0; }
 };
 
@@ -91,7 +98,8 @@ class RecordingSink : public PoseSink {
           {frame.stamp.sequence, frame.result.pose.verdict != PoseVerdict::kLost,
            frame.result.pose.cam_from_world,
            static_cast<double>(frame.times.publish_ns - frame.stamp.capture_monotonic_ns) * 1e-6,
-           testing::AllocationCount()});
+           testing::AllocationCount(), frame.stamp.capture_monotonic_ns, frame.times,
+           frame.result.timings, frame.result.keypoints, frame.result.matches});
     }
   }
   struct Record {
@@ -100,6 +108,10 @@ class RecordingSink : public PoseSink {
     Rigid3 cam_from_world;
     double latency_ms;
     std::uint64_t allocations;  // by every thread of the process so far
+    std::int64_t capture_ns;
+    StageTimes times;
+    LocalizationTimings locate;
+    int keypoints, matches;
   };
   const std::vector<Record>& records() const { return records_; }
 
@@ -110,8 +122,9 @@ class RecordingSink : public PoseSink {
 
 RunResult RunPipeline(const std::string& name, const std::filesystem::path& video,
                       std::shared_ptr<const KeypointMap> map, const LocalizerOptions& localizer,
-                      const Camera& camera, DropPolicy policy, ReplayPacing pacing, bool loop,
-                      double seconds, dds::Publisher* publisher, const std::vector<Truth>& truth) {
+                      const Camera& camera, DropPolicy policy, int extract_workers,
+                      int extract_threads, ReplayPacing pacing, bool loop, double seconds,
+                      dds::Publisher* publisher, const std::vector<Truth>& truth) {
   ReplayOptions replay;
   replay.path = video;
   replay.pacing = pacing;
@@ -121,12 +134,15 @@ RunResult RunPipeline(const std::string& name, const std::filesystem::path& vide
   std::unique_ptr<FrameSource> source = OpenReplay(replay);
   PipelineOptions options;
   options.policy = policy;
+  options.extract_workers = extract_workers;
+  options.extract_threads = extract_threads;
   RecordingSink sink(publisher, 100000);
-  Pipeline pipeline(options, source.get(),
-                    std::make_unique<ExtractStage>(CreateFeatureExtractor(localizer.extractor)),
-                    std::make_unique<LocateStage>(std::make_unique<Localizer>(map, localizer),
-                                                  camera, TrackingOptions{}),
-                    &sink);
+  Pipeline pipeline(
+      options, source.get(),
+      MakeExtractStages(localizer.extractor, options.extract_workers, options.extract_threads),
+      std::make_unique<LocateStage>(std::make_unique<Localizer>(map, localizer), camera,
+                                    TrackingOptions{}),
+      &sink);
   const auto start = Clock::now();
   pipeline.Start();
   while (!pipeline.Finished()) {
@@ -146,9 +162,21 @@ RunResult RunPipeline(const std::string& name, const std::filesystem::path& vide
         static_cast<double>(records.back().allocations - records[20].allocations) /
         static_cast<double>(records.size() - 21);
   }
+  const auto ms = [](std::int64_t from, std::int64_t to) {
+    return static_cast<double>(to - from) * 1e-6;
+  };
   for (const auto& r : records) {
     ++run.published;
     run.latency_ms.push_back(r.latency_ms);
+    run.wait_extract_ms.push_back(ms(r.capture_ns, r.times.extract_start_ns));
+    run.extract_ms.push_back(ms(r.times.extract_start_ns, r.times.extract_end_ns));
+    run.wait_locate_ms.push_back(ms(r.times.extract_end_ns, r.times.locate_start_ns));
+    run.locate_ms.push_back(ms(r.times.locate_start_ns, r.times.locate_end_ns));
+    run.wait_publish_ms.push_back(ms(r.times.locate_end_ns, r.times.publish_ns));
+    run.matching_ms.push_back(r.locate.matching_ms);
+    run.pose_ms.push_back(r.locate.pose_ms);
+    run.keypoints.push_back(r.keypoints);
+    run.matches.push_back(r.matches);
     if (!r.tracked) continue;
     ++run.tracked;
     Score(r.cam_from_world.Inverse(), r.sequence, truth, &run);
@@ -215,6 +243,10 @@ RunResult RunOpenCvBaseline(const std::vector<cv::Mat>& frames, const KeypointMa
   return run;
 }
 
+nlohmann::json Quantiles(const std::vector<double>& values) {
+  return {{"p50", Percentile(values, 50)}, {"p99", Percentile(values, 99)}};
+}
+
 nlohmann::json Json(const RunResult& r, double baseline_fps) {
   return {{"name", r.name},
           {"frames", r.frames},
@@ -230,6 +262,16 @@ nlohmann::json Json(const RunResult& r, double baseline_fps) {
             {"p99", Percentile(r.latency_ms, 99)},
             {"max", Percentile(r.latency_ms, 100)}}},
           {"allocations_per_frame", r.allocations_per_frame},
+          {"stage_ms",
+           {{"wait_extract", Quantiles(r.wait_extract_ms)},
+            {"extract", Quantiles(r.extract_ms)},
+            {"wait_locate", Quantiles(r.wait_locate_ms)},
+            {"locate", Quantiles(r.locate_ms)},
+            {"wait_publish", Quantiles(r.wait_publish_ms)},
+            {"matching", Quantiles(r.matching_ms)},
+            {"pose", Quantiles(r.pose_ms)}}},
+          {"keypoints", Quantiles(r.keypoints)},
+          {"matches", Quantiles(r.matches)},
           {"median_position_error_mm", Percentile(r.position_err_m, 50) * 1000},
           {"median_rotation_error_deg", Percentile(r.rotation_err_deg, 50)}};
 }
@@ -244,6 +286,7 @@ int main(int argc, char** argv) {
   std::string extractor = "opencv-sift";
   double paced_seconds = 10;
   int domain = 199;
+  std::vector<int> workers = {1, 2}, threads = {1};
   auto* scene_option = app.add_option("--scene", scene, "folder from tests/daemon/make_scene.sh");
   auto* video_option = app.add_option(
       "--video", video, "another video: a TUM rgb.txt (with --truth and --map), e.g. real video");
@@ -253,6 +296,13 @@ int main(int argc, char** argv) {
   app.add_option("--map", map_path, "map (default SCENE/desk.smap)");
   app.add_option("--extractor", extractor, "ignored: the map's own extractor is used");
   app.add_option("--paced-seconds", paced_seconds, "length of the paced 30 fps run");
+  app.add_option("--extract-workers", workers,
+                 "extract worker counts to run the pipeline with, each a max and a paced run")
+      ->check(CLI::Range(1, kMaxExtractWorkers));
+  app.add_option("--extract-threads", threads,
+                 "threads per frame in each worker (sextant-sift), each count with each worker "
+                 "count")
+      ->check(CLI::Range(1, kMaxExtractWorkers));
   app.add_option("--domain", domain, "DDS domain of the writers (loopback only)");
   app.add_option("--json", json_path, "write the results as JSON");
   CLI11_PARSE(app, argc, argv);
@@ -297,13 +347,21 @@ int main(int argc, char** argv) {
   fmt::print("bench_pipeline: {} frames {}x{}, map {} ({} keypoints), extractor {}, 2 cores\n",
              frames.size(), camera.width, camera.height, map_path.string(), map->size(), extractor);
   const RunResult baseline = RunOpenCvBaseline(frames, *map, camera, truth);
-  const RunResult max =
-      RunPipeline("pipeline max (lossless)", video, map, localizer, camera, DropPolicy::kLossless,
-                  ReplayPacing::kAsFastAsPossible, false, 0, publisher.get(), truth);
-  const RunResult paced =
-      RunPipeline(fmt::format("pipeline paced 30 fps ({} s)", paced_seconds), video, map, localizer,
-                  camera, DropPolicy::kNewestWins, ReplayPacing::kFixedRate, true, paced_seconds,
-                  publisher.get(), truth);
+  std::vector<RunResult> runs = {baseline};
+  for (const int n : workers) {
+    for (const int t : threads) {
+      const std::string design =
+          fmt::format("{} worker{} x {} thread{}", n, n > 1 ? "s" : "", t, t > 1 ? "s" : "");
+      runs.push_back(RunPipeline(fmt::format("max (lossless), {}", design), video, map, localizer,
+                                 camera, DropPolicy::kLossless, n, t,
+                                 ReplayPacing::kAsFastAsPossible, false, 0, publisher.get(),
+                                 truth));
+      runs.push_back(RunPipeline(fmt::format("paced 30 fps ({} s), {}", paced_seconds, design),
+                                 video, map, localizer, camera, DropPolicy::kNewestWins, n, t,
+                                 ReplayPacing::kFixedRate, true, paced_seconds, publisher.get(),
+                                 truth));
+    }
+  }
 
   fmt::print(
       "\n| run | frames | poses | tracked | dropped | fps | x OpenCV | latency p50 / p99 / max ms "
@@ -311,7 +369,8 @@ int main(int argc, char** argv) {
   nlohmann::json out = {{"frames", frames.size()},      {"width", camera.width},
                         {"height", camera.height},      {"extractor", extractor},
                         {"map_keypoints", map->size()}, {"runs", nlohmann::json::array()}};
-  for (const RunResult* r : {&baseline, &max, &paced}) {
+  for (const RunResult& run : runs) {
+    const RunResult* r = &run;
     fmt::print(
         "| {} | {} | {} | {} | {} | {:.1f} | {:.2f} | {:.1f} / {:.1f} / {:.1f} | {:.2f} / {:.3f} "
         "| {} |\n",
@@ -322,6 +381,21 @@ int main(int argc, char** argv) {
         r->allocations_per_frame < 0 ? std::string("-")
                                      : fmt::format("{:.1f}", r->allocations_per_frame));
     out["runs"].push_back(Json(*r, baseline.fps()));
+  }
+  fmt::print(
+      "\nWhere the latency goes (ms, p50 / p99): wait for extract | extract | wait for locate | "
+      "locate (matching + pose) | wait for publish | keypoints | matches\n");
+  for (const RunResult& r : runs) {
+    if (r.extract_ms.empty()) continue;
+    fmt::print(
+        "| {} | {:.1f} / {:.1f} | {:.1f} / {:.1f} | {:.1f} / {:.1f} | {:.1f} / {:.1f} "
+        "({:.1f} + {:.1f}) | {:.1f} / {:.1f} | {:.0f} | {:.0f} |\n",
+        r.name, Percentile(r.wait_extract_ms, 50), Percentile(r.wait_extract_ms, 99),
+        Percentile(r.extract_ms, 50), Percentile(r.extract_ms, 99),
+        Percentile(r.wait_locate_ms, 50), Percentile(r.wait_locate_ms, 99),
+        Percentile(r.locate_ms, 50), Percentile(r.locate_ms, 99), Percentile(r.matching_ms, 50),
+        Percentile(r.pose_ms, 50), Percentile(r.wait_publish_ms, 50),
+        Percentile(r.wait_publish_ms, 99), Percentile(r.keypoints, 50), Percentile(r.matches, 50));
   }
   if (!json_path.empty()) {
     std::ofstream(json_path) << out.dump(2) << "\n";

@@ -291,6 +291,55 @@ TEST(SextantSiftTest, SecondExtractOfTheSameSizeAllocatesNothing) {
   }
 }
 
+// Threads split the blurs by rows and the descriptors by keypoints: the features must be those
+// of one thread, bit for bit, whatever the split (odd sizes, both first octaves, a real image).
+TEST(SextantSiftTest, ThreadsGiveExactlyTheFeaturesOfOne) {
+  std::vector<cv::Mat> images = {TexturedImage(640, 480, 11), TexturedImage(333, 251, 12)};
+  const cv::Mat real = RealImage();
+  ASSERT_FALSE(real.empty()) << "SEXTANT_DATA is not set: the real image is missing";
+  images.push_back(real);
+  for (int first_octave : {0, -1}) {
+    SextantSiftExtractor one(SextantOptions(first_octave));
+    for (int threads : {2, 3}) {
+      ExtractorOptions o = SextantOptions(first_octave);
+      o.sextant_sift.threads = threads;
+      SextantSiftExtractor many(o);
+      for (std::size_t i = 0; i < images.size(); ++i) {
+        Features a, b;
+        one.Extract(images[i], &a);
+        many.Extract(images[i], &b);
+        ASSERT_GT(a.size(), 50u);
+        ASSERT_EQ(a.size(), b.size()) << "image " << i << ", " << threads << " threads";
+        EXPECT_EQ(a.descriptors, b.descriptors) << "image " << i << ", " << threads << " threads";
+        for (std::size_t k = 0; k < a.size(); ++k) {
+          ASSERT_EQ(a.keypoints[k].x, b.keypoints[k].x);
+          ASSERT_EQ(a.keypoints[k].y, b.keypoints[k].y);
+          ASSERT_EQ(a.keypoints[k].scale, b.keypoints[k].scale);
+          ASSERT_EQ(a.keypoints[k].orientation, b.keypoints[k].orientation);
+          ASSERT_EQ(a.keypoints[k].response, b.keypoints[k].response);
+        }
+      }
+    }
+  }
+}
+
+// With helper threads, no thread allocates either (the count is the whole process's).
+TEST(SextantSiftTest, SecondExtractWithThreadsAllocatesNothing) {
+  const cv::Mat image = TexturedImage(640, 480, 9);
+  ExtractorOptions o = SextantOptions();
+  o.sextant_sift.threads = 2;
+  SextantSiftExtractor extractor(o);
+  Features features;
+  extractor.Extract(image, &features);
+  features.keypoints.reserve(2 * features.size());
+  features.descriptors.reserve(2 * features.descriptors.size());
+  const std::uint64_t before = testing::AllocationCount();
+  for (int i = 0; i < 5; ++i) extractor.Extract(image, &features);
+  EXPECT_EQ(testing::AllocationCount() - before, 0u);
+  o.sextant_sift.threads = 0;
+  EXPECT_THROW(SextantSiftExtractor{o}, InputError);
+}
+
 TEST(SextantSiftTest, EmptyTinyAndWrongTypeImages) {
   SextantSiftExtractor extractor(SextantOptions());
   Features f;

@@ -60,12 +60,18 @@ struct World {
   std::unique_ptr<Localizer> MakeLocalizer(std::shared_ptr<const KeypointMap> m) const {
     return std::make_unique<Localizer>(std::move(m), LocalizerOptions{});
   }
+  // One fake extractor per worker, each taking `cost` per frame; `extractors` gets them.
   std::unique_ptr<Pipeline> MakePipeline(const PipelineOptions& options, FrameSource* source,
-                                         PoseSink* sink, WorldExtractor** extractor) const {
-    auto fake = std::make_unique<WorldExtractor>(map, kFps);
-    if (extractor) *extractor = fake.get();
+                                         PoseSink* sink, std::chrono::microseconds cost = {},
+                                         std::vector<WorldExtractor*>* extractors = nullptr) const {
+    std::vector<std::unique_ptr<ExtractStage>> stages;
+    for (int i = 0; i < options.extract_workers; ++i) {
+      auto fake = std::make_unique<WorldExtractor>(map, kFps, cost);
+      if (extractors) extractors->push_back(fake.get());
+      stages.push_back(std::make_unique<ExtractStage>(std::move(fake)));
+    }
     return std::make_unique<Pipeline>(
-        options, source, std::make_unique<ExtractStage>(std::move(fake)),
+        options, source, std::move(stages),
         std::make_unique<LocateStage>(MakeLocalizer(map), WorldCamera(), TrackingOptions{}), sink);
   }
 };
@@ -81,16 +87,19 @@ void RunToEnd(Pipeline& pipeline) {
   pipeline.Stop();
 }
 
-TEST(Pipeline, LosslessDeliversEveryFrameInOrderAndTracksIt) {
+class LosslessWorkers : public ::testing::TestWithParam<int> {};
+
+TEST_P(LosslessWorkers, DeliverEveryFrameInOrderAndTrackIt) {
   World world;
   constexpr int kFrames = 120;
   WorldSource source(kFrames, kFps);
   RecordingSink sink(kFrames);
   PipelineOptions options;
   options.policy = DropPolicy::kLossless;
-  WorldExtractor* extractor = nullptr;
-  auto pipeline = world.MakePipeline(options, &source, &sink, &extractor);
-  extractor->set_cost(1ms);  // slower than the source: back-pressure must hold it
+  options.extract_workers = GetParam();
+  std::vector<WorldExtractor*> extractors;
+  // Slower than the source: back-pressure must hold it.
+  auto pipeline = world.MakePipeline(options, &source, &sink, 1ms, &extractors);
   RunToEnd(*pipeline);
   ASSERT_EQ(sink.records().size(), static_cast<std::size_t>(kFrames));
   int guided = 0;
@@ -109,9 +118,18 @@ TEST(Pipeline, LosslessDeliversEveryFrameInOrderAndTracksIt) {
     EXPECT_EQ(stage.processed, static_cast<std::uint64_t>(kFrames));
     EXPECT_EQ(stage.dropped, 0u);
   }
+  // Frames in turn: every worker did its share.
+  for (std::size_t w = 0; w < extractors.size(); ++w) {
+    const int share = kFrames / GetParam() + (static_cast<int>(w) < kFrames % GetParam());
+    EXPECT_EQ(extractors[w]->calls(), share) << "worker " << w;
+  }
 }
 
-TEST(Pipeline, NewestWinsDropsCountsAndBoundsLatency) {
+INSTANTIATE_TEST_SUITE_P(Pipeline, LosslessWorkers, ::testing::Values(1, 2, 3));
+
+class NewestWinsWorkers : public ::testing::TestWithParam<int> {};
+
+TEST_P(NewestWinsWorkers, DropCountAndBoundLatency) {
   World world;
   constexpr int kFrames = 200;
   WorldSource source(kFrames, kFps, 1ms);  // 1000 fps: far faster than extraction
@@ -119,9 +137,8 @@ TEST(Pipeline, NewestWinsDropsCountsAndBoundsLatency) {
   PipelineOptions options;
   options.policy = DropPolicy::kNewestWins;
   options.queue_capacity = 2;
-  WorldExtractor* extractor = nullptr;
-  auto pipeline = world.MakePipeline(options, &source, &sink, &extractor);
-  extractor->set_cost(4ms);
+  options.extract_workers = GetParam();
+  auto pipeline = world.MakePipeline(options, &source, &sink, 4ms);
   RunToEnd(*pipeline);
   const std::vector<Record>& records = sink.records();
   ASSERT_FALSE(records.empty());
@@ -153,6 +170,46 @@ TEST(Pipeline, NewestWinsDropsCountsAndBoundsLatency) {
       << "latency grew: one pass through the stages takes " << pass_ms << " ms";
 }
 
+INSTANTIATE_TEST_SUITE_P(Pipeline, NewestWinsWorkers, ::testing::Values(1, 2));
+
+// Under newest-wins a worker stuck on one frame costs that frame only: the other worker goes
+// on, poses keep coming in order, and the late frame is dropped, not published out of order.
+TEST(Pipeline, NewestWinsGoesOnWhileOneWorkerIsStuck) {
+  World world;
+  constexpr int kFrames = 150;
+  WorldSource source(kFrames, kFps, 5ms);
+  RecordingSink sink(kFrames);
+  PipelineOptions options;
+  options.policy = DropPolicy::kNewestWins;
+  options.extract_workers = 2;
+  std::atomic<bool> release{false}, blocked{false};
+  options.before_stage = [&](Stage stage, const Frame& frame) {
+    if (stage == Stage::kExtract && frame.number == 20) {
+      blocked.store(true);
+      while (!release.load()) std::this_thread::sleep_for(1ms);
+    }
+  };
+  auto pipeline = world.MakePipeline(options, &source, &sink);
+  pipeline->Start();
+  while (!blocked.load()) std::this_thread::sleep_for(1ms);
+  const std::size_t at_block = sink.count();
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  while (sink.count() < at_block + 40 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(1ms);
+  }
+  EXPECT_GE(sink.count(), at_block + 40) << "poses stopped while one worker was stuck";
+  release.store(true);
+  while (!pipeline->Finished()) std::this_thread::sleep_for(2ms);
+  pipeline->Stop();
+  const std::vector<Record>& records = sink.records();
+  for (std::size_t i = 1; i < records.size(); ++i) {
+    ASSERT_GT(records[i].number, records[i - 1].number) << "published out of order";
+  }
+  for (const Record& r : records) EXPECT_NE(r.number, 20u) << "the stale frame was published";
+  const PipelineCounters counters = pipeline->Counters();
+  EXPECT_GE(counters.stages[static_cast<int>(Stage::kLocate)].dropped, 1u);
+}
+
 TEST(Pipeline, ReportsTheStageThatStalls) {
   World world;
   WorldSource source(40, kFps);
@@ -167,7 +224,7 @@ TEST(Pipeline, ReportsTheStageThatStalls) {
       while (!release.load()) std::this_thread::sleep_for(1ms);
     }
   };
-  auto pipeline = world.MakePipeline(options, &source, &sink, nullptr);
+  auto pipeline = world.MakePipeline(options, &source, &sink);
   pipeline->Start();
   while (!blocked.load()) std::this_thread::sleep_for(1ms);
   EXPECT_FALSE(pipeline->Stalled(MonotonicNowNs()).has_value());
@@ -190,7 +247,7 @@ TEST(Pipeline, SwapsTheMapBetweenFramesWithoutLosingOne) {
   RecordingSink sink(kFrames);
   PipelineOptions options;
   options.policy = DropPolicy::kLossless;
-  auto pipeline = world.MakePipeline(options, &source, &sink, nullptr);
+  auto pipeline = world.MakePipeline(options, &source, &sink);
   // The new map is the same world moved 1 m along x, so poses on it are told apart.
   const Eigen::Vector3d offset(1, 0, 0);
   auto moved = std::make_shared<KeypointMap>(*world.map);
@@ -286,7 +343,7 @@ TEST(Pipeline, SteadyStateAllocatesNothing) {
   RecordingSink sink(kFrames);
   PipelineOptions options;
   options.policy = DropPolicy::kLossless;
-  auto pipeline = world.MakePipeline(options, &source, &sink, nullptr);
+  auto pipeline = world.MakePipeline(options, &source, &sink);
   RunToEnd(*pipeline);
   ASSERT_EQ(sink.records().size(), static_cast<std::size_t>(kFrames));
   const std::uint64_t at40 = sink.records()[40].allocations;
@@ -310,6 +367,25 @@ TEST(PipelineOptions, CheckNamesTheField) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("pipeline.queue_capacity"), std::string::npos);
   }
+  options = PipelineOptions{};
+  options.extract_workers = 0;
+  EXPECT_THROW(options.Check(), InputError);
+}
+
+TEST(Pipeline, NeedsOneExtractStagePerWorker) {
+  World world;
+  WorldSource source(10, kFps);
+  RecordingSink sink(10);
+  PipelineOptions options;
+  options.extract_workers = 3;
+  std::vector<std::unique_ptr<ExtractStage>> stages;
+  stages.push_back(
+      std::make_unique<ExtractStage>(std::make_unique<WorldExtractor>(world.map, kFps)));
+  EXPECT_THROW(Pipeline(options, &source, std::move(stages),
+                        std::make_unique<LocateStage>(world.MakeLocalizer(world.map), WorldCamera(),
+                                                      TrackingOptions{}),
+                        &sink),
+               InputError);
 }
 
 TEST(MotionModel, ConstantVelocityPredictsASmoothPath) {

@@ -82,6 +82,7 @@ class WorldExtractor : public FeatureExtractor {
       : map_(std::move(map)), fps_(fps), cost_(cost) {}
   ExtractorInfo Info() const override { return WorldExtractorInfo(); }
   void Extract(const cv::Mat& gray, Features* features) override {
+    calls_.fetch_add(1, std::memory_order_relaxed);
     if (cost_.count() > 0) std::this_thread::sleep_for(cost_);
     features->Clear();
     const Rigid3 pose = WorldPose(ReadFrameNumber(gray) / fps_);
@@ -100,11 +101,13 @@ class WorldExtractor : public FeatureExtractor {
     }
   }
   void set_cost(std::chrono::microseconds cost) { cost_ = cost; }
+  int calls() const { return calls_.load(std::memory_order_relaxed); }
 
  private:
   std::shared_ptr<const KeypointMap> map_;
   double fps_;
   std::chrono::microseconds cost_;
+  std::atomic<int> calls_{0};
 };
 
 // `count` frames, one every `interval` (0: as fast as the pipeline takes them), with the frame

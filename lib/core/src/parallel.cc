@@ -45,4 +45,46 @@ void ParallelFor(std::size_t count, const std::function<void(std::size_t)>& work
   progress.Finish();
 }
 
+ForkJoin::ForkJoin(int parts) {
+  // Read here, not in the helper: a Run() may signal before a new thread gets to its loop.
+  const std::uint32_t seen = start_.Events();
+  for (int part = 1; part < std::max(parts, 1); ++part) {
+    helpers_.emplace_back([this, part, seen] { HelperLoop(part, seen); });
+  }
+}
+
+ForkJoin::~ForkJoin() {
+  stopping_.store(true, std::memory_order_release);
+  start_.Signal();
+  for (std::thread& helper : helpers_) helper.join();
+}
+
+void ForkJoin::RunParts(Thunk thunk, void* task) {
+  if (helpers_.empty()) {
+    thunk(task, 0);
+    return;
+  }
+  thunk_ = thunk;
+  task_ = task;
+  pending_.store(static_cast<int>(helpers_.size()), std::memory_order_release);
+  start_.Signal();  // publishes the task (sequentially consistent)
+  thunk(task, 0);
+  while (true) {
+    const std::uint32_t seen = done_.Events();
+    if (pending_.load(std::memory_order_acquire) == 0) return;
+    done_.Wait(seen);
+  }
+}
+
+void ForkJoin::HelperLoop(int part, std::uint32_t seen) {
+  while (true) {
+    start_.Wait(seen);
+    seen = start_.Events();
+    if (stopping_.load(std::memory_order_acquire)) return;
+    thunk_(task_, part);
+    pending_.fetch_sub(1, std::memory_order_acq_rel);
+    done_.Signal();
+  }
+}
+
 }  // namespace sextant

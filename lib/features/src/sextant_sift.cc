@@ -20,6 +20,7 @@
 #endif
 
 #include "sextant/core/error.h"
+#include "sextant/core/parallel.h"
 #include "sift_kernels.h"
 
 namespace sextant {
@@ -29,8 +30,12 @@ using sift::Plane;
 using Clock = std::chrono::steady_clock;
 
 // Lowe's and OpenCV's constants (OpenCV's names in brackets).
-constexpr int kBorder = 5;                     // SIFT_IMG_BORDER: no extrema closer to the edge
-constexpr int kMaxInterpolationSteps = 5;      // SIFT_MAX_INTERP_STEPS
+constexpr int kBorder = 5;                 // SIFT_IMG_BORDER: no extrema closer to the edge
+constexpr int kMaxInterpolationSteps = 5;  // SIFT_MAX_INTERP_STEPS
+constexpr int kMaxThreads = 8;
+// Below these, one thread is faster than a hand-off (a few microseconds).
+constexpr int kMinRowsPerPart = 32;
+constexpr std::size_t kMinKeypointsPerPart = 16;
 constexpr float kInputBlur = 0.5f;             // SIFT_INIT_SIGMA: blur assumed in the input
 constexpr int kOrientationBins = 36;           // SIFT_ORI_HIST_BINS
 constexpr float kOrientationSigma = 1.5f;      // SIFT_ORI_SIG_FCTR, times the keypoint scale
@@ -166,6 +171,10 @@ void SextantSiftOptions::Check() const {
                     "resolution), got {}",
                     first_octave));
   }
+  if (threads < 1 || threads > kMaxThreads) {
+    throw InputError(fmt::format("extractor.sextant_sift.threads must be in [1, {}], got {}",
+                                 kMaxThreads, threads));
+  }
 }
 
 struct SextantSiftExtractor::State {
@@ -190,10 +199,12 @@ struct SextantSiftExtractor::State {
   std::vector<float*> kept;       // [octave * layers + layer - 1], own size
   std::vector<float*> transient;  // layers 0, s+1, s+2
   std::vector<float*> dog;
-  sift::BlurScratch blur_scratch;
-  std::vector<const float*> blur_rows;
+  // Per part of the work (threads): a blur's ring of rows, a keypoint's weights.
+  std::unique_ptr<ForkJoin> team;  // null with one thread
+  std::vector<sift::BlurScratch> blur_scratch;
+  std::vector<std::vector<const float*>> blur_rows;
   std::vector<std::int32_t> candidates;
-  std::vector<float> weights_x, weights_y;
+  std::vector<std::vector<float>> weights_x, weights_y;
   std::vector<Extremum> extrema;
   std::vector<Detection> detections;
   std::vector<std::uint32_t> order;  // of description
@@ -225,6 +236,32 @@ struct SextantSiftExtractor::State {
     detections.reserve(4096);
     order.reserve(4096);
     extrema.reserve(2048);
+    const int parts = o.sextant_sift.threads;
+    if (parts > 1) team = std::make_unique<ForkJoin>(parts);
+    blur_scratch.resize(static_cast<std::size_t>(parts));
+    blur_rows.resize(static_cast<std::size_t>(parts));
+    weights_x.resize(static_cast<std::size_t>(parts));
+    weights_y.resize(static_cast<std::size_t>(parts));
+  }
+  int parts() const { return team ? team->parts() : 1; }
+  sift::KeypointScratch Weights(int part) {
+    const auto p = static_cast<std::size_t>(part);
+    return {weights_x[p].data(), weights_y[p].data()};
+  }
+  // dst (and dog) = src blurred by k, the rows split between the parts on planes tall enough
+  // for a hand-off to pay.
+  void Blur(const Plane& src, const GaussianKernel& k, const Plane& dst, const Plane* dog_out) {
+    if (parts() == 1 || src.height < kMinRowsPerPart * parts()) {
+      sift::GaussianBlur(src, k.taps.data(), k.radius, blur_scratch[0], dst, dog_out, 0,
+                         src.height);
+      return;
+    }
+    auto part = [&](int p) {
+      const int n = parts();
+      sift::GaussianBlur(src, k.taps.data(), k.radius, blur_scratch[static_cast<std::size_t>(p)],
+                         dst, dog_out, src.height * p / n, src.height * (p + 1) / n);
+    };
+    team->Run(part);
   }
 
   Plane OctavePlane(float* data, int octave) const {
@@ -248,7 +285,7 @@ struct SextantSiftExtractor::State {
   void DetectOctave(int octave);
   bool Refine(int octave, int* layer, int* row, int* col, float offset[3], float* contrast) const;
   void AssignOrientations(int octave);
-  void Describe(const Detection& d, std::uint8_t* out);
+  void Describe(const Detection& d, const sift::KeypointScratch& scratch, std::uint8_t* out) const;
 };
 
 void SextantSiftExtractor::State::Resize(int new_width, int new_height) {
@@ -279,7 +316,7 @@ void SextantSiftExtractor::State::Resize(int new_width, int new_height) {
   const std::ptrdiff_t ring_stride = octave_stride[0];
   const std::ptrdiff_t ring = (2 * max_radius + 1) * ring_stride;
   const std::ptrdiff_t padded = ring_stride + 2 * max_radius + kRowAlign;
-  total += ring + padded + kRowAlign;
+  total += (ring + padded) * parts() + kRowAlign;
   // Never read before written, except the junk lanes past a row's end, which are masked out.
   arena.reset();
   arena = AllocateArena(static_cast<std::size_t>(total));
@@ -298,16 +335,18 @@ void SextantSiftExtractor::State::Resize(int new_width, int new_height) {
   for (int o = 0; o < num_octaves; ++o) {
     for (int l = 0; l < layers; ++l) kept.push_back(take(plane_floats(o)));
   }
-  blur_scratch.ring = next;
-  next += ring;
-  blur_scratch.padded_row = next;
-  next += padded;
-  blur_scratch.ring_stride = ring_stride;
-  blur_rows.assign(static_cast<std::size_t>(2 * max_radius + 1), nullptr);
-  blur_scratch.rows = blur_rows.data();
+  for (std::size_t p = 0; p < blur_scratch.size(); ++p) {
+    blur_scratch[p].ring = next;
+    next += ring;
+    blur_scratch[p].padded_row = next;
+    next += padded;
+    blur_scratch[p].ring_stride = ring_stride;
+    blur_rows[p].assign(static_cast<std::size_t>(2 * max_radius + 1), nullptr);
+    blur_scratch[p].rows = blur_rows[p].data();
+    weights_x[p].assign(static_cast<std::size_t>(2 * max_window + 1 + kRowAlign), 0.0f);
+    weights_y[p].assign(weights_x[p].size(), 0.0f);
+  }
   candidates.assign(static_cast<std::size_t>(octave_stride[0] + kRowAlign), 0);
-  weights_x.assign(static_cast<std::size_t>(2 * max_window + 1 + kRowAlign), 0.0f);
-  weights_y.assign(weights_x.size(), 0.0f);
 }
 
 void SextantSiftExtractor::State::BuildBase(const cv::Mat& gray) {
@@ -337,8 +376,7 @@ void SextantSiftExtractor::State::BuildBase(const cv::Mat& gray) {
       for (int x = 0; x < base.width; ++x) out[x] = 0.5f * (a[x] + b[x]);
     }
   }
-  sift::GaussianBlur(base, base_kernel.taps.data(), base_kernel.radius, blur_scratch, Gauss(0, 0),
-                     nullptr);
+  Blur(base, base_kernel, Gauss(0, 0), nullptr);
 }
 
 void SextantSiftExtractor::State::BuildOctave(int octave) {
@@ -354,8 +392,7 @@ void SextantSiftExtractor::State::BuildOctave(int octave) {
   for (int i = 1; i < layers + 3; ++i) {
     const GaussianKernel& k = layer_kernels[static_cast<std::size_t>(i)];
     const Plane dog_plane = Dog(octave, i - 1);
-    sift::GaussianBlur(Gauss(octave, i - 1), k.taps.data(), k.radius, blur_scratch,
-                       Gauss(octave, i), &dog_plane);
+    Blur(Gauss(octave, i - 1), k, Gauss(octave, i), &dog_plane);
   }
 }
 
@@ -453,7 +490,7 @@ void SextantSiftExtractor::State::DetectOctave(int octave) {
 
 void SextantSiftExtractor::State::AssignOrientations(int octave) {
   const float to_image = std::ldexp(1.0f, octave + options.sextant_sift.first_octave);
-  const sift::KeypointScratch scratch{weights_x.data(), weights_y.data()};
+  const sift::KeypointScratch scratch = Weights(0);
   float raw[kOrientationBins], hist[kOrientationBins];
   for (const Extremum& e : extrema) {
     sift::OrientationHistogram(Gauss(octave, e.layer), e.x, e.y,
@@ -491,7 +528,8 @@ void SextantSiftExtractor::State::AssignOrientations(int octave) {
   }
 }
 
-void SextantSiftExtractor::State::Describe(const Detection& d, std::uint8_t* out) {
+void SextantSiftExtractor::State::Describe(const Detection& d, const sift::KeypointScratch& scratch,
+                                           std::uint8_t* out) const {
   const Plane gauss = Gauss(d.octave, d.layer);
   const float hist_width = kDescriptorBinWidth * d.octave_scale;
   int radius = static_cast<int>(
@@ -503,7 +541,7 @@ void SextantSiftExtractor::State::Describe(const Detection& d, std::uint8_t* out
   if (std::abs(degrees - 360.f) < FLT_EPSILON) degrees = 0;
   float v[kDescriptorSize];
   sift::DescriptorHistogram(gauss, d.octave_x, d.octave_y, degrees / 360.f, hist_width, radius,
-                            {weights_x.data(), weights_y.data()}, v);
+                            scratch, v);
   // Normalise, clip at 0.2, renormalise, bytes at 512 per unit length (OpenCV's scale).
   float norm2 = 0;
   for (float x : v) norm2 += x * x;
@@ -607,9 +645,22 @@ void SextantSiftExtractor::Extract(const cv::Mat& gray, Features* features) {
     if (p.octave_y != q.octave_y) return p.octave_y < q.octave_y;
     return a < b;
   });
-  for (const std::uint32_t i : s.order) {
-    features->keypoints[i] = s.detections[i].keypoint;
-    s.Describe(s.detections[i], features->descriptors.data() + i * kDescriptorSize);
+  // Each part takes a run of the scan order (neighbours stay together).
+  auto describe = [&](int part) {
+    const std::size_t parts = static_cast<std::size_t>(s.parts());
+    const sift::KeypointScratch scratch = s.Weights(part);
+    const std::size_t begin = n * static_cast<std::size_t>(part) / parts;
+    const std::size_t end = n * static_cast<std::size_t>(part + 1) / parts;
+    for (std::size_t j = begin; j < end; ++j) {
+      const std::uint32_t i = s.order[j];
+      features->keypoints[i] = s.detections[i].keypoint;
+      s.Describe(s.detections[i], scratch, features->descriptors.data() + i * kDescriptorSize);
+    }
+  };
+  if (s.team && n >= kMinKeypointsPerPart * static_cast<std::size_t>(s.parts())) {
+    s.team->Run(describe);
+  } else {
+    for (int part = 0; part < s.parts(); ++part) describe(part);
   }
   s.times.descriptor_ms += since(t);
 }

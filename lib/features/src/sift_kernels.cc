@@ -55,7 +55,7 @@ void BlurRow(const float* src, const float* padded, int width, float* out, std::
 }
 
 void GaussianBlurImpl(const Plane& src, const float* kernel, int radius, const BlurScratch& scratch,
-                      const Plane& dst, const Plane* dog) {
+                      const Plane& dst, const Plane* dog, int y_begin, int y_end) {
   const DF d;
   const int lanes = static_cast<int>(hn::Lanes(d));
   const int width = src.width, height = src.height;
@@ -77,9 +77,10 @@ void GaussianBlurImpl(const Plane& src, const float* kernel, int radius, const B
     BlurRow(s, padded, width, scratch.ring + (q % ring_rows) * scratch.ring_stride, n, kernel,
             radius);
   };
-  int next_row = 0;
+  // Rows above y_begin - radius are never read (reflections at the top read rows below).
+  int next_row = std::max(0, y_begin - radius);
   const VF k0 = hn::Set(d, kernel[0]);
-  for (int y = 0; y < height; ++y) {
+  for (int y = y_begin; y < y_end; ++y) {
     const int last_needed = std::min(height - 1, y + radius);
     while (next_row <= last_needed) horizontal(next_row++);
     for (int j = -radius; j <= radius; ++j) {
@@ -387,8 +388,8 @@ HWY_EXPORT(DescriptorHistogramImpl);
 HWY_EXPORT(TargetNameImpl);
 
 void GaussianBlur(const Plane& src, const float* kernel, int radius, const BlurScratch& scratch,
-                  const Plane& dst, const Plane* dog) {
-  HWY_DYNAMIC_DISPATCH(GaussianBlurImpl)(src, kernel, radius, scratch, dst, dog);
+                  const Plane& dst, const Plane* dog, int y_begin, int y_end) {
+  HWY_DYNAMIC_DISPATCH(GaussianBlurImpl)(src, kernel, radius, scratch, dst, dog, y_begin, y_end);
 }
 
 int FindExtremaInRow(const Plane& below, const Plane& layer, const Plane& above, int y, int x_begin,

@@ -25,9 +25,11 @@ struct BlurScratch {
 
 // dst = src blurred by the symmetric kernel k[0..radius] (k[0] the centre), reflect-101 borders
 // like OpenCV's BORDER_DEFAULT. When dog is not null it also receives dst - src (the
-// difference of Gaussians, fused to save a pass). Columns past the width get junk.
+// difference of Gaussians, fused to save a pass). Columns past the width get junk. Only rows
+// [y_begin, y_end) of dst (and dog) are written, each exactly as a whole-plane blur writes it,
+// so that threads with scratches of their own can share one plane.
 void GaussianBlur(const Plane& src, const float* kernel, int radius, const BlurScratch& scratch,
-                  const Plane& dst, const Plane* dog);
+                  const Plane& dst, const Plane* dog, int y_begin, int y_end);
 
 // The x in [x_begin, x_end) of row y of `layer` (a DoG plane; below/above its neighbours in
 // scale) with |D| > threshold that are maxima (D > 0, >= all 26 neighbours) or minima (D < 0,

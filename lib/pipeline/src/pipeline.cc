@@ -1,5 +1,8 @@
 #include "sextant/pipeline/pipeline.h"
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <chrono>
 #include <utility>
 
@@ -25,6 +28,14 @@ void PipelineOptions::Check() const {
   if (queue_capacity < 1 || queue_capacity > 64) {
     throw InputError("pipeline.queue_capacity must be in [1, 64]");
   }
+  if (extract_workers < 1 || extract_workers > kMaxExtractWorkers) {
+    throw InputError(
+        fmt::format("pipeline.extract_workers must be in [1, {}]", kMaxExtractWorkers));
+  }
+  if (extract_threads < 1 || extract_threads > kMaxExtractWorkers) {
+    throw InputError(
+        fmt::format("pipeline.extract_threads must be in [1, {}]", kMaxExtractWorkers));
+  }
   if (max_keypoints < 16 || max_keypoints > 1 << 20) {
     throw InputError("pipeline.max_keypoints must be in [16, 1048576]");
   }
@@ -37,16 +48,22 @@ namespace {
 
 int Index(Stage stage) { return static_cast<int>(stage); }
 
-// Every queue full, one frame in each stage, one being evicted, one spare.
+std::size_t Capacity(const PipelineOptions& options) {
+  return std::bit_ceil(static_cast<std::size_t>(options.queue_capacity));
+}
+
+// Every queue full (each worker's input and output, locate's waiting frames, publish's
+// queue), one frame in each thread, one being evicted by each producer, one spare.
 std::size_t PoolSize(const PipelineOptions& options) {
-  return 3 * std::bit_ceil(static_cast<std::size_t>(options.queue_capacity)) + kNumStages + 2;
+  const auto workers = static_cast<std::size_t>(options.extract_workers);
+  return (2 * workers + 2) * Capacity(options) + 2 * workers + 4;
 }
 
 }  // namespace
 
 Pipeline::Pipeline(const PipelineOptions& options, FrameSource* source,
-                   std::unique_ptr<ExtractStage> extract, std::unique_ptr<LocateStage> locate,
-                   PoseSink* sink)
+                   std::vector<std::unique_ptr<ExtractStage>> extract,
+                   std::unique_ptr<LocateStage> locate, PoseSink* sink)
     : options_((options.Check(), options)),
       source_(source),
       extract_(std::move(extract)),
@@ -54,48 +71,62 @@ Pipeline::Pipeline(const PipelineOptions& options, FrameSource* source,
       sink_(sink),
       pool_(std::make_unique<FramePool>(PoolSize(options), source->width(), source->height(),
                                         static_cast<std::size_t>(options.max_keypoints))),
-      to_extract_(static_cast<std::size_t>(options.queue_capacity)),
-      to_locate_(static_cast<std::size_t>(options.queue_capacity)),
-      to_publish_(static_cast<std::size_t>(options.queue_capacity)) {}
+      to_publish_(Capacity(options)) {
+  if (extract_.size() != static_cast<std::size_t>(options_.extract_workers) ||
+      std::find(extract_.begin(), extract_.end(), nullptr) != extract_.end()) {
+    throw InputError(fmt::format("the pipeline needs {} extract stages (one per worker), got {}",
+                                 options_.extract_workers, extract_.size()));
+  }
+  for (std::unique_ptr<ExtractStage>& stage : extract_) {
+    workers_.push_back(std::make_unique<ExtractWorker>(Capacity(options_)));
+    workers_.back()->stage = stage.get();
+  }
+  waiting_.reserve(PoolSize(options_));
+}
 
 Pipeline::~Pipeline() { Stop(); }
 
 void Pipeline::Start() {
   if (started_) return;
   started_ = true;
-  threads_[Index(Stage::kPublish)] = std::thread([this] { PublishLoop(); });
-  threads_[Index(Stage::kLocate)] = std::thread([this] { LocateLoop(); });
-  threads_[Index(Stage::kExtract)] = std::thread([this] { ExtractLoop(); });
-  threads_[Index(Stage::kCapture)] = std::thread([this] { CaptureLoop(); });
+  extract_running_.store(static_cast<int>(workers_.size()), std::memory_order_release);
+  threads_.emplace_back([this] { PublishLoop(); });
+  threads_.emplace_back([this] { LocateLoop(); });
+  for (std::unique_ptr<ExtractWorker>& worker : workers_) {
+    threads_.emplace_back([this, w = worker.get()] { ExtractLoop(*w); });
+  }
+  threads_.emplace_back([this] { CaptureLoop(); });
 }
 
 void Pipeline::Stop() {
   stop_.store(true, std::memory_order_release);
-  // Capture first, then each stage drains its queue and ends in order.
+  // Capture ends first, then each stage drains its queue and ends in order.
   for (std::thread& thread : threads_) {
     if (thread.joinable()) thread.join();
   }
 }
 
-void Pipeline::Begin(Stage stage, const Frame& frame) {
-  stages_[Index(stage)].busy_since_ns.store(MonotonicNowNs(), std::memory_order_release);
+void Pipeline::Begin(Stage stage, const Frame& frame, std::atomic<std::int64_t>* busy_since) {
+  busy_since->store(MonotonicNowNs(), std::memory_order_release);
   if (options_.before_stage) options_.before_stage(stage, frame);
 }
 
-void Pipeline::End(Stage stage) {
+void Pipeline::End(Stage stage, std::atomic<std::int64_t>* busy_since) {
   StageState& state = stages_[Index(stage)];
-  const std::int64_t since = state.busy_since_ns.exchange(0, std::memory_order_acq_rel);
+  const std::int64_t since = busy_since->exchange(0, std::memory_order_acq_rel);
   state.busy_ns.fetch_add(MonotonicNowNs() - since, std::memory_order_relaxed);
   state.processed.fetch_add(1, std::memory_order_release);
+}
+
+void Pipeline::Drop(Frame* frame, Stage before) {
+  stages_[Index(before)].dropped.fetch_add(1, std::memory_order_relaxed);
+  pool_->Release(frame);
 }
 
 void Pipeline::Forward(Frame* frame, Ring& ring, Stage next) {
   if (options_.policy == DropPolicy::kNewestWins) {
     Frame* evicted = nullptr;
-    if (ring.PushEvictOldest(frame, &evicted)) {
-      stages_[Index(next)].dropped.fetch_add(1, std::memory_order_relaxed);
-      pool_->Release(evicted);
-    }
+    if (ring.PushEvictOldest(frame, &evicted)) Drop(evicted, next);
     return;
   }
   while (true) {
@@ -115,6 +146,22 @@ Frame* Pipeline::Next(Ring& ring, const std::atomic<bool>& upstream_done) {
     }
     ring.Wait(seen);
   }
+}
+
+Pipeline::ExtractWorker& Pipeline::WorkerFor(std::uint64_t number) {
+  const std::size_t count = workers_.size();
+  if (options_.policy == DropPolicy::kLossless || count == 1) return *workers_[number % count];
+  for (std::size_t i = 0; i < count; ++i) {
+    ExtractWorker& worker = *workers_[(number + i) % count];
+    if (worker.in.size() == 0 && worker.busy_since_ns.load(std::memory_order_acquire) == 0) {
+      return worker;
+    }
+  }
+  for (std::size_t i = 0; i < count; ++i) {
+    ExtractWorker& worker = *workers_[(number + i) % count];
+    if (worker.in.size() == 0) return worker;
+  }
+  return *workers_[number % count];
 }
 
 void Pipeline::CaptureLoop() {
@@ -139,31 +186,85 @@ void Pipeline::CaptureLoop() {
     frame->number = number++;
     frame->times = StageTimes{};
     if (options_.before_stage) options_.before_stage(Stage::kCapture, *frame);
-    End(Stage::kCapture);
-    Forward(frame, to_extract_, Stage::kExtract);
+    End(Stage::kCapture, &state.busy_since_ns);
+    Forward(frame, WorkerFor(frame->number).in, Stage::kExtract);
     frame = nullptr;
   }
   if (frame != nullptr) pool_->Release(frame);
   capture_done_.store(true, std::memory_order_release);
-  to_extract_.Wake();
+  for (std::unique_ptr<ExtractWorker>& worker : workers_) worker->in.Wake();
 }
 
-void Pipeline::ExtractLoop() {
-  while (Frame* frame = Next(to_extract_, capture_done_)) {
-    Begin(Stage::kExtract, *frame);
-    extract_->Process(frame);
-    End(Stage::kExtract);
-    Forward(frame, to_locate_, Stage::kLocate);
+void Pipeline::ExtractLoop(ExtractWorker& worker) {
+  while (Frame* frame = Next(worker.in, capture_done_)) {
+    Begin(Stage::kExtract, *frame, &worker.busy_since_ns);
+    worker.stage->Process(frame);
+    End(Stage::kExtract, &worker.busy_since_ns);
+    Forward(frame, worker.out, Stage::kLocate);
+    extracted_.Signal();
   }
-  extract_done_.store(true, std::memory_order_release);
-  to_locate_.Wake();
+  worker.done.store(true, std::memory_order_release);
+  extract_running_.fetch_sub(1, std::memory_order_acq_rel);
+  worker.out.Wake();
+  extracted_.Signal();
+}
+
+Frame* Pipeline::NextExtracted() {
+  Frame* frame = nullptr;
+  if (options_.policy == DropPolicy::kLossless) {
+    // Frame n went to worker n % workers, and numbers have no gaps: wait for exactly that one.
+    ExtractWorker& worker = *workers_[next_to_locate_ % workers_.size()];
+    while (true) {
+      const std::uint32_t seen = worker.out.Events();
+      if (worker.out.TryPop(&frame)) break;
+      if (worker.done.load(std::memory_order_acquire)) {
+        if (worker.out.TryPop(&frame)) break;
+        return nullptr;  // that worker got no frame n: the stream ended before it
+      }
+      worker.out.Wait(seen);
+    }
+    ++next_to_locate_;
+    return frame;
+  }
+  // Newest wins: take whatever the workers finished, in capture order; a frame older than one
+  // already located is of no use to tracking, and beyond the queue's capacity the oldest go.
+  const std::size_t capacity = Capacity(options_);
+  while (true) {
+    const std::uint32_t seen = extracted_.Events();
+    const bool all_done = extract_running_.load(std::memory_order_acquire) == 0;
+    for (std::unique_ptr<ExtractWorker>& worker : workers_) {
+      while (worker->out.TryPop(&frame)) {
+        if (frame->number < next_to_locate_) {
+          Drop(frame, Stage::kLocate);
+          continue;
+        }
+        const auto at =
+            std::upper_bound(waiting_.begin(), waiting_.end(), frame,
+                             [](const Frame* a, const Frame* b) { return a->number < b->number; });
+        waiting_.insert(at, frame);
+      }
+    }
+    while (waiting_.size() > capacity) {
+      Drop(waiting_.front(), Stage::kLocate);
+      waiting_.erase(waiting_.begin());
+    }
+    if (!waiting_.empty()) {
+      frame = waiting_.front();
+      waiting_.erase(waiting_.begin());
+      next_to_locate_ = frame->number + 1;
+      return frame;
+    }
+    if (all_done) return nullptr;
+    extracted_.Wait(seen);
+  }
 }
 
 void Pipeline::LocateLoop() {
-  while (Frame* frame = Next(to_locate_, extract_done_)) {
-    Begin(Stage::kLocate, *frame);
+  StageState& state = stages_[Index(Stage::kLocate)];
+  while (Frame* frame = NextExtracted()) {
+    Begin(Stage::kLocate, *frame, &state.busy_since_ns);
     locate_->Process(frame);
-    End(Stage::kLocate);
+    End(Stage::kLocate, &state.busy_since_ns);
     Forward(frame, to_publish_, Stage::kPublish);
   }
   locate_done_.store(true, std::memory_order_release);
@@ -171,11 +272,12 @@ void Pipeline::LocateLoop() {
 }
 
 void Pipeline::PublishLoop() {
+  StageState& state = stages_[Index(Stage::kPublish)];
   while (Frame* frame = Next(to_publish_, locate_done_)) {
-    Begin(Stage::kPublish, *frame);
+    Begin(Stage::kPublish, *frame, &state.busy_since_ns);
     frame->times.publish_ns = MonotonicNowNs();
     sink_->Publish(*frame);
-    End(Stage::kPublish);
+    End(Stage::kPublish, &state.busy_since_ns);
     pool_->Release(frame);
   }
   finished_.store(true, std::memory_order_release);
@@ -198,9 +300,16 @@ PipelineCounters Pipeline::Counters() const {
 
 std::optional<Stage> Pipeline::Stalled(std::int64_t now_ns) const {
   const std::int64_t limit = static_cast<std::int64_t>(options_.stall_timeout_ms) * 1000000;
+  auto stalled = [&](const std::atomic<std::int64_t>& busy_since) {
+    const std::int64_t since = busy_since.load(std::memory_order_acquire);
+    return since != 0 && now_ns - since > limit;
+  };
   for (int i = 0; i < kNumStages; ++i) {
-    const std::int64_t since = stages_[i].busy_since_ns.load(std::memory_order_acquire);
-    if (since != 0 && now_ns - since > limit) return static_cast<Stage>(i);
+    if (stalled(stages_[i].busy_since_ns)) return static_cast<Stage>(i);
+    if (static_cast<Stage>(i) != Stage::kExtract) continue;
+    for (const std::unique_ptr<ExtractWorker>& worker : workers_) {
+      if (stalled(worker->busy_since_ns)) return Stage::kExtract;
+    }
   }
   return std::nullopt;
 }
@@ -208,11 +317,10 @@ std::optional<Stage> Pipeline::Stalled(std::int64_t now_ns) const {
 std::vector<Stage> Pipeline::Unfinished() const {
   std::vector<Stage> running;
   if (!started_) return running;
-  const std::array<const std::atomic<bool>*, kNumStages> done = {&capture_done_, &extract_done_,
-                                                                 &locate_done_, &finished_};
-  for (int i = 0; i < kNumStages; ++i) {
-    if (!done[i]->load(std::memory_order_acquire)) running.push_back(static_cast<Stage>(i));
-  }
+  if (!capture_done_.load(std::memory_order_acquire)) running.push_back(Stage::kCapture);
+  if (extract_running_.load(std::memory_order_acquire) > 0) running.push_back(Stage::kExtract);
+  if (!locate_done_.load(std::memory_order_acquire)) running.push_back(Stage::kLocate);
+  if (!finished_.load(std::memory_order_acquire)) running.push_back(Stage::kPublish);
   return running;
 }
 

@@ -23,6 +23,16 @@ void ExtractStage::Process(Frame* frame) noexcept {
   frame->times.extract_end_ns = MonotonicNowNs();
 }
 
+std::vector<std::unique_ptr<ExtractStage>> MakeExtractStages(ExtractorOptions options, int workers,
+                                                             int threads) {
+  options.sextant_sift.threads = threads;
+  std::vector<std::unique_ptr<ExtractStage>> stages;
+  for (int i = 0; i < workers; ++i) {
+    stages.push_back(std::make_unique<ExtractStage>(CreateFeatureExtractor(options)));
+  }
+  return stages;
+}
+
 void TrackingOptions::Check() const {
   if (!(max_prediction_gap_s > 0 && max_prediction_gap_s <= 60)) {
     throw InputError("tracking.max_prediction_gap_s must be in (0, 60]");

@@ -8,6 +8,10 @@ struct SextantSiftOptions {
   // the real-time default); -1 = the image doubled first, as Lowe and OpenCV do (more small
   // keypoints, docs/features.md measures both).
   int first_octave = 0;
+  // Threads working on one image (the caller's and threads - 1 helpers): the blurs split by
+  // rows and the descriptors by keypoints, with output identical to one thread's. Cuts one
+  // frame's latency; it does not change the features, so a map does not record it.
+  int threads = 1;
 
   void Check() const;  // throws InputError naming the bad field
 };

@@ -1,6 +1,8 @@
-// The threads of the tracker: capture -> extract -> locate -> publish, joined by SPSC rings of
-// frame pointers, frames from a pool made at start. Each stage counts what it processed and
-// what it dropped, and says when it has been busy with one frame for too long (a stall).
+// The threads of the tracker: capture -> extract (one or more workers) -> locate -> publish,
+// joined by SPSC rings of frame pointers, frames from a pool made at start. Extraction is the
+// slow stage, so several workers take frames in turn and locate puts them back in order. Each stage
+// counts what it processed and what it dropped, and says when it has been busy with one frame for
+// too long (a stall).
 #pragma once
 
 #include <array>
@@ -13,6 +15,7 @@
 #include <vector>
 
 #include "sextant/capture/frame_source.h"
+#include "sextant/core/event_count.h"
 #include "sextant/pipeline/frame.h"
 #include "sextant/pipeline/spsc_ring.h"
 #include "sextant/pipeline/stages.h"
@@ -21,6 +24,7 @@ namespace sextant {
 
 enum class Stage : std::uint8_t { kCapture = 0, kExtract = 1, kLocate = 2, kPublish = 3 };
 inline constexpr int kNumStages = 4;
+inline constexpr int kMaxExtractWorkers = 8;
 std::string_view StageName(Stage stage);
 
 enum class DropPolicy : std::uint8_t {
@@ -33,10 +37,17 @@ struct PipelineOptions {
   // Frames waiting before each stage after capture. 1 keeps latency lowest under newest-wins: a
   // frame never waits behind another for the slowest stage.
   int queue_capacity = 1;
+  // Threads extracting features, each with its own extractor, on frames in turn (frame n on
+  // worker n % workers when lossless, an idle one under newest-wins). Throughput grows with
+  // them up to the cores; one frame's latency does not.
+  int extract_workers = 2;
+  // Threads on each frame inside a worker (sextant-sift only: the blurs and descriptors split;
+  // the features are the same). Cuts one frame's latency, at some cost in throughput.
+  int extract_threads = 1;
   int max_keypoints = 8192;     // the pool's reserved feature capacity per frame
   int stall_timeout_ms = 3000;  // a stage busy with one frame longer than this has stalled
   // Test hook, called by each stage's thread before it processes a frame (a test blocks it
-  // to simulate a stall). Empty in production.
+  // to simulate a stall); extract workers call it concurrently. Empty in production.
   std::function<void(Stage, const Frame&)> before_stage;
   void Check() const;
 };
@@ -56,9 +67,10 @@ struct PipelineCounters {
 
 class Pipeline {
  public:
-  // The pipeline borrows the source and sink (they outlive it) and owns the stages.
+  // The pipeline borrows the source and sink (they outlive it) and owns the stages: one
+  // extract stage per worker (`options.extract_workers` of them).
   Pipeline(const PipelineOptions& options, FrameSource* source,
-           std::unique_ptr<ExtractStage> extract, std::unique_ptr<LocateStage> locate,
+           std::vector<std::unique_ptr<ExtractStage>> extract, std::unique_ptr<LocateStage> locate,
            PoseSink* sink);
   ~Pipeline();  // Stop()s
   Pipeline(const Pipeline&) = delete;
@@ -77,6 +89,7 @@ class Pipeline {
   // The stages whose thread has not ended yet (after Stop() began: what a slow stop waits for).
   std::vector<Stage> Unfinished() const;
   LocateStage& locate() { return *locate_; }
+  const ExtractStage& extract() const { return *extract_.front(); }
   SourceState source_state() const { return source_->state(); }
 
  private:
@@ -88,30 +101,50 @@ class Pipeline {
   };
   using Ring = SpscRing<Frame*>;
 
+  struct ExtractWorker {
+    explicit ExtractWorker(std::size_t capacity) : in(capacity), out(capacity) {}
+    ExtractStage* stage = nullptr;  // owned by extract_
+    Ring in, out;
+    std::atomic<std::int64_t> busy_since_ns{0};
+    std::atomic<bool> done{false};
+  };
+
   void CaptureLoop();
-  void ExtractLoop();
+  void ExtractLoop(ExtractWorker& worker);
   void LocateLoop();
   void PublishLoop();
-  // Hands a frame to the next stage's queue under the drop policy; false if stopping.
+  // The worker for the frame numbered `number`: its turn when lossless; under newest-wins an
+  // idle one if there is one, so that a slow worker does not cost frames.
+  ExtractWorker& WorkerFor(std::uint64_t number);
+  // Hands a frame to a queue under the drop policy, counting evictions against `next`.
   void Forward(Frame* frame, Ring& ring, Stage next);
   // Waits for a frame from `ring`; nullptr once `upstream_done` and the ring is empty.
   Frame* Next(Ring& ring, const std::atomic<bool>& upstream_done);
-  void Begin(Stage stage, const Frame& frame);
-  void End(Stage stage);
+  // Locate's input: the extracted frames back in capture order; nullptr at the end.
+  Frame* NextExtracted();
+  void Drop(Frame* frame, Stage before);
+  void Begin(Stage stage, const Frame& frame, std::atomic<std::int64_t>* busy_since);
+  void End(Stage stage, std::atomic<std::int64_t>* busy_since);
 
   PipelineOptions options_;
   FrameSource* source_;
-  std::unique_ptr<ExtractStage> extract_;
+  std::vector<std::unique_ptr<ExtractStage>> extract_;
   std::unique_ptr<LocateStage> locate_;
   PoseSink* sink_;
   std::unique_ptr<FramePool> pool_;
-  Ring to_extract_, to_locate_, to_publish_;
+  std::vector<std::unique_ptr<ExtractWorker>> workers_;
+  EventCount extracted_;  // a worker finished a frame (or ended): locate looks again
+  Ring to_publish_;
+  // Locate's own: frames taken from the workers, waiting in capture order (newest-wins).
+  std::vector<Frame*> waiting_;
+  std::uint64_t next_to_locate_ = 0;  // the number locate expects next
   std::array<StageState, kNumStages> stages_;
   std::atomic<std::uint64_t> pool_exhausted_{0};
   std::atomic<bool> stop_{false};
-  std::atomic<bool> capture_done_{false}, extract_done_{false}, locate_done_{false};
+  std::atomic<bool> capture_done_{false}, locate_done_{false};
+  std::atomic<int> extract_running_{0};
   std::atomic<bool> finished_{false};
-  std::array<std::thread, kNumStages> threads_;
+  std::vector<std::thread> threads_;
   bool started_ = false;
 };
 

@@ -3,23 +3,17 @@
 //   - PushEvictOldest: real time, the newest item wins; the producer takes back the oldest
 //     (a compare-and-swap on the head, the only index both sides write).
 //   - TryPush: lossless back-pressure; the producer waits and retries.
-// Waiting is a futex on an event counter (no mutex), so an idle stage sleeps instead of
-// spinning. Not std::atomic::wait: libstdc++ 12 spins with sched_yield before it sleeps, and on
-// a loaded core each yield can hand the CPU to another process for a whole time slice, which
-// made frame hand-offs take milliseconds under load.
+// Waiting is an EventCount (a futex), bumped by every push and pop.
 #pragma once
-
-#include <linux/futex.h>
-#include <sys/syscall.h>
-#include <unistd.h>
 
 #include <atomic>
 #include <bit>
-#include <climits>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <type_traits>
+
+#include "sextant/core/event_count.h"
 
 namespace sextant {
 
@@ -69,24 +63,9 @@ class SpscRing {
 
   // Consumer: the event count to pass to Wait() (read it before TryPop so that a push between
   // the failed pop and the wait is not missed).
-  std::uint32_t Events() const { return events_.load(std::memory_order_acquire); }
+  std::uint32_t Events() const { return events_.Events(); }
   // Blocks until an event after `seen` (a push, a pop, or Wake()).
-  void Wait(std::uint32_t seen) const {
-    // A short spin catches a hand-off from the other core without a system call.
-    for (int i = 0; i < kSpins; ++i) {
-      if (events_.load(std::memory_order_acquire) != seen) return;
-      CpuRelax();
-    }
-    // Dekker with Signal(): the waiter count is raised before the event count is re-read, and
-    // Signal() bumps the event count before it reads the waiter count (both sequentially
-    // consistent), so either the waiter sees the event or Signal() sees the waiter. The futex
-    // itself re-checks the value in the kernel.
-    waiters_.fetch_add(1, std::memory_order_seq_cst);
-    while (events_.load(std::memory_order_seq_cst) == seen) {
-      syscall(SYS_futex, EventWord(), FUTEX_WAIT_PRIVATE, seen, nullptr, nullptr, 0);
-    }
-    waiters_.fetch_sub(1, std::memory_order_release);
-  }
+  void Wait(std::uint32_t seen) const { events_.Wait(seen); }
   // Wakes every waiter (shutdown).
   void Wake() { Signal(); }
 
@@ -106,34 +85,14 @@ class SpscRing {
       }
     }
   }
-  void Signal() {
-    events_.fetch_add(1, std::memory_order_seq_cst);
-    if (waiters_.load(std::memory_order_seq_cst) != 0) {
-      syscall(SYS_futex, EventWord(), FUTEX_WAKE_PRIVATE, INT_MAX, nullptr, nullptr, 0);
-    }
-  }
-  std::uint32_t* EventWord() const {
-    static_assert(sizeof(std::atomic<std::uint32_t>) == sizeof(std::uint32_t) &&
-                  std::atomic<std::uint32_t>::is_always_lock_free);
-    return reinterpret_cast<std::uint32_t*>(&events_);
-  }
-  static void CpuRelax() {
-#if defined(__x86_64__) || defined(__i386__)
-    __builtin_ia32_pause();
-#elif defined(__aarch64__) || defined(__arm__)
-    asm volatile("yield");
-#endif
-  }
-
-  static constexpr int kSpins = 256;
+  void Signal() { events_.Signal(); }
 
   const std::size_t capacity_;
   const std::size_t mask_;
   std::unique_ptr<std::atomic<T>[]> slots_;
   alignas(64) std::atomic<std::uint64_t> head_{0};
   alignas(64) std::atomic<std::uint64_t> tail_{0};
-  alignas(64) mutable std::atomic<std::uint32_t> events_{0};
-  mutable std::atomic<std::uint32_t> waiters_{0};
+  EventCount events_;
 };
 
 }  // namespace sextant

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "sextant/core/camera.h"
 #include "sextant/core/rigid3.h"
@@ -24,6 +25,11 @@ class ExtractStage {
  private:
   std::unique_ptr<FeatureExtractor> extractor_;
 };
+
+// One extract stage per worker, each with an extractor of its own (they keep per-image
+// buffers) using `threads` threads on a frame.
+std::vector<std::unique_ptr<ExtractStage>> MakeExtractStages(ExtractorOptions options, int workers,
+                                                             int threads);
 
 struct TrackingOptions {
   // Guided matching from a constant-velocity prediction of the last poses; off: from the last
