@@ -1,0 +1,299 @@
+// How the tracker scales with the map: synthetic maps of 10k to 1M keypoints on the walls of a
+// 20 m x 20 m hall (3 m high), SIFT-like random descriptors, each measured for
+//   - load (ReadMap, file in the page cache), index (the Localizer's KD-tree) and memory;
+//   - global relocalization per frame (no prior) and its success rate;
+//   - guided tracking per frame (a prior 2 cm / 0.5 deg off the truth);
+// with OpenCV's FlannBasedMatcher (train, then 2-NN of the same queries) in the same run as the
+// baseline of the index and the global matching.
+//
+//   bench_map_scale [--sizes 10000 100000 1000000] [--frames 20] [--json OUT]
+//
+// Queries: up to 600 map keypoints in view, their descriptors with noise (sigma 8 per byte) and
+// pixels with 0.5 px noise, plus 30 % random outliers. A frame is a success when the pose is
+// within 5 cm and 1 degree of the truth.
+#include <fmt/format.h>
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/features2d.hpp>
+#include <random>
+
+#include "sextant/core/atomic_file.h"
+#include "sextant/features/sextant_sift.h"
+#include "sextant/localize/localizer.h"
+#include "sextant/map/map_file.h"
+
+namespace sextant {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// Resident memory of this process, MiB (/proc/self/status VmRSS).
+double ResidentMiB() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stod(line.substr(6)) / 1024;
+  }
+  return 0;
+}
+
+constexpr double kHalfSide = 10;  // the hall is [-10, 10] x [-10, 10] x [0, 3] m
+constexpr double kHeight = 3;
+
+Camera HallCamera() { return {CameraModel::kPinhole, 640, 480, 525, 525, 319.5, 239.5}; }
+
+// A SIFT-like descriptor: sparse non-negative bins, L2 norm about 512, bytes.
+void RandomDescriptor(std::mt19937& rng, std::uint8_t* out) {
+  std::normal_distribution<double> n(0, 1);
+  double v[kDescriptorSize], norm2 = 0;
+  for (double& x : v) {
+    x = std::max(0.0, n(rng));
+    x *= x;
+    norm2 += x * x;
+  }
+  const double scale = 512 / std::sqrt(std::max(norm2, 1e-12));
+  for (int i = 0; i < kDescriptorSize; ++i) {
+    out[i] = static_cast<std::uint8_t>(std::clamp(std::lround(v[i] * scale), 0L, 255L));
+  }
+}
+
+KeypointMap MakeHallMap(std::size_t size, std::mt19937& rng) {
+  KeypointMap map;
+  map.extractor = {"sextant-sift", kSextantSiftVersion,
+                   "first_octave=0;layers=3;contrast=0.04;edge=10;sigma=1.6;descriptor=sift"};
+  map.settings_json = "{}";
+  map.images.push_back({"hall.png", HallCamera(), {}});
+  std::uniform_real_distribution<double> along(-kHalfSide, kHalfSide), up(0, kHeight);
+  std::uniform_int_distribution<int> wall(0, 3);
+  map.descriptor_offsets = {0};
+  map.observation_offsets = {0};
+  map.positions.reserve(size);
+  map.descriptors.resize(size * kDescriptorSize);
+  for (std::size_t i = 0; i < size; ++i) {
+    const double a = along(rng), z = up(rng);
+    Eigen::Vector3d p;
+    Eigen::Vector3f normal;
+    switch (wall(rng)) {
+      case 0:
+        p = {kHalfSide, a, z}, normal = {-1, 0, 0};
+        break;
+      case 1:
+        p = {-kHalfSide, a, z}, normal = {1, 0, 0};
+        break;
+      case 2:
+        p = {a, kHalfSide, z}, normal = {0, -1, 0};
+        break;
+      default:
+        p = {a, -kHalfSide, z}, normal = {0, 1, 0};
+        break;
+    }
+    map.positions.push_back(p);
+    map.normals.push_back(normal);
+    map.num_visible.push_back(5);
+    map.num_detected.push_back(4);
+    RandomDescriptor(rng, map.descriptors.data() + i * kDescriptorSize);
+    map.descriptor_offsets.push_back(static_cast<std::uint32_t>(i + 1));
+    map.observation_offsets.push_back(0);
+  }
+  map.points_in = size;
+  map.observation_rms_px = 0.5;
+  return map;
+}
+
+struct Query {
+  Features features;
+  Rigid3 truth;  // cam_from_world
+};
+
+// A camera 2-6 m from a wall, looking at it, 1-2 m high, with some yaw and pitch.
+Query MakeQuery(const KeypointMap& map, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0, 1);
+  const double yaw = u(rng) * 2 * M_PI;
+  const Eigen::Vector3d centre(std::uniform_real_distribution<double>(-4, 4)(rng),
+                               std::uniform_real_distribution<double>(-4, 4)(rng), 1 + u(rng));
+  // Camera axes: z forward (horizontal, at yaw, pitched a little), x right, y down.
+  const double pitch = (u(rng) - 0.5) * 0.3;
+  const Eigen::Vector3d forward(std::cos(yaw) * std::cos(pitch), std::sin(yaw) * std::cos(pitch),
+                                std::sin(pitch));
+  const Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitZ()).normalized();
+  const Eigen::Vector3d down = forward.cross(right);
+  Eigen::Matrix3d world_from_cam;
+  world_from_cam << right, down, forward;
+  Query q;
+  q.truth = Rigid3{Eigen::Quaterniond(world_from_cam.transpose()),
+                   -(world_from_cam.transpose() * centre)};
+  const Camera camera = HallCamera();
+  std::vector<std::size_t> in_view;
+  for (std::size_t i = 0; i < map.size(); ++i) {
+    const Eigen::Vector3d p = q.truth * map.positions[i];
+    if (p.z() < 0.5) continue;
+    const Eigen::Vector2d uv = camera.ImageFromCam(p);
+    if (uv.x() >= 0 && uv.y() >= 0 && uv.x() <= 639 && uv.y() <= 479) in_view.push_back(i);
+  }
+  std::shuffle(in_view.begin(), in_view.end(), rng);
+  in_view.resize(std::min<std::size_t>(in_view.size(), 600));
+  std::normal_distribution<double> pixel(0, 0.5), byte(0, 8);
+  auto add = [&](const Eigen::Vector2d& uv, const std::uint8_t* d) {
+    q.features.keypoints.push_back(
+        {static_cast<float>(uv.x()), static_cast<float>(uv.y()), 4, 0, 1});
+    for (int k = 0; k < kDescriptorSize; ++k) {
+      q.features.descriptors.push_back(
+          static_cast<std::uint8_t>(std::clamp(std::lround(d[k] + byte(rng)), 0L, 255L)));
+    }
+  };
+  for (const std::size_t i : in_view) {
+    const Eigen::Vector2d uv =
+        camera.ImageFromCam(q.truth * map.positions[i]) + Eigen::Vector2d(pixel(rng), pixel(rng));
+    add(uv, map.descriptors.data() + i * kDescriptorSize);
+  }
+  std::uint8_t outlier[kDescriptorSize];
+  for (std::size_t k = 0; k < in_view.size() * 3 / 10; ++k) {
+    RandomDescriptor(rng, outlier);
+    add({u(rng) * 639, u(rng) * 479}, outlier);
+  }
+  return q;
+}
+
+bool Close(const Rigid3& pose, const Rigid3& truth) {
+  return (pose.Centre() - truth.Centre()).norm() < 0.05 &&
+         pose.rotation.angularDistance(truth.rotation) < M_PI / 180;
+}
+
+struct SizeResult {
+  std::size_t keypoints = 0;
+  double file_mib = 0, load_ms = 0, index_ms = 0, memory_mib = 0;
+  double relocalize_ms = 0, guided_ms = 0;  // mean per frame
+  int relocalized = 0, guided_ok = 0, frames = 0;
+  double opencv_train_ms = 0, opencv_match_ms = 0;  // FlannBasedMatcher, mean per frame
+};
+
+SizeResult Measure(std::size_t size, int frames, const std::filesystem::path& scratch,
+                   std::mt19937& rng) {
+  SizeResult r;
+  r.keypoints = size;
+  const std::filesystem::path file = scratch / fmt::format("hall_{}.smap", size);
+  std::vector<Query> queries;
+  {
+    const KeypointMap made = MakeHallMap(size, rng);
+    WriteMap(made, file);
+    for (int f = 0; f < frames; ++f) queries.push_back(MakeQuery(made, rng));
+  }
+  r.file_mib = static_cast<double>(std::filesystem::file_size(file)) / (1 << 20);
+  const double rss_before = ResidentMiB();
+  auto start = Clock::now();
+  auto map = std::make_shared<const KeypointMap>(ReadMap(file));
+  r.load_ms = MsSince(start);
+  LocalizerOptions options;
+  options.extractor = ExtractorOptionsFromInfo(map->extractor);
+  start = Clock::now();
+  Localizer localizer(map, options);
+  r.index_ms = MsSince(start);
+  r.memory_mib = ResidentMiB() - rss_before;
+  const Camera camera = HallCamera();
+  localizer.Reserve(2048, camera);
+  for (const Query& q : queries) {
+    start = Clock::now();
+    const LocalizationResult global = localizer.LocalizeFeatures(q.features, camera, nullptr);
+    r.relocalize_ms += MsSince(start);
+    r.relocalized +=
+        global.pose.verdict != PoseVerdict::kLost && Close(global.pose.cam_from_world, q.truth);
+    // A prior 2 cm and 0.5 degree off, as a constant-velocity prediction would be.
+    const Rigid3 prior =
+        Rigid3{Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d::UnitY())),
+               Eigen::Vector3d(0.02, 0, 0)} *
+        q.truth;
+    start = Clock::now();
+    const LocalizationResult guided = localizer.LocalizeFeatures(q.features, camera, &prior);
+    r.guided_ms += MsSince(start);
+    r.guided_ok += guided.mode == MatchingMode::kGuided &&
+                   guided.pose.verdict != PoseVerdict::kLost &&
+                   Close(guided.pose.cam_from_world, q.truth);
+  }
+  r.frames = frames;
+  r.relocalize_ms /= frames;
+  r.guided_ms /= frames;
+
+  // Baseline: OpenCV's FlannBasedMatcher (randomised KD-trees, its defaults) on the same data.
+  cv::Mat train(static_cast<int>(map->size()), kDescriptorSize, CV_32F);
+  for (std::size_t i = 0; i < map->size(); ++i) {
+    for (int j = 0; j < kDescriptorSize; ++j) {
+      train.at<float>(static_cast<int>(i), j) = map->descriptors[i * kDescriptorSize + j];
+    }
+  }
+  cv::FlannBasedMatcher flann;
+  start = Clock::now();
+  flann.add(train);
+  flann.train();
+  r.opencv_train_ms = MsSince(start);
+  for (const Query& q : queries) {
+    cv::Mat query(static_cast<int>(q.features.size()), kDescriptorSize, CV_32F);
+    for (std::size_t i = 0; i < q.features.size(); ++i) {
+      for (int j = 0; j < kDescriptorSize; ++j) {
+        query.at<float>(static_cast<int>(i), j) = q.features.descriptors[i * kDescriptorSize + j];
+      }
+    }
+    std::vector<std::vector<cv::DMatch>> knn;
+    start = Clock::now();
+    flann.knnMatch(query, knn, 2);
+    r.opencv_match_ms += MsSince(start);
+  }
+  r.opencv_match_ms /= frames;
+  std::filesystem::remove(file);
+  return r;
+}
+
+}  // namespace
+}  // namespace sextant
+
+int main(int argc, char** argv) {
+  using namespace sextant;
+  CLI::App app{"bench_map_scale: load, index, relocalization and tracking against map size"};
+  std::vector<std::size_t> sizes = {10000, 100000, 1000000};
+  int frames = 20;
+  std::filesystem::path json_path, scratch = std::filesystem::temp_directory_path();
+  app.add_option("--sizes", sizes, "map sizes, keypoints");
+  app.add_option("--frames", frames, "query frames per size")->check(CLI::Range(1, 1000));
+  app.add_option("--scratch", scratch, "folder for the map files (removed after)");
+  app.add_option("--json", json_path, "write the results as JSON");
+  CLI11_PARSE(app, argc, argv);
+  std::mt19937 rng(7);
+  fmt::print(
+      "| keypoints | file MiB | load ms | index ms | memory MiB | relocalization ms / frame | "
+      "relocalized | guided ms / frame | guided ok | OpenCV FLANN train ms | OpenCV 2-NN ms / "
+      "frame | index x OpenCV |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  nlohmann::json out = nlohmann::json::array();
+  for (const std::size_t size : sizes) {
+    const SizeResult r = Measure(size, frames, scratch, rng);
+    fmt::print(
+        "| {} | {:.1f} | {:.1f} | {:.1f} | {:.0f} | {:.2f} | {}/{} | {:.2f} | {}/{} | {:.1f} | "
+        "{:.2f} | {:.2f} |\n",
+        r.keypoints, r.file_mib, r.load_ms, r.index_ms, r.memory_mib, r.relocalize_ms,
+        r.relocalized, r.frames, r.guided_ms, r.guided_ok, r.frames, r.opencv_train_ms,
+        r.opencv_match_ms, r.index_ms / r.opencv_train_ms);
+    std::fflush(stdout);
+    out.push_back({{"keypoints", r.keypoints},
+                   {"file_mib", r.file_mib},
+                   {"load_ms", r.load_ms},
+                   {"index_ms", r.index_ms},
+                   {"memory_mib", r.memory_mib},
+                   {"relocalize_ms_per_frame", r.relocalize_ms},
+                   {"relocalized", r.relocalized},
+                   {"guided_ms_per_frame", r.guided_ms},
+                   {"guided_ok", r.guided_ok},
+                   {"frames", r.frames},
+                   {"opencv_flann_train_ms", r.opencv_train_ms},
+                   {"opencv_knn_ms_per_frame", r.opencv_match_ms}});
+  }
+  if (!json_path.empty()) {
+    WriteFileAtomically(json_path, [&](std::ostream& o) { o << out.dump(2) << "\n"; });
+    fmt::print("\nwrote {}\n", json_path.string());
+  }
+  return 0;
+}
