@@ -96,9 +96,9 @@ pipeline:
   queue_capacity: 1        # frames waiting before each stage (1: lowest latency)
   extract_workers: auto    # threads extracting features, frames in turn (throughput up to the
                            # cores; each takes ~15 MB of buffers at 640x480)
-  extract_threads: auto    # threads on each frame (sextant-sift; lower latency). auto: 2 workers
-                           # x 1 thread when lossless, 1 x 2 for newest_wins (both numbers or
-                           # both auto; docs/daemon.md measures them)
+  extract_threads: auto    # threads on each frame (sextant-sift; lower latency). auto: 1 worker
+                           # x 2 threads; 2 x 1 gives a lossless replay the most frames per
+                           # second (both numbers or both auto; docs/daemon.md measures them)
   max_keypoints: 8192      # feature buffers reserved per frame
   stall_timeout_ms: 3000   # a stage busy with one frame longer than this has stalled: the status
                            # says which, and the systemd watchdog is no longer pinged

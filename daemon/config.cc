@@ -457,11 +457,11 @@ void ResolveDropPolicy(DaemonConfig* c) {
     c->pipeline.policy = unpaced_replay ? DropPolicy::kLossless : DropPolicy::kNewestWins;
   }
   if (c->extraction_auto) {
-    // Measured in docs/daemon.md ("Extraction on two cores"): frames in turn on two workers give
-    // the most frames per second; two threads on each frame give the lowest latency.
-    const bool throughput = c->pipeline.policy == DropPolicy::kLossless;
-    c->pipeline.extract_workers = throughput ? 2 : 1;
-    c->pipeline.extract_threads = throughput ? 1 : 2;
+    // Measured in docs/daemon.md ("Extraction on two cores"): two threads on each frame give the
+    // lowest latency. Two workers give more frames per second to a lossless replay, but a stop
+    // then drains twice the frames (not yet the default: a sanitized stop took over 4 s).
+    c->pipeline.extract_workers = 1;
+    c->pipeline.extract_threads = 2;
   }
 }
 

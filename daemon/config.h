@@ -61,8 +61,8 @@ struct DaemonConfig {
   // replay. An explicit newest_wins or lossless is kept (ResolveDropPolicy sets
   // pipeline.policy).
   bool drop_policy_auto = true;
-  // pipeline.extract_workers and extract_threads "auto" (the default): for lossless, two
-  // workers of one thread (throughput); for newest_wins, one worker of two threads (latency).
+  // pipeline.extract_workers and extract_threads "auto" (the default): one worker of two
+  // threads (the lowest latency).
   bool extraction_auto = true;
   DdsConfig dds;
   int status_period_ms = 1000;

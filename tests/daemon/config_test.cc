@@ -153,20 +153,12 @@ TEST_F(ConfigTest, AnUnpacedReplayIsLosslessUnlessAskedOtherwise) {
             std::string::npos);
 }
 
-// Extraction "auto": frames in turn on two workers when every frame counts (lossless), two
-// threads on each frame when latency does (newest_wins); numbers are kept as given.
-TEST_F(ConfigTest, ExtractionFollowsThePolicyUnlessGiven) {
+// Extraction "auto": one worker with two threads on each frame; numbers are kept as given.
+TEST_F(ConfigTest, ExtractionIsAutoUnlessGiven) {
   const std::string replay = "map: m.smap\nsource:\n  type: replay\n  replay:\n    path: v\n";
   const DaemonConfig lossless = LoadConfig(Write(replay + "    pacing: max\n"));
-  EXPECT_EQ(lossless.pipeline.extract_workers, 2);
-  EXPECT_EQ(lossless.pipeline.extract_threads, 1);
-  DaemonConfig paced = LoadConfig(Write(replay + "    pacing: recorded\n"));
-  EXPECT_EQ(paced.pipeline.extract_workers, 1);
-  EXPECT_EQ(paced.pipeline.extract_threads, 2);
-  Overrides o;
-  o.fps = "max";
-  ApplyOverrides(o, &paced);
-  EXPECT_EQ(paced.pipeline.extract_workers, 2);
+  EXPECT_EQ(lossless.pipeline.extract_workers, 1);
+  EXPECT_EQ(lossless.pipeline.extract_threads, 2);
   const DaemonConfig given = LoadConfig(
       Write(replay + "    pacing: max\npipeline:\n  extract_workers: 3\n  extract_threads: 2\n"));
   EXPECT_EQ(given.pipeline.extract_workers, 3);

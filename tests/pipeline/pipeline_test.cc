@@ -174,38 +174,42 @@ INSTANTIATE_TEST_SUITE_P(Pipeline, NewestWinsWorkers, ::testing::Values(1, 2));
 
 // Under newest-wins a worker stuck on one frame costs that frame only: the other worker goes
 // on, poses keep coming in order, and the late frame is dropped, not published out of order.
+// The frame held is the first after tracking has begun, so that slow builds test the same.
 TEST(Pipeline, NewestWinsGoesOnWhileOneWorkerIsStuck) {
   World world;
-  constexpr int kFrames = 150;
+  constexpr int kFrames = 100000;  // far more than the test needs: it stops the pipeline
   WorldSource source(kFrames, kFps, 5ms);
   RecordingSink sink(kFrames);
   PipelineOptions options;
   options.policy = DropPolicy::kNewestWins;
   options.extract_workers = 2;
   std::atomic<bool> release{false}, blocked{false};
+  std::atomic<std::int64_t> stuck{-1};
   options.before_stage = [&](Stage stage, const Frame& frame) {
-    if (stage == Stage::kExtract && frame.number == 20) {
-      blocked.store(true);
-      while (!release.load()) std::this_thread::sleep_for(1ms);
-    }
+    if (stage != Stage::kExtract || sink.count() < 5) return;
+    std::int64_t none = -1;
+    if (!stuck.compare_exchange_strong(none, static_cast<std::int64_t>(frame.number))) return;
+    blocked.store(true);
+    while (!release.load()) std::this_thread::sleep_for(1ms);
   };
   auto pipeline = world.MakePipeline(options, &source, &sink);
   pipeline->Start();
   while (!blocked.load()) std::this_thread::sleep_for(1ms);
   const std::size_t at_block = sink.count();
-  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  const auto deadline = std::chrono::steady_clock::now() + 120s;
   while (sink.count() < at_block + 40 && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(1ms);
   }
   EXPECT_GE(sink.count(), at_block + 40) << "poses stopped while one worker was stuck";
   release.store(true);
-  while (!pipeline->Finished()) std::this_thread::sleep_for(2ms);
+  std::this_thread::sleep_for(50ms);  // the held frame reaches locate, late
   pipeline->Stop();
   const std::vector<Record>& records = sink.records();
   for (std::size_t i = 1; i < records.size(); ++i) {
     ASSERT_GT(records[i].number, records[i - 1].number) << "published out of order";
   }
-  for (const Record& r : records) EXPECT_NE(r.number, 20u) << "the stale frame was published";
+  const auto held = static_cast<std::uint64_t>(stuck.load());
+  for (const Record& r : records) EXPECT_NE(r.number, held) << "the stale frame was published";
   const PipelineCounters counters = pipeline->Counters();
   EXPECT_GE(counters.stages[static_cast<int>(Stage::kLocate)].dropped, 1u);
 }
