@@ -69,6 +69,8 @@ matcher:
   ratio: 0.8               # Lowe's ratio test
   mutual: false
   guided_window_px: 20     # while tracking: search radius around each predicted projection
+  guided_max_keypoints: 10000  # while tracking a larger map: only the keypoints of the nearest
+                               # training views (0: every keypoint, every frame)
   kd_trees: 4
   kd_checks: 32
 

@@ -203,7 +203,9 @@ void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l,
     if (!*from_map) r.Checked(e, "extractor", [&] { l->extractor.Check(); });
   }
   if (const YAML::Node m = r.Section(root, "matcher", ""); m) {
-    r.Keys(m, "matcher", {"index", "ratio", "mutual", "guided_window_px", "kd_trees", "kd_checks"});
+    r.Keys(m, "matcher",
+           {"index", "ratio", "mutual", "guided_window_px", "guided_max_keypoints", "kd_trees",
+            "kd_checks"});
     r.Choice(m, "index", "matcher", &l->matcher.index,
              {{"auto", MatcherIndex::kAuto},
               {"exact", MatcherIndex::kExact},
@@ -213,6 +215,13 @@ void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l,
     r.Get(m, "guided_window_px", "matcher", &l->matcher.guided_window_px);
     r.Get(m, "kd_trees", "matcher", &l->matcher.kd_trees);
     r.Get(m, "kd_checks", "matcher", &l->matcher.kd_checks);
+    int guided_max = static_cast<int>(l->matcher.guided_max_keypoints);
+    r.Get(m, "guided_max_keypoints", "matcher", &guided_max);
+    if (guided_max < 0) {
+      r.Fail(m["guided_max_keypoints"], "matcher.guided_max_keypoints",
+             fmt::format("must be >= 0, got {}", guided_max));
+    }
+    l->matcher.guided_max_keypoints = static_cast<std::size_t>(guided_max);
     r.Checked(m, "matcher", [&] { l->matcher.Check(); });
   }
   if (const YAML::Node p = r.Section(root, "pose", ""); p) {

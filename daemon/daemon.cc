@@ -113,10 +113,12 @@ class Daemon {
     dds_options.allow_lan = config_.dds.allow_lan;
     dds_options.deadline_ms = config_.dds.deadline_ms;
     publisher_ = dds::Publisher::Create(dds_options);
+    startup_.dds = Clock::now();
     spdlog::info("DDS domain {}: publishing rt/{}/pose, rt/{}/pose_cov, {}/camera_pose, {}/status",
                  config_.dds.domain, config_.camera_name, config_.camera_name, config_.camera_name,
                  config_.camera_name);
     source_ = OpenSource(config_);
+    startup_.source = Clock::now();
     spdlog::info("source: {}", source_->Describe());
     // The loader's thread builds each map's localizer, sized for this source's frames.
     const int width = source_->width(), height = source_->height();
@@ -218,7 +220,7 @@ class Daemon {
       if (!ready_ && last_.published > 0) {
         ready_ = true;
         Notify("READY=1\nSTATUS=tracking");
-        spdlog::info("first frame published: ready");
+        LogStartup();
       }
       const auto now = Clock::now();
       const std::optional<Stage> stalled =
@@ -251,6 +253,9 @@ class Daemon {
       spdlog::info("map {}: {} keypoints, extractor {} (id {}), loaded in {:.2f} s",
                    config_.map.string(), map.size(), map.extractor.ToString(), map_id_,
                    result.seconds);
+      startup_.map_read_s = result.read_seconds;
+      startup_.index_s = result.seconds - result.read_seconds;
+      startup_.map_ready = Clock::now();
       camera_ = result.camera;
       extractor_ = map.extractor;
       localizer_options_ = LocalizerOptionsFor(map);
@@ -351,6 +356,7 @@ class Daemon {
       spdlog::info("{} pose reader(s) matched", matched);
     }
     pipeline_->Start();
+    startup_.tracking = Clock::now();
     phase_ = Phase::kRunning;
     spdlog::info("tracking started ({} policy)",
                  config_.pipeline.policy == DropPolicy::kLossless ? "lossless" : "newest-wins");
@@ -433,6 +439,22 @@ class Daemon {
     Notify(fmt::format("STATUS={} {:.1f} fps, {} poses", state, fps_, last_.published));
   }
 
+  // Where the time from start to the first pose went: a restart after a watchdog kill costs
+  // this much tracking.
+  void LogStartup() const {
+    auto seconds = [](Clock::time_point from, Clock::time_point to) {
+      return std::chrono::duration<double>(to - from).count();
+    };
+    const Clock::time_point now = Clock::now();
+    spdlog::info(
+        "first frame published: ready {:.3f} s after start (DDS participant {:.3f} s, source "
+        "{:.3f} s, map read {:.3f} s and indexed {:.3f} s on the loader's thread, waiting for "
+        "readers {:.3f} s, first pose {:.3f} s after tracking started)",
+        seconds(start_, now), seconds(start_, startup_.dds), seconds(startup_.dds, startup_.source),
+        startup_.map_read_s, startup_.index_s, seconds(startup_.map_ready, startup_.tracking),
+        seconds(startup_.tracking, now));
+  }
+
   void PublishStatus(const std::string& state, const std::string& stalled_stage) {
     const auto now = Clock::now();
     const double seconds = std::chrono::duration<double>(now - last_report_).count();
@@ -489,6 +511,10 @@ class Daemon {
   Clock::time_point readers_deadline_;
   sigset_t signals_{};
   Clock::time_point start_;
+  struct {
+    Clock::time_point dds, source, map_ready, tracking;
+    double map_read_s = 0, index_s = 0;
+  } startup_;
   std::string map_id_;
   std::unique_ptr<FrameSource> source_;
   Camera camera_;

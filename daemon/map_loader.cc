@@ -4,20 +4,16 @@
 #include <xxhash.h>
 
 #include <chrono>
-#include <fstream>
-#include <sstream>
 
 #include "sextant/core/error.h"
+#include "sextant/core/file_bytes.h"
 #include "sextant/map/map_file.h"
 
 namespace sextant::daemon {
 
 LoadedMap LoadMapFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) ThrowInputError(path, "cannot open the map");
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  const std::string data = bytes.str();
+  const FileBytes bytes = FileBytes::Read(path);
+  const std::string_view data = bytes.view();
   LoadedMap loaded;
   loaded.map = std::make_shared<const KeypointMap>(DeserializeMap(data, path.string()));
   loaded.id = fmt::format("{:016x}", XXH3_64bits(data.data(), data.size()));
@@ -74,6 +70,8 @@ void MapLoader::Work() {
     const auto start = std::chrono::steady_clock::now();
     try {
       result.loaded = LoadMapFile(path_);
+      result.read_seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       result.localizer = build_(result.loaded.map, &result.camera);
     } catch (const std::exception& e) {
       result.localizer.reset();

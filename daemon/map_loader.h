@@ -35,6 +35,7 @@ class MapLoader {
     Camera camera;                         // the camera the localizer was sized for
     std::string error;                     // why refused
     double seconds = 0;                    // reading, parsing and building the localizer
+    double read_seconds = 0;               // of which reading and parsing the file
   };
   // Builds the localizer of a freshly read map (on the loader's thread), or throws InputError.
   using Builder =

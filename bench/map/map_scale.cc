@@ -1,8 +1,9 @@
-// How the tracker scales with the map: synthetic maps of 10k to 1M keypoints on the walls of a
-// 20 m x 20 m hall (3 m high), SIFT-like random descriptors, each measured for
+// How the tracker scales with the map: synthetic buildings of 1 to 100 rooms (10,000 keypoints on
+// the walls of each, SIFT-like random descriptors, 8 training views per room), each measured for
 //   - load (ReadMap, file in the page cache), index (the Localizer's KD-tree) and memory;
 //   - global relocalization per frame (no prior) and its success rate;
-//   - guided tracking per frame (a prior 2 cm / 0.5 deg off the truth);
+//   - guided tracking per frame (a prior 2 cm / 0.5 deg off the truth), with the local map of the
+//     nearest training views and with every keypoint projected;
 // with OpenCV's FlannBasedMatcher (train, then 2-NN of the same queries) in the same run as the
 // baseline of the index and the global matching.
 //
@@ -44,10 +45,44 @@ double ResidentMiB() {
   return 0;
 }
 
-constexpr double kHalfSide = 10;  // the hall is [-10, 10] x [-10, 10] x [0, 3] m
+// A building of rooms, each 10 m x 10 m x 3 m with 10,000 keypoints on its walls, on a grid 12 m
+// apart: a larger map is a larger building, as maps grow in practice, not a denser room. Eight
+// training views per room, from its middle, observe the keypoints they see.
+constexpr double kHalfSide = 5;
 constexpr double kHeight = 3;
+constexpr double kRoomPitch = 12;
+constexpr std::size_t kPerRoom = 10000;
+constexpr int kViewsPerRoom = 8;
 
-Camera HallCamera() { return {CameraModel::kPinhole, 640, 480, 525, 525, 319.5, 239.5}; }
+Camera RoomCamera() { return {CameraModel::kPinhole, 640, 480, 525, 525, 319.5, 239.5}; }
+
+std::size_t RoomCount(std::size_t size) { return (size + kPerRoom - 1) / kPerRoom; }
+
+Eigen::Vector3d RoomOrigin(std::size_t room, std::size_t rooms) {
+  const auto columns = static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(rooms))));
+  return {kRoomPitch * static_cast<double>(room % columns),
+          kRoomPitch * static_cast<double>(room / columns), 0};
+}
+
+// A camera at `centre` looking horizontally at `yaw`, pitched by `pitch`.
+Rigid3 LookingFrom(const Eigen::Vector3d& centre, double yaw, double pitch) {
+  const Eigen::Vector3d forward(std::cos(yaw) * std::cos(pitch), std::sin(yaw) * std::cos(pitch),
+                                std::sin(pitch));
+  const Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitZ()).normalized();
+  const Eigen::Vector3d down = forward.cross(right);
+  Eigen::Matrix3d world_from_cam;
+  world_from_cam << right, down, forward;
+  return Rigid3{Eigen::Quaterniond(world_from_cam.transpose()),
+                -(world_from_cam.transpose() * centre)};
+}
+
+// Where `cam_from_world` sees world point `p` in the image, if it does (0.5 m in front at least).
+bool InView(const Rigid3& cam_from_world, const Eigen::Vector3d& p, Eigen::Vector2d* uv) {
+  const Eigen::Vector3d c = cam_from_world * p;
+  if (c.z() < 0.5) return false;
+  *uv = RoomCamera().ImageFromCam(c);
+  return uv->x() >= 0 && uv->y() >= 0 && uv->x() <= 639 && uv->y() <= 479;
+}
 
 // A SIFT-like descriptor: sparse non-negative bins, L2 norm about 512, bytes.
 void RandomDescriptor(std::mt19937& rng, std::uint8_t* out) {
@@ -64,12 +99,22 @@ void RandomDescriptor(std::mt19937& rng, std::uint8_t* out) {
   }
 }
 
-KeypointMap MakeHallMap(std::size_t size, std::mt19937& rng) {
+KeypointMap MakeBuildingMap(std::size_t size, std::mt19937& rng) {
   KeypointMap map;
   map.extractor = {"sextant-sift", kSextantSiftVersion,
                    "first_octave=0;layers=3;contrast=0.04;edge=10;sigma=1.6;descriptor=sift"};
   map.settings_json = "{}";
-  map.images.push_back({"hall.png", HallCamera(), {}});
+  const std::size_t rooms = RoomCount(size);
+  for (std::size_t room = 0; room < rooms; ++room) {
+    const Eigen::Vector3d middle = RoomOrigin(room, rooms) + Eigen::Vector3d(0, 0, 1.5);
+    for (int v = 0; v < kViewsPerRoom; ++v) {
+      const double yaw = 2 * M_PI * v / kViewsPerRoom;
+      const Eigen::Vector3d centre =
+          middle - 2.0 * Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0);  // back to a wall
+      map.images.push_back(
+          {fmt::format("room{}_{}.png", room, v), RoomCamera(), LookingFrom(centre, yaw, 0)});
+    }
+  }
   std::uniform_real_distribution<double> along(-kHalfSide, kHalfSide), up(0, kHeight);
   std::uniform_int_distribution<int> wall(0, 3);
   map.descriptor_offsets = {0};
@@ -77,6 +122,7 @@ KeypointMap MakeHallMap(std::size_t size, std::mt19937& rng) {
   map.positions.reserve(size);
   map.descriptors.resize(size * kDescriptorSize);
   for (std::size_t i = 0; i < size; ++i) {
+    const std::size_t room = i / kPerRoom;
     const double a = along(rng), z = up(rng);
     Eigen::Vector3d p;
     Eigen::Vector3f normal;
@@ -94,13 +140,23 @@ KeypointMap MakeHallMap(std::size_t size, std::mt19937& rng) {
         p = {a, -kHalfSide, z}, normal = {0, 1, 0};
         break;
     }
+    p += RoomOrigin(room, rooms);
     map.positions.push_back(p);
     map.normals.push_back(normal);
-    map.num_visible.push_back(5);
-    map.num_detected.push_back(4);
+    int seen = 0;
+    for (int v = 0; v < kViewsPerRoom; ++v) {
+      const auto image = static_cast<std::uint32_t>(room * kViewsPerRoom + v);
+      Eigen::Vector2d uv;
+      if (!InView(map.images[image].cam_from_world, p, &uv)) continue;
+      map.observations.push_back(
+          {image, static_cast<float>(uv.x()), static_cast<float>(uv.y()), 4, 0});
+      ++seen;
+    }
+    map.num_visible.push_back(static_cast<std::uint16_t>(seen));
+    map.num_detected.push_back(static_cast<std::uint16_t>(seen));
     RandomDescriptor(rng, map.descriptors.data() + i * kDescriptorSize);
     map.descriptor_offsets.push_back(static_cast<std::uint32_t>(i + 1));
-    map.observation_offsets.push_back(0);
+    map.observation_offsets.push_back(static_cast<std::uint32_t>(map.observations.size()));
   }
   map.points_in = size;
   map.observation_rms_px = 0.5;
@@ -112,30 +168,23 @@ struct Query {
   Rigid3 truth;  // cam_from_world
 };
 
-// A camera 2-6 m from a wall, looking at it, 1-2 m high, with some yaw and pitch.
+// A camera in a random room, 1-2 m high, at most 3 m from the middle, with some yaw and pitch.
+// The walls hide the other rooms: only the room's own keypoints are in view.
 Query MakeQuery(const KeypointMap& map, std::mt19937& rng) {
   std::uniform_real_distribution<double> u(0, 1);
-  const double yaw = u(rng) * 2 * M_PI;
-  const Eigen::Vector3d centre(std::uniform_real_distribution<double>(-4, 4)(rng),
-                               std::uniform_real_distribution<double>(-4, 4)(rng), 1 + u(rng));
-  // Camera axes: z forward (horizontal, at yaw, pitched a little), x right, y down.
-  const double pitch = (u(rng) - 0.5) * 0.3;
-  const Eigen::Vector3d forward(std::cos(yaw) * std::cos(pitch), std::sin(yaw) * std::cos(pitch),
-                                std::sin(pitch));
-  const Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitZ()).normalized();
-  const Eigen::Vector3d down = forward.cross(right);
-  Eigen::Matrix3d world_from_cam;
-  world_from_cam << right, down, forward;
+  const std::size_t rooms = RoomCount(map.size());
+  const std::size_t room = std::uniform_int_distribution<std::size_t>(0, rooms - 1)(rng);
+  const Eigen::Vector3d centre =
+      RoomOrigin(room, rooms) + Eigen::Vector3d(std::uniform_real_distribution<double>(-3, 3)(rng),
+                                                std::uniform_real_distribution<double>(-3, 3)(rng),
+                                                1 + u(rng));
   Query q;
-  q.truth = Rigid3{Eigen::Quaterniond(world_from_cam.transpose()),
-                   -(world_from_cam.transpose() * centre)};
-  const Camera camera = HallCamera();
+  q.truth = LookingFrom(centre, u(rng) * 2 * M_PI, (u(rng) - 0.5) * 0.3);
   std::vector<std::size_t> in_view;
-  for (std::size_t i = 0; i < map.size(); ++i) {
-    const Eigen::Vector3d p = q.truth * map.positions[i];
-    if (p.z() < 0.5) continue;
-    const Eigen::Vector2d uv = camera.ImageFromCam(p);
-    if (uv.x() >= 0 && uv.y() >= 0 && uv.x() <= 639 && uv.y() <= 479) in_view.push_back(i);
+  const std::size_t last = std::min(map.size(), (room + 1) * kPerRoom);
+  for (std::size_t i = room * kPerRoom; i < last; ++i) {
+    Eigen::Vector2d uv;
+    if (InView(q.truth, map.positions[i], &uv)) in_view.push_back(i);
   }
   std::shuffle(in_view.begin(), in_view.end(), rng);
   in_view.resize(std::min<std::size_t>(in_view.size(), 600));
@@ -148,6 +197,7 @@ Query MakeQuery(const KeypointMap& map, std::mt19937& rng) {
           static_cast<std::uint8_t>(std::clamp(std::lround(d[k] + byte(rng)), 0L, 255L)));
     }
   };
+  const Camera camera = RoomCamera();
   for (const std::size_t i : in_view) {
     const Eigen::Vector2d uv =
         camera.ImageFromCam(q.truth * map.positions[i]) + Eigen::Vector2d(pixel(rng), pixel(rng));
@@ -166,11 +216,23 @@ bool Close(const Rigid3& pose, const Rigid3& truth) {
          pose.rotation.angularDistance(truth.rotation) < M_PI / 180;
 }
 
+// A prior 2 cm and 0.5 degree off, as a constant-velocity prediction would be.
+Rigid3 PriorFor(const Rigid3& truth) {
+  return Rigid3{Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d::UnitY())),
+                Eigen::Vector3d(0.02, 0, 0)} *
+         truth;
+}
+
 struct SizeResult {
   std::size_t keypoints = 0;
   double file_mib = 0, load_ms = 0, index_ms = 0, memory_mib = 0;
+  double forest_build_ms = 0;  // offline, in the map build (or on load for a map without one)
   double relocalize_ms = 0, guided_ms = 0;  // mean per frame
   int relocalized = 0, guided_ok = 0, frames = 0;
+  double guided_projected = 0;  // map keypoints projected per guided matching, mean
+  // Guided tracking that projects every keypoint of the map (guided_max_keypoints 0).
+  double guided_all_ms = 0;
+  int guided_all_ok = 0;
   double opencv_train_ms = 0, opencv_match_ms = 0;  // FlannBasedMatcher, mean per frame
 };
 
@@ -178,10 +240,14 @@ SizeResult Measure(std::size_t size, int frames, const std::filesystem::path& sc
                    std::mt19937& rng) {
   SizeResult r;
   r.keypoints = size;
-  const std::filesystem::path file = scratch / fmt::format("hall_{}.smap", size);
+  const std::filesystem::path file = scratch / fmt::format("building_{}.smap", size);
   std::vector<Query> queries;
   {
-    const KeypointMap made = MakeHallMap(size, rng);
+    KeypointMap made = MakeBuildingMap(size, rng);
+    // As `sextant map build` does: the KD-trees go into the file.
+    const auto build_start = Clock::now();
+    made.forest = BuildDescriptorForest(made.descriptors.data(), made.num_descriptors(), {});
+    r.forest_build_ms = MsSince(build_start);
     WriteMap(made, file);
     for (int f = 0; f < frames; ++f) queries.push_back(MakeQuery(made, rng));
   }
@@ -196,7 +262,7 @@ SizeResult Measure(std::size_t size, int frames, const std::filesystem::path& sc
   Localizer localizer(map, options);
   r.index_ms = MsSince(start);
   r.memory_mib = ResidentMiB() - rss_before;
-  const Camera camera = HallCamera();
+  const Camera camera = RoomCamera();
   localizer.Reserve(2048, camera);
   for (const Query& q : queries) {
     start = Clock::now();
@@ -204,14 +270,11 @@ SizeResult Measure(std::size_t size, int frames, const std::filesystem::path& sc
     r.relocalize_ms += MsSince(start);
     r.relocalized +=
         global.pose.verdict != PoseVerdict::kLost && Close(global.pose.cam_from_world, q.truth);
-    // A prior 2 cm and 0.5 degree off, as a constant-velocity prediction would be.
-    const Rigid3 prior =
-        Rigid3{Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d::UnitY())),
-               Eigen::Vector3d(0.02, 0, 0)} *
-        q.truth;
+    const Rigid3 prior = PriorFor(q.truth);
     start = Clock::now();
     const LocalizationResult guided = localizer.LocalizeFeatures(q.features, camera, &prior);
     r.guided_ms += MsSince(start);
+    r.guided_projected += static_cast<double>(localizer.matcher().guided_keypoints_projected());
     r.guided_ok += guided.mode == MatchingMode::kGuided &&
                    guided.pose.verdict != PoseVerdict::kLost &&
                    Close(guided.pose.cam_from_world, q.truth);
@@ -219,6 +282,24 @@ SizeResult Measure(std::size_t size, int frames, const std::filesystem::path& sc
   r.frames = frames;
   r.relocalize_ms /= frames;
   r.guided_ms /= frames;
+  r.guided_projected /= frames;
+  {
+    LocalizerOptions all = options;
+    all.matcher.index = MatcherIndex::kExact;  // guided matching only: no KD-tree to build
+    all.matcher.guided_max_keypoints = 0;
+    Localizer every(map, all);
+    every.Reserve(2048, camera);
+    for (const Query& q : queries) {
+      const Rigid3 prior = PriorFor(q.truth);
+      start = Clock::now();
+      const LocalizationResult guided = every.LocalizeFeatures(q.features, camera, &prior);
+      r.guided_all_ms += MsSince(start);
+      r.guided_all_ok += guided.mode == MatchingMode::kGuided &&
+                         guided.pose.verdict != PoseVerdict::kLost &&
+                         Close(guided.pose.cam_from_world, q.truth);
+    }
+    r.guided_all_ms /= frames;
+  }
 
   // Baseline: OpenCV's FlannBasedMatcher (randomised KD-trees, its defaults) on the same data.
   cv::Mat train(static_cast<int>(map->size()), kDescriptorSize, CV_32F);
@@ -265,28 +346,36 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   std::mt19937 rng(7);
   fmt::print(
-      "| keypoints | file MiB | load ms | index ms | memory MiB | relocalization ms / frame | "
-      "relocalized | guided ms / frame | guided ok | OpenCV FLANN train ms | OpenCV 2-NN ms / "
-      "frame | index x OpenCV |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "| keypoints | file MiB | load ms | index ms | memory MiB | KD-trees build ms (offline) | "
+      "relocalization ms / frame | "
+      "relocalized | guided ms / frame | guided ok | keypoints projected | guided, every keypoint "
+      "ms / frame | ok | OpenCV FLANN train ms | OpenCV 2-NN ms / frame | load + index x OpenCV "
+      "train "
+      "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   nlohmann::json out = nlohmann::json::array();
   for (const std::size_t size : sizes) {
     const SizeResult r = Measure(size, frames, scratch, rng);
     fmt::print(
-        "| {} | {:.1f} | {:.1f} | {:.1f} | {:.0f} | {:.2f} | {}/{} | {:.2f} | {}/{} | {:.1f} | "
-        "{:.2f} | {:.2f} |\n",
-        r.keypoints, r.file_mib, r.load_ms, r.index_ms, r.memory_mib, r.relocalize_ms,
-        r.relocalized, r.frames, r.guided_ms, r.guided_ok, r.frames, r.opencv_train_ms,
-        r.opencv_match_ms, r.index_ms / r.opencv_train_ms);
+        "| {} | {:.1f} | {:.1f} | {:.1f} | {:.0f} | {:.0f} | {:.2f} | {}/{} | {:.2f} | {}/{} | "
+        "{:.0f} | {:.2f} | {}/{} | {:.1f} | {:.2f} | {:.2f} |\n",
+        r.keypoints, r.file_mib, r.load_ms, r.index_ms, r.memory_mib, r.forest_build_ms,
+        r.relocalize_ms, r.relocalized, r.frames, r.guided_ms, r.guided_ok, r.frames,
+        r.guided_projected, r.guided_all_ms, r.guided_all_ok, r.frames, r.opencv_train_ms,
+        r.opencv_match_ms, (r.load_ms + r.index_ms) / r.opencv_train_ms);
     std::fflush(stdout);
     out.push_back({{"keypoints", r.keypoints},
                    {"file_mib", r.file_mib},
                    {"load_ms", r.load_ms},
                    {"index_ms", r.index_ms},
                    {"memory_mib", r.memory_mib},
+                   {"forest_build_ms", r.forest_build_ms},
                    {"relocalize_ms_per_frame", r.relocalize_ms},
                    {"relocalized", r.relocalized},
                    {"guided_ms_per_frame", r.guided_ms},
                    {"guided_ok", r.guided_ok},
+                   {"guided_keypoints_projected", r.guided_projected},
+                   {"guided_every_keypoint_ms_per_frame", r.guided_all_ms},
+                   {"guided_every_keypoint_ok", r.guided_all_ok},
                    {"frames", r.frames},
                    {"opencv_flann_train_ms", r.opencv_train_ms},
                    {"opencv_knn_ms_per_frame", r.opencv_match_ms}});

@@ -1,8 +1,8 @@
 sextant_add_library(localize
-  SOURCES src/p3p.cc src/absolute_pose.cc src/matcher.cc src/localizer.cc src/evaluation.cc
+  SOURCES src/p3p.cc src/absolute_pose.cc src/matcher.cc src/forest_search.cc src/local_map.cc
+          src/localizer.cc src/evaluation.cc
           src/world_pose.cc
-  DEPS sextant::core sextant::features sextant::map opencv_core
-  PRIVATE_DEPS opencv_flann)
-# The exact matcher's inner loop is a byte-wise squared distance that GCC vectorises at -O3
-# (measured by bench_localize_steps).
-set_source_files_properties(src/matcher.cc PROPERTIES COMPILE_OPTIONS "-O3")
+  DEPS sextant::core sextant::features sextant::map opencv_core)
+# The matchers' inner loop is a byte-wise squared distance that GCC vectorises at -O3 (measured
+# by bench_localize_steps).
+set_source_files_properties(src/matcher.cc src/forest_search.cc PROPERTIES COMPILE_OPTIONS "-O3")

@@ -61,6 +61,7 @@ TEST_F(ConfigTest, ReadsValuesAndResolvesRelativePaths) {
   EXPECT_EQ(c.dds.domain, 42);
   EXPECT_TRUE(c.dds.profiles.empty());
   EXPECT_DOUBLE_EQ(c.localizer.matcher.ratio, 0.7);
+  EXPECT_EQ(c.localizer.matcher.guided_max_keypoints, MatcherOptions{}.guided_max_keypoints);
 }
 
 TEST_F(ConfigTest, ErrorsNameFileLineAndField) {
@@ -102,6 +103,10 @@ TEST_F(ConfigTest, ErrorsNameFileLineAndField) {
   const std::string component = ErrorOf("map: m.smap\nmatcher:\n  ratio: 1.5\n");
   EXPECT_NE(component.find(":3: matcher: "), std::string::npos) << component;
   EXPECT_NE(component.find("ratio"), std::string::npos) << component;
+
+  const std::string local = ErrorOf("map: m.smap\nmatcher:\n  guided_max_keypoints: -5\n");
+  EXPECT_NE(local.find(":3: matcher.guided_max_keypoints: must be >= 0, got -5"), std::string::npos)
+      << local;
 
   const std::string name = ErrorOf("map: m.smap\ncamera_name: 2cam\n");
   EXPECT_NE(name.find("camera_name: '2cam' is not a ROS name"), std::string::npos) << name;

@@ -324,9 +324,11 @@ class SignalsTest : public DaemonTest, public ::testing::WithParamInterface<Stat
   }
 
   // The scene's map padded with random keypoints up to `count`: a map that takes seconds to
-  // load, with the scene's camera and extractor so that it would be usable.
+  // load, with the scene's camera and extractor so that it would be usable. Without its KD-trees
+  // (they would not fit the new rows): the load builds them, the slow part.
   void WriteBigMap(std::size_t count) {
     KeypointMap map = DeserializeMap(ReadFile(scene_ / "desk.smap"), "desk.smap");
+    map.forest = {};
     std::mt19937 random(7);
     std::uniform_real_distribution<double> position(-5, 5);
     std::uniform_int_distribution<int> byte(0, 255);

@@ -1,10 +1,12 @@
 #include "sextant/localize/matcher.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <random>
 
 #include "sextant/core/error.h"
+#include "sextant/testing/alloc_counter.h"
 
 namespace sextant {
 namespace {
@@ -41,6 +43,18 @@ Features Query(const std::vector<std::vector<std::uint8_t>>& rows) {
     f.descriptors.insert(f.descriptors.end(), r.begin(), r.end());
   }
   return f;
+}
+
+// `count` keypoints of one random descriptor each, as MapWith takes them.
+std::vector<std::vector<std::vector<std::uint8_t>>> RandomKeypoints(int count, std::mt19937& rng) {
+  std::uniform_int_distribution<int> byte(0, 255);
+  std::vector<std::vector<std::vector<std::uint8_t>>> rows;
+  for (int i = 0; i < count; ++i) {
+    std::vector<std::uint8_t> r(kDescriptorSize);
+    for (auto& v : r) v = static_cast<std::uint8_t>(byte(rng));
+    rows.push_back({r});
+  }
+  return rows;
 }
 
 class BothIndexes : public ::testing::TestWithParam<MatcherIndex> {};
@@ -89,13 +103,7 @@ TEST(MatcherTest, MutualCheckKeepsTheNearestQueryPerKeypoint) {
 
 TEST(MatcherTest, KdTreeAgreesWithExactOnRandomData) {
   std::mt19937 rng(3);
-  std::uniform_int_distribution<int> byte(0, 255);
-  std::vector<std::vector<std::vector<std::uint8_t>>> rows;
-  for (int i = 0; i < 2000; ++i) {
-    std::vector<std::uint8_t> r(kDescriptorSize);
-    for (auto& v : r) v = static_cast<std::uint8_t>(byte(rng));
-    rows.push_back({r});
-  }
+  const auto rows = RandomKeypoints(2000, rng);
   const KeypointMap map = MapWith(rows);
   // Queries: noisy copies of map descriptors.
   std::vector<std::vector<std::uint8_t>> q;
@@ -117,6 +125,119 @@ TEST(MatcherTest, KdTreeAgreesWithExactOnRandomData) {
     same += m.keypoint == m.query * 5;
   }
   EXPECT_GT(same, 0.9 * static_cast<double>(exact.size()));
+}
+
+// Two rooms 100 m apart, each seen by one training view: keypoints on a wall 5 m in front of the
+// view, random descriptors. Keypoint 2 * per_room is seen by no view.
+KeypointMap TwoRooms(int per_room) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> along(-2, 2);
+  std::uniform_int_distribution<int> byte(0, 255);
+  const Camera camera{CameraModel::kPinhole, 640, 480, 500, 500, 319.5, 239.5};
+  KeypointMap map;
+  map.descriptor_offsets = {0};
+  map.observation_offsets = {0};
+  for (int room = 0; room < 2; ++room) {
+    const Eigen::Vector3d origin(100.0 * room, 0, 0);
+    const Rigid3 view{Eigen::Quaterniond::Identity(), -origin};
+    map.images.push_back({fmt::format("room{}", room), camera, view});
+    for (int i = 0; i < per_room; ++i) {
+      map.positions.push_back(origin + Eigen::Vector3d(along(rng), along(rng) * 0.7, 5));
+      const Eigen::Vector2d uv = camera.ImageFromCam(view * map.positions.back());
+      map.observations.push_back({static_cast<std::uint32_t>(room), static_cast<float>(uv.x()),
+                                  static_cast<float>(uv.y()), 4, 0});
+      map.observation_offsets.push_back(static_cast<std::uint32_t>(map.observations.size()));
+    }
+  }
+  map.positions.emplace_back(0, 0, 6);  // in room 0's view, but observed by none
+  map.observation_offsets.push_back(static_cast<std::uint32_t>(map.observations.size()));
+  for (std::size_t i = 0; i < map.positions.size(); ++i) {
+    map.normals.emplace_back(0, 0, -1);
+    map.num_visible.push_back(1);
+    map.num_detected.push_back(1);
+    for (int d = 0; d < kDescriptorSize; ++d) {
+      map.descriptors.push_back(static_cast<std::uint8_t>(byte(rng)));
+    }
+    map.descriptor_offsets.push_back(static_cast<std::uint32_t>(i + 1));
+  }
+  return map;
+}
+
+// The query a camera at `view` sees: every keypoint of the map that projects into it.
+Features Seen(const KeypointMap& map, const Rigid3& view, const Camera& camera) {
+  Features f;
+  for (std::size_t i = 0; i < map.size(); ++i) {
+    const Eigen::Vector3d p = view * map.positions[i];
+    if (p.z() <= 0) continue;
+    const Eigen::Vector2d uv = camera.ImageFromCam(p);
+    if (uv.x() < 0 || uv.y() < 0 || uv.x() > 639 || uv.y() > 479) continue;
+    f.keypoints.push_back({static_cast<float>(uv.x()), static_cast<float>(uv.y()), 4, 0, 1});
+    const std::uint8_t* d = map.descriptors.data() + i * kDescriptorSize;
+    f.descriptors.insert(f.descriptors.end(), d, d + kDescriptorSize);
+  }
+  return f;
+}
+
+TEST(MatcherTest, GuidedMatchingInALargeMapProjectsOnlyTheNearestViewsKeypoints) {
+  constexpr int kPerRoom = 300;
+  const KeypointMap map = TwoRooms(kPerRoom);
+  const Camera camera = map.images[0].camera;
+  MatcherOptions local_options, all_options;
+  local_options.guided_max_keypoints = kPerRoom + 1;  // one room and the unobserved keypoint
+  all_options.guided_max_keypoints = 0;
+  DescriptorMatcher local(map, local_options), all(map, all_options);
+  local.Reserve(1024, camera);
+  for (int room = 0; room < 2; ++room) {
+    SCOPED_TRACE(room);
+    // A prediction a little off the room's training view.
+    const Rigid3 truth = map.images[static_cast<std::size_t>(room)].cam_from_world;
+    const Rigid3 predicted{truth.rotation, truth.translation + Eigen::Vector3d(0.02, 0, 0)};
+    const Features query = Seen(map, truth, camera);
+    ASSERT_EQ(query.size(), static_cast<std::size_t>(kPerRoom + (room == 0)));
+    std::vector<Match2D3D> local_matches, all_matches;
+    local_matches.reserve(1024);
+    all.MatchGuided(query, camera, predicted, &all_matches);
+    EXPECT_EQ(all.guided_keypoints_projected(), map.size());
+    local.MatchGuided(query, camera, predicted, &local_matches);
+    EXPECT_EQ(local.guided_keypoints_projected(), static_cast<std::size_t>(kPerRoom + 1));
+    // The other room is out of view: narrowing loses no match.
+    ASSERT_EQ(local_matches.size(), all_matches.size());
+    ASSERT_GT(local_matches.size(), kPerRoom * 9u / 10);
+    for (std::size_t i = 0; i < local_matches.size(); ++i) {
+      EXPECT_EQ(local_matches[i].keypoint, all_matches[i].keypoint);
+      const std::uint32_t k = local_matches[i].keypoint;
+      const std::uint32_t room_of_k = k == 2 * kPerRoom ? 0 : k / kPerRoom;  // the unobserved one
+      EXPECT_EQ(room_of_k, static_cast<std::uint32_t>(room)) << "keypoint " << k;
+    }
+    // Selecting and matching again on the reserved buffers allocates nothing.
+    const testing::ThreadAllocations allocations;
+    local.MatchGuided(query, camera, predicted, &local_matches);
+    EXPECT_EQ(allocations.count(), 0u);
+  }
+}
+
+TEST(MatcherTest, TheMapsStoredForestIsSearchedWhenItFitsTheOptions) {
+  std::mt19937 rng(4);
+  const auto rows = RandomKeypoints(1000, rng);
+  KeypointMap map = MapWith(rows);
+  ForestOptions forest;
+  forest.trees = 4;
+  map.forest = BuildDescriptorForest(map.descriptors.data(), map.num_descriptors(), forest);
+  MatcherOptions four, two;
+  four.index = two.index = MatcherIndex::kKdTree;
+  two.kd_trees = 2;
+  const DescriptorMatcher stored(map, four), built(map, two);
+  EXPECT_TRUE(stored.UsesStoredForest());
+  EXPECT_FALSE(built.UsesStoredForest());  // another tree count: built on load
+  // Both find a map row from a copy of it.
+  std::vector<Match2D3D> matches;
+  for (const DescriptorMatcher* m : {&stored, &built}) {
+    m->Match(Query({rows[123][0], rows[456][0]}), &matches);
+    ASSERT_EQ(matches.size(), 2u);
+    EXPECT_EQ(matches[0].keypoint, 123u);
+    EXPECT_EQ(matches[1].keypoint, 456u);
+    EXPECT_EQ(matches[0].distance, 0.0f);
+  }
 }
 
 TEST(MatcherTest, OptionsAreChecked) {

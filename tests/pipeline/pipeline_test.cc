@@ -174,11 +174,15 @@ INSTANTIATE_TEST_SUITE_P(Pipeline, NewestWinsWorkers, ::testing::Values(1, 2));
 
 // Under newest-wins a worker stuck on one frame costs that frame only: the other worker goes
 // on, poses keep coming in order, and the late frame is dropped, not published out of order.
-// The frame held is the first after tracking has begun, so that slow builds test the same.
+// The frame held is the first after tracking has begun, so that slow builds test the same. A
+// small map keeps global matching short in slow builds: with 800 points ThreadSanitizer took
+// ~4 s per global match, so each frame it located came more than the motion model's gap after
+// the last, was matched globally again, and 40 poses took longer than the test's patience.
 TEST(Pipeline, NewestWinsGoesOnWhileOneWorkerIsStuck) {
   World world;
+  world.map = MakeWorldMap(200, 7, Eigen::Vector3d::Zero());
   constexpr int kFrames = 100000;  // far more than the test needs: it stops the pipeline
-  WorldSource source(kFrames, kFps, 5ms);
+  WorldSource source(kFrames, kFps, std::chrono::microseconds(static_cast<int>(1e6 / kFps)));
   RecordingSink sink(kFrames);
   PipelineOptions options;
   options.policy = DropPolicy::kNewestWins;

@@ -5,8 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <opencv2/flann.hpp>
-
+#include "descriptor_distance.h"
+#include "forest_search.h"
+#include "local_map.h"
 #include "sextant/core/error.h"
 
 namespace sextant {
@@ -26,6 +27,10 @@ void MatcherOptions::Check() const {
   if (!(rematch_ratio > 0 && rematch_ratio <= 1)) {
     fail(fmt::format("rematch_ratio must be in (0, 1], got {}", rematch_ratio));
   }
+  if (guided_max_keypoints > (std::size_t{1} << 26)) {
+    fail(fmt::format("guided_max_keypoints must be at most {}, got {}", std::size_t{1} << 26,
+                     guided_max_keypoints));
+  }
 }
 
 DescriptorMatcher::DescriptorMatcher(const KeypointMap& map, const MatcherOptions& options)
@@ -39,18 +44,26 @@ DescriptorMatcher::DescriptorMatcher(const KeypointMap& map, const MatcherOption
   }
   if (map.num_descriptors() > map.size()) neighbours_ = 3;
   if (options_.index != MatcherIndex::kExact && map.num_descriptors() >= 2) {
-    float_descriptors_.assign(map.descriptors.begin(), map.descriptors.end());
-    const cv::Mat rows(static_cast<int>(map.num_descriptors()), kDescriptorSize, CV_32F,
-                       float_descriptors_.data());
-    kd_tree_ = std::make_unique<cv::flann::Index>(
-        rows, cv::flann::KDTreeIndexParams(options_.kd_trees), cvflann::FLANN_DIST_L2);
+    if (map.forest.trees() == static_cast<std::size_t>(options_.kd_trees)) {
+      forest_ = &map.forest;
+    } else {
+      ForestOptions forest_options;
+      forest_options.trees = options_.kd_trees;
+      built_forest_ =
+          BuildDescriptorForest(map.descriptors.data(), map.num_descriptors(), forest_options);
+      forest_ = &built_forest_;
+    }
+    search_ =
+        std::make_unique<ForestSearch>(*forest_, map.descriptors.data(), map.num_descriptors());
   }
+  local_map_ = std::make_unique<LocalMap>(map, options_.guided_max_keypoints);
+  if (local_map_->active()) local_keypoints_.reserve(options_.guided_max_keypoints);
 }
 
 DescriptorMatcher::~DescriptorMatcher() = default;
 
 bool DescriptorMatcher::UsesKdTree(std::size_t num_query) const {
-  if (!kd_tree_) return false;
+  if (!search_) return false;
   if (options_.index == MatcherIndex::kKdTree) return true;
   return static_cast<double>(map_.num_descriptors()) * static_cast<double>(num_query) >
          options_.exact_max_pairs;
@@ -87,12 +100,7 @@ void DescriptorMatcher::MatchExact(const Features& query, std::vector<Match2D3D>
     std::int32_t best = std::numeric_limits<std::int32_t>::max(), second = best;
     std::uint32_t best_keypoint = 0;
     for (std::size_t r = 0; r < rows; ++r) {
-      const std::uint8_t* b = map_.descriptors.data() + r * kDescriptorSize;
-      std::int32_t d2 = 0;
-      for (int k = 0; k < kDescriptorSize; ++k) {
-        const std::int32_t diff = static_cast<std::int32_t>(a[k]) - b[k];
-        d2 += diff * diff;
-      }
+      const std::int32_t d2 = SquaredDistance(a, map_.descriptors.data() + r * kDescriptorSize);
       const std::uint32_t keypoint = keypoint_of_row_[r];
       if (d2 < best) {
         if (keypoint != best_keypoint || best == std::numeric_limits<std::int32_t>::max()) {
@@ -112,43 +120,28 @@ void DescriptorMatcher::MatchExact(const Features& query, std::vector<Match2D3D>
 }
 
 void DescriptorMatcher::MatchKdTree(const Features& query, std::vector<Match2D3D>* matches) const {
-  std::vector<float> query_rows(query.descriptors.begin(), query.descriptors.end());
-  const cv::Mat q(static_cast<int>(query.size()), kDescriptorSize, CV_32F, query_rows.data());
-  cv::Mat indices(static_cast<int>(query.size()), neighbours_, CV_32S);
-  cv::Mat distances(static_cast<int>(query.size()), neighbours_, CV_32F);
-  kd_tree_->knnSearch(q, indices, distances, neighbours_,
-                      cv::flann::SearchParams(options_.kd_checks));
-  const float ratio2 = static_cast<float>(options_.ratio * options_.ratio);
-  for (int i = 0; i < q.rows; ++i) {
-    const int* idx = indices.ptr<int>(i);
-    const float* dist = distances.ptr<float>(i);  // squared L2
-    if (idx[0] < 0) continue;
-    const std::uint32_t keypoint = keypoint_of_row_[static_cast<std::size_t>(idx[0])];
-    float second = std::numeric_limits<float>::infinity();
-    for (int k = 1; k < neighbours_; ++k) {
-      if (idx[k] >= 0 && keypoint_of_row_[static_cast<std::size_t>(idx[k])] != keypoint) {
-        second = dist[k];
+  const std::int64_t ratio2_scaled = std::llround(options_.ratio * options_.ratio * 65536);
+  std::uint32_t rows[ForestSearch::kMaxNeighbours];
+  std::int32_t distances[ForestSearch::kMaxNeighbours];  // squared L2
+  for (std::size_t q = 0; q < query.size(); ++q) {
+    const int found = search_->Search(query.descriptors.data() + q * kDescriptorSize, neighbours_,
+                                      options_.kd_checks, rows, distances);
+    if (found == 0) continue;
+    const std::uint32_t keypoint = keypoint_of_row_[rows[0]];
+    std::int64_t second = -1;  // none: the match stands alone
+    for (int k = 1; k < found; ++k) {
+      if (keypoint_of_row_[rows[k]] != keypoint) {
+        second = distances[k];
         break;
       }
     }
-    if (dist[0] < ratio2 * second) {
-      matches->push_back({static_cast<std::uint32_t>(i), keypoint, std::sqrt(dist[0])});
+    // best < ratio^2 * second, in integers.
+    if (second < 0 || std::int64_t{distances[0]} * 65536 < ratio2_scaled * second) {
+      matches->push_back(
+          {static_cast<std::uint32_t>(q), keypoint, std::sqrt(static_cast<float>(distances[0]))});
     }
   }
 }
-
-namespace {
-
-std::int32_t SquaredDistance(const std::uint8_t* a, const std::uint8_t* b) {
-  std::int32_t d2 = 0;
-  for (int k = 0; k < kDescriptorSize; ++k) {
-    const std::int32_t diff = static_cast<std::int32_t>(a[k]) - b[k];
-    d2 += diff * diff;
-  }
-  return d2;
-}
-
-}  // namespace
 
 void DescriptorMatcher::Reserve(std::size_t max_query, const Camera& camera) {
   // The smaller window has the finer grid.
@@ -195,13 +188,13 @@ void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
 
   const double window2 = window * window;
   const float ratio2 = static_cast<float>(ratio * ratio);
-  for (std::size_t i = 0; i < map_.size(); ++i) {
+  auto consider = [&](std::uint32_t i) {
     const Eigen::Vector3d p = predicted * map_.positions[i];
-    if (!(p.z() > 0)) continue;
+    if (!(p.z() > 0)) return;
     const Eigen::Vector2d uv = camera.ImageFromCam(p);
     if (uv.x() < -window || uv.y() < -window || uv.x() > camera.width + window ||
         uv.y() > camera.height + window) {
-      continue;
+      return;
     }
     const int cx = static_cast<int>((uv.x() + 0.5) / window);
     const int cy = static_cast<int>((uv.y() + 0.5) / window);
@@ -231,13 +224,21 @@ void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
         }
       }
     }
-    if (best == std::numeric_limits<std::int32_t>::max()) continue;
-    if (!(static_cast<float>(best) < ratio2 * static_cast<float>(second))) continue;
+    if (best == std::numeric_limits<std::int32_t>::max()) return;
+    if (!(static_cast<float>(best) < ratio2 * static_cast<float>(second))) return;
     const float distance = std::sqrt(static_cast<float>(best));
     if (distance < claim_distance_[best_query]) {
       claim_distance_[best_query] = distance;
-      claim_keypoint_[best_query] = static_cast<std::uint32_t>(i);
+      claim_keypoint_[best_query] = i;
     }
+  };
+  if (local_map_->active()) {
+    local_map_->Select(predicted, &local_keypoints_);
+    for (const std::uint32_t i : local_keypoints_) consider(i);
+    guided_projected_ = local_keypoints_.size();
+  } else {
+    for (std::size_t i = 0; i < map_.size(); ++i) consider(static_cast<std::uint32_t>(i));
+    guided_projected_ = map_.size();
   }
   for (std::size_t q = 0; q < query.size(); ++q) {
     if (std::isfinite(claim_distance_[q])) {

@@ -22,6 +22,7 @@ namespace sextant {
 void MapBuilderOptions::Check() const {
   auto fail = [](const std::string& what) { throw InputError("map builder option " + what); };
   if (!(th_d > 0 && th_d < 1000)) fail(fmt::format("th_d must be in (0, 1000) px, got {}", th_d));
+  forest.Check();
   if (!(th_d_error_factor > 0 && th_d_error_factor < 100)) {
     fail(fmt::format("th_d_error_factor must be in (0, 100), got {}", th_d_error_factor));
   }
@@ -603,6 +604,10 @@ MapBuildResult BuildKeypointMap(const Reconstruction& rec, const FeatureSource& 
   }
 
   map.observation_rms_px = ObservationRmsError(map);
+  if (options.build_forest && map.num_descriptors() >= 2) {
+    map.forest =
+        BuildDescriptorForest(map.descriptors.data(), map.num_descriptors(), options.forest);
+  }
 
   BuildStatistics& s = result.statistics;
   s.model = model;

@@ -67,6 +67,7 @@ std::string KeypointMap::Validate() const {
   for (const KeypointObservation& o : observations) {
     if (o.image_index >= images.size()) return "observation names a missing training image";
   }
+  if (std::string e = forest.Validate(num_descriptors()); !e.empty()) return e;
   return {};
 }
 

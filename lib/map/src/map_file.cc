@@ -3,14 +3,14 @@
 #include <fmt/format.h>
 #include <xxhash.h>
 
+#include <algorithm>
 #include <array>
 #include <cstring>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
+#include "sextant/core/file_bytes.h"
 #include "sextant/core/version.h"
 
 namespace sextant {
@@ -41,6 +41,10 @@ constexpr std::uint32_t kDescriptorOffsets = Tag("DOFF");
 constexpr std::uint32_t kDescriptors = Tag("DESC");
 constexpr std::uint32_t kObservationOffsets = Tag("OOFF");
 constexpr std::uint32_t kObservations = Tag("OBSV");
+// Optional: the descriptor KD-trees (a map without them is indexed when it is loaded).
+constexpr std::uint32_t kForestRoots = Tag("KDRT");
+constexpr std::uint32_t kForestNodes = Tag("KDND");
+constexpr std::uint32_t kForestRows = Tag("KDRW");
 
 std::string TagName(std::uint32_t tag) {
   std::string s(4, ' ');
@@ -98,7 +102,7 @@ std::string SerializeMap(const KeypointMap& map) {
     throw InputError("refusing to write an inconsistent map: " + problem);
   }
   const std::string meta = MetaJson(map).dump();
-  const std::vector<Section> sections = {
+  std::vector<Section> sections = {
       {kMeta, 1, meta.size(), meta.data()},
       {kPositions, 24, map.positions.size(), map.positions.data()},
       {kNormals, 12, map.normals.size(), map.normals.data()},
@@ -110,6 +114,12 @@ std::string SerializeMap(const KeypointMap& map) {
       {kObservations, sizeof(KeypointObservation), map.observations.size(),
        map.observations.data()},
   };
+  if (!map.forest.empty()) {
+    const DescriptorForest& f = map.forest;
+    sections.push_back({kForestRoots, 4, f.roots.size(), f.roots.data()});
+    sections.push_back({kForestNodes, sizeof(ForestNode), f.nodes.size(), f.nodes.data()});
+    sections.push_back({kForestRows, 4, f.rows.size(), f.rows.data()});
+  }
   auto align = [](std::size_t n) { return (n + kAlignment - 1) / kAlignment * kAlignment; };
   std::size_t offset = align(kHeaderSize + sections.size() * kSectionEntrySize);
   std::vector<std::size_t> offsets;
@@ -150,7 +160,7 @@ namespace {
 
 class MapParser {
  public:
-  MapParser(const std::string& bytes, std::string name) : bytes_(bytes), name_(std::move(name)) {}
+  MapParser(std::string_view bytes, std::string name) : bytes_(bytes), name_(std::move(name)) {}
 
   KeypointMap Parse() {
     if (bytes_.size() < kHeaderSize + sizeof(std::uint64_t)) Fail("too short to be a map file");
@@ -200,10 +210,15 @@ class MapParser {
     Read(kNumDetected, 2, &map.num_detected);
     Read(kDescriptorOffsets, 4, &map.descriptor_offsets);
     const Entry& desc = Find(kDescriptors, kDescriptorSize);
-    map.descriptors.resize(desc.count * kDescriptorSize);
-    std::memcpy(map.descriptors.data(), bytes_.data() + desc.offset, map.descriptors.size());
+    const auto* first = reinterpret_cast<const std::uint8_t*>(bytes_.data() + desc.offset);
+    map.descriptors.assign(first, first + desc.count * kDescriptorSize);  // no zero-fill first
     Read(kObservationOffsets, 4, &map.observation_offsets);
     Read(kObservations, sizeof(KeypointObservation), &map.observations);
+    if (Has(kForestRoots)) {
+      Read(kForestRoots, 4, &map.forest.roots);
+      Read(kForestNodes, sizeof(ForestNode), &map.forest.nodes);
+      Read(kForestRows, 4, &map.forest.rows);
+    }
     if (std::string problem = map.Validate(); !problem.empty()) Fail("inconsistent: " + problem);
     if (!(map.observation_rms_px >= 0 && map.observation_rms_px < 1e6)) {
       map.observation_rms_px = ObservationRmsError(map);
@@ -224,6 +239,11 @@ class MapParser {
     T value;
     std::memcpy(&value, bytes_.data() + offset, sizeof(T));
     return value;
+  }
+
+  bool Has(std::uint32_t tag) const {
+    return std::any_of(entries_.begin(), entries_.end(),
+                       [&](const Entry& e) { return e.tag == tag; });
   }
 
   const Entry& Find(std::uint32_t tag, std::uint32_t element_size) const {
@@ -289,26 +309,19 @@ class MapParser {
     }
   }
 
-  const std::string& bytes_;
+  std::string_view bytes_;
   std::string name_;
   std::vector<Entry> entries_;
 };
 
 }  // namespace
 
-KeypointMap DeserializeMap(const std::string& bytes, const std::string& name) {
+KeypointMap DeserializeMap(std::string_view bytes, const std::string& name) {
   return MapParser(bytes, name).Parse();
 }
 
 KeypointMap ReadMap(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) ThrowInputError(path, "cannot open map file");
-  const std::streamoff size = in.tellg();
-  if (size < 0) ThrowInputError(path, "cannot read map file");
-  std::string bytes(static_cast<std::size_t>(size), '\0');
-  in.seekg(0);
-  if (!in.read(bytes.data(), size)) ThrowInputError(path, "cannot read map file");
-  return DeserializeMap(bytes, path.string());
+  return DeserializeMap(FileBytes::Read(path).view(), path.string());
 }
 
 }  // namespace sextant

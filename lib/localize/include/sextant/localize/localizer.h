@@ -74,6 +74,7 @@ class Localizer {
   void Reserve(std::size_t max_keypoints, const Camera& camera);
 
   const KeypointMap& map() const { return *map_; }
+  const DescriptorMatcher& matcher() const { return matcher_; }
   // The options in force: the map's error level applied to the verdict.
   const PoseEstimationOptions& pose_options() const { return estimator_.options(); }
 

@@ -1,5 +1,6 @@
-// 2D-3D matching of query descriptors against a map's: a randomised KD-tree (FLANN) for large
-// maps, exact search where it is cheap enough, k = 2 with Lowe's ratio test.
+// 2D-3D matching of query descriptors against a map's: randomised KD-trees over the descriptor
+// bytes (the map file's own, or built on load) for large maps, exact search where it is cheap
+// enough, k = 2 with Lowe's ratio test.
 #pragma once
 
 #include <cstdint>
@@ -11,11 +12,10 @@
 #include "sextant/features/features.h"
 #include "sextant/map/keypoint_map.h"
 
-namespace cv::flann {
-class Index;
-}
-
 namespace sextant {
+
+class ForestSearch;
+class LocalMap;
 
 enum class MatcherIndex { kAuto, kExact, kKdTree };
 
@@ -25,8 +25,8 @@ struct MatcherOptions {
   double exact_max_pairs = 4e6;
   double ratio = 0.8;   // Lowe's test: nearest < ratio * second nearest (from another point)
   bool mutual = false;  // keep, per map keypoint, only the query nearest to it
-  int kd_trees = 4;
-  int kd_checks = 32;  // leaves visited per query by the KD-tree search (FLANN default)
+  int kd_trees = 4;     // a map file's stored forest is used when it has this many trees
+  int kd_checks = 32;   // descriptor rows compared per query by the KD-tree search
   // Guided matching: a map keypoint is compared only with the query keypoints within this many
   // pixels of its projection by the predicted pose.
   double guided_window_px = 20;
@@ -35,6 +35,9 @@ struct MatcherOptions {
   // fraction of the matches then refines on all that agree with it.
   double rematch_window_px = 6;
   double rematch_ratio = 0.9;
+  // Guided matching in a map larger than this projects only this many keypoints: those seen by
+  // the training views nearest to the predicted pose (0: always every keypoint).
+  std::size_t guided_max_keypoints = 10000;
 
   void Check() const;  // throws InputError naming the field
 };
@@ -55,6 +58,8 @@ class DescriptorMatcher {
   // Matches every query descriptor against the whole map (global matching).
   void Match(const Features& query, std::vector<Match2D3D>* matches) const;
   bool UsesKdTree(std::size_t num_query) const;
+  // Whether the KD-trees are the map file's (read, not built).
+  bool UsesStoredForest() const { return forest_ != nullptr && forest_ == &map_.forest; }
   // Sizes guided matching's buffers for up to `max_query` keypoints in images of `camera`, so
   // that the first frames on a new map allocate (and free) nothing.
   void Reserve(std::size_t max_query, const Camera& camera);
@@ -69,6 +74,8 @@ class DescriptorMatcher {
   void MatchGuided(const Features& query, const Camera& camera,
                    const Rigid3& predicted_cam_from_world, double window_px, double ratio,
                    std::vector<Match2D3D>* matches);
+  // How many map keypoints the last guided matching projected.
+  std::size_t guided_keypoints_projected() const { return guided_projected_; }
 
  private:
   void MatchExact(const Features& query, std::vector<Match2D3D>* matches) const;
@@ -78,14 +85,18 @@ class DescriptorMatcher {
   const KeypointMap& map_;
   MatcherOptions options_;
   std::vector<std::uint32_t> keypoint_of_row_;
-  std::unique_ptr<cv::flann::Index> kd_tree_;
-  std::vector<float> float_descriptors_;  // the KD-tree's copy of the map's descriptors
-  int neighbours_ = 2;                    // 3 when several descriptors belong to one keypoint
+  DescriptorForest built_forest_;  // when the map brings none that fits the options
+  const DescriptorForest* forest_ = nullptr;
+  std::unique_ptr<ForestSearch> search_;
+  int neighbours_ = 2;  // 3 when several descriptors belong to one keypoint
   // Guided matching's grid of query keypoints (CSR by cell) and per-query best claims, reused
   // from frame to frame.
   std::vector<std::uint32_t> cell_start_, cell_items_, cell_fill_;
   std::vector<float> claim_distance_;
   std::vector<std::uint32_t> claim_keypoint_;
+  std::unique_ptr<LocalMap> local_map_;
+  std::vector<std::uint32_t> local_keypoints_;
+  std::size_t guided_projected_ = 0;
 };
 
 }  // namespace sextant

@@ -60,6 +60,9 @@ struct MapBuilderOptions {
   std::vector<std::string> exclude_images;
   int num_threads = 0;  // 0: one per core
   bool show_progress = true;
+  // The KD-trees that global matching searches, stored in the map so that loading indexes it.
+  bool build_forest = true;
+  ForestOptions forest;
   // Also gather what the report needs (Fig. 3, 4, 6): n_i2 for every radius in report_radii.
   bool collect_report = false;
   std::vector<double> report_radii = {5, 3, 1, 0.7, 0.5};

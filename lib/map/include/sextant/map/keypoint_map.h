@@ -13,6 +13,7 @@
 #include "sextant/core/camera.h"
 #include "sextant/core/rigid3.h"
 #include "sextant/features/features.h"
+#include "sextant/map/descriptor_forest.h"
 
 namespace sextant {
 
@@ -60,6 +61,10 @@ struct KeypointMap {
   // follows. Set by the builder and recorded in the file; negative when not measured (the reader
   // then computes it with ObservationRmsError).
   double observation_rms_px = -1;
+
+  // KD-trees over the descriptor rows, for global matching; empty when the map has none (the
+  // matcher then builds them).
+  DescriptorForest forest;
 
   std::size_t size() const { return positions.size(); }
   std::size_t num_descriptors() const { return descriptors.size() / kDescriptorSize; }

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include "sextant/map/keypoint_map.h"
 
@@ -20,6 +21,6 @@ std::string SerializeMap(const KeypointMap& map);
 // consistency). Throws InputError saying what is wrong with which file. Nothing is allocated for
 // a section before its size has been checked against the file's.
 KeypointMap ReadMap(const std::filesystem::path& path);
-KeypointMap DeserializeMap(const std::string& bytes, const std::string& name);
+KeypointMap DeserializeMap(std::string_view bytes, const std::string& name);
 
 }  // namespace sextant
