@@ -467,10 +467,11 @@ void ResolveDropPolicy(DaemonConfig* c) {
   }
   if (c->extraction_auto) {
     // Measured in docs/daemon.md ("Extraction on two cores"): two threads on each frame give the
-    // lowest latency. Two workers give more frames per second to a lossless replay, but a stop
-    // then drains twice the frames (not yet the default: a sanitized stop took over 4 s).
-    c->pipeline.extract_workers = 1;
-    c->pipeline.extract_threads = 2;
+    // lowest latency, which real time wants; two workers taking frames in turn give the most
+    // frames per second, which a lossless replay wants.
+    const bool lossless = c->pipeline.policy == DropPolicy::kLossless;
+    c->pipeline.extract_workers = lossless ? 2 : 1;
+    c->pipeline.extract_threads = lossless ? 1 : 2;
   }
 }
 

@@ -445,7 +445,8 @@ class Daemon {
     auto seconds = [](Clock::time_point from, Clock::time_point to) {
       return std::chrono::duration<double>(to - from).count();
     };
-    const Clock::time_point now = Clock::now();
+    // The sink stamps the first pose with the same steady clock.
+    const Clock::time_point now{std::chrono::nanoseconds(last_.first_publish_ns)};
     spdlog::info(
         "first frame published: ready {:.3f} s after start (DDS participant {:.3f} s, source "
         "{:.3f} s, map read {:.3f} s and indexed {:.3f} s on the loader's thread, waiting for "

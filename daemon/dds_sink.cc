@@ -51,10 +51,11 @@ void FillPoseSample(const Frame& frame, dds::PoseSample* sample) {
 void DdsSink::Publish(const Frame& frame) noexcept {
   FillPoseSample(frame, &sample_);
   if (!publisher_->PublishPose(sample_)) failures_.fetch_add(1, std::memory_order_relaxed);
-  ++published_;
+  if (++published_ == 1) first_publish_ns_ = MonotonicNowNs();
   ok_ += sample_.state == dds::TrackingState::kTracking;
   weak_ += sample_.state == dds::TrackingState::kWeak;
-  last_.Publish({published_, ok_, weak_, sample_.state, sample_.latency.total_ms});
+  last_.Publish(
+      {published_, ok_, weak_, sample_.state, sample_.latency.total_ms, first_publish_ns_});
 }
 
 }  // namespace sextant::daemon

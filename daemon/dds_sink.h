@@ -19,6 +19,7 @@ struct LastFrame {
   std::uint64_t weak = 0;
   dds::TrackingState state = dds::TrackingState::kLost;
   float total_ms = 0;
+  std::int64_t first_publish_ns = 0;  // when the first pose went out (monotonic clock)
 };
 
 dds::TrackingState StateOf(PoseVerdict verdict);
@@ -37,6 +38,7 @@ class DdsSink : public PoseSink {
   dds::Publisher* publisher_;
   dds::PoseSample sample_;
   std::uint64_t published_ = 0, ok_ = 0, weak_ = 0;
+  std::int64_t first_publish_ns_ = 0;
   LatestValue<LastFrame> last_;
   std::atomic<std::uint64_t> failures_{0};
 };

@@ -7,7 +7,8 @@
 // with OpenCV's FlannBasedMatcher (train, then 2-NN of the same queries) in the same run as the
 // baseline of the index and the global matching.
 //
-//   bench_map_scale [--sizes 10000 100000 1000000] [--frames 20] [--json OUT]
+//   bench_map_scale [--sizes 10000 100000 1000000] [--frames 20] [--json OUT] [--scratch DIR]
+//                   [--keep-maps]
 //
 // Queries: up to 600 map keypoints in view, their descriptors with noise (sigma 8 per byte) and
 // pixels with 0.5 px noise, plus 30 % random outliers. A frame is a success when the pose is
@@ -236,7 +237,7 @@ struct SizeResult {
   double opencv_train_ms = 0, opencv_match_ms = 0;  // FlannBasedMatcher, mean per frame
 };
 
-SizeResult Measure(std::size_t size, int frames, const std::filesystem::path& scratch,
+SizeResult Measure(std::size_t size, int frames, const std::filesystem::path& scratch, bool keep,
                    std::mt19937& rng) {
   SizeResult r;
   r.keypoints = size;
@@ -326,7 +327,7 @@ SizeResult Measure(std::size_t size, int frames, const std::filesystem::path& sc
     r.opencv_match_ms += MsSince(start);
   }
   r.opencv_match_ms /= frames;
-  std::filesystem::remove(file);
+  if (!keep) std::filesystem::remove(file);
   return r;
 }
 
@@ -342,6 +343,8 @@ int main(int argc, char** argv) {
   app.add_option("--sizes", sizes, "map sizes, keypoints");
   app.add_option("--frames", frames, "query frames per size")->check(CLI::Range(1, 1000));
   app.add_option("--scratch", scratch, "folder for the map files (removed after)");
+  bool keep_maps = false;
+  app.add_flag("--keep-maps", keep_maps, "keep the map files (building_<size>.smap)");
   app.add_option("--json", json_path, "write the results as JSON");
   CLI11_PARSE(app, argc, argv);
   std::mt19937 rng(7);
@@ -354,7 +357,7 @@ int main(int argc, char** argv) {
       "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   nlohmann::json out = nlohmann::json::array();
   for (const std::size_t size : sizes) {
-    const SizeResult r = Measure(size, frames, scratch, rng);
+    const SizeResult r = Measure(size, frames, scratch, keep_maps, rng);
     fmt::print(
         "| {} | {:.1f} | {:.1f} | {:.1f} | {:.0f} | {:.0f} | {:.2f} | {}/{} | {:.2f} | {}/{} | "
         "{:.0f} | {:.2f} | {}/{} | {:.1f} | {:.2f} | {:.2f} |\n",

@@ -153,14 +153,21 @@ int main(int argc, char** argv) {
       std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
     Run run;
+    bool ready = false;
     if (received.load()) {
       run.first_pose_s = std::chrono::duration<double>(first_pose - spawned).count();
+      // The daemon notices its first pose on its next pass (every 50 ms) and says where the
+      // time went.
+      const auto patience = Clock::now() + std::chrono::seconds(5);
+      while (!exited && !(ready = ParseReady(log, &run)) && Clock::now() < patience) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
     }
     if (!exited) {
       kill(pid, SIGTERM);
       waitpid(pid, &status, 0);
     }
-    if (run.first_pose_s < 0 || !ParseReady(log, &run)) {
+    if (run.first_pose_s < 0 || !ready) {
       fmt::print(stderr, "run {}: no first pose or no ready line; the daemon's log is {}\n", r + 1,
                  log.string());
       return 1;

@@ -162,8 +162,11 @@ TEST_F(ConfigTest, AnUnpacedReplayIsLosslessUnlessAskedOtherwise) {
 TEST_F(ConfigTest, ExtractionIsAutoUnlessGiven) {
   const std::string replay = "map: m.smap\nsource:\n  type: replay\n  replay:\n    path: v\n";
   const DaemonConfig lossless = LoadConfig(Write(replay + "    pacing: max\n"));
-  EXPECT_EQ(lossless.pipeline.extract_workers, 1);
-  EXPECT_EQ(lossless.pipeline.extract_threads, 2);
+  EXPECT_EQ(lossless.pipeline.extract_workers, 2);  // throughput: frames in turn
+  EXPECT_EQ(lossless.pipeline.extract_threads, 1);
+  const DaemonConfig real_time = LoadConfig(Write(replay + "    pacing: fixed\n"));
+  EXPECT_EQ(real_time.pipeline.extract_workers, 1);  // latency: threads on one frame
+  EXPECT_EQ(real_time.pipeline.extract_threads, 2);
   const DaemonConfig given = LoadConfig(
       Write(replay + "    pacing: max\npipeline:\n  extract_workers: 3\n  extract_threads: 2\n"));
   EXPECT_EQ(given.pipeline.extract_workers, 3);

@@ -218,6 +218,39 @@ TEST(Pipeline, NewestWinsGoesOnWhileOneWorkerIsStuck) {
   EXPECT_GE(counters.stages[static_cast<int>(Stage::kLocate)].dropped, 1u);
 }
 
+// A lossless stop drops the frames no stage has begun instead of draining them: with two slow
+// workers and full queues, the stop costs each worker's current frame, and every frame captured
+// is either published or counted as a drop.
+TEST(Pipeline, AStopDropsTheFramesNoStageHasBegun) {
+  World world;
+  constexpr int kFrames = 1000;
+  WorldSource source(kFrames, kFps);  // as fast as the pipeline takes them
+  RecordingSink sink(kFrames);
+  PipelineOptions options;
+  options.policy = DropPolicy::kLossless;
+  options.extract_workers = 2;
+  options.queue_capacity = 4;
+  auto pipeline = world.MakePipeline(options, &source, &sink, 20ms);
+  pipeline->Start();
+  while (sink.count() < 3) std::this_thread::sleep_for(1ms);
+  const std::uint64_t extracted_before =
+      pipeline->Counters().stages[static_cast<int>(Stage::kExtract)].processed;
+  pipeline->Stop();
+  const PipelineCounters counters = pipeline->Counters();
+  const std::uint64_t captured = counters.stages[static_cast<int>(Stage::kCapture)].processed;
+  std::uint64_t dropped = 0;
+  for (const StageCounters& stage : counters.stages) dropped += stage.dropped;
+  EXPECT_EQ(sink.records().size() + dropped, captured);
+  EXPECT_GT(counters.stages[static_cast<int>(Stage::kExtract)].dropped, 0u)
+      << "the queued frames were drained";
+  // Each worker finishes at most the frame it had begun, and one it may have begun meanwhile.
+  EXPECT_LE(counters.stages[static_cast<int>(Stage::kExtract)].processed,
+            extracted_before + 2u * static_cast<std::uint64_t>(options.extract_workers));
+  for (std::size_t i = 1; i < sink.records().size(); ++i) {
+    EXPECT_EQ(sink.records()[i].number, sink.records()[i - 1].number + 1) << "a gap mid-run";
+  }
+}
+
 TEST(Pipeline, ReportsTheStageThatStalls) {
   World world;
   WorldSource source(40, kFps);

@@ -100,7 +100,8 @@ void Pipeline::Start() {
 
 void Pipeline::Stop() {
   stop_.store(true, std::memory_order_release);
-  // Capture ends first, then each stage drains its queue and ends in order.
+  // Capture ends first, then each stage drops what its queue still holds and ends in order; the
+  // frames already located are published.
   for (std::thread& thread : threads_) {
     if (thread.joinable()) thread.join();
   }
@@ -197,6 +198,12 @@ void Pipeline::CaptureLoop() {
 
 void Pipeline::ExtractLoop(ExtractWorker& worker) {
   while (Frame* frame = Next(worker.in, capture_done_)) {
+    // A stop ends the run: frames not yet worked on are dropped, not drained, so that a stop
+    // costs at most the frame each stage holds.
+    if (stop_.load(std::memory_order_acquire)) {
+      Drop(frame, Stage::kExtract);
+      continue;
+    }
     Begin(Stage::kExtract, *frame, &worker.busy_since_ns);
     worker.stage->Process(frame);
     End(Stage::kExtract, &worker.busy_since_ns);
@@ -262,6 +269,10 @@ Frame* Pipeline::NextExtracted() {
 void Pipeline::LocateLoop() {
   StageState& state = stages_[Index(Stage::kLocate)];
   while (Frame* frame = NextExtracted()) {
+    if (stop_.load(std::memory_order_acquire)) {
+      Drop(frame, Stage::kLocate);
+      continue;
+    }
     Begin(Stage::kLocate, *frame, &state.busy_since_ns);
     locate_->Process(frame);
     End(Stage::kLocate, &state.busy_since_ns);
