@@ -18,6 +18,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <opencv2/features2d.hpp>
 #include <random>
@@ -217,6 +218,106 @@ bool Close(const Rigid3& pose, const Rigid3& truth) {
          pose.rotation.angularDistance(truth.rotation) < M_PI / 180;
 }
 
+// A real map tiled: copies side by side on a grid, `pitch` metres apart, up to `size` keypoints
+// (whole copies), each with its own training views. The copies repeat the same descriptors, so
+// global matching cannot tell them apart (the ratio test rejects what every copy matches
+// equally): relocalization is measured on the synthetic building only.
+KeypointMap TileMap(const KeypointMap& base, std::size_t size, double* pitch) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (const Eigen::Vector3d& p : base.positions) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  for (const TrainingImage& im : base.images) {
+    lo = lo.cwiseMin(im.cam_from_world.Centre());
+    hi = hi.cwiseMax(im.cam_from_world.Centre());
+  }
+  *pitch = (hi - lo).head<2>().maxCoeff() + 10;
+  const std::size_t copies = std::max<std::size_t>(1, size / base.size());
+  const auto columns = static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(copies))));
+  KeypointMap map = base;
+  map.forest = {};
+  map.images.clear();
+  map.positions.clear();
+  map.normals.clear();
+  map.num_visible.clear();
+  map.num_detected.clear();
+  map.descriptors.clear();
+  map.observations.clear();
+  map.descriptor_offsets = {0};
+  map.observation_offsets = {0};
+  for (std::size_t c = 0; c < copies; ++c) {
+    const Eigen::Vector3d offset(*pitch * static_cast<double>(c % columns),
+                                 *pitch * static_cast<double>(c / columns), 0);
+    const auto first_image = static_cast<std::uint32_t>(map.images.size());
+    for (TrainingImage im : base.images) {
+      // The world moved by +offset: x_cam = R (x - offset) + t.
+      im.cam_from_world.translation -= im.cam_from_world.rotation * offset;
+      map.images.push_back(im);
+    }
+    for (std::size_t i = 0; i < base.size(); ++i) {
+      map.positions.push_back(base.positions[i] + offset);
+      map.normals.push_back(base.normals[i]);
+      map.num_visible.push_back(base.num_visible[i]);
+      map.num_detected.push_back(base.num_detected[i]);
+      for (std::uint32_t d = base.descriptor_offsets[i]; d < base.descriptor_offsets[i + 1]; ++d) {
+        const std::uint8_t* row = base.descriptors.data() + std::size_t{d} * kDescriptorSize;
+        map.descriptors.insert(map.descriptors.end(), row, row + kDescriptorSize);
+      }
+      map.descriptor_offsets.push_back(static_cast<std::uint32_t>(map.num_descriptors()));
+      for (std::uint32_t o = base.observation_offsets[i]; o < base.observation_offsets[i + 1];
+           ++o) {
+        KeypointObservation obs = base.observations[o];
+        obs.image_index += first_image;
+        map.observations.push_back(obs);
+      }
+      map.observation_offsets.push_back(static_cast<std::uint32_t>(map.observations.size()));
+    }
+  }
+  return map;
+}
+
+// A query of the tiled map: a training view of a random copy, the keypoints it observed at
+// their projections (0.5 px noise) with their first descriptor (noise sigma 8), plus 30 %
+// random outliers.
+Query MakeTiledQuery(const KeypointMap& map, std::size_t images_per_copy, std::mt19937& rng) {
+  const auto image = static_cast<std::uint32_t>(
+      std::uniform_int_distribution<std::size_t>(0, map.images.size() - 1)(rng));
+  Query q;
+  q.truth = map.images[image].cam_from_world;
+  const Camera& camera = map.images[image].camera;
+  std::normal_distribution<double> pixel(0, 0.5), byte(0, 8);
+  std::uniform_real_distribution<double> u(0, 1);
+  auto add = [&](const Eigen::Vector2d& uv, const std::uint8_t* d) {
+    q.features.keypoints.push_back(
+        {static_cast<float>(uv.x()), static_cast<float>(uv.y()), 4, 0, 1});
+    for (int k = 0; k < kDescriptorSize; ++k) {
+      q.features.descriptors.push_back(
+          static_cast<std::uint8_t>(std::clamp(std::lround(d[k] + byte(rng)), 0L, 255L)));
+    }
+  };
+  const std::size_t per_copy = map.size() / (map.images.size() / images_per_copy);
+  const std::size_t copy_first = image / images_per_copy * per_copy;
+  const std::size_t copy_last = copy_first + per_copy;
+  std::size_t seen = 0;
+  for (std::size_t i = copy_first; i < copy_last; ++i) {
+    for (std::uint32_t o = map.observation_offsets[i]; o < map.observation_offsets[i + 1]; ++o) {
+      if (map.observations[o].image_index != image) continue;
+      const Eigen::Vector3d c = q.truth * map.positions[i];
+      if (c.z() <= 0) continue;
+      add(camera.ImageFromCam(c) + Eigen::Vector2d(pixel(rng), pixel(rng)),
+          map.descriptors.data() + std::size_t{map.descriptor_offsets[i]} * kDescriptorSize);
+      ++seen;
+    }
+  }
+  std::uint8_t outlier[kDescriptorSize];
+  for (std::size_t k = 0; k < seen * 3 / 10; ++k) {
+    RandomDescriptor(rng, outlier);
+    add({u(rng) * (camera.width - 1), u(rng) * (camera.height - 1)}, outlier);
+  }
+  return q;
+}
+
 // A prior 2 cm and 0.5 degree off, as a constant-velocity prediction would be.
 Rigid3 PriorFor(const Rigid3& truth) {
   return Rigid3{Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d::UnitY())),
@@ -237,20 +338,28 @@ struct SizeResult {
   double opencv_train_ms = 0, opencv_match_ms = 0;  // FlannBasedMatcher, mean per frame
 };
 
-SizeResult Measure(std::size_t size, int frames, const std::filesystem::path& scratch, bool keep,
-                   std::mt19937& rng) {
+// The map of one size and the queries of it.
+struct Scene {
+  std::string name;  // of the map file
+  std::function<KeypointMap(std::size_t size, std::mt19937& rng)> make_map;
+  std::function<Query(const KeypointMap& map, std::mt19937& rng)> make_query;
+  std::function<Camera(const KeypointMap& map)> camera;
+};
+
+SizeResult Measure(const Scene& scene, std::size_t size, int frames,
+                   const std::filesystem::path& scratch, bool keep, std::mt19937& rng) {
   SizeResult r;
-  r.keypoints = size;
-  const std::filesystem::path file = scratch / fmt::format("building_{}.smap", size);
+  const std::filesystem::path file = scratch / fmt::format("{}_{}.smap", scene.name, size);
   std::vector<Query> queries;
   {
-    KeypointMap made = MakeBuildingMap(size, rng);
+    KeypointMap made = scene.make_map(size, rng);
+    r.keypoints = made.size();
     // As `sextant map build` does: the KD-trees go into the file.
     const auto build_start = Clock::now();
     made.forest = BuildDescriptorForest(made.descriptors.data(), made.num_descriptors(), {});
     r.forest_build_ms = MsSince(build_start);
     WriteMap(made, file);
-    for (int f = 0; f < frames; ++f) queries.push_back(MakeQuery(made, rng));
+    for (int f = 0; f < frames; ++f) queries.push_back(scene.make_query(made, rng));
   }
   r.file_mib = static_cast<double>(std::filesystem::file_size(file)) / (1 << 20);
   const double rss_before = ResidentMiB();
@@ -263,7 +372,7 @@ SizeResult Measure(std::size_t size, int frames, const std::filesystem::path& sc
   Localizer localizer(map, options);
   r.index_ms = MsSince(start);
   r.memory_mib = ResidentMiB() - rss_before;
-  const Camera camera = RoomCamera();
+  const Camera camera = scene.camera(*map);
   localizer.Reserve(2048, camera);
   for (const Query& q : queries) {
     start = Clock::now();
@@ -346,8 +455,29 @@ int main(int argc, char** argv) {
   bool keep_maps = false;
   app.add_flag("--keep-maps", keep_maps, "keep the map files (building_<size>.smap)");
   app.add_option("--json", json_path, "write the results as JSON");
+  std::filesystem::path tile;
+  app.add_option("--tile", tile,
+                 "a real map to tile up to each size instead of the synthetic building");
   CLI11_PARSE(app, argc, argv);
   std::mt19937 rng(7);
+  Scene scene{"building", MakeBuildingMap, MakeQuery,
+              [](const KeypointMap&) { return RoomCamera(); }};
+  std::shared_ptr<KeypointMap> base;
+  if (!tile.empty()) {
+    base = std::make_shared<KeypointMap>(ReadMap(tile));
+    const std::size_t images = base->images.size();
+    scene.name = "tiled";
+    scene.make_map = [base](std::size_t size, std::mt19937&) {
+      double pitch = 0;
+      return TileMap(*base, size, &pitch);
+    };
+    scene.make_query = [images](const KeypointMap& map, std::mt19937& g) {
+      return MakeTiledQuery(map, images, g);
+    };
+    scene.camera = [](const KeypointMap& map) { return map.images[0].camera; };
+    fmt::print("tiling {} ({} keypoints, {} training views)\n\n", tile.string(), base->size(),
+               images);
+  }
   fmt::print(
       "| keypoints | file MiB | load ms | index ms | memory MiB | KD-trees build ms (offline) | "
       "relocalization ms / frame | "
@@ -357,7 +487,7 @@ int main(int argc, char** argv) {
       "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   nlohmann::json out = nlohmann::json::array();
   for (const std::size_t size : sizes) {
-    const SizeResult r = Measure(size, frames, scratch, keep_maps, rng);
+    const SizeResult r = Measure(scene, size, frames, scratch, keep_maps, rng);
     fmt::print(
         "| {} | {:.1f} | {:.1f} | {:.1f} | {:.0f} | {:.0f} | {:.2f} | {}/{} | {:.2f} | {}/{} | "
         "{:.0f} | {:.2f} | {}/{} | {:.1f} | {:.2f} | {:.2f} |\n",
