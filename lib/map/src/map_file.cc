@@ -264,6 +264,7 @@ class MapParser {
     static_assert(sizeof(T) == 0 || std::is_trivially_destructible_v<T>);
     const Entry& e = Find(tag, element_size);
     out->resize(e.count);
+    if (e.count == 0) return;  // an empty vector's data() may be null, which memcpy must not see
     std::memcpy(static_cast<void*>(out->data()), bytes_.data() + e.offset, e.count * element_size);
   }
 
