@@ -467,11 +467,11 @@ void ResolveDropPolicy(DaemonConfig* c) {
   }
   if (c->extraction_auto) {
     // Measured in docs/daemon.md ("Extraction on two cores"): two threads on each frame give the
-    // lowest latency, which real time wants; two workers taking frames in turn give the most
-    // frames per second, which a lossless replay wants.
-    const bool lossless = c->pipeline.policy == DropPolicy::kLossless;
-    c->pipeline.extract_workers = lossless ? 2 : 1;
-    c->pipeline.extract_threads = lossless ? 1 : 2;
+    // lowest latency, which a source with a clock wants (a camera, a paced replay, whatever the
+    // drop policy); two workers taking frames in turn give the most frames per second, which a
+    // replay at max wants, having no clock to keep.
+    c->pipeline.extract_workers = unpaced_replay ? 2 : 1;
+    c->pipeline.extract_threads = unpaced_replay ? 1 : 2;
   }
 }
 

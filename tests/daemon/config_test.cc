@@ -167,6 +167,11 @@ TEST_F(ConfigTest, ExtractionIsAutoUnlessGiven) {
   const DaemonConfig real_time = LoadConfig(Write(replay + "    pacing: fixed\n"));
   EXPECT_EQ(real_time.pipeline.extract_workers, 1);  // latency: threads on one frame
   EXPECT_EQ(real_time.pipeline.extract_threads, 2);
+  // A camera keeps its clock even when every frame must be kept.
+  const DaemonConfig camera =
+      LoadConfig(Write("map: m.smap\npipeline:\n  drop_policy: lossless\n"));
+  EXPECT_EQ(camera.pipeline.extract_workers, 1);
+  EXPECT_EQ(camera.pipeline.extract_threads, 2);
   const DaemonConfig given = LoadConfig(
       Write(replay + "    pacing: max\npipeline:\n  extract_workers: 3\n  extract_threads: 2\n"));
   EXPECT_EQ(given.pipeline.extract_workers, 3);
