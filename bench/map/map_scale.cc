@@ -165,6 +165,16 @@ KeypointMap MakeBuildingMap(std::size_t size, std::mt19937& rng) {
   return map;
 }
 
+// A query keypoint at `uv` with descriptor `d` plus noise drawn from `byte`, clamped to bytes.
+void AddNoisyKeypoint(const Eigen::Vector2d& uv, const std::uint8_t* d,
+                      std::normal_distribution<double>& byte, std::mt19937& rng, Features* out) {
+  out->keypoints.push_back({static_cast<float>(uv.x()), static_cast<float>(uv.y()), 4, 0, 1});
+  for (int k = 0; k < kDescriptorSize; ++k) {
+    out->descriptors.push_back(
+        static_cast<std::uint8_t>(std::clamp(std::lround(d[k] + byte(rng)), 0L, 255L)));
+  }
+}
+
 struct Query {
   Features features;
   Rigid3 truth;  // cam_from_world
@@ -192,12 +202,7 @@ Query MakeQuery(const KeypointMap& map, std::mt19937& rng) {
   in_view.resize(std::min<std::size_t>(in_view.size(), 600));
   std::normal_distribution<double> pixel(0, 0.5), byte(0, 8);
   auto add = [&](const Eigen::Vector2d& uv, const std::uint8_t* d) {
-    q.features.keypoints.push_back(
-        {static_cast<float>(uv.x()), static_cast<float>(uv.y()), 4, 0, 1});
-    for (int k = 0; k < kDescriptorSize; ++k) {
-      q.features.descriptors.push_back(
-          static_cast<std::uint8_t>(std::clamp(std::lround(d[k] + byte(rng)), 0L, 255L)));
-    }
+    AddNoisyKeypoint(uv, d, byte, rng, &q.features);
   };
   const Camera camera = RoomCamera();
   for (const std::size_t i : in_view) {
@@ -289,12 +294,7 @@ Query MakeTiledQuery(const KeypointMap& map, std::size_t images_per_copy, std::m
   std::normal_distribution<double> pixel(0, 0.5), byte(0, 8);
   std::uniform_real_distribution<double> u(0, 1);
   auto add = [&](const Eigen::Vector2d& uv, const std::uint8_t* d) {
-    q.features.keypoints.push_back(
-        {static_cast<float>(uv.x()), static_cast<float>(uv.y()), 4, 0, 1});
-    for (int k = 0; k < kDescriptorSize; ++k) {
-      q.features.descriptors.push_back(
-          static_cast<std::uint8_t>(std::clamp(std::lround(d[k] + byte(rng)), 0L, 255L)));
-    }
+    AddNoisyKeypoint(uv, d, byte, rng, &q.features);
   };
   const std::size_t per_copy = map.size() / (map.images.size() / images_per_copy);
   const std::size_t copy_first = image / images_per_copy * per_copy;
