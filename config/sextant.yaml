@@ -115,6 +115,10 @@ dds:
   profiles: dds/sextant-loopback.xml  # relative: beside this file (/etc/sextant/dds/)
   allow_lan: false         # only without a profiles file
   deadline_ms: 200         # offered deadline of the pose writers
+  # profile (what the profiles file says; shipped: reliable), reliable, or best_effort:
+  # publishing then allocates nothing, but ROS 2's default (reliable) subscribers no longer
+  # match; subscribe with SensorDataQoS / --qos-reliability best_effort.
+  pose_reliability: profile
   wait_for_readers: 0      # start tracking once this many pose readers matched (replays)
   wait_for_readers_s: 10   # ... waiting at most this long
 

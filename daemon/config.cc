@@ -398,13 +398,17 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
     }
     if (const YAML::Node d = r.Section(root, "dds", ""); d) {
       r.Keys(d, "dds",
-             {"domain", "frame_id", "profiles", "allow_lan", "deadline_ms", "wait_for_readers",
-              "wait_for_readers_s"});
+             {"domain", "frame_id", "profiles", "allow_lan", "deadline_ms", "pose_reliability",
+              "wait_for_readers", "wait_for_readers_s"});
       r.Get(d, "domain", "dds", &c.dds.domain);
       r.Get(d, "frame_id", "dds", &c.dds.frame_id);
       r.Get(d, "profiles", "dds", &c.dds.profiles);
       r.Get(d, "allow_lan", "dds", &c.dds.allow_lan);
       r.Get(d, "deadline_ms", "dds", &c.dds.deadline_ms);
+      r.Choice(d, "pose_reliability", "dds", &c.dds.pose_reliability,
+               {{"profile", dds::PoseReliability::kProfile},
+                {"reliable", dds::PoseReliability::kReliable},
+                {"best_effort", dds::PoseReliability::kBestEffort}});
       r.Get(d, "wait_for_readers", "dds", &c.dds.wait_for_readers);
       r.Get(d, "wait_for_readers_s", "dds", &c.dds.wait_for_readers_s);
     }

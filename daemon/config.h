@@ -10,6 +10,7 @@
 #include "sextant/capture/replay.h"
 #include "sextant/capture/v4l2.h"
 #include "sextant/core/camera.h"
+#include "sextant/dds/publisher.h"
 #include "sextant/localize/localizer.h"
 #include "sextant/pipeline/pipeline.h"
 
@@ -28,6 +29,7 @@ struct DdsConfig {
   std::filesystem::path profiles;  // Fast DDS XML; empty: built-in loopback-only settings
   bool allow_lan = false;
   int deadline_ms = 200;
+  dds::PoseReliability pose_reliability = dds::PoseReliability::kProfile;
   // Start the pipeline once this many pose readers have matched (deterministic replays and
   // tests), waiting at most wait_for_readers_s; 0: start at once.
   int wait_for_readers = 0;

@@ -112,6 +112,7 @@ class Daemon {
     dds_options.profiles = config_.dds.profiles;
     dds_options.allow_lan = config_.dds.allow_lan;
     dds_options.deadline_ms = config_.dds.deadline_ms;
+    dds_options.pose_reliability = config_.dds.pose_reliability;
     publisher_ = dds::Publisher::Create(dds_options);
     startup_.dds = Clock::now();
     spdlog::info("DDS domain {}: publishing rt/{}/pose, rt/{}/pose_cov, {}/camera_pose, {}/status",

@@ -286,6 +286,7 @@ int main(int argc, char** argv) {
   std::string extractor = "opencv-sift";
   double paced_seconds = 10;
   int domain = 199;
+  bool best_effort = false;
   std::vector<int> workers = {1, 2}, threads = {1};
   auto* scene_option = app.add_option("--scene", scene, "folder from tests/daemon/make_scene.sh");
   auto* video_option = app.add_option(
@@ -304,6 +305,8 @@ int main(int argc, char** argv) {
                  "count")
       ->check(CLI::Range(1, kMaxExtractWorkers));
   app.add_option("--domain", domain, "DDS domain of the writers (loopback only)");
+  app.add_flag("--best-effort", best_effort,
+               "BEST_EFFORT pose writers (dds.pose_reliability: best_effort); default RELIABLE");
   app.add_option("--json", json_path, "write the results as JSON");
   CLI11_PARSE(app, argc, argv);
   if (scene.empty() == video.empty() ||
@@ -342,10 +345,15 @@ int main(int argc, char** argv) {
   dds::PublisherOptions dds_options;
   dds_options.domain = domain;
   dds_options.camera = "bench";
+  dds_options.pose_reliability =
+      best_effort ? dds::PoseReliability::kBestEffort : dds::PoseReliability::kReliable;
   auto publisher = dds::Publisher::Create(dds_options);
 
-  fmt::print("bench_pipeline: {} frames {}x{}, map {} ({} keypoints), extractor {}, 2 cores\n",
-             frames.size(), camera.width, camera.height, map_path.string(), map->size(), extractor);
+  fmt::print(
+      "bench_pipeline: {} frames {}x{}, map {} ({} keypoints), extractor {}, {} pose writers, 2 "
+      "cores\n",
+      frames.size(), camera.width, camera.height, map_path.string(), map->size(), extractor,
+      best_effort ? "best-effort" : "reliable");
   const RunResult baseline = RunOpenCvBaseline(frames, *map, camera, truth);
   std::vector<RunResult> runs = {baseline};
   for (const int n : workers) {
@@ -366,9 +374,10 @@ int main(int argc, char** argv) {
   fmt::print(
       "\n| run | frames | poses | tracked | dropped | fps | x OpenCV | latency p50 / p99 / max ms "
       "| median err mm / deg | allocations / frame |\n|---|---|---|---|---|---|---|---|---|---|\n");
-  nlohmann::json out = {{"frames", frames.size()},      {"width", camera.width},
-                        {"height", camera.height},      {"extractor", extractor},
-                        {"map_keypoints", map->size()}, {"runs", nlohmann::json::array()}};
+  nlohmann::json out = {{"frames", frames.size()},        {"width", camera.width},
+                        {"height", camera.height},        {"extractor", extractor},
+                        {"map_keypoints", map->size()},   {"best_effort", best_effort},
+                        {"runs", nlohmann::json::array()}};
   for (const RunResult& run : runs) {
     const RunResult* r = &run;
     fmt::print(

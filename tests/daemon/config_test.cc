@@ -49,7 +49,9 @@ TEST_F(ConfigTest, ReadsValuesAndResolvesRelativePaths) {
   const DaemonConfig c = LoadConfig(Write(
       "camera_name: cam2\nmap: maps/desk.smap\nsource:\n  type: replay\n  replay:\n"
       "    path: video/rgb.txt\n    pacing: max\n    loop: true\n    drop_late: false\npipeline:\n"
-      "  drop_policy: lossless\ndds:\n  domain: 42\n  profiles: ''\nmatcher:\n  ratio: 0.7\n"));
+      "  drop_policy: lossless\ndds:\n  domain: 42\n  profiles: ''\n  pose_reliability: "
+      "best_effort\n"
+      "matcher:\n  ratio: 0.7\n"));
   EXPECT_EQ(c.camera_name, "cam2");
   EXPECT_EQ(c.map, scratch_.path() / "maps/desk.smap");
   EXPECT_EQ(c.source, SourceType::kReplay);
@@ -60,6 +62,7 @@ TEST_F(ConfigTest, ReadsValuesAndResolvesRelativePaths) {
   EXPECT_EQ(c.pipeline.policy, DropPolicy::kLossless);
   EXPECT_EQ(c.dds.domain, 42);
   EXPECT_TRUE(c.dds.profiles.empty());
+  EXPECT_EQ(c.dds.pose_reliability, dds::PoseReliability::kBestEffort);
   EXPECT_DOUBLE_EQ(c.localizer.matcher.ratio, 0.7);
   EXPECT_EQ(c.localizer.matcher.guided_max_keypoints, MatcherOptions{}.guided_max_keypoints);
 }
@@ -95,6 +98,12 @@ TEST_F(ConfigTest, ErrorsNameFileLineAndField) {
       choice.find(":3: pipeline.drop_policy: 'oldest' is not one of: auto, newest_wins, lossless"),
       std::string::npos)
       << choice;
+
+  const std::string reliability = ErrorOf("map: m.smap\ndds:\n  pose_reliability: maybe\n");
+  EXPECT_NE(reliability.find(":3: dds.pose_reliability: 'maybe' is not one of: profile, reliable, "
+                             "best_effort"),
+            std::string::npos)
+      << reliability;
 
   const std::string syntax = ErrorOf("map: [unclosed\n");
   EXPECT_NE(syntax.find("sextant.yaml:"), std::string::npos) << syntax;

@@ -77,10 +77,11 @@ class DaemonTest : public ::testing::Test {
     std::filesystem::copy_file(scene_ / "desk.smap", map_);
   }
 
-  // A config replaying the scene's video; `extra` is appended (YAML).
+  // A config replaying the scene's video; `extra` is appended (YAML), `pipeline` and `dds` go
+  // into their sections.
   std::filesystem::path WriteConfig(int domain, const std::string& camera, bool loop,
                                     const std::string& extra = "", const std::string& source = "",
-                                    const std::string& pipeline = "") {
+                                    const std::string& pipeline = "", const std::string& dds = "") {
     const std::filesystem::path path = scratch_.path() / "sextant.yaml";
     std::ofstream out(path);
     out << "camera_name: " << camera << "\nmap: " << map_.string() << "\n"
@@ -92,7 +93,7 @@ class DaemonTest : public ::testing::Test {
         << pipeline << "dds:\n  domain: " << domain
         << "\n  profiles: " << (source_ / "config/dds/sextant-loopback.xml")
         << "\n  wait_for_readers: 1\n"
-        << "status:\n  period_ms: 200\n"
+        << dds << "status:\n  period_ms: 200\n"
         << extra;
     return path;
   }

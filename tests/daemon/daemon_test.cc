@@ -49,43 +49,58 @@ TEST_F(DaemonTest, ReplaysTheVideoOnePosePerFrameInOrderAndAccurate) {
 }
 
 // A ROS 2 user on Cyclone DDS (rmw_cyclonedds): a subscriber built on Cyclone 0.10 receives
-// rt/<camera>/pose from sextantd over loopback UDP, with the poses of the scene's video.
-TEST_F(DaemonTest, CycloneSubscriberReceivesThePoseTopic) {
-  constexpr int kCount = 20;
-  setenv("CYCLONEDDS_URI",
-         ("file://" + (source_ / "config/dds/cyclone-loopback.xml").string()).c_str(), 1);
-  testing::Process listener(
-      {CYCLONE_POSE_LISTENER, "146", "rt/cyclone/pose", std::to_string(kCount), "60"},
-      scratch_.path() / "cyclone.log");
-  unsetenv("CYCLONEDDS_URI");
-  ASSERT_TRUE(WaitFor([&] { return listener.Log().find("ready") != std::string::npos; }, 10s))
-      << listener.Log();
-  auto daemon = Start(WriteConfig(146, "cyclone", false));
-  const std::optional<int> listened = listener.Wait(60s);
-  ASSERT_TRUE(listened.has_value()) << listener.Log();
-  EXPECT_EQ(*listened, 0) << listener.Log() << daemon->Log();
-  daemon->Signal(SIGTERM);
-  EXPECT_TRUE(daemon->Wait(5s).has_value());
-  const std::vector<Truth> truth = ReadGroundTruth(scene_ / "desk/video/groundtruth.txt");
-  std::istringstream lines(listener.Log());
-  std::string line;
-  int poses = 0, close = 0;
-  while (std::getline(lines, line)) {
-    std::istringstream in(line);
-    std::string frame_id;
-    long sec = 0, nanosec = 0;
-    Eigen::Vector3d p;
-    if (!(in >> frame_id >> sec >> nanosec >> p.x() >> p.y() >> p.z())) continue;
-    ++poses;
-    EXPECT_EQ(frame_id, "map");
-    EXPECT_GT(sec, 1'600'000'000) << "header.stamp is the capture time (realtime clock)";
-    // Poses of tracked frames only: each is within 1 cm of one of the video's true centres.
-    const bool near = std::any_of(truth.begin(), truth.end(),
-                                  [&](const Truth& t) { return (t.centre - p).norm() < 0.01; });
-    close += near;
+// rt/<camera>/pose from sextantd over loopback UDP, with the poses of the scene's video. The
+// reader is `reliability` (reliable or best_effort); `dds_extra` goes into the dds section.
+class CycloneDaemonTest : public DaemonTest {
+ protected:
+  void ExpectCycloneReceivesPoses(int domain, const std::string& reliability,
+                                  const std::string& dds_extra) {
+    constexpr int kCount = 20;
+    setenv("CYCLONEDDS_URI",
+           ("file://" + (source_ / "config/dds/cyclone-loopback.xml").string()).c_str(), 1);
+    testing::Process listener({CYCLONE_POSE_LISTENER, std::to_string(domain), "rt/cyclone/pose",
+                               std::to_string(kCount), "60", reliability},
+                              scratch_.path() / "cyclone.log");
+    unsetenv("CYCLONEDDS_URI");
+    ASSERT_TRUE(WaitFor([&] { return listener.Log().find("ready") != std::string::npos; }, 10s))
+        << listener.Log();
+    auto daemon = Start(WriteConfig(domain, "cyclone", false, "", "", "", dds_extra));
+    const std::optional<int> listened = listener.Wait(60s);
+    ASSERT_TRUE(listened.has_value()) << listener.Log();
+    EXPECT_EQ(*listened, 0) << listener.Log() << daemon->Log();
+    daemon->Signal(SIGTERM);
+    EXPECT_TRUE(daemon->Wait(5s).has_value());
+    const std::vector<Truth> truth = ReadGroundTruth(scene_ / "desk/video/groundtruth.txt");
+    std::istringstream lines(listener.Log());
+    std::string line;
+    int poses = 0, close = 0;
+    while (std::getline(lines, line)) {
+      std::istringstream in(line);
+      std::string frame_id;
+      long sec = 0, nanosec = 0;
+      Eigen::Vector3d p;
+      if (!(in >> frame_id >> sec >> nanosec >> p.x() >> p.y() >> p.z())) continue;
+      ++poses;
+      EXPECT_EQ(frame_id, "map");
+      EXPECT_GT(sec, 1'600'000'000) << "header.stamp is the capture time (realtime clock)";
+      // Poses of tracked frames only: each is within 1 cm of one of the video's true centres.
+      const bool near = std::any_of(truth.begin(), truth.end(),
+                                    [&](const Truth& t) { return (t.centre - p).norm() < 0.01; });
+      close += near;
+    }
+    EXPECT_EQ(poses, kCount);
+    EXPECT_GE(close, kCount - 1);
   }
-  EXPECT_EQ(poses, kCount);
-  EXPECT_GE(close, kCount - 1);
+};
+
+TEST_F(CycloneDaemonTest, CycloneSubscriberReceivesThePoseTopic) {
+  ExpectCycloneReceivesPoses(146, "reliable", "");
+}
+
+// dds.pose_reliability: best_effort (no allocation when publishing) still reaches a best-effort
+// ROS 2 reader, here Cyclone's, as SensorDataQoS subscribers are.
+TEST_F(CycloneDaemonTest, BestEffortPosesReachABestEffortCycloneReader) {
+  ExpectCycloneReceivesPoses(149, "best_effort", "  pose_reliability: best_effort\n");
 }
 
 TEST_F(DaemonTest, SigtermStopsCleanlyWithinASecond) {

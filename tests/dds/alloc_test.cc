@@ -7,7 +7,6 @@
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
-#include <fstream>
 #include <new>
 #include <thread>
 
@@ -16,7 +15,6 @@
 #include "sextant/dds/subscriber.h"
 #include "sextant/dds/topics.h"
 #include "sextant/testing/alloc_counter.h"
-#include "sextant/testing/data.h"
 
 namespace {
 
@@ -102,31 +100,15 @@ Measurement MeasurePublishPose(const PublisherOptions& options, std::vector<bool
   return m;
 }
 
-// A copy of the shipped loopback profile whose pose writers are BEST_EFFORT.
-std::filesystem::path BestEffortProfile(const sextant::testing::ScratchDir& dir) {
-  std::ifstream in(testing::LoopbackProfile());
-  std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::size_t writer = xml.find("profile_name=\"sextant_pose_writer\"");
-  const std::string reliable = "<reliability><kind>RELIABLE</kind></reliability>";
-  const std::size_t at = xml.find(reliable, writer);
-  EXPECT_NE(at, std::string::npos);
-  if (at != std::string::npos) {
-    xml.replace(at, reliable.size(), "<reliability><kind>BEST_EFFORT</kind></reliability>");
-  }
-  const auto path = dir / "best-effort.xml";
-  std::ofstream(path) << xml;
-  return path;
-}
-
 // Everything Sextant does per pose (conversion into the reused samples, serialization into the
 // preallocated payloads, the UDP send) allocates nothing: with best-effort writers (Fast DDS's
 // StatelessWriter) the count is exactly 0.
 TEST(AllocationTest, PublishPoseAllocatesNothingWithBestEffortWriters) {
-  sextant::testing::ScratchDir dir;
   PublisherOptions options;
   options.domain = 120;
   options.camera = "alloc_be";
-  options.profiles = BestEffortProfile(dir);
+  options.profiles = testing::LoopbackProfile();  // the shipped profile, with the option on top
+  options.pose_reliability = PoseReliability::kBestEffort;
   const Measurement m = MeasurePublishPose(options, {false});
   std::cout << "[ measure  ] best-effort writers: " << m.allocations << " operator new calls in "
             << m.publishes << " PublishPose calls (3 writers, 1 best-effort reader each)\n";

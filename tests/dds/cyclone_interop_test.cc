@@ -33,24 +33,27 @@ bool ParseLine(const std::string& text, ListenerLine* line) {
   return !in.fail();
 }
 
-TEST(CycloneInteropTest, CycloneReaderGetsSextantPoses) {
-  constexpr int kDomain = 125;
+// A Cyclone reader of `reliability` ("reliable" or "best_effort") on rt/cyc/pose gets poses
+// from a Sextant publisher whose pose writers are `writers`, each field as sent.
+void ExpectCycloneReaderGetsPoses(int domain, const std::string& reliability,
+                                  PoseReliability writers) {
   constexpr int kCount = 10;
   const std::string uri =
       "CYCLONEDDS_URI=file://" + testing::ConfigFile("cyclone-loopback.xml").string();
-  testing::Child listener(
-      {CYCLONE_POSE_LISTENER, std::to_string(kDomain), "rt/cyc/pose", std::to_string(kCount), "10"},
-      {uri});
+  testing::Child listener({CYCLONE_POSE_LISTENER, std::to_string(domain), "rt/cyc/pose",
+                           std::to_string(kCount), "10", reliability},
+                          {uri});
   std::string line;
   ASSERT_TRUE(listener.ReadLine(&line, 5s))
       << "the Cyclone listener did not start: " << listener.ReadAllStderr();
   ASSERT_EQ(line, "ready");
 
   PublisherOptions options;
-  options.domain = kDomain;
+  options.domain = domain;
   options.camera = "cyc";
   options.frame_id = "fountain";
   options.profiles = testing::LoopbackProfile();
+  options.pose_reliability = writers;
   const auto start = std::chrono::steady_clock::now();
   const auto publisher = Publisher::Create(options);
   ASSERT_TRUE(testing::WaitFor([&] { return publisher->matched_pose_readers() >= 1; }, 5s))
@@ -100,6 +103,16 @@ TEST(CycloneInteropTest, CycloneReaderGetsSextantPoses) {
     EXPECT_EQ(g.q[2], s.world_from_cam.rotation.z());
     EXPECT_EQ(g.q[3], s.world_from_cam.rotation.w());
   }
+}
+
+TEST(CycloneInteropTest, CycloneReaderGetsSextantPoses) {
+  ExpectCycloneReaderGetsPoses(125, "reliable", PoseReliability::kProfile);
+}
+
+// dds.pose_reliability: best_effort, the publishing that allocates nothing, still reaches a
+// best-effort reader of another DDS implementation.
+TEST(CycloneInteropTest, BestEffortCycloneReaderGetsBestEffortPoses) {
+  ExpectCycloneReaderGetsPoses(127, "best_effort", PoseReliability::kBestEffort);
 }
 
 TEST(CycloneInteropTest, ListenerTimesOutWithoutAPublisher) {

@@ -3,17 +3,24 @@
  * line per sample:
  *   <frame_id> <sec> <nanosec> <px> <py> <pz> <qx> <qy> <qz> <qw>
  * and exits 0 after <count> samples, 1 when <timeout_s> passes first, 2 on bad use.
- * Usage: cyclone_pose_listener <domain> <topic> <count> <timeout_s>
+ * Usage: cyclone_pose_listener <domain> <topic> <count> <timeout_s> [reliable|best_effort]
  * Configure Cyclone with CYCLONEDDS_URI (config/dds/cyclone-loopback.xml). */
 #include <dds/dds.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "sextant.h"
 
 int main(int argc, char** argv) {
-  if (argc != 5) {
-    fprintf(stderr, "usage: %s <domain> <topic> <count> <timeout_s>\n", argv[0]);
+  if (argc != 5 && argc != 6) {
+    fprintf(stderr, "usage: %s <domain> <topic> <count> <timeout_s> [reliable|best_effort]\n",
+            argv[0]);
+    return 2;
+  }
+  const int best_effort = argc == 6 && strcmp(argv[5], "best_effort") == 0;
+  if (argc == 6 && !best_effort && strcmp(argv[5], "reliable") != 0) {
+    fprintf(stderr, "unknown reliability '%s'\n", argv[5]);
     return 2;
   }
   const dds_domainid_t domain = (dds_domainid_t)strtoul(argv[1], NULL, 10);
@@ -32,9 +39,11 @@ int main(int argc, char** argv) {
     fprintf(stderr, "dds_create_topic: %s\n", dds_strretcode(topic));
     return 2;
   }
-  /* Reliable and volatile, no deadline: what Sextant's pose writer offers covers it. */
+  /* Volatile, no deadline: what Sextant's pose writer offers covers it. Reliable by default, as
+     ROS 2's default subscriptions are; best effort as its SensorDataQoS is. */
   dds_qos_t* qos = dds_create_qos();
-  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_reliability(qos, best_effort ? DDS_RELIABILITY_BEST_EFFORT : DDS_RELIABILITY_RELIABLE,
+                       DDS_SECS(1));
   dds_qset_history(qos, DDS_HISTORY_KEEP_ALL, 0);
   const dds_entity_t reader = dds_create_reader(participant, topic, qos, NULL);
   dds_delete_qos(qos);

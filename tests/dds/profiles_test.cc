@@ -51,8 +51,10 @@ TEST(ProfilesTest, ShippedLoopbackProfileEqualsTheBuiltInSettings) {
   ASSERT_NE(publisher, nullptr);
   for (int deadline_ms : {0, 200, 1500}) {
     SCOPED_TRACE(deadline_ms);
-    const fdds::DataWriterQos pose_file = internal::PoseWriterQos(publisher, profile, deadline_ms);
-    const fdds::DataWriterQos pose_code = internal::PoseWriterQos(publisher, {}, deadline_ms);
+    const fdds::DataWriterQos pose_file =
+        internal::PoseWriterQos(publisher, profile, deadline_ms, PoseReliability::kProfile);
+    const fdds::DataWriterQos pose_code =
+        internal::PoseWriterQos(publisher, {}, deadline_ms, PoseReliability::kProfile);
     EXPECT_TRUE(pose_file == pose_code);
     EXPECT_EQ(pose_code.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
     EXPECT_EQ(pose_code.durability().kind, fdds::VOLATILE_DURABILITY_QOS);
@@ -67,6 +69,18 @@ TEST(ProfilesTest, ShippedLoopbackProfileEqualsTheBuiltInSettings) {
     } else {
       EXPECT_EQ(pose_file.deadline().period.to_ns(), deadline_ms * 1'000'000LL);
     }
+  }
+  // The reliability option wins over the file, as the deadline does; kProfile leaves it.
+  for (const auto& source : {profile, std::filesystem::path()}) {
+    SCOPED_TRACE(source);
+    EXPECT_EQ(internal::PoseWriterQos(publisher, source, 200, PoseReliability::kBestEffort)
+                  .reliability()
+                  .kind,
+              fdds::BEST_EFFORT_RELIABILITY_QOS);
+    EXPECT_EQ(internal::PoseWriterQos(publisher, source, 200, PoseReliability::kReliable)
+                  .reliability()
+                  .kind,
+              fdds::RELIABLE_RELIABILITY_QOS);
   }
   const fdds::DataWriterQos status_file = internal::StatusWriterQos(publisher, profile);
   const fdds::DataWriterQos status_code = internal::StatusWriterQos(publisher, {});

@@ -68,5 +68,36 @@ TEST(QosLogTest, IncompatibleReadersAreLoggedWithTopicAndPolicy) {
   for (const std::string& line : sink->last_formatted()) std::cout << "  logged: " << line;
 }
 
+// With dds.pose_reliability: best_effort, a ROS 2 default (reliable) subscriber cannot match:
+// the log says so, naming the policy, so a user sees why `ros2 topic echo` shows nothing.
+TEST(QosLogTest, AReliableReaderOfBestEffortPosesIsLogged) {
+  auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(64);
+  const auto previous = spdlog::default_logger();
+  spdlog::set_default_logger(std::make_shared<spdlog::logger>("qos_test", sink));
+
+  const int domain = 113;
+  PublisherOptions options;
+  options.domain = domain;
+  options.camera = "qos_be";
+  options.pose_reliability = PoseReliability::kBestEffort;
+  const auto publisher = Publisher::Create(options);
+
+  fdds::DomainParticipant* participant =
+      internal::CreateParticipant(domain, internal::ParticipantQos(domain, {}, false, "qos_test"));
+  fdds::TypeSupport type(new geometry_msgs::msg::dds_::PoseStamped_PubSubType());
+  type.register_type(participant);
+  fdds::Topic* topic =
+      participant->create_topic("rt/qos_be/pose", type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  fdds::Subscriber* subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  ASSERT_NE(subscriber->create_datareader(topic, internal::PoseReaderQos(true, 1)), nullptr);
+
+  EXPECT_TRUE(testing::WaitFor(
+      [&] { return LogHas(sink, "'rt/qos_be/pose'") && LogHas(sink, "(RELIABILITY)"); }, 5s));
+  EXPECT_EQ(publisher->matched_pose_readers(), 0);
+  internal::DeleteParticipant(participant);
+  spdlog::set_default_logger(previous);
+  for (const std::string& line : sink->last_formatted()) std::cout << "  logged: " << line;
+}
+
 }  // namespace
 }  // namespace sextant::dds

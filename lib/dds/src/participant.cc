@@ -113,7 +113,7 @@ void DeleteParticipant(fdds::DomainParticipant* participant) noexcept {
 }
 
 fdds::DataWriterQos PoseWriterQos(fdds::Publisher* publisher, const std::filesystem::path& profiles,
-                                  int deadline_ms) {
+                                  int deadline_ms, PoseReliability reliability) {
   fdds::DataWriterQos qos;
   if (!profiles.empty()) {
     if (publisher->get_datawriter_qos_from_profile(kPoseWriterProfile, qos) !=
@@ -141,6 +141,11 @@ fdds::DataWriterQos PoseWriterQos(fdds::Publisher* publisher, const std::filesys
         deadline_ms / 1000, static_cast<std::uint32_t>((deadline_ms % 1000) * 1000000));
   } else {
     qos.deadline().period = eprosima::fastrtps::c_TimeInfinite;
+  }
+  if (reliability == PoseReliability::kReliable) {
+    qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  } else if (reliability == PoseReliability::kBestEffort) {
+    qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
   }
   return qos;
 }

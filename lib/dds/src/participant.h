@@ -12,6 +12,8 @@
 #include <string>
 #include <string_view>
 
+#include "sextant/dds/publisher.h"
+
 namespace sextant::dds::internal {
 
 // Profile names every Sextant profiles file defines (config/dds/*.xml).
@@ -36,10 +38,11 @@ eprosima::fastdds::dds::DomainParticipant* CreateParticipant(
 void DeleteParticipant(eprosima::fastdds::dds::DomainParticipant* participant) noexcept;
 
 // RELIABLE, VOLATILE, KEEP_LAST 1, preallocated history, no data sharing, the deadline (0:
-// none). From the sextant_pose_writer profile when `profiles` is set (the deadline still wins).
+// none). From the sextant_pose_writer profile when `profiles` is set (the deadline, and the
+// reliability unless kProfile, still win).
 eprosima::fastdds::dds::DataWriterQos PoseWriterQos(eprosima::fastdds::dds::Publisher* publisher,
                                                     const std::filesystem::path& profiles,
-                                                    int deadline_ms);
+                                                    int deadline_ms, PoseReliability reliability);
 // RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1; from sextant_status_writer when `profiles` is set.
 eprosima::fastdds::dds::DataWriterQos StatusWriterQos(eprosima::fastdds::dds::Publisher* publisher,
                                                       const std::filesystem::path& profiles);

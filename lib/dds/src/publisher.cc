@@ -128,8 +128,8 @@ std::unique_ptr<Publisher> Publisher::Create(const PublisherOptions& options) {
   fdds::Publisher* publisher =
       impl->participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT, nullptr);
   if (publisher == nullptr) throw IoError("DDS: cannot create a publisher");
-  const fdds::DataWriterQos pose_qos =
-      internal::PoseWriterQos(publisher, options.profiles, options.deadline_ms);
+  const fdds::DataWriterQos pose_qos = internal::PoseWriterQos(
+      publisher, options.profiles, options.deadline_ms, options.pose_reliability);
   const fdds::DataWriterQos status_qos = internal::StatusWriterQos(publisher, options.profiles);
 
   impl->pose_writer = impl->MakeWriter(

@@ -11,6 +11,17 @@ namespace sextant::dds {
 
 inline constexpr int kMaxDomainId = 232;  // the RTPS port mapping's last domain
 
+// Reliability of the pose writers. RELIABLE matches every reader, ROS 2's default (reliable)
+// subscriptions included, but Fast DDS 2.9's reliable writer allocates inside write().
+// BEST_EFFORT publishes with no allocation at all, and matches only best-effort readers (ROS 2's
+// SensorDataQoS, `ros2 topic echo --qos-reliability best_effort`): DDS never pairs a reliable
+// reader with a best-effort writer.
+enum class PoseReliability {
+  kProfile,  // what the profiles file says (the built-in settings: reliable)
+  kReliable,
+  kBestEffort,
+};
+
 struct PublisherOptions {
   int domain = 0;                  // 0..kMaxDomainId
   std::string camera = "sextant";  // ROS name token (IsValidCameraName); prefixes every topic
@@ -21,7 +32,9 @@ struct PublisherOptions {
   std::filesystem::path profiles;
   bool allow_lan = false;  // only with built-in settings: all interfaces instead of loopback
   int deadline_ms = 200;   // offered deadline of the pose writers (0: none); overrides profiles
-  void Check() const;      // throws InputError naming the field
+  PoseReliability pose_reliability =
+      PoseReliability::kProfile;  // overrides profiles unless kProfile
+  void Check() const;             // throws InputError naming the field
 };
 
 class Publisher {
