@@ -2,7 +2,7 @@ add_executable(sextant
   sextant/main.cc sextant/command.cc sextant/map_commands.cc sextant/localize_commands.cc
   sextant/synth_command.cc sextant/echo_command.cc)
 target_link_libraries(sextant PRIVATE sextant::experiment sextant::localize sextant::synth
-                                      sextant::map sextant::sfm sextant::features sextant::core
+                                      sextant::map_builder sextant::sfm sextant::features sextant::core
                                       sextant::dds
                                       CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 sextant_set_warnings(sextant)

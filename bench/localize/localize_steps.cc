@@ -20,7 +20,7 @@
 #include "sextant/core/atomic_file.h"
 #include "sextant/localize/evaluation.h"
 #include "sextant/localize/localizer.h"
-#include "sextant/map/builder.h"
+#include "sextant/map_builder/builder.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/sfm/normals.h"
 #include "sextant/sfm/posed_cameras.h"

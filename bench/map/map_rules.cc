@@ -22,7 +22,7 @@
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/parallel.h"
 #include "sextant/features/extractor.h"
-#include "sextant/map/builder.h"
+#include "sextant/map_builder/builder.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/sfm/normals.h"
 #include "sextant/sfm/posed_cameras.h"

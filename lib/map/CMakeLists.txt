@@ -1,4 +1,5 @@
+# The runtime map: what the tracker loads (keypoints, descriptors, KD-trees, the file).
 sextant_add_library(map
-  SOURCES src/keypoint_map.cc src/descriptor_forest.cc src/map_file.cc src/builder.cc src/report.cc src/export.cc
-  DEPS sextant::core sextant::sfm sextant::features
-  PRIVATE_DEPS sextant::plot nlohmann_json::nlohmann_json PkgConfig::XXHASH opencv_core)
+  SOURCES src/keypoint_map.cc src/descriptor_forest.cc src/map_file.cc
+  DEPS sextant::core sextant::features
+  PRIVATE_DEPS PkgConfig::XXHASH)

@@ -9,7 +9,7 @@
 
 #include "sextant/core/error.h"
 #include "sextant/core/pixel_convention.h"
-#include "sextant/map/builder.h"
+#include "sextant/map_builder/builder.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/sfm/ply.h"
 #include "sextant/sfm/posed_cameras.h"

@@ -10,10 +10,10 @@
 
 #include "command.h"
 #include "sextant/core/error.h"
-#include "sextant/map/builder.h"
-#include "sextant/map/export.h"
 #include "sextant/map/map_file.h"
-#include "sextant/map/report.h"
+#include "sextant/map_builder/builder.h"
+#include "sextant/map_builder/export.h"
+#include "sextant/map_builder/report.h"
 #include "sextant/sfm/bundler.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/sfm/normals.h"

@@ -16,7 +16,7 @@
 #include "sextant/localize/absolute_pose.h"
 #include "sextant/localize/evaluation.h"
 #include "sextant/localize/matcher.h"
-#include "sextant/map/builder.h"
+#include "sextant/map_builder/builder.h"
 #include "sextant/plot/chart.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/sfm/normals.h"

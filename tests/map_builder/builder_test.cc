@@ -1,5 +1,5 @@
 // Fig. 1 on hand-made scenes whose expected keypoints are known exactly.
-#include "sextant/map/builder.h"
+#include "sextant/map_builder/builder.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

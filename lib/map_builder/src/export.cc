@@ -1,4 +1,4 @@
-#include "sextant/map/export.h"
+#include "sextant/map_builder/export.h"
 
 #include "sextant/sfm/ply.h"
 

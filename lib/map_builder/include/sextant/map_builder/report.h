@@ -4,7 +4,7 @@
 
 #include <filesystem>
 
-#include "sextant/map/builder.h"
+#include "sextant/map_builder/builder.h"
 
 namespace sextant {
 

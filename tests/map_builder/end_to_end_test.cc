@@ -6,8 +6,8 @@
 #include <set>
 
 #include "sextant/core/error.h"
-#include "sextant/map/builder.h"
 #include "sextant/map/map_file.h"
+#include "sextant/map_builder/builder.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/sfm/normals.h"
 #include "sextant/testing/data.h"

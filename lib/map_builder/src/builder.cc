@@ -1,4 +1,4 @@
-#include "sextant/map/builder.h"
+#include "sextant/map_builder/builder.h"
 
 #include <fmt/format.h>
 

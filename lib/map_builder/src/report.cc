@@ -1,4 +1,4 @@
-#include "sextant/map/report.h"
+#include "sextant/map_builder/report.h"
 
 #include <fmt/format.h>
 
