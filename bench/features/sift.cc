@@ -28,6 +28,7 @@ extern "C" {
 #include "sextant/core/atomic_file.h"
 #include "sextant/features/extractor.h"
 #include "sextant/features/sextant_sift.h"
+#include "sextant/image/gray_decoder.h"
 
 namespace sextant {
 namespace {

@@ -23,6 +23,7 @@
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/parallel.h"
 #include "sextant/features/extractor.h"
+#include "sextant/image/gray_decoder.h"
 #include "sextant/localize/evaluation.h"
 #include "sextant/localize/localizer.h"
 #include "sextant/map_builder/builder.h"

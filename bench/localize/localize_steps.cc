@@ -18,6 +18,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "sextant/core/atomic_file.h"
+#include "sextant/image/gray_decoder.h"
 #include "sextant/localize/evaluation.h"
 #include "sextant/localize/localizer.h"
 #include "sextant/map_builder/builder.h"

@@ -22,6 +22,7 @@
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/parallel.h"
 #include "sextant/features/extractor.h"
+#include "sextant/image/gray_decoder.h"
 #include "sextant/map_builder/builder.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/sfm/normals.h"

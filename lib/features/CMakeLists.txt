@@ -2,8 +2,8 @@ find_package(hwy REQUIRED)
 
 sextant_add_library(features
   SOURCES src/extractor.cc src/sextant_sift.cc src/sift_kernels.cc
-  DEPS sextant::core opencv_core
-  PRIVATE_DEPS opencv_features2d opencv_imgcodecs opencv_imgproc hwy::hwy)
+  DEPS sextant::core sextant::image opencv_core
+  PRIVATE_DEPS opencv_features2d opencv_imgproc hwy::hwy)
 # sift_kernels.cc re-includes itself once per instruction set (Highway's foreach_target), by
 # the path "src/sift_kernels.cc".
 target_include_directories(sextant_features PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

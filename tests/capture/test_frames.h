@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "sextant/testing/data.h"
+
 namespace sextant::testing {
 
 constexpr int kFrameWidth = 64, kFrameHeight = 48;
@@ -39,12 +41,6 @@ inline int FrameNumberOf(const cv::Mat& gray) {
     }
   }
   return best_distance < 3 ? best : -1;
-}
-
-inline void WriteBytes(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out.write(reinterpret_cast<const char*>(bytes.data()),
-            static_cast<std::streamsize>(bytes.size()));
 }
 
 inline std::vector<std::uint8_t> Encode(const std::string& extension, const cv::Mat& image) {

@@ -17,7 +17,7 @@ set_tests_properties(daemon/scene PROPERTIES FIXTURES_SETUP daemon_scene TIMEOUT
 # the scene made by daemon/scene.
 function(daemon_process_test name source timeout)
   sextant_add_test(daemon ${name} SOURCES ${source}
-    DEPS sextant::dds sextant::localize sextant_testing)
+    DEPS sextant::dds sextant::localize sextant_testing opencv_imgcodecs)
   set_tests_properties(daemon/${name} PROPERTIES
     FIXTURES_REQUIRED daemon_scene
     ENVIRONMENT "SEXTANT_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEXTANT_BINARY_DIR=${PROJECT_BINARY_DIR};SEXTANT_TEST_SCENE=${scene_dir}"
@@ -33,6 +33,12 @@ add_test(NAME daemon/systemd_unit
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_unit.sh ${PROJECT_BINARY_DIR}/systemd/sextant.service
                  $<TARGET_FILE:sextantd> 2.0)
 set_tests_properties(daemon/systemd_unit PROPERTIES LABELS daemon)
+
+# The lean real-time core: sextantd's library closure (issue 17).
+add_test(NAME daemon/library_closure
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_closure.sh $<TARGET_FILE:sextantd>
+                 $<TARGET_FILE:sextant_opencv_codecs> 80)
+set_tests_properties(daemon/library_closure PROPERTIES LABELS daemon)
 
 daemon_process_test(faults faults_test.cc 300)
 

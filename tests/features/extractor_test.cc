@@ -9,6 +9,7 @@
 #include <random>
 
 #include "sextant/core/error.h"
+#include "sextant/image/gray_decoder.h"
 #include "sextant/testing/data.h"
 
 namespace sextant {

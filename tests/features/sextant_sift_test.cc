@@ -16,6 +16,7 @@
 
 #include "sextant/core/error.h"
 #include "sextant/features/extractor.h"
+#include "sextant/image/gray_decoder.h"
 #include "sextant/testing/alloc_counter.h"
 #include "sextant/testing/data.h"
 

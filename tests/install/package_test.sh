@@ -46,8 +46,9 @@ owner_of() {
   done
   return 1
 }
-for program in usr/bin/sextant usr/sbin/sextantd; do
-  [[ -x "$root/$program" ]] || { fail "$program is missing"; continue; }
+plugin=usr/lib/$(gcc -print-multiarch)/sextant/libsextant_opencv_codecs.so
+for program in usr/bin/sextant usr/sbin/sextantd "$plugin"; do
+  [[ -f "$root/$program" ]] || { fail "$program is missing"; continue; }
   for soname in $(readelf -d "$root/$program" | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p'); do
     path=$(awk -v s="$soname" '$1 == s {print $NF; exit}' "$work/ldconfig.txt")
     [[ -n "$path" ]] || { fail "$program needs $soname, which ldconfig does not know"; continue; }

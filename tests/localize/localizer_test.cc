@@ -8,6 +8,7 @@
 #include <set>
 
 #include "sextant/core/error.h"
+#include "sextant/image/gray_decoder.h"
 #include "sextant/localize/evaluation.h"
 #include "sextant/map_builder/builder.h"
 #include "sextant/sfm/colmap.h"

@@ -7,7 +7,6 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
-#include <set>
 #include <sstream>
 
 #include "command.h"
@@ -15,6 +14,7 @@
 #include "sextant/core/error.h"
 #include "sextant/experiment/paper_experiment.h"
 #include "sextant/experiment/run_plots.h"
+#include "sextant/image/image_files.h"
 #include "sextant/localize/evaluation.h"
 #include "sextant/localize/localizer.h"
 #include "sextant/map/map_file.h"
@@ -22,15 +22,6 @@
 
 namespace sextant::cli {
 namespace {
-
-bool IsImageFile(const std::filesystem::path& p) {
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
-  static const std::set<std::string> kExtensions = {".jpg",  ".jpeg", ".png", ".bmp", ".tif",
-                                                    ".tiff", ".pgm",  ".ppm", ".webp"};
-  return kExtensions.count(ext) > 0;
-}
 
 // A folder (its images, sorted by name) or a text file with one image path per line (relative
 // paths are relative to the list's folder).

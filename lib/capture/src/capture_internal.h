@@ -14,6 +14,7 @@
 #include <string>
 
 #include "sextant/capture/frame_source.h"
+#include "sextant/image/gray.h"
 
 namespace sextant::internal {
 
@@ -113,11 +114,6 @@ inline void GreyFromYuyv(const std::uint8_t* src, std::size_t bytesperline, cv::
   }
 }
 
-// Makes *gray width x height CV_8UC1, reusing its buffer when it already is.
-inline void EnsureGray(int width, int height, cv::Mat* gray) {
-  if (gray->rows != height || gray->cols != width || gray->type() != CV_8UC1) {
-    gray->create(height, width, CV_8UC1);
-  }
-}
+using sextant::EnsureGray;  // sextant/image/gray.h
 
 }  // namespace sextant::internal

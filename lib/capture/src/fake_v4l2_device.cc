@@ -17,6 +17,7 @@
 #include "sextant/capture/replay.h"
 #include "sextant/core/error.h"
 #include "sextant/core/text_parse.h"
+#include "sextant/image/gray.h"
 
 namespace sextant {
 namespace {
@@ -483,8 +484,7 @@ void FakeV4l2Device::Fill(Buffer* buffer, std::uint64_t frame_number, std::int64
   cv::Mat frame = options_.generator(frame_number);
   if (frame.empty()) frame = cv::Mat::zeros(height_, width_, CV_8UC1);
   if (frame.type() != CV_8UC1) {
-    cv::cvtColor(frame, converted_,
-                 frame.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+    if (!ToGray(frame, &converted_)) converted_ = cv::Mat::zeros(height_, width_, CV_8UC1);
     frame = converted_;
   }
   if (frame.cols != width_ || frame.rows != height_) {

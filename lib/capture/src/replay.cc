@@ -1,26 +1,22 @@
 #include "sextant/capture/replay.h"
 
-#include <fcntl.h>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
-#include <sys/stat.h>
-#include <turbojpeg.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <fstream>
 #include <limits>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 #include <string>
 #include <vector>
 
 #include "capture_internal.h"
 #include "sextant/core/error.h"
 #include "sextant/core/text_parse.h"
+#include "sextant/image/gray_decoder.h"
+#include "sextant/image/image_files.h"
+#include "sextant/image/opencv_codecs.h"
 
 namespace sextant {
 namespace {
@@ -37,140 +33,28 @@ std::string Lower(std::string text) {
   return text;
 }
 
-bool IsImageName(const fs::path& path) {
-  static const char* const kExtensions[] = {".png", ".jpg", ".jpeg", ".pgm",
-                                            ".ppm", ".bmp", ".tif",  ".tiff"};
-  const std::string extension = Lower(path.extension().string());
-  return std::any_of(std::begin(kExtensions), std::end(kExtensions),
-                     [&](const char* known) { return extension == known; });
-}
-
-// Converts a decoded 8-bit image (grey, BGR or BGRA) into *gray; false for other layouts.
-bool ToGray(const cv::Mat& image, cv::Mat* gray) {
-  if (image.depth() != CV_8U) return false;
-  switch (image.channels()) {
-    case 1:
-      image.copyTo(*gray);
-      return true;
-    case 3:
-      cv::cvtColor(image, *gray, cv::COLOR_BGR2GRAY);
-      return true;
-    case 4:
-      cv::cvtColor(image, *gray, cv::COLOR_BGRA2GRAY);
-      return true;
-    default:
-      return false;
-  }
-}
-
-// FFmpeg, else OpenCV's own MJPEG-AVI reader. Not CAP_ANY: probing every backend (GStreamer,
-// cameras, image sequences) is slow, noisy on stderr, and leaks inside libusb.
-bool OpenVideoFile(const fs::path& path, cv::VideoCapture* video) {
-  for (const int backend : {cv::CAP_FFMPEG, cv::CAP_OPENCV_MJPEG}) {
-    try {
-      if (video->open(path.string(), backend)) return true;
-    } catch (const cv::Exception&) {
-    }
-  }
-  return false;
-}
-
-// Decodes image files into grey, reusing the buffer of the file's bytes.
-// JPEG goes through turbojpeg straight to grey (libjpeg's luminance, as imread's IMREAD_GRAYSCALE
-// gives the map builder), which also reports truncated files that imread would accept.
+// Decodes image files into grey (GrayDecoder), reusing the buffer of the file's bytes.
 class ImageLoader {
  public:
-  ImageLoader() : jpeg_(tjInitDecompress()) {
-    if (jpeg_ == nullptr) throw InputError("replay: cannot create a turbojpeg decompressor");
-  }
-  ~ImageLoader() { tjDestroy(jpeg_); }
-  ImageLoader(const ImageLoader&) = delete;
-  ImageLoader& operator=(const ImageLoader&) = delete;
-
   // width, height: the expected size, 0 = any. On failure *why says what (static text) and *got
   // holds the frame's size for kSize.
   LoadResult Load(const std::string& path, int width, int height, cv::Mat* gray, const char** why,
                   cv::Size* got) {
-    const LoadResult read = ReadFile(path, why);
-    if (read != LoadResult::kOk) return read;
-    const unsigned char* data = bytes_.data();
-    if (size_ >= 3 && data[0] == 0xFF && data[1] == 0xD8) {
-      int w = 0, h = 0, subsampling = 0, colorspace = 0;
-      if (tjDecompressHeader3(jpeg_, data, size_, &w, &h, &subsampling, &colorspace) != 0) {
-        *why = "corrupt JPEG header";
-        return LoadResult::kCorrupt;
-      }
-      *got = cv::Size(w, h);
-      if (width > 0 && (w != width || h != height)) return LoadResult::kSize;
-      internal::EnsureGray(w, h, gray);
-      // Fails on errors and on warnings (a truncated file decodes partly, with a warning).
-      if (tjDecompress2(jpeg_, data, size_, gray->data, w, static_cast<int>(gray->step[0]), h,
-                        TJPF_GRAY, 0) != 0) {
-        *why = "corrupt JPEG data";
-        return LoadResult::kCorrupt;
-      }
-      return LoadResult::kOk;
+    switch (decoder_.ReadFile(path, width, height, gray, why, got)) {
+      case DecodeStatus::kOk:
+        return LoadResult::kOk;
+      case DecodeStatus::kMissing:
+        return LoadResult::kMissing;
+      case DecodeStatus::kSize:
+        return LoadResult::kSize;
+      case DecodeStatus::kCorrupt:
+        break;
     }
-    // A fresh output each time: on some failures imdecode leaves a reused output untouched,
-    // which would pass the previous frame off as this one.
-    cv::Mat decoded;
-    try {
-      decoded = cv::imdecode(cv::Mat(1, static_cast<int>(size_), CV_8UC1, bytes_.data()),
-                             cv::IMREAD_ANYCOLOR);
-    } catch (const cv::Exception&) {
-      decoded.release();
-    }
-    if (decoded.empty()) {
-      *why = "cannot decode the image";
-      return LoadResult::kCorrupt;
-    }
-    *got = decoded.size();
-    if (width > 0 && (decoded.cols != width || decoded.rows != height)) return LoadResult::kSize;
-    if (!ToGray(decoded, gray)) {
-      *why = "unsupported pixel layout";
-      return LoadResult::kCorrupt;
-    }
-    return LoadResult::kOk;
+    return LoadResult::kCorrupt;
   }
 
  private:
-  LoadResult ReadFile(const std::string& path, const char** why) {
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) {
-      *why = errno == ENOENT ? "file not found" : "cannot open the file";
-      return LoadResult::kMissing;
-    }
-    struct stat info {};
-    if (fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) {
-      ::close(fd);
-      *why = "not a regular file";
-      return LoadResult::kMissing;
-    }
-    size_ = static_cast<std::size_t>(info.st_size);
-    if (size_ == 0) {
-      ::close(fd);
-      *why = "zero-byte file";
-      return LoadResult::kCorrupt;
-    }
-    if (bytes_.size() < size_) bytes_.resize(size_);  // grows only: no allocation in steady state
-    std::size_t done = 0;
-    while (done < size_) {
-      const ssize_t n = ::read(fd, bytes_.data() + done, size_ - done);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) break;
-      done += static_cast<std::size_t>(n);
-    }
-    ::close(fd);
-    if (done != size_) {
-      *why = "short read";
-      return LoadResult::kCorrupt;
-    }
-    return LoadResult::kOk;
-  }
-
-  tjhandle jpeg_;
-  std::vector<unsigned char> bytes_;
-  std::size_t size_ = 0;
+  GrayDecoder decoder_;
 };
 
 struct Entry {
@@ -212,7 +96,7 @@ class ReplaySource final : public FrameSource {
     } else if (Lower(options_.path.extension().string()) == ".txt") {
       kind_ = Kind::kList;
       ReadList();
-    } else if (IsImageName(options_.path)) {
+    } else if (IsImageFile(options_.path)) {
       kind_ = Kind::kFolder;
       entries_.push_back({options_.path.string()});
     } else {
@@ -329,15 +213,14 @@ class ReplaySource final : public FrameSource {
     for (fs::directory_iterator it(options_.path, error), end; !error && it != end;
          it.increment(error)) {
       const fs::path& file = it->path();
-      if (file.filename().string().starts_with(".") || !IsImageName(file)) continue;
+      if (file.filename().string().starts_with(".") || !IsImageFile(file)) continue;
       std::error_code ignored;
       if (!it->is_regular_file(ignored)) continue;
       entries_.push_back({file.string()});
     }
     if (error) ThrowInputError(options_.path, "cannot list the folder: " + error.message());
     if (entries_.empty()) {
-      ThrowInputError(options_.path,
-                      "the folder has no images (png jpg jpeg pgm ppm bmp tif tiff)");
+      ThrowInputError(options_.path, "the folder has no images (" + ImageExtensionList() + ")");
     }
     std::sort(entries_.begin(), entries_.end(),
               [](const Entry& a, const Entry& b) { return a.path < b.path; });
@@ -363,8 +246,11 @@ class ReplaySource final : public FrameSource {
         return;
       }
     }
+    std::string plugin;
+    LoadOpenCvCodecs(&plugin);  // empty when it loaded: then the files are at fault
     ThrowInputError(options_.path,
-                    fmt::format("none of the {} images can be read and decoded", entries_.size()));
+                    fmt::format("none of the {} images can be read and decoded{}{}",
+                                entries_.size(), plugin.empty() ? "" : "; ", plugin));
   }
 
   void PreloadImages() {
@@ -377,34 +263,32 @@ class ReplaySource final : public FrameSource {
   }
 
   void OpenVideo() {
-    if (!OpenVideoFile(options_.path, &video_)) {
+    std::string error;
+    OpenCvCodecs* codecs = LoadOpenCvCodecs(&error);
+    if (codecs == nullptr) {
+      ThrowInputError(options_.path,
+                      "not a folder, an image or a .txt list, and videos need " + error);
+    }
+    video_ = codecs->OpenVideo(options_.path);
+    if (video_ == nullptr) {
       ThrowInputError(options_.path,
                       "cannot open as a video (nor is it a folder, an image or a .txt list)");
     }
-    const double fps = video_.get(cv::CAP_PROP_FPS);
+    const double fps = video_->fps();
     rate_ = std::isfinite(fps) && fps > 0 && fps < 10000 ? fps : options_.fps;
-    video_frame_count_ = static_cast<long>(std::max(0.0, video_.get(cv::CAP_PROP_FRAME_COUNT)));
+    video_frame_count_ = video_->frame_count();
     cv::Mat gray;
-    if (!ReadVideoFrame(&gray)) ThrowInputError(options_.path, "the video has no decodable frame");
+    if (!video_->Read(&gray)) ThrowInputError(options_.path, "the video has no decodable frame");
     if (width_ == 0) {
       width_ = gray.cols;
       height_ = gray.rows;
     }
     // Back to the first frame: reopening is the one rewind every backend supports.
-    video_.release();
-    if (!OpenVideoFile(options_.path, &video_)) {
-      ThrowInputError(options_.path, "cannot reopen the video");
-    }
+    video_ = codecs->OpenVideo(options_.path);
+    if (video_ == nullptr) ThrowInputError(options_.path, "cannot reopen the video");
   }
 
-  bool ReadVideoFrame(cv::Mat* gray) {
-    try {
-      if (!video_.read(video_frame_) || video_frame_.empty()) return false;
-    } catch (const cv::Exception&) {
-      return false;
-    }
-    return ToGray(video_frame_, gray);
-  }
+  bool ReadVideoFrame(cv::Mat* gray) { return video_->Read(gray); }
 
   void PreloadVideo() {
     for (;;) {
@@ -417,7 +301,7 @@ class ReplaySource final : public FrameSource {
       }
       preloaded_.push_back(std::move(frame));
     }
-    video_.release();
+    video_.reset();
   }
 
   LoadResult LoadCurrent(cv::Mat* gray, const char** why, cv::Size* got, bool** warned) {
@@ -434,17 +318,9 @@ class ReplaySource final : public FrameSource {
       return loader_.Load(entries_[position_].path, width_, height_, gray, why, got);
     }
     *warned = nullptr;
-    try {
-      if (!video_.read(video_frame_) || video_frame_.empty()) return LoadResult::kEnd;
-    } catch (const cv::Exception&) {
-      return LoadResult::kEnd;
-    }
-    *got = video_frame_.size();
-    if (video_frame_.cols != width_ || video_frame_.rows != height_) return LoadResult::kSize;
-    if (!ToGray(video_frame_, gray)) {
-      *why = "unsupported pixel layout";
-      return LoadResult::kCorrupt;
-    }
+    if (!video_->Read(gray)) return LoadResult::kEnd;
+    *got = gray->size();
+    if (gray->cols != width_ || gray->rows != height_) return LoadResult::kSize;
     return LoadResult::kOk;
   }
 
@@ -452,12 +328,7 @@ class ReplaySource final : public FrameSource {
   // late. False when the stream ends here.
   bool PassOver() {
     if (kind_ == Kind::kVideo && !options_.preload) {
-      bool grabbed = false;
-      try {
-        grabbed = video_.grab();
-      } catch (const cv::Exception&) {
-      }
-      if (!grabbed) return EndPass();
+      if (!video_->Skip()) return EndPass();
     }
     ++position_;
     ++index_;
@@ -486,9 +357,10 @@ class ReplaySource final : public FrameSource {
         pass_length_ = position_;
         video_pass_counted_ = true;
       }
-      video_.release();
-      if (!OpenVideoFile(options_.path, &video_))
+      video_ = LoadOpenCvCodecs(nullptr)->OpenVideo(options_.path);  // loaded at open
+      if (video_ == nullptr) {
         return end(options_.path.string() + ": cannot reopen the video to loop");
+      }
     }
     ++loops_;
     SourceStatus::Bump(status_.loops);
@@ -555,8 +427,7 @@ class ReplaySource final : public FrameSource {
   std::vector<Entry> entries_;
   std::vector<Preloaded> preloaded_;
   ImageLoader loader_;
-  cv::VideoCapture video_;
-  cv::Mat video_frame_;
+  std::unique_ptr<VideoReader> video_;
   long video_frame_count_ = 0;  // the container's claim, for Describe
   bool video_pass_counted_ = false;
   std::size_t pass_length_ = 0;

@@ -13,6 +13,7 @@
 #include "sextant/core/error.h"
 #include "sextant/core/parallel.h"
 #include "sextant/core/progress.h"
+#include "sextant/image/gray_decoder.h"
 #include "sextant/localize/absolute_pose.h"
 #include "sextant/localize/evaluation.h"
 #include "sextant/localize/matcher.h"

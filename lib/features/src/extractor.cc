@@ -6,7 +6,6 @@
 #include <cmath>
 #include <opencv2/core/version.hpp>
 #include <opencv2/features2d.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "sextant/core/error.h"
 #include "sextant/features/sextant_sift.h"
@@ -134,14 +133,6 @@ std::unique_ptr<FeatureExtractor> CreateFeatureExtractor(const ExtractorOptions&
     return std::make_unique<SextantSiftExtractor>(options);
   }
   return std::make_unique<OpenCvSiftExtractor>(options);
-}
-
-cv::Mat ReadGrayImage(const std::filesystem::path& path) {
-  std::error_code error;
-  if (!std::filesystem::is_regular_file(path, error)) ThrowInputError(path, "image not found");
-  cv::Mat image = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
-  if (image.empty()) ThrowInputError(path, "cannot decode image");
-  return image;
 }
 
 void RootSiftFromSift(const std::uint8_t* sift, std::uint8_t* root_sift) {

@@ -16,6 +16,7 @@
 #include "sextant/core/error.h"
 #include "sextant/core/parallel.h"
 #include "sextant/core/pixel_convention.h"
+#include "sextant/image/gray_decoder.h"
 
 namespace sextant {
 

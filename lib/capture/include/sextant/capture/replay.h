@@ -20,9 +20,10 @@ enum class ReplayPacing : std::uint8_t {
 };
 
 struct ReplayOptions {
-  // A folder of images (sorted by name; png jpg jpeg pgm ppm bmp tif tiff), a single image, a
-  // TUM-style list ending in .txt ("timestamp filename" lines, '#' comments, names relative to
-  // the list's folder), or any other file as a video (cv::VideoCapture).
+  // A folder of images (sorted by name; IsImageFile: png jpg jpeg pgm ppm bmp tif tiff webp), a
+  // single image, a TUM-style list ending in .txt ("timestamp filename" lines, '#' comments,
+  // names relative to the list's folder), or any other file as a video. PNG and JPEG decode in
+  // the process; videos and the other formats need the OpenCV codecs plugin (opencv_codecs.h).
   std::filesystem::path path;
   ReplayPacing pacing = ReplayPacing::kRecorded;
   double fps = 30;  // for kFixedRate, for folders under kRecorded, and for videos without fps

@@ -44,10 +44,6 @@ std::unique_ptr<FeatureExtractor> CreateFeatureExtractor(const ExtractorOptions&
 // the setting when the identity cannot be reproduced (an unknown extractor or key).
 ExtractorOptions ExtractorOptionsFromInfo(const ExtractorInfo& info);
 
-// Reads an image as 8-bit grey; throws InputError naming the file when it is missing or not an
-// image OpenCV can decode.
-cv::Mat ReadGrayImage(const std::filesystem::path& path);
-
 // RootSIFT from a SIFT descriptor, both as bytes (scaled so that the L2 norm is about 512, like
 // OpenCV's SIFT bytes).
 void RootSiftFromSift(const std::uint8_t* sift, std::uint8_t* root_sift);

@@ -3,10 +3,13 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <random>
 #include <string>
+#include <vector>
 
 namespace sextant::testing {
 
@@ -44,5 +47,12 @@ class ScratchDir {
  private:
   std::filesystem::path path_;
 };
+
+// Writes `bytes` to `path` (a test's damaged or hand-made file).
+inline void WriteBytes(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(bytes.data()),
+            static_cast<std::streamsize>(bytes.size()));
+}
 
 }  // namespace sextant::testing

@@ -1,0 +1,54 @@
+// Decodes image files into 8-bit grey without OpenCV's imgcodecs in the process: PNG with
+// libpng and JPEG with libturbojpeg, in the process itself; the other formats through the OpenCV
+// codecs plugin (opencv_codecs.h), loaded the first time one is met.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <opencv2/core/mat.hpp>
+#include <vector>
+
+namespace sextant {
+
+enum class DecodeStatus : std::uint8_t {
+  kOk,
+  kMissing,  // no such file, not a regular file, cannot open
+  kCorrupt,  // unreadable or undecodable bytes, an unsupported layout, no plugin
+  kSize,     // decodable, but not the expected size
+};
+
+class GrayDecoder {
+ public:
+  GrayDecoder();  // throws IoError when turbojpeg cannot make a decompressor
+  ~GrayDecoder();
+  GrayDecoder(const GrayDecoder&) = delete;
+  GrayDecoder& operator=(const GrayDecoder&) = delete;
+
+  // Reads the file into a buffer kept between calls, then decodes it. width, height: the
+  // expected size (0: any). On failure *why says what (static text); *size is the image's size
+  // when its header could be read. Never throws.
+  DecodeStatus ReadFile(const std::string& path, int width, int height, cv::Mat* gray,
+                        const char** why, cv::Size* size) noexcept;
+  // The same for bytes in memory.
+  DecodeStatus Decode(const std::uint8_t* data, std::size_t size, int width, int height,
+                      cv::Mat* gray, const char** why, cv::Size* image_size) noexcept;
+
+ private:
+  DecodeStatus DecodePng(const std::uint8_t* data, std::size_t size, int width, int height,
+                         cv::Mat* gray, const char** why, cv::Size* image_size) noexcept;
+  DecodeStatus DecodeJpeg(const std::uint8_t* data, std::size_t size, int width, int height,
+                          cv::Mat* gray, const char** why, cv::Size* image_size) noexcept;
+
+  void* jpeg_;  // tjhandle
+  std::vector<std::uint8_t> bytes_;
+  std::vector<std::uint8_t*> rows_;  // libpng's row pointers
+  cv::Mat colour_;                   // a colour PNG before ToGray
+};
+
+// The image at `path` in grey. Throws InputError naming the file when it is missing or cannot
+// be decoded.
+cv::Mat ReadGrayImage(const std::filesystem::path& path);
+
+}  // namespace sextant
