@@ -19,5 +19,6 @@ if(NOT SEXTANT_INSTRUMENTED)
   add_test(NAME install/package
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/package_test.sh ${PROJECT_SOURCE_DIR}
                    ${PROJECT_BINARY_DIR})
-  set_tests_properties(install/package PROPERTIES LABELS install)
+  # It rebuilds the tree when the commit changed (the version): nothing reads programs meanwhile.
+  set_tests_properties(install/package PROPERTIES LABELS install RESOURCE_LOCK build_tree)
 endif()

@@ -171,8 +171,10 @@ TEST(ReplayAllocationTest, PreloadedReplayAllocatesNothing) {
   EXPECT_EQ(AllocationsOver(paced.get(), 100), 0);
 }
 
-// Decoders allocate (allowed: replay without preload, MJPEG); reported so a change shows.
-TEST(ReplayAllocationTest, DecodersAllocate) {
+// Decoding per frame: PNG allocates nothing (libpng works in the decoder's reused block);
+// libjpeg, under turbojpeg, allocates its per-image pools on every frame, with no hook to
+// reuse them. Those counts are pinned, so that any further allocation fails.
+TEST(ReplayAllocationTest, OnlyLibjpegAllocatesWhenDecodingPerFrame) {
   testing::ScratchDir dir;
   for (const char* extension : {".png", ".jpg"}) {
     for (int i = 0; i < 4; ++i) {
@@ -186,6 +188,12 @@ TEST(ReplayAllocationTest, DecodersAllocate) {
     const long allocations = AllocationsOver(source.get(), 100);
     std::printf("[ info ] %s replay without preload: %.1f allocations per frame\n", extension,
                 static_cast<double>(allocations) / 100.0);
+    if (!kCountsMalloc) continue;  // libpng and libjpeg allocate with malloc
+    if (std::string(extension) == ".png") {
+      EXPECT_EQ(allocations, 0);
+    } else {
+      EXPECT_LE(allocations, 5 * 100);  // measured: 5.0 per frame, all inside libjpeg
+    }
     std::filesystem::remove_all(dir.path());
     std::filesystem::create_directories(dir.path());
   }
@@ -201,6 +209,10 @@ TEST(ReplayAllocationTest, DecodersAllocate) {
   const long allocations = AllocationsOver(source.get(), 100);
   std::printf("[ info ] MJPEG capture (fake encode + decode): %.1f allocations per frame\n",
               static_cast<double>(allocations) / 100.0);
+  // measured: 16.0 per frame, in libjpeg's compression (the fake camera) and decompression
+  if (kCountsMalloc) {
+    EXPECT_LE(allocations, 16 * 100);
+  }
 }
 
 }  // namespace

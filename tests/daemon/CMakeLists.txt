@@ -38,7 +38,7 @@ set_tests_properties(daemon/systemd_unit PROPERTIES LABELS daemon)
 add_test(NAME daemon/library_closure
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_closure.sh $<TARGET_FILE:sextantd>
                  $<TARGET_FILE:sextant_opencv_codecs> 80)
-set_tests_properties(daemon/library_closure PROPERTIES LABELS daemon)
+set_tests_properties(daemon/library_closure PROPERTIES LABELS daemon RESOURCE_LOCK build_tree)
 
 daemon_process_test(faults faults_test.cc 300)
 

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 
 #include "sextant/core/error.h"
@@ -43,6 +44,31 @@ bool IsJpeg(const std::uint8_t* data, std::size_t size) {
 }
 
 }  // namespace
+
+void GrayDecoder::Arena::Reset() {
+  if (wanted_ > block_.size() * sizeof(std::max_align_t)) {
+    block_.resize(wanted_ / sizeof(std::max_align_t) + 1);
+  }
+  used_ = 0;
+  wanted_ = 0;
+}
+
+void* GrayDecoder::Arena::Allocate(std::size_t size) noexcept {
+  const std::size_t units = (size + sizeof(std::max_align_t) - 1) / sizeof(std::max_align_t);
+  wanted_ += units * sizeof(std::max_align_t);
+  if (used_ + units <= block_.size()) {
+    void* pointer = block_.data() + used_;
+    used_ += units;
+    return pointer;
+  }
+  return std::malloc(size);  // this once: the next Reset makes room
+}
+
+void GrayDecoder::Arena::Free(void* pointer) noexcept {
+  const auto* p = static_cast<const std::max_align_t*>(pointer);
+  if (p >= block_.data() && p < block_.data() + block_.size()) return;  // freed at Reset
+  std::free(pointer);
+}
 
 GrayDecoder::GrayDecoder() : jpeg_(tjInitDecompress()) {
   if (jpeg_ == nullptr) throw IoError("cannot create a turbojpeg decompressor");
@@ -143,8 +169,15 @@ DecodeStatus GrayDecoder::DecodeJpeg(const std::uint8_t* data, std::size_t size,
 DecodeStatus GrayDecoder::DecodePng(const std::uint8_t* data, std::size_t size, int width,
                                     int height, cv::Mat* gray, const char** why,
                                     cv::Size* image_size) noexcept {
-  png_structp png =
-      png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, OnPngError, OnPngWarning);
+  png_memory_.Reset();
+  png_structp png = png_create_read_struct_2(
+      PNG_LIBPNG_VER_STRING, nullptr, OnPngError, OnPngWarning, &png_memory_,
+      [](png_structp p, png_alloc_size_t n) -> png_voidp {
+        return static_cast<Arena*>(png_get_mem_ptr(p))->Allocate(n);
+      },
+      [](png_structp p, png_voidp pointer) {
+        static_cast<Arena*>(png_get_mem_ptr(p))->Free(pointer);
+      });
   png_infop info = png == nullptr ? nullptr : png_create_info_struct(png);
   if (info == nullptr) {
     png_destroy_read_struct(&png, nullptr, nullptr);

@@ -41,7 +41,21 @@ class GrayDecoder {
   DecodeStatus DecodeJpeg(const std::uint8_t* data, std::size_t size, int width, int height,
                           cv::Mat* gray, const char** why, cv::Size* image_size) noexcept;
 
+  // libpng's memory: a block reused by every decode, so that PNG frames of a size seen before
+  // allocate nothing (libpng creates its structures and zlib state anew for each image).
+  class Arena {
+   public:
+    void Reset();  // before a decode: grows the block when the last one overflowed it
+    void* Allocate(std::size_t size) noexcept;
+    void Free(void* pointer) noexcept;
+
+   private:
+    std::vector<std::max_align_t> block_;
+    std::size_t used_ = 0, wanted_ = 0;
+  };
+
   void* jpeg_;  // tjhandle
+  Arena png_memory_;
   std::vector<std::uint8_t> bytes_;
   std::vector<std::uint8_t*> rows_;  // libpng's row pointers
   cv::Mat colour_;                   // a colour PNG before ToGray
