@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "sextant/core/error.h"
+#include "sextant/dds/topics.h"
 
 namespace sextant::daemon {
 namespace {
@@ -168,9 +169,9 @@ void ReadReplay(const Reader& r, const YAML::Node& node, DaemonConfig* c) {
   r.Keys(node, path, {"path", "pacing", "fps", "loop", "preload", "drop_late", "exit_at_end"});
   r.Get(node, "path", path, &c->replay.path);
   r.Choice(node, "pacing", path, &c->replay.pacing,
-           {{"recorded", ReplayPacing::kRecorded},
-            {"fixed", ReplayPacing::kFixedRate},
-            {"max", ReplayPacing::kAsFastAsPossible}});
+           {{ReplayPacingName(ReplayPacing::kRecorded), ReplayPacing::kRecorded},
+            {ReplayPacingName(ReplayPacing::kFixedRate), ReplayPacing::kFixedRate},
+            {ReplayPacingName(ReplayPacing::kAsFastAsPossible), ReplayPacing::kAsFastAsPossible}});
   r.Get(node, "fps", path, &c->replay.fps);
   r.Get(node, "loop", path, &c->replay.loop);
   r.Get(node, "preload", path, &c->replay.preload);
@@ -256,10 +257,13 @@ const std::regex& RosName() {
 }  // namespace
 
 void DaemonConfig::Check() const {
-  if (!std::regex_match(camera_name, RosName()) || camera_name.size() > 63) {
+  // The rule of the topics it names (dds/topics.h), so that a name this accepts is one the
+  // publisher takes.
+  if (!dds::IsValidCameraName(camera_name)) {
     throw InputError(fmt::format(
-        "camera_name: '{}' is not a ROS name ([A-Za-z][A-Za-z0-9_]*, at most 63 characters)",
-        camera_name));
+        "camera_name: '{}' is not a camera name ([A-Za-z][A-Za-z0-9_]*, at most {} characters, "
+        "not 'all')",
+        camera_name, dds::kMaxCameraNameLength));
   }
   if (map.empty()) throw InputError("map: no map file given");
   if (source == SourceType::kReplay) {
@@ -441,7 +445,7 @@ void ApplyOverrides(const Overrides& o, DaemonConfig* c) {
     c->replay.path = *o.replay;
   }
   if (o.fps) {
-    if (*o.fps == "max") {
+    if (*o.fps == ReplayPacingName(ReplayPacing::kAsFastAsPossible)) {
       c->replay.pacing = ReplayPacing::kAsFastAsPossible;
     } else {
       double fps = 0;

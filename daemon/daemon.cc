@@ -170,7 +170,7 @@ class Daemon {
       if (wake_.wait_for(lock, timeout, [this] { return done_; })) return;
       std::string detail;
       if (pipeline_ != nullptr) {
-        if (const std::optional<Stage> stalled = pipeline_->Stalled(MonotonicNowNs())) {
+        if (const std::optional<Stage> stalled = pipeline_->Stalled(MonotonicNs())) {
           detail = fmt::format("stalled: {}; ", StageName(*stalled));
         }
         std::string running;
@@ -225,7 +225,7 @@ class Daemon {
       }
       const auto now = Clock::now();
       const std::optional<Stage> stalled =
-          pipeline_ ? pipeline_->Stalled(MonotonicNowNs()) : std::nullopt;
+          pipeline_ ? pipeline_->Stalled(MonotonicNs()) : std::nullopt;
       if (watchdog && !stalled && now >= next_ping) {
         Notify("WATCHDOG=1");
         next_ping = now + std::chrono::microseconds(watchdog_usec / 2);

@@ -51,7 +51,7 @@ void FillPoseSample(const Frame& frame, dds::PoseSample* sample) {
 void DdsSink::Publish(const Frame& frame) noexcept {
   FillPoseSample(frame, &sample_);
   if (!publisher_->PublishPose(sample_)) failures_.fetch_add(1, std::memory_order_relaxed);
-  if (++published_ == 1) first_publish_ns_ = MonotonicNowNs();
+  if (++published_ == 1) first_publish_ns_ = MonotonicNs();
   ok_ += sample_.state == dds::TrackingState::kTracking;
   weak_ += sample_.state == dds::TrackingState::kWeak;
   last_.Publish(

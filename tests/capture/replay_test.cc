@@ -538,11 +538,17 @@ TEST(ReplayTest, ReplaysTheSharedScene) {
 
 TEST(ReplayTest, ParsesPacingNames) {
   ReplayPacing pacing = ReplayPacing::kRecorded;
-  EXPECT_TRUE(ParseReplayPacing("fast", &pacing));
+  EXPECT_TRUE(ParseReplayPacing("max", &pacing));
   EXPECT_EQ(pacing, ReplayPacing::kAsFastAsPossible);
+  EXPECT_FALSE(ParseReplayPacing("fast", &pacing));  // one word for it: the configuration's
   EXPECT_TRUE(ParseReplayPacing("fixed", &pacing));
   EXPECT_EQ(pacing, ReplayPacing::kFixedRate);
   EXPECT_FALSE(ParseReplayPacing("slow", &pacing));
+  for (const ReplayPacing p :
+       {ReplayPacing::kRecorded, ReplayPacing::kFixedRate, ReplayPacing::kAsFastAsPossible}) {
+    EXPECT_TRUE(ParseReplayPacing(ReplayPacingName(p), &pacing));
+    EXPECT_EQ(pacing, p);
+  }
 }
 
 }  // namespace

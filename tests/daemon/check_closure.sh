@@ -27,10 +27,12 @@ if readelf -d "$sextantd" | grep -E "NEEDED.*(opencv_imgcodecs|opencv_videoio)";
   echo "sextantd links imgcodecs or videoio directly"
   fail=1
 fi
-# The test is not vacuous: the plugin is where they went.
-if ! ldd "$plugin" | grep -qE "libopencv_imgcodecs.*libopencv_videoio|libopencv_videoio" ||
-  ! ldd "$plugin" | grep -qE "$heavy"; then
-  echo "$plugin does not bring imgcodecs, videoio and their libraries: is the check still right?"
+# The test is not vacuous: the plugin is where they went. (ldd's output is kept: grep -q
+# leaving a pipe early would fail the pipeline under pipefail.)
+plugin_closure=$(ldd "$plugin")
+if ! grep -q "libopencv_videoio" <<< "$plugin_closure" ||
+  ! grep -qE "$heavy" <<< "$plugin_closure"; then
+  echo "$plugin does not bring videoio and its libraries: is the check still right?"
   fail=1
 fi
 exit $fail

@@ -118,7 +118,7 @@ TEST_F(ConfigTest, ErrorsNameFileLineAndField) {
       << local;
 
   const std::string name = ErrorOf("map: m.smap\ncamera_name: 2cam\n");
-  EXPECT_NE(name.find("camera_name: '2cam' is not a ROS name"), std::string::npos) << name;
+  EXPECT_NE(name.find("camera_name: '2cam' is not a camera name"), std::string::npos) << name;
 
   const std::string no_map = ErrorOf("camera_name: a\n");
   EXPECT_NE(no_map.find("map: no map file given"), std::string::npos) << no_map;

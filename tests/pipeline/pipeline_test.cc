@@ -268,14 +268,14 @@ TEST(Pipeline, ReportsTheStageThatStalls) {
   auto pipeline = world.MakePipeline(options, &source, &sink);
   pipeline->Start();
   while (!blocked.load()) std::this_thread::sleep_for(1ms);
-  EXPECT_FALSE(pipeline->Stalled(MonotonicNowNs()).has_value());
+  EXPECT_FALSE(pipeline->Stalled(MonotonicNs()).has_value());
   std::this_thread::sleep_for(250ms);
-  const std::optional<Stage> stalled = pipeline->Stalled(MonotonicNowNs());
+  const std::optional<Stage> stalled = pipeline->Stalled(MonotonicNs());
   ASSERT_TRUE(stalled.has_value());
   EXPECT_EQ(*stalled, Stage::kExtract);
   release.store(true);
   while (!pipeline->Finished()) std::this_thread::sleep_for(2ms);
-  EXPECT_FALSE(pipeline->Stalled(MonotonicNowNs()).has_value());
+  EXPECT_FALSE(pipeline->Stalled(MonotonicNs()).has_value());
   pipeline->Stop();
   EXPECT_EQ(sink.records().size(), 40u);
 }

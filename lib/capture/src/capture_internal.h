@@ -14,32 +14,15 @@
 #include <string>
 
 #include "sextant/capture/frame_source.h"
+#include "sextant/core/clock.h"
 #include "sextant/image/gray.h"
 
 namespace sextant::internal {
 
-inline std::int64_t ClockNs(clockid_t clock) {
-  timespec ts{};
-  clock_gettime(clock, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-inline std::int64_t MonotonicNs() { return ClockNs(CLOCK_MONOTONIC); }
-
-// The same instant on CLOCK_REALTIME, through the clocks' current offset.
-inline std::int64_t RealtimeFromMonotonic(std::int64_t monotonic_ns) {
-  const std::int64_t realtime = ClockNs(CLOCK_REALTIME);
-  const std::int64_t monotonic = ClockNs(CLOCK_MONOTONIC);
-  return monotonic_ns + (realtime - monotonic);
-}
-
-// Absolute sleep, so that repeated waits do not accumulate error.
-inline void SleepUntilMonotonic(std::int64_t deadline_ns) {
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(deadline_ns / 1'000'000'000);
-  ts.tv_nsec = static_cast<long>(deadline_ns % 1'000'000'000);
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
-}
+using sextant::ClockNs;  // sextant/core/clock.h
+using sextant::MonotonicNs;
+using sextant::RealtimeFromMonotonic;
+using sextant::SleepUntilMonotonic;
 
 constexpr std::int64_t kMaxWaitNs = 100'000'000;  // the longest a Read may block
 

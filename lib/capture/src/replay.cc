@@ -71,17 +71,21 @@ struct Preloaded {
   bool warned = false;
 };
 
-const char* PacingName(ReplayPacing pacing) {
+}  // namespace
+
+const char* ReplayPacingName(ReplayPacing pacing) {
   switch (pacing) {
     case ReplayPacing::kRecorded:
       return "recorded";
     case ReplayPacing::kFixedRate:
       return "fixed";
     case ReplayPacing::kAsFastAsPossible:
-      return "fast";
+      return "max";
   }
   return "?";
 }
+
+namespace {
 
 class ReplaySource final : public FrameSource {
  public:
@@ -189,7 +193,7 @@ class ReplaySource final : public FrameSource {
     const std::string pacing =
         options_.pacing == ReplayPacing::kAsFastAsPossible
             ? "as fast as possible"
-            : fmt::format("{} pacing {:g} fps", PacingName(options_.pacing), nominal_fps());
+            : fmt::format("{} pacing {:g} fps", ReplayPacingName(options_.pacing), nominal_fps());
     const char* kind = kind_ == Kind::kFolder ? "folder" : kind_ == Kind::kList ? "list" : "video";
     const std::string frames = pass_length_known() ? std::to_string(pass_length_)
                                                    : fmt::format("about {}", video_frame_count_);
@@ -488,7 +492,7 @@ std::vector<ReplayListEntry> ReadReplayList(std::istream& in, const std::string&
 bool ParseReplayPacing(const std::string& text, ReplayPacing* pacing) {
   for (const ReplayPacing candidate :
        {ReplayPacing::kRecorded, ReplayPacing::kFixedRate, ReplayPacing::kAsFastAsPossible}) {
-    if (text == PacingName(candidate)) {
+    if (text == ReplayPacingName(candidate)) {
       *pacing = candidate;
       return true;
     }

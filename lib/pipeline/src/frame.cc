@@ -1,14 +1,6 @@
 #include "sextant/pipeline/frame.h"
 
-#include <chrono>
-
 namespace sextant {
-
-std::int64_t MonotonicNowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
 
 FramePool::FramePool(std::size_t count, int width, int height, std::size_t max_keypoints)
     : busy_(std::make_unique<std::atomic<bool>[]>(count)) {

@@ -108,14 +108,14 @@ void Pipeline::Stop() {
 }
 
 void Pipeline::Begin(Stage stage, const Frame& frame, std::atomic<std::int64_t>* busy_since) {
-  busy_since->store(MonotonicNowNs(), std::memory_order_release);
+  busy_since->store(MonotonicNs(), std::memory_order_release);
   if (options_.before_stage) options_.before_stage(stage, frame);
 }
 
 void Pipeline::End(Stage stage, std::atomic<std::int64_t>* busy_since) {
   StageState& state = stages_[Index(stage)];
   const std::int64_t since = busy_since->exchange(0, std::memory_order_acq_rel);
-  state.busy_ns.fetch_add(MonotonicNowNs() - since, std::memory_order_relaxed);
+  state.busy_ns.fetch_add(MonotonicNs() - since, std::memory_order_relaxed);
   state.processed.fetch_add(1, std::memory_order_release);
 }
 
@@ -177,7 +177,7 @@ void Pipeline::CaptureLoop() {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
       continue;
     }
-    state.busy_since_ns.store(MonotonicNowNs(), std::memory_order_release);
+    state.busy_since_ns.store(MonotonicNs(), std::memory_order_release);
     const ReadStatus status = source_->Read(&frame->gray, &frame->stamp);
     if (status != ReadStatus::kFrame) {
       state.busy_since_ns.store(0, std::memory_order_release);
@@ -286,7 +286,7 @@ void Pipeline::PublishLoop() {
   StageState& state = stages_[Index(Stage::kPublish)];
   while (Frame* frame = Next(to_publish_, locate_done_)) {
     Begin(Stage::kPublish, *frame, &state.busy_since_ns);
-    frame->times.publish_ns = MonotonicNowNs();
+    frame->times.publish_ns = MonotonicNs();
     sink_->Publish(*frame);
     End(Stage::kPublish, &state.busy_since_ns);
     pool_->Release(frame);

@@ -11,7 +11,7 @@ ExtractStage::ExtractStage(std::unique_ptr<FeatureExtractor> extractor)
     : extractor_(std::move(extractor)) {}
 
 void ExtractStage::Process(Frame* frame) noexcept {
-  frame->times.extract_start_ns = MonotonicNowNs();
+  frame->times.extract_start_ns = MonotonicNs();
   frame->extraction_failed = false;
   try {
     extractor_->Extract(frame->gray, &frame->features);
@@ -20,7 +20,7 @@ void ExtractStage::Process(Frame* frame) noexcept {
     frame->features.Clear();
     frame->extraction_failed = true;
   }
-  frame->times.extract_end_ns = MonotonicNowNs();
+  frame->times.extract_end_ns = MonotonicNs();
 }
 
 std::vector<std::unique_ptr<ExtractStage>> MakeExtractStages(ExtractorOptions options, int workers,
@@ -87,7 +87,7 @@ std::unique_ptr<LocateStage::LocalizerSwap> LocateStage::TakeRetired() {
 }
 
 void LocateStage::Process(Frame* frame) noexcept {
-  frame->times.locate_start_ns = MonotonicNowNs();
+  frame->times.locate_start_ns = MonotonicNs();
   // Only once the last replaced localizer has been taken: the stage never frees one itself.
   if (retired_.load(std::memory_order_acquire) == nullptr) {
     if (LocalizerSwap* swap = pending_.exchange(nullptr, std::memory_order_acq_rel)) {
@@ -115,7 +115,7 @@ void LocateStage::Process(Frame* frame) noexcept {
   }
   const bool tracked = result.pose.verdict != PoseVerdict::kLost;
   motion_.Update(t, tracked ? &result.pose.cam_from_world : nullptr);
-  frame->times.locate_end_ns = MonotonicNowNs();
+  frame->times.locate_end_ns = MonotonicNs();
 }
 
 }  // namespace sextant

@@ -56,7 +56,10 @@ struct ReplayListEntry {
 std::vector<ReplayListEntry> ReadReplayList(std::istream& in, const std::string& name,
                                             const std::filesystem::path& folder);
 
-// ReplayPacing from "recorded", "fixed" or "fast"; false for anything else.
+// The pacing's name, the one word for it in the configuration, on the command line and in
+// messages: "recorded", "fixed" or "max".
+const char* ReplayPacingName(ReplayPacing pacing);
+// ReplayPacing from its name; false for anything else.
 bool ParseReplayPacing(const std::string& text, ReplayPacing* pacing);
 
 }  // namespace sextant

@@ -10,13 +10,11 @@
 #include <vector>
 
 #include "sextant/capture/frame_source.h"
+#include "sextant/core/clock.h"  // MonotonicNs: the clock of every stage time
 #include "sextant/features/features.h"
 #include "sextant/localize/localizer.h"
 
 namespace sextant {
-
-// CLOCK_MONOTONIC nanoseconds (std::chrono::steady_clock), the clock of every stage time.
-std::int64_t MonotonicNowNs();
 
 // When each stage started and finished with the frame (CLOCK_MONOTONIC ns; 0 = not reached).
 struct StageTimes {
