@@ -13,6 +13,7 @@
 
 #include "sextant/core/error.h"
 #include "sextant/dds/topics.h"
+#include "sextant/localize/frame_camera.h"
 
 namespace sextant::daemon {
 namespace {
@@ -272,7 +273,7 @@ void DaemonConfig::Check() const {
   } else {
     v4l2.Check();
   }
-  if (intrinsics.given() && !(intrinsics.fy > 0)) {
+  if (intrinsics && !(intrinsics->fy > 0)) {
     throw InputError("intrinsics.fy must be > 0 when fx is given");
   }
   localizer.Check();
@@ -345,18 +346,19 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
     }
     if (const YAML::Node n = r.Section(root, "intrinsics", ""); n) {
       r.Keys(n, "intrinsics", {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"});
-      Intrinsics& i = c.intrinsics;
-      for (auto [key, value] : {std::pair{"fx", &i.fx},
-                                {"fy", &i.fy},
-                                {"cx", &i.cx},
-                                {"cy", &i.cy},
-                                {"k1", &i.k1},
-                                {"k2", &i.k2},
-                                {"p1", &i.p1},
-                                {"p2", &i.p2}}) {
+      double fx = 0, fy = 0, cx = 0, cy = 0, k1 = 0, k2 = 0, p1 = 0, p2 = 0;
+      for (auto [key, value] : {std::pair{"fx", &fx},
+                                {"fy", &fy},
+                                {"cx", &cx},
+                                {"cy", &cy},
+                                {"k1", &k1},
+                                {"k2", &k2},
+                                {"p1", &p1},
+                                {"p2", &p2}}) {
         r.Get(n, key, "intrinsics", value);
       }
-      if (i.fx < 0 || i.fy < 0) r.Fail(n, "intrinsics", "fx and fy must be >= 0 (0: the map's)");
+      if (fx < 0 || fy < 0) r.Fail(n, "intrinsics", "fx and fy must be >= 0 (0: the map's)");
+      if (fx > 0) c.intrinsics = CameraFromIntrinsics(fx, fy, cx, cy, k1, k2, p1, p2, 0, 0);
     }
     ReadLocalizer(r, root, &c.localizer, &c.extractor_from_map);
     if (const YAML::Node t = r.Section(root, "tracking", ""); t) {

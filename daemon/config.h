@@ -18,18 +18,9 @@ namespace sextant::daemon {
 
 enum class SourceType : std::uint8_t { kV4l2, kReplay };
 
-struct Intrinsics {
-  double fx = 0, fy = 0, cx = 0, cy = 0, k1 = 0, k2 = 0, p1 = 0, p2 = 0;
-  bool given() const { return fx > 0; }
-};
-
-struct DdsConfig {
-  int domain = 0;
-  std::string frame_id = "map";
-  std::filesystem::path profiles;  // Fast DDS XML; empty: built-in loopback-only settings
-  bool allow_lan = false;
-  int deadline_ms = 200;
-  dds::PoseReliability pose_reliability = dds::PoseReliability::kProfile;
+// The publisher's own options (dds.domain, frame_id, profiles, allow_lan, deadline_ms,
+// pose_reliability; `camera` comes from camera_name) and what only the daemon does with them.
+struct DdsConfig : dds::PublisherOptions {
   // Start the pipeline once this many pose readers have matched (deterministic replays and
   // tests), waiting at most wait_for_readers_s; 0: start at once.
   int wait_for_readers = 0;
@@ -51,7 +42,9 @@ struct DaemonConfig {
   V4l2Options v4l2;
   ReplayOptions replay = DaemonReplayDefaults();
   bool exit_at_end = true;  // replay without loop: stop when it ends
-  Intrinsics intrinsics;
+  // The intrinsics section (fx > 0): the camera, its size the source's; none: the map's
+  // training camera (FrameCamera).
+  std::optional<Camera> intrinsics;
   // extractor.implementation "map" (the default): extract what the map was built with
   // (ExtractorOptionsFromInfo); otherwise localizer.extractor, which the map must match.
   bool extractor_from_map = true;

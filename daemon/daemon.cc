@@ -21,38 +21,12 @@
 #include "sextant/capture/v4l2.h"
 #include "sextant/core/error.h"
 #include "sextant/dds/publisher.h"
+#include "sextant/localize/frame_camera.h"
 
 namespace sextant::daemon {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-Camera ChooseCamera(const DaemonConfig& config, const KeypointMap& map, int width, int height) {
-  if (config.intrinsics.given()) {
-    const Intrinsics& i = config.intrinsics;
-    Camera c;
-    c.width = width;
-    c.height = height;
-    c.fx = i.fx, c.fy = i.fy, c.cx = i.cx, c.cy = i.cy;
-    c.k1 = i.k1, c.k2 = i.k2, c.p1 = i.p1, c.p2 = i.p2;
-    c.model = c.HasDistortion() ? CameraModel::kOpenCV : CameraModel::kPinhole;
-    if (std::string problem = c.Validate(); !problem.empty()) {
-      throw InputError("intrinsics: " + problem);
-    }
-    return c;
-  }
-  if (map.images.empty()) {
-    throw InputError("the map records no training camera: set intrinsics in the config");
-  }
-  const Camera& c = map.images.front().camera;
-  if (c.width != width || c.height != height) {
-    throw InputError(fmt::format(
-        "the map's training camera is {}x{} but the source gives {}x{}: set intrinsics in the "
-        "config",
-        c.width, c.height, width, height));
-  }
-  return c;
-}
 
 std::unique_ptr<FrameSource> OpenSource(const DaemonConfig& config) {
   if (config.source == SourceType::kReplay) {
@@ -105,14 +79,8 @@ class Daemon {
     for (int s : {SIGTERM, SIGINT, SIGHUP}) sigaddset(&signals_, s);
     pthread_sigmask(SIG_BLOCK, &signals_, nullptr);
 
-    dds::PublisherOptions dds_options;
-    dds_options.domain = config_.dds.domain;
+    dds::PublisherOptions dds_options = config_.dds;
     dds_options.camera = config_.camera_name;
-    dds_options.frame_id = config_.dds.frame_id;
-    dds_options.profiles = config_.dds.profiles;
-    dds_options.allow_lan = config_.dds.allow_lan;
-    dds_options.deadline_ms = config_.dds.deadline_ms;
-    dds_options.pose_reliability = config_.dds.pose_reliability;
     publisher_ = dds::Publisher::Create(dds_options);
     startup_.dds = Clock::now();
     spdlog::info("DDS domain {}: publishing rt/{}/pose, rt/{}/pose_cov, {}/camera_pose, {}/status",
@@ -126,7 +94,8 @@ class Daemon {
     loader_ = std::make_unique<MapLoader>(
         config_.map,
         [this, width, height](const std::shared_ptr<const KeypointMap>& map, Camera* camera) {
-          *camera = ChooseCamera(config_, *map, width, height);
+          *camera =
+              FrameCamera(*map, config_.intrinsics ? &*config_.intrinsics : nullptr, width, height);
           auto localizer = std::make_unique<Localizer>(map, LocalizerOptionsFor(*map));
           localizer->Reserve(static_cast<std::size_t>(config_.pipeline.max_keypoints), *camera);
           return localizer;

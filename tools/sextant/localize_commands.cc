@@ -7,6 +7,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 #include <sstream>
 
 #include "command.h"
@@ -16,6 +17,7 @@
 #include "sextant/experiment/run_plots.h"
 #include "sextant/image/image_files.h"
 #include "sextant/localize/evaluation.h"
+#include "sextant/localize/frame_camera.h"
 #include "sextant/localize/localizer.h"
 #include "sextant/map/map_file.h"
 #include "sextant/sfm/posed_cameras.h"
@@ -74,17 +76,9 @@ Camera ParseIntrinsics(const std::string& text, int width, int height) {
                     "got {} values",
                     values.size()));
   }
-  Camera c{values.size() == 8 ? CameraModel::kOpenCV : CameraModel::kPinhole,
-           width,
-           height,
-           values[0],
-           values[1],
-           values[2],
-           values[3]};
-  if (values.size() == 8) c.k1 = values[4], c.k2 = values[5], c.p1 = values[6], c.p2 = values[7];
-  if (std::string problem = c.Validate(); !problem.empty())
-    throw InputError("--intrinsics: " + problem);
-  return c;
+  if (values.size() == 4) values.resize(8, 0.0);
+  return CameraFromIntrinsics(values[0], values[1], values[2], values[3], values[4], values[5],
+                              values[6], values[7], width, height);
 }
 
 nlohmann::json PoseJson(const Rigid3& pose) {
@@ -136,13 +130,15 @@ void RegisterLocate(CLI::App& app, int* exit_code) {
         ++unreadable;
         continue;
       }
-      Camera camera = map->images.front().camera;
-      if (!args->intrinsics.empty()) {
-        camera = ParseIntrinsics(args->intrinsics, gray.cols, gray.rows);
-      } else if (gray.cols != camera.width || gray.rows != camera.height) {
-        ThrowInputError(images[i], fmt::format("image is {}x{} but the map's camera is {}x{}; "
-                                               "give --intrinsics",
-                                               gray.cols, gray.rows, camera.width, camera.height));
+      Camera camera;
+      try {
+        const std::optional<Camera> given =
+            args->intrinsics.empty()
+                ? std::nullopt
+                : std::optional<Camera>(ParseIntrinsics(args->intrinsics, gray.cols, gray.rows));
+        camera = FrameCamera(*map, given ? &*given : nullptr, gray.cols, gray.rows);
+      } catch (const InputError& e) {
+        ThrowInputError(images[i], std::string(e.what()) + " (--intrinsics)");
       }
       const LocalizationResult r = localizer.Localize(gray, camera);
       const bool ok = r.pose.verdict != PoseVerdict::kLost;

@@ -1,0 +1,43 @@
+#include "sextant/localize/frame_camera.h"
+
+#include <fmt/format.h>
+
+#include "sextant/core/error.h"
+
+namespace sextant {
+
+Camera CameraFromIntrinsics(double fx, double fy, double cx, double cy, double k1, double k2,
+                            double p1, double p2, int width, int height) {
+  Camera c;
+  c.width = width;
+  c.height = height;
+  c.fx = fx, c.fy = fy, c.cx = cx, c.cy = cy;
+  c.k1 = k1, c.k2 = k2, c.p1 = p1, c.p2 = p2;
+  c.model = c.HasDistortion() ? CameraModel::kOpenCV : CameraModel::kPinhole;
+  return c;
+}
+
+Camera FrameCamera(const KeypointMap& map, const Camera* given, int width, int height) {
+  if (given != nullptr) {
+    Camera c = *given;
+    c.width = width;
+    c.height = height;
+    if (std::string problem = c.Validate(); !problem.empty()) {
+      throw InputError("the given intrinsics: " + problem);
+    }
+    return c;
+  }
+  if (map.images.empty()) {
+    throw InputError("the map records no training camera: give the camera's intrinsics");
+  }
+  const Camera& c = map.images.front().camera;
+  if (c.width != width || c.height != height) {
+    throw InputError(fmt::format(
+        "the frames are {}x{} but the map's training camera is {}x{}: give the camera's "
+        "intrinsics",
+        width, height, c.width, c.height));
+  }
+  return c;
+}
+
+}  // namespace sextant
