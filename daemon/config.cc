@@ -255,6 +255,18 @@ const std::regex& RosName() {
   return name;
 }
 
+// Runs a component's Check(); its message names the component's own field, this adds the
+// config section it is in ("pipeline." + "queue_capacity ...").
+template <typename Check>
+void CheckSection(const std::string& section, Check check) {
+  try {
+    check();
+  } catch (const InputError& e) {
+    if (section.empty()) throw;
+    throw InputError(section + "." + e.what());
+  }
+}
+
 }  // namespace
 
 void DaemonConfig::Check() const {
@@ -269,16 +281,16 @@ void DaemonConfig::Check() const {
   if (map.empty()) throw InputError("map: no map file given");
   if (source == SourceType::kReplay) {
     if (replay.path.empty()) throw InputError("source.replay.path: no replay path given");
-    replay.Check();
+    CheckSection("source.replay", [&] { replay.Check(); });
   } else {
-    v4l2.Check();
+    CheckSection("source.v4l2", [&] { v4l2.Check(); });
   }
   if (intrinsics && !(intrinsics->fy > 0)) {
     throw InputError("intrinsics.fy must be > 0 when fx is given");
   }
-  localizer.Check();
-  tracking.Check();
-  pipeline.Check();
+  CheckSection("", [&] { localizer.Check(); });  // its sections: extractor, matcher, pose
+  CheckSection("tracking", [&] { tracking.Check(); });
+  CheckSection("pipeline", [&] { pipeline.Check(); });
   if (dds.domain < 0 || dds.domain > 232) throw InputError("dds.domain must be in [0, 232]");
   if (dds.deadline_ms < 0 || dds.deadline_ms > 60000) {
     throw InputError("dds.deadline_ms must be in [0, 60000]");

@@ -203,13 +203,13 @@ TEST(ReplayTest, BadPathsAreRefusedAtOpen) {
   EXPECT_THAT(ErrorOf([&] { Open(dir / "junk.avi"); }),
               HasSubstr((dir / "junk.avi").string() + ": cannot open as a video"));
   ReplayOptions options;
-  EXPECT_THAT(ErrorOf([&] { OpenReplay(options); }), HasSubstr("replay.path"));
+  EXPECT_THAT(ErrorOf([&] { OpenReplay(options); }), HasSubstr("path is empty"));
   options.path = dir.path();
   options.fps = 0;
-  EXPECT_THAT(ErrorOf([&] { OpenReplay(options); }), HasSubstr("replay.fps"));
+  EXPECT_THAT(ErrorOf([&] { OpenReplay(options); }), HasSubstr("fps must be in"));
   options.fps = 30;
   options.width = 64;
-  EXPECT_THAT(ErrorOf([&] { OpenReplay(options); }), HasSubstr("replay.width and replay.height"));
+  EXPECT_THAT(ErrorOf([&] { OpenReplay(options); }), HasSubstr("width and height must"));
 }
 
 TEST(ReplayTest, FixedRatePacingHoldsWithoutDrift) {

@@ -111,19 +111,19 @@ TEST(V4l2FormatTest, HonoursAnExplicitFormat) {
             V4L2_PIX_FMT_MJPEG);
   options.format = V4l2PixelFormat::kGrey;
   EXPECT_THAT(OpenError(FakeOptions({V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_MJPEG}), options),
-              HasSubstr("v4l2.device /dev/fake-video: does not offer v4l2.format GREY; it offers "
+              HasSubstr("V4L2 device /dev/fake-video: does not offer the format GREY; it offers "
                         "YUYV, MJPG"));
 }
 
 TEST(V4l2FormatTest, RefusesADeviceWithoutAReadableFormat) {
   EXPECT_EQ(OpenError(FakeOptions({V4L2_PIX_FMT_RGB24})),
-            "v4l2.device /dev/fake-video: offers none of the formats Sextant reads (GREY, YUYV, "
+            "V4L2 device /dev/fake-video: offers none of the formats Sextant reads (GREY, YUYV, "
             "MJPEG); it offers RGB3");
 }
 
 TEST(V4l2FormatTest, RefusesASizeTheDriverAdjusted) {
   EXPECT_THAT(OpenError(FakeOptions({V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_MJPEG}, {{320, 240}})),
-              AllOf(HasSubstr("v4l2.device /dev/fake-video: no offered format gives 64x48"),
+              AllOf(HasSubstr("V4L2 device /dev/fake-video: no offered format gives 64x48"),
                     HasSubstr("YUYV: the driver adjusted the requested 64x48 to 320x240"),
                     HasSubstr("MJPG: the driver adjusted the requested 64x48 to 320x240")));
 }
@@ -136,7 +136,7 @@ TEST(V4l2FormatTest, OpenFailuresNameTheDeviceAndTheErrno) {
     FAIL() << "expected InputError";
   } catch (const InputError& error) {
     EXPECT_STREQ(error.what(),
-                 "v4l2.device /dev/sextant-no-such-camera: cannot open: No such file or directory");
+                 "V4L2 device /dev/sextant-no-such-camera: cannot open: No such file or directory");
   }
   auto fake = std::make_unique<FakeV4l2Device>(FakeOptions({V4L2_PIX_FMT_GREY}));
   fake->Unplug();
@@ -160,7 +160,7 @@ TEST(V4l2FormatTest, OptionsAreChecked) {
         try {
           options.Check();
         } catch (const InputError& error) {
-          EXPECT_THAT(error.what(), HasSubstr("v4l2.buffers"));
+          EXPECT_THAT(error.what(), HasSubstr("buffers must be"));
           throw;
         }
       },
@@ -500,9 +500,9 @@ TEST(V4l2DeviceStringTest, ErrorsNameTheBadKey) {
     }
     return std::string("(no InputError)");
   };
-  EXPECT_THAT(error_of("fake:?bogus=1"),
-              AllOf(HasSubstr("v4l2.device 'fake:?bogus=1': key 'bogus': unknown key"),
-                    HasSubstr("unplug_at")));
+  EXPECT_THAT(
+      error_of("fake:?bogus=1"),
+      AllOf(HasSubstr("device 'fake:?bogus=1': key 'bogus': unknown key"), HasSubstr("unplug_at")));
   EXPECT_THAT(error_of("fake:?unplug_at=soon"),
               HasSubstr("key 'unplug_at': expected an integer in [0, "));
   EXPECT_THAT(error_of("fake:?formats=NV12"), HasSubstr("key 'formats': unknown format 'NV12'"));

@@ -189,7 +189,7 @@ TEST_F(ConfigTest, ExtractionIsAutoUnlessGiven) {
                 .find(":4: pipeline.extract_threads: \"auto\" goes with auto"),
             std::string::npos);
   EXPECT_NE(ErrorOf("map: m.smap\npipeline:\n  extract_workers: 9\n  extract_threads: 1\n")
-                .find("pipeline.extract_workers must be in [1, 8]"),
+                .find("pipeline: extract_workers must be in [1, 8]"),
             std::string::npos);
 }
 

@@ -406,7 +406,7 @@ TEST(PipelineOptions, CheckNamesTheField) {
     options.Check();
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("pipeline.queue_capacity"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("queue_capacity must be"), std::string::npos);
   }
   options = PipelineOptions{};
   options.extract_workers = 0;

@@ -672,13 +672,13 @@ FakeV4l2Options ParseFakeV4l2DeviceString(const std::string& device) {
       "formats, sizes, max_fps, paced, padding, quality, buffers, unplug_at, unplug_ms, "
       "unplug_every, corrupt";
   if (!device.starts_with(kPrefix)) {
-    throw InputError("v4l2.device '" + device + "' is not a fake device (fake:...)");
+    throw InputError("device '" + device + "' is not a fake device (fake:...)");
   }
   const std::string_view rest = std::string_view(device).substr(kPrefix.size());
   const std::size_t question = rest.find('?');
   const std::string path(rest.substr(0, question));
   const auto fail = [&](std::string_view key, const std::string& what) -> void {
-    throw InputError(fmt::format("v4l2.device '{}': key '{}': {}", device, key, what));
+    throw InputError(fmt::format("device '{}': key '{}': {}", device, key, what));
   };
   const auto integer = [&](std::string_view key, std::string_view value, long min, long max) {
     long number = 0;
@@ -761,7 +761,7 @@ FakeV4l2Options ParseFakeV4l2DeviceString(const std::string& device) {
   try {
     options.Check();
   } catch (const InputError& error) {
-    throw InputError(fmt::format("v4l2.device '{}': {}", device, error.what()));
+    throw InputError(fmt::format("device '{}': {}", device, error.what()));
   }
   return options;
 }

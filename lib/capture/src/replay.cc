@@ -450,16 +450,16 @@ class ReplaySource final : public FrameSource {
 }  // namespace
 
 void ReplayOptions::Check() const {
-  if (path.empty()) throw InputError("replay.path is empty");
+  if (path.empty()) throw InputError("path is empty");
   if (!(std::isfinite(fps) && fps > 0 && fps <= 10000)) {
-    throw InputError(fmt::format("replay.fps must be in (0, 10000], got {}", fps));
+    throw InputError(fmt::format("fps must be in (0, 10000], got {}", fps));
   }
   if (width < 0 || height < 0 || width > 1 << 15 || height > 1 << 15) {
-    throw InputError(fmt::format("replay.width and replay.height must be in [0, 32768], got {}x{}",
-                                 width, height));
+    throw InputError(
+        fmt::format("width and height must be in [0, 32768], got {}x{}", width, height));
   }
   if ((width == 0) != (height == 0)) {
-    throw InputError("replay.width and replay.height must both be 0 or both be set");
+    throw InputError("width and height must both be 0 or both be set");
   }
 }
 

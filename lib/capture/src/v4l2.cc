@@ -56,13 +56,13 @@ class V4l2Source final : public FrameSource {
     const int error = device_->Open(options_.device);
     if (error != 0) {
       throw InputError(
-          fmt::format("v4l2.device {}: cannot open: {}", options_.device, ErrnoText(error)));
+          fmt::format("V4L2 device {}: cannot open: {}", options_.device, ErrnoText(error)));
     }
     opened_ = true;
     const std::string problem = Setup();
     if (!problem.empty()) {
       Teardown();
-      throw InputError(fmt::format("v4l2.device {}: {}", options_.device, problem));
+      throw InputError(fmt::format("V4L2 device {}: {}", options_.device, problem));
     }
     status_.set_state(SourceState::kStreaming);
     spdlog::info("capture: {}", description_);
@@ -203,7 +203,7 @@ class V4l2Source final : public FrameSource {
         return "offers none of the formats Sextant reads (GREY, YUYV, MJPEG); it offers " +
                offered_text;
       }
-      return fmt::format("does not offer v4l2.format {}; it offers {}",
+      return fmt::format("does not offer the format {}; it offers {}",
                          V4l2PixelFormatName(options_.format), offered_text);
     }
     std::string tried;
@@ -466,25 +466,23 @@ bool ParseV4l2PixelFormat(const std::string& text, V4l2PixelFormat* format) {
 }
 
 void V4l2Options::Check() const {
-  if (device.empty()) throw InputError("v4l2.device is empty");
+  if (device.empty()) throw InputError("device is empty");
   if (width < 1 || height < 1 || width > 16384 || height > 16384) {
     throw InputError(
-        fmt::format("v4l2.width and v4l2.height must be in [1, 16384], got {}x{}", width, height));
+        fmt::format("width and height must be in [1, 16384], got {}x{}", width, height));
   }
   if (!(std::isfinite(fps) && fps > 0 && fps <= 1000)) {
-    throw InputError(fmt::format("v4l2.fps must be in (0, 1000], got {}", fps));
+    throw InputError(fmt::format("fps must be in (0, 1000], got {}", fps));
   }
   if (buffers < 2 || buffers > kMaxBuffers) {
-    throw InputError(fmt::format("v4l2.buffers must be in [2, {}], got {}", kMaxBuffers, buffers));
+    throw InputError(fmt::format("buffers must be in [2, {}], got {}", kMaxBuffers, buffers));
   }
   if (reopen_min_ms < 1 || reopen_min_ms > 600'000) {
-    throw InputError(
-        fmt::format("v4l2.reopen_min_ms must be in [1, 600000], got {}", reopen_min_ms));
+    throw InputError(fmt::format("reopen_min_ms must be in [1, 600000], got {}", reopen_min_ms));
   }
   if (reopen_max_ms < reopen_min_ms || reopen_max_ms > 600'000) {
-    throw InputError(
-        fmt::format("v4l2.reopen_max_ms must be in [reopen_min_ms ({}), 600000], got {}",
-                    reopen_min_ms, reopen_max_ms));
+    throw InputError(fmt::format("reopen_max_ms must be in [reopen_min_ms ({}), 600000], got {}",
+                                 reopen_min_ms, reopen_max_ms));
   }
 }
 

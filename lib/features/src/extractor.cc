@@ -67,20 +67,20 @@ class OpenCvSiftExtractor final : public FeatureExtractor {
 void ExtractorOptions::Check() const {
   if (implementation != "opencv-sift" && implementation != "sextant-sift") {
     throw InputError(
-        fmt::format("extractor.implementation: unknown extractor '{}' (known: "
+        fmt::format("implementation: unknown extractor '{}' (known: "
                     "opencv-sift, sextant-sift)",
                     implementation));
   }
   if (implementation == "sextant-sift") sextant_sift.Check();
-  if (max_features < 0) throw InputError("extractor.max_features must be >= 0");
+  if (max_features < 0) throw InputError("max_features must be >= 0");
   if (num_octave_layers < 1 || num_octave_layers > 10) {
-    throw InputError("extractor.num_octave_layers must be in [1, 10]");
+    throw InputError("num_octave_layers must be in [1, 10]");
   }
   if (!(contrast_threshold > 0 && contrast_threshold < 1)) {
-    throw InputError("extractor.contrast_threshold must be in (0, 1)");
+    throw InputError("contrast_threshold must be in (0, 1)");
   }
-  if (!(edge_threshold > 1)) throw InputError("extractor.edge_threshold must be > 1");
-  if (!(sigma > 0 && sigma < 10)) throw InputError("extractor.sigma must be in (0, 10)");
+  if (!(edge_threshold > 1)) throw InputError("edge_threshold must be > 1");
+  if (!(sigma > 0 && sigma < 10)) throw InputError("sigma must be in (0, 10)");
 }
 
 ExtractorOptions ExtractorOptionsFromInfo(const ExtractorInfo& info) {

@@ -167,13 +167,13 @@ const char* SextantSiftInstructionSet() { return sift::TargetName(); }
 void SextantSiftOptions::Check() const {
   if (first_octave != -1 && first_octave != 0) {
     throw InputError(
-        fmt::format("extractor.sextant_sift.first_octave must be -1 (image doubled) or 0 (full "
+        fmt::format("sextant_sift.first_octave must be -1 (image doubled) or 0 (full "
                     "resolution), got {}",
                     first_octave));
   }
   if (threads < 1 || threads > kMaxThreads) {
-    throw InputError(fmt::format("extractor.sextant_sift.threads must be in [1, {}], got {}",
-                                 kMaxThreads, threads));
+    throw InputError(
+        fmt::format("sextant_sift.threads must be in [1, {}], got {}", kMaxThreads, threads));
   }
 }
 
@@ -565,9 +565,9 @@ void SextantSiftExtractor::State::Describe(const Detection& d, const sift::Keypo
 SextantSiftExtractor::SextantSiftExtractor(const ExtractorOptions& options) {
   options.Check();
   if (options.implementation != "sextant-sift") {
-    throw InputError(fmt::format(
-        "extractor.implementation: SextantSiftExtractor made for '{}' (expected sextant-sift)",
-        options.implementation));
+    throw InputError(
+        fmt::format("implementation: SextantSiftExtractor made for '{}' (expected sextant-sift)",
+                    options.implementation));
   }
   state_ = std::make_unique<State>(options);
 }

@@ -18,7 +18,11 @@ double MillisecondsSince(std::chrono::steady_clock::time_point start) {
 }  // namespace
 
 void LocalizerOptions::Check() const {
-  extractor.Check();
+  try {
+    extractor.Check();
+  } catch (const InputError& e) {
+    throw InputError(std::string("extractor.") + e.what());  // this struct's field
+  }
   matcher.Check();
   pose.Check();
 }

@@ -26,21 +26,19 @@ std::string_view StageName(Stage stage) {
 
 void PipelineOptions::Check() const {
   if (queue_capacity < 1 || queue_capacity > 64) {
-    throw InputError("pipeline.queue_capacity must be in [1, 64]");
+    throw InputError("queue_capacity must be in [1, 64]");
   }
   if (extract_workers < 1 || extract_workers > kMaxExtractWorkers) {
-    throw InputError(
-        fmt::format("pipeline.extract_workers must be in [1, {}]", kMaxExtractWorkers));
+    throw InputError(fmt::format("extract_workers must be in [1, {}]", kMaxExtractWorkers));
   }
   if (extract_threads < 1 || extract_threads > kMaxExtractWorkers) {
-    throw InputError(
-        fmt::format("pipeline.extract_threads must be in [1, {}]", kMaxExtractWorkers));
+    throw InputError(fmt::format("extract_threads must be in [1, {}]", kMaxExtractWorkers));
   }
   if (max_keypoints < 16 || max_keypoints > 1 << 20) {
-    throw InputError("pipeline.max_keypoints must be in [16, 1048576]");
+    throw InputError("max_keypoints must be in [16, 1048576]");
   }
   if (stall_timeout_ms < 100 || stall_timeout_ms > 600000) {
-    throw InputError("pipeline.stall_timeout_ms must be in [100, 600000]");
+    throw InputError("stall_timeout_ms must be in [100, 600000]");
   }
 }
 

@@ -35,7 +35,7 @@ std::vector<std::unique_ptr<ExtractStage>> MakeExtractStages(ExtractorOptions op
 
 void TrackingOptions::Check() const {
   if (!(max_prediction_gap_s > 0 && max_prediction_gap_s <= 60)) {
-    throw InputError("tracking.max_prediction_gap_s must be in (0, 60]");
+    throw InputError("max_prediction_gap_s must be in (0, 60]");
   }
 }
 
