@@ -290,7 +290,7 @@ TEST(Capture, RefusesANonEmptyFolderUnlessForced) {
     WriteCapture(o, dir.path());
     FAIL() << "wrote into a non-empty folder";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("--force"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("force"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "train"));
   o.force = true;

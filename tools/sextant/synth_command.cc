@@ -1,9 +1,11 @@
 // `sextant synth`: the built-in desk scene, a synthetic capture with exact ground truth.
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
 #include <memory>
 
 #include "command.h"
+#include "sextant/core/error.h"
 #include "sextant/synth/capture.h"
 
 namespace sextant::cli {
@@ -59,7 +61,17 @@ void RegisterSynthCommands(CLI::App& app, int* exit_code) {
           "distortion: cameras_w2c.txt holds the pinhole part only; the COLMAP model "
           "has the OPENCV camera");
     }
-    const synth::CaptureSummary s = synth::WriteCapture(o, *out);
+    synth::CaptureSummary s;
+    try {
+      s = synth::WriteCapture(o, *out);
+    } catch (const InputError& e) {
+      std::error_code error;
+      if (o.force || !std::filesystem::is_directory(*out, error) ||
+          std::filesystem::is_empty(*out, error)) {
+        throw;
+      }
+      throw InputError(std::string(e.what()) + "; pass --force to write over it");
+    }
     spdlog::info(
         "{}: {} training views, {} query views, {} video frames; {} points3D ({} "
         "observations), {} cloud points",

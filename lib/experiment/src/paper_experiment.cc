@@ -26,7 +26,7 @@
 namespace sextant {
 
 void PaperExperimentOptions::Check() const {
-  if (repeats < 1 || repeats > 1000) throw InputError("--repeats must be in [1, 1000]");
+  if (repeats < 1 || repeats > 1000) throw InputError("repeats must be in [1, 1000]");
   if (th_v_sweep.empty() && th_d_sweep.empty()) throw InputError("nothing to sweep");
 }
 

@@ -24,7 +24,7 @@ void WriteRunPlots(const std::vector<RunFrame>& frames, const std::string& title
   for (const RunFrame& f : frames) {
     if (f.has_truth) mean += f.true_centre, ++truths;
   }
-  if (truths == 0) throw InputError("--plot: no frame has a ground truth to draw");
+  if (truths == 0) throw InputError("plot: no frame has a ground truth to draw");
   mean /= truths;
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
   for (const RunFrame& f : frames) {

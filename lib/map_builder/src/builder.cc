@@ -461,7 +461,7 @@ std::vector<std::string> BuildWarnings(const BuildStatistics& s, std::size_t key
   if (s.model.HasReprojection() && s.model.reprojection_median_px > s.th_d) {
     warnings.push_back(fmt::format(
         "the model's median reprojection error, {:.2f} px, exceeds th_d = {:.2f} px: most of its "
-        "points cannot find their keypoint; a larger --th-d (or the default, which follows the "
+        "points cannot find their keypoint; a larger th_d (or th_d_from_model, which follows the "
         "model) keeps more",
         s.model.reprojection_median_px, s.th_d));
   }
@@ -489,7 +489,7 @@ MapBuildResult BuildKeypointMap(const Reconstruction& rec, const FeatureSource& 
                                        options.exclude_images.end());
   for (const std::string& name : excluded) {
     if (rec.FindImageByName(name) == nullptr) {
-      throw InputError(fmt::format("--exclude-images: '{}' is not an image of the model", name));
+      throw InputError(fmt::format("exclude_images: '{}' is not an image of the model", name));
     }
   }
   std::vector<const Image*> training;
@@ -499,7 +499,7 @@ MapBuildResult BuildKeypointMap(const Reconstruction& rec, const FeatureSource& 
     training.push_back(&image);
     training_ids.insert(id);
   }
-  if (training.empty()) throw InputError("no training images left after --exclude-images");
+  if (training.empty()) throw InputError("no training images left after exclude_images");
   for (const Image* image : training) {
     if (!rec.cameras.count(image->camera_id)) {
       throw InputError(fmt::format("image '{}' names camera {} which the model lacks", image->name,

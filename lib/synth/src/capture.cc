@@ -547,7 +547,7 @@ CaptureSummary WriteCapture(const CaptureOptions& options, const std::filesystem
     if (!std::filesystem::is_directory(out, error)) ThrowInputError(out, "not a folder");
     if (!std::filesystem::is_empty(out, error)) {
       if (!options.force) {
-        ThrowInputError(out, "folder is not empty; pass --force to write over it");
+        ThrowInputError(out, "folder is not empty, and force (writing over it) is not set");
       }
       // Stale frames or views of an earlier run must not mix with this one's.
       for (const char* sub : {"train", "query", "video"}) {
