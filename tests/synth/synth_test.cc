@@ -13,7 +13,7 @@
 #include "sextant/sfm/colmap.h"
 #include "sextant/sfm/ply.h"
 #include "sextant/sfm/posed_cameras.h"
-#include "sextant/synth/capture.h"
+#include "sextant/synth/dataset.h"
 #include "sextant/synth/random.h"
 #include "sextant/testing/data.h"
 

@@ -6,7 +6,7 @@
 
 #include "command.h"
 #include "sextant/core/error.h"
-#include "sextant/synth/capture.h"
+#include "sextant/synth/dataset.h"
 
 namespace sextant::cli {
 

@@ -1,4 +1,4 @@
-#include "sextant/synth/capture.h"
+#include "sextant/synth/dataset.h"
 
 #include <fmt/format.h>
 
