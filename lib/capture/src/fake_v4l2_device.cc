@@ -116,7 +116,7 @@ FakeV4l2Device::FakeV4l2Device(FakeV4l2Options options) : options_(std::move(opt
     options_.formats = {{V4L2_PIX_FMT_YUYV, {first.size()}}, {V4L2_PIX_FMT_MJPEG, {first.size()}}};
     options_.Check();  // the generator's size must suit YUYV too
   }
-  jpeg_compressor_ = tjInitCompress();
+  jpeg_compressor_.reset(tjInitCompress());
   if (jpeg_compressor_ == nullptr) throw InputError("fake: cannot create a turbojpeg compressor");
   // The driver's default format: the first offered, at its first size.
   v4l2_format format{};
@@ -129,10 +129,11 @@ FakeV4l2Device::FakeV4l2Device(FakeV4l2Options options) : options_(std::move(opt
   stats_.fps = fps_;
 }
 
-FakeV4l2Device::~FakeV4l2Device() {
-  Close();
-  tjDestroy(jpeg_compressor_);
+void FakeV4l2Device::JpegCompressorDeleter::operator()(void* handle) const noexcept {
+  tjDestroy(static_cast<tjhandle>(handle));
 }
+
+FakeV4l2Device::~FakeV4l2Device() { Close(); }
 
 int FakeV4l2Device::Open(const std::string& /*path*/) {
   if (open_) return EBUSY;
@@ -526,8 +527,8 @@ void FakeV4l2Device::Fill(Buffer* buffer, std::uint64_t frame_number, std::int64
       cv::cvtColor(frame, bgr_, cv::COLOR_GRAY2BGR);
       unsigned char* jpeg = out;
       unsigned long jpeg_size = static_cast<unsigned long>(buffer->length);
-      if (tjCompress2(jpeg_compressor_, bgr_.data, width_, static_cast<int>(bgr_.step[0]), height_,
-                      TJPF_BGR, &jpeg, &jpeg_size, TJSAMP_422, options_.jpeg_quality,
+      if (tjCompress2(jpeg_compressor_.get(), bgr_.data, width_, static_cast<int>(bgr_.step[0]),
+                      height_, TJPF_BGR, &jpeg, &jpeg_size, TJSAMP_422, options_.jpeg_quality,
                       TJFLAG_NOREALLOC) != 0) {
         jpeg_size = 0;
       }

@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 #include <linux/videodev2.h>
 #include <spdlog/spdlog.h>
-#include <turbojpeg.h>
 
 #include <algorithm>
 #include <cctype>
@@ -14,6 +13,7 @@
 #include "capture_internal.h"
 #include "sextant/capture/fake_v4l2_device.h"
 #include "sextant/core/error.h"
+#include "sextant/image/gray_decoder.h"
 
 namespace sextant {
 namespace {
@@ -40,14 +40,10 @@ std::string ErrnoText(int error) { return std::strerror(error); }
 class V4l2Source final : public FrameSource {
  public:
   V4l2Source(const V4l2Options& options, std::unique_ptr<V4l2Device> device)
-      : options_(options), device_(std::move(device)), jpeg_(tjInitDecompress()) {
-    if (jpeg_ == nullptr) throw InputError("v4l2: cannot create a turbojpeg decompressor");
+      : options_(options), device_(std::move(device)) {
     mappings_.reserve(kMaxBuffers);
   }
-  ~V4l2Source() override {
-    Teardown();
-    tjDestroy(jpeg_);
-  }
+  ~V4l2Source() override { Teardown(); }
   V4l2Source(const V4l2Source&) = delete;
   V4l2Source& operator=(const V4l2Source&) = delete;
 
@@ -308,19 +304,15 @@ class V4l2Source final : public FrameSource {
         internal::GreyFromYuyv(data, bytesperline_, gray);
       }
     } else {
-      int jpeg_width = 0, jpeg_height = 0, subsampling = 0, colorspace = 0;
-      if (tjDecompressHeader3(jpeg_, data, used, &jpeg_width, &jpeg_height, &subsampling,
-                              &colorspace) != 0) {
-        return Skip(status_.skipped_corrupt, sequence, "corrupt MJPEG header");
-      }
-      if (jpeg_width != width || jpeg_height != height) {
-        return Skip(status_.skipped_size, sequence, "MJPEG frame of another size");
-      }
-      internal::EnsureGray(width, height, gray);
-      // Fails on errors and on warnings: a truncated frame decodes partly, with a warning.
-      if (tjDecompress2(jpeg_, data, used, gray->data, width, static_cast<int>(gray->step[0]),
-                        height, TJPF_GRAY, 0) != 0) {
-        return Skip(status_.skipped_corrupt, sequence, "corrupt MJPEG data");
+      const char* why = "";
+      cv::Size size;
+      switch (jpeg_.DecodeJpeg(data, used, width, height, gray, &why, &size)) {
+        case DecodeStatus::kOk:
+          break;
+        case DecodeStatus::kSize:
+          return Skip(status_.skipped_size, sequence, "MJPEG frame of another size");
+        default:  // fails on warnings too: a truncated frame decodes partly, with a warning
+          return Skip(status_.skipped_corrupt, sequence, why);
       }
     }
     std::int64_t monotonic_ns = 0;
@@ -411,7 +403,7 @@ class V4l2Source final : public FrameSource {
 
   const V4l2Options options_;
   std::unique_ptr<V4l2Device> device_;
-  tjhandle jpeg_;  // created once, reused for every MJPEG frame
+  GrayDecoder jpeg_;  // made once, reused for every MJPEG frame
   std::vector<Mapping> mappings_;
   bool opened_ = false, requested_buffers_ = false, streaming_ = false;
   std::uint32_t pixel_format_ = 0;

@@ -36,6 +36,17 @@ void ReadPngBytes(png_structp png, png_bytep out, png_size_t count) {
 [[noreturn]] void OnPngError(png_structp png, png_const_charp) { png_longjmp(png, 1); }
 void OnPngWarning(png_structp, png_const_charp) {}
 
+// Closes its descriptor on every way out.
+struct FileDescriptor {
+  explicit FileDescriptor(int descriptor) : fd(descriptor) {}
+  ~FileDescriptor() {
+    if (fd >= 0) ::close(fd);
+  }
+  FileDescriptor(const FileDescriptor&) = delete;
+  FileDescriptor& operator=(const FileDescriptor&) = delete;
+  const int fd;
+};
+
 bool IsPng(const std::uint8_t* data, std::size_t size) {
   return size >= 8 && png_sig_cmp(data, 0, 8) == 0;
 }
@@ -70,46 +81,44 @@ void GrayDecoder::Arena::Free(void* pointer) noexcept {
   std::free(pointer);
 }
 
+void GrayDecoder::JpegHandleDeleter::operator()(void* handle) const noexcept {
+  tjDestroy(static_cast<tjhandle>(handle));
+}
+
 GrayDecoder::GrayDecoder() : jpeg_(tjInitDecompress()) {
   if (jpeg_ == nullptr) throw IoError("cannot create a turbojpeg decompressor");
 }
 
-GrayDecoder::~GrayDecoder() { tjDestroy(static_cast<tjhandle>(jpeg_)); }
-
 DecodeStatus GrayDecoder::ReadFile(const std::string& path, int width, int height, cv::Mat* gray,
                                    const char** why, cv::Size* size) noexcept {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) {
+  const FileDescriptor file(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+  if (file.fd < 0) {
     *why = errno == ENOENT ? "file not found" : "cannot open the file";
     return DecodeStatus::kMissing;
   }
   struct stat info {};
-  if (fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) {
-    ::close(fd);
+  if (fstat(file.fd, &info) != 0 || !S_ISREG(info.st_mode)) {
     *why = "not a regular file";
     return DecodeStatus::kMissing;
   }
   const auto length = static_cast<std::size_t>(info.st_size);
   if (length == 0) {
-    ::close(fd);
     *why = "zero-byte file";
     return DecodeStatus::kCorrupt;
   }
   try {
     if (bytes_.size() < length) bytes_.resize(length);  // grows only: none in steady state
   } catch (const std::bad_alloc&) {
-    ::close(fd);
     *why = "out of memory";
     return DecodeStatus::kCorrupt;
   }
   std::size_t done = 0;
   while (done < length) {
-    const ssize_t n = ::read(fd, bytes_.data() + done, length - done);
+    const ssize_t n = ::read(file.fd, bytes_.data() + done, length - done);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;
     done += static_cast<std::size_t>(n);
   }
-  ::close(fd);
   if (done != length) {
     *why = "short read";
     return DecodeStatus::kCorrupt;
@@ -145,7 +154,7 @@ DecodeStatus GrayDecoder::Decode(const std::uint8_t* data, std::size_t size, int
 DecodeStatus GrayDecoder::DecodeJpeg(const std::uint8_t* data, std::size_t size, int width,
                                      int height, cv::Mat* gray, const char** why,
                                      cv::Size* image_size) noexcept {
-  auto* jpeg = static_cast<tjhandle>(jpeg_);
+  auto* jpeg = static_cast<tjhandle>(jpeg_.get());
   int w = 0, h = 0, subsampling = 0, colorspace = 0;
   if (tjDecompressHeader3(jpeg, data, static_cast<unsigned long>(size), &w, &h, &subsampling,
                           &colorspace) != 0 ||

@@ -276,6 +276,27 @@ void Pipeline::LocateLoop() {
     End(Stage::kLocate, &state.busy_since_ns);
     Forward(frame, to_publish_, Stage::kPublish);
   }
+  // A stop leaves gaps: when a worker dropped frame n, the lossless order ends there, though
+  // another worker may still finish n + 1. Whatever the workers still hand over is dropped, so
+  // that every captured frame is published or counted.
+  for (std::unique_ptr<ExtractWorker>& worker : workers_) {
+    while (true) {
+      const std::uint32_t seen = worker->out.Events();
+      Frame* frame = nullptr;
+      if (worker->out.TryPop(&frame)) {
+        Drop(frame, Stage::kLocate);
+        continue;
+      }
+      if (worker->done.load(std::memory_order_acquire)) {
+        if (worker->out.TryPop(&frame)) {
+          Drop(frame, Stage::kLocate);
+          continue;
+        }
+        break;
+      }
+      worker->out.Wait(seen);
+    }
+  }
   locate_done_.store(true, std::memory_order_release);
   to_publish_.Wake();
 }

@@ -133,7 +133,10 @@ class FakeV4l2Device final : public V4l2Device {
   std::uint64_t stream_frame_ = 0;  // V4L2 sequence of the next frame
   std::uint64_t next_frame_ = 0;    // generator index of the next frame
   cv::Mat converted_, resized_, bgr_;
-  void* jpeg_compressor_ = nullptr;  // tjhandle
+  struct JpegCompressorDeleter {
+    void operator()(void* handle) const noexcept;  // tjDestroy
+  };
+  std::unique_ptr<void, JpegCompressorDeleter> jpeg_compressor_;  // tjhandle
 };
 
 // The fake's options from a device string "fake:<frames>?key=value&key=value", where <frames> is

@@ -22,7 +22,6 @@ enum class DecodeStatus : std::uint8_t {
 class GrayDecoder {
  public:
   GrayDecoder();  // throws IoError when turbojpeg cannot make a decompressor
-  ~GrayDecoder();
   GrayDecoder(const GrayDecoder&) = delete;
   GrayDecoder& operator=(const GrayDecoder&) = delete;
 
@@ -34,12 +33,13 @@ class GrayDecoder {
   // The same for bytes in memory.
   DecodeStatus Decode(const std::uint8_t* data, std::size_t size, int width, int height,
                       cv::Mat* gray, const char** why, cv::Size* image_size) noexcept;
+  // Bytes that must be a JPEG (an MJPEG camera's frame): never goes to the plugin.
+  DecodeStatus DecodeJpeg(const std::uint8_t* data, std::size_t size, int width, int height,
+                          cv::Mat* gray, const char** why, cv::Size* image_size) noexcept;
 
  private:
   DecodeStatus DecodePng(const std::uint8_t* data, std::size_t size, int width, int height,
                          cv::Mat* gray, const char** why, cv::Size* image_size) noexcept;
-  DecodeStatus DecodeJpeg(const std::uint8_t* data, std::size_t size, int width, int height,
-                          cv::Mat* gray, const char** why, cv::Size* image_size) noexcept;
 
   // libpng's memory: a block reused by every decode, so that PNG frames of a size seen before
   // allocate nothing (libpng creates its structures and zlib state anew for each image).
@@ -54,7 +54,10 @@ class GrayDecoder {
     std::size_t used_ = 0, wanted_ = 0;
   };
 
-  void* jpeg_;  // tjhandle
+  struct JpegHandleDeleter {
+    void operator()(void* handle) const noexcept;
+  };
+  std::unique_ptr<void, JpegHandleDeleter> jpeg_;  // tjhandle
   Arena png_memory_;
   std::vector<std::uint8_t> bytes_;
   std::vector<std::uint8_t*> rows_;  // libpng's row pointers
