@@ -13,6 +13,8 @@
 
 #include "sextant/core/error.h"
 #include "sextant/dds/topics.h"
+#include "sextant/image/image_files.h"
+#include "sextant/image/opencv_codecs.h"
 #include "sextant/localize/frame_camera.h"
 
 namespace sextant::daemon {
@@ -495,6 +497,17 @@ void ResolveDropPolicy(DaemonConfig* c) {
     c->pipeline.extract_workers = unpaced_replay ? 2 : 1;
     c->pipeline.extract_threads = unpaced_replay ? 1 : 2;
   }
+}
+
+std::string CheckSourceDecoders(const DaemonConfig& config) {
+  if (config.source != SourceType::kReplay) return "";
+  const std::filesystem::path& path = config.replay.path;
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(path, error) || path.extension() == ".txt") return "";
+  if (IsImageFile(path)) return "";  // PNG and JPEG need nothing; the others say so when read
+  std::string missing;
+  if (LoadOpenCvCodecs(&missing) != nullptr) return "";
+  return "source.replay.path " + path.string() + ": " + missing;
 }
 
 }  // namespace sextant::daemon

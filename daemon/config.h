@@ -87,6 +87,10 @@ struct Overrides {
 };
 // Throws InputError naming the option. Resolves the drop policy again (--fps max).
 void ApplyOverrides(const Overrides& overrides, DaemonConfig* config);
+
+// For --check-config: a replay of a video file decodes through the OpenCV codecs plugin, which
+// must load. "" when the source has what it needs; else what is missing.
+std::string CheckSourceDecoders(const DaemonConfig& config);
 // pipeline.policy from drop_policy_auto, the source and its pacing; then the extraction's
 // workers and threads from extraction_auto and the policy.
 void ResolveDropPolicy(DaemonConfig* config);

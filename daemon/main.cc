@@ -86,6 +86,11 @@ int main(int argc, char** argv) {
   }
   SetUpLogging(config.log_level);
   if (check_only) {
+    if (const std::string missing = sextant::daemon::CheckSourceDecoders(config);
+        !missing.empty()) {
+      spdlog::error("configuration: {}", missing);
+      return 1;
+    }
     spdlog::info("configuration {} is valid", config_file);
     return 0;
   }

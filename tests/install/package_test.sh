@@ -120,6 +120,24 @@ fi
 "$root/usr/sbin/sextantd" --version | grep -q "sextantd ${version%%+*}" ||
   fail "sextantd --version does not match the package's version $version"
 
+# Started through PATH (argv[0] a bare name), the unpacked daemon finds the unpacked OpenCV
+# codecs plugin for a video replay, and not the one in this build tree.
+printf 'not really a video' > "$work/clip.avi"
+printf 'source:\n  type: replay\n  replay:\n    path: %s\nmap: %s\n' "$work/clip.avi" \
+  "$work/none.smap" > "$work/video.yaml"
+if ! loaded=$(cd "$work" && PATH="$root/usr/sbin:$PATH" LD_DEBUG=files \
+  sextantd --check-config --config "$work/video.yaml" 2>&1); then
+  echo "$loaded" | tail -5 >&2
+  fail "sextantd --check-config of a video replay fails in the unpacked tree"
+fi
+grep -q "file=$root/usr/lib/.*/sextant/libsextant_opencv_codecs.so" <<< "$loaded" ||
+  fail "sextantd did not load the unpacked OpenCV codecs plugin"
+if SEXTANT_OPENCV_CODECS=/nonexistent.so "$root/usr/sbin/sextantd" --check-config \
+  --config "$work/video.yaml" > "$work/missing.log" 2>&1 ||
+  ! grep -q "OpenCV codecs plugin" "$work/missing.log"; then
+  fail "sextantd --check-config accepts a video replay without the plugin"
+fi
+
 if ((failures > 0)); then
   echo "$failures check(s) failed" >&2
   exit 1

@@ -19,14 +19,13 @@ std::vector<std::filesystem::path> PluginCandidates() {
     candidates.emplace_back(forced);
     return candidates;
   }
-  Dl_info self{};
-  if (dladdr(reinterpret_cast<void*>(&PluginCandidates), &self) != 0 && self.dli_fname != nullptr) {
-    std::error_code error;
-    const std::filesystem::path program = std::filesystem::canonical(self.dli_fname, error);
-    if (!error) {
-      candidates.push_back(program.parent_path().parent_path() / SEXTANT_INSTALL_LIBDIR /
-                           "sextant" / kPluginName);
-    }
+  // /proc/self/exe, not argv[0] (dladdr's answer for a program): a program started through
+  // PATH has only its bare name there.
+  std::error_code error;
+  const std::filesystem::path program = std::filesystem::read_symlink("/proc/self/exe", error);
+  if (!error) {
+    candidates.push_back(program.parent_path().parent_path() / SEXTANT_INSTALL_LIBDIR / "sextant" /
+                         kPluginName);
   }
   candidates.push_back(std::filesystem::path(SEXTANT_PLUGIN_BUILD_DIR) / kPluginName);
   return candidates;
