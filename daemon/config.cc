@@ -264,7 +264,6 @@ void CheckSection(const std::string& section, Check check) {
   try {
     check();
   } catch (const InputError& e) {
-    if (section.empty()) throw;
     throw InputError(section + "." + e.what());
   }
 }
@@ -290,7 +289,7 @@ void DaemonConfig::Check() const {
   if (intrinsics && !(intrinsics->fy > 0)) {
     throw InputError("intrinsics.fy must be > 0 when fx is given");
   }
-  CheckSection("", [&] { localizer.Check(); });  // its sections: extractor, matcher, pose
+  localizer.Check();  // names its own sections: extractor, matcher, pose
   CheckSection("tracking", [&] { tracking.Check(); });
   CheckSection("pipeline", [&] { pipeline.Check(); });
   if (dds.domain < 0 || dds.domain > 232) throw InputError("dds.domain must be in [0, 232]");
