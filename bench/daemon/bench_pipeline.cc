@@ -28,6 +28,7 @@
 
 #include "dds_sink.h"
 #include "sextant/capture/replay.h"
+#include "sextant/core/statistics.h"
 #include "sextant/localize/evaluation.h"
 #include "sextant/map/map_file.h"
 #include "sextant/pipeline/pipeline.h"
@@ -50,14 +51,6 @@ inline std::vector<Truth> ReadGroundTruth(const std::filesystem::path& file) {
     truth.push_back({p.cam_from_world.Centre(), p.cam_from_world.rotation.conjugate()});
   }
   return truth;
-}
-
-double Percentile(std::vector<double> values, double p) {
-  if (values.empty()) return 0;
-  std::sort(values.begin(), values.end());
-  const std::size_t i = std::min(
-      values.size() - 1, static_cast<std::size_t>(p / 100 * static_cast<double>(values.size())));
-  return values[i];
 }
 
 struct RunResult {

@@ -26,6 +26,7 @@ extern "C" {
 #include <opencv2/imgproc.hpp>
 
 #include "sextant/core/atomic_file.h"
+#include "sextant/core/statistics.h"
 #include "sextant/features/extractor.h"
 #include "sextant/features/sextant_sift.h"
 #include "sextant/image/gray_decoder.h"
@@ -34,13 +35,6 @@ namespace sextant {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 // VLFeat's SIFT with OpenCV-like settings: 3 levels per octave, peak threshold 0.04 / 3 on a
 // [0, 1] image (OpenCV's contrast threshold), edge threshold 10, descriptors as bytes

@@ -22,6 +22,7 @@
 
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/parallel.h"
+#include "sextant/core/statistics.h"
 #include "sextant/features/extractor.h"
 #include "sextant/image/gray_decoder.h"
 #include "sextant/localize/evaluation.h"
@@ -33,13 +34,6 @@
 
 namespace sextant {
 namespace {
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 struct Config {
   std::string name;

@@ -21,6 +21,7 @@
 
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/parallel.h"
+#include "sextant/core/statistics.h"
 #include "sextant/features/extractor.h"
 #include "sextant/image/gray_decoder.h"
 #include "sextant/map_builder/builder.h"
@@ -43,13 +44,6 @@ struct QueryResult {
   int matches = 0, inliers = 0;
   double rotation_deg = NAN, translation_rel = NAN;
 };
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 // OpenCV's baseline localizer against the map's descriptors.
 QueryResult Localize(const KeypointMap& map, const Features& query, const PosedCamera& truth) {

@@ -27,6 +27,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "sextant/core/statistics.h"
 #include "sextant/dds/subscriber.h"
 #include "sextant/plot/chart.h"
 
@@ -48,13 +49,6 @@ long ResidentKiB(pid_t pid) {
     in.ignore(1 << 12, '\n');
   }
   return -1;
-}
-
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1,
-                    static_cast<std::size_t>(p / 100 * static_cast<double>(v.size())))];
 }
 
 struct Minute {

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "sextant/core/error.h"
+#include "sextant/testing/pose_matchers.h"
 
 namespace sextant {
 namespace {
@@ -44,13 +45,6 @@ Problem MakeProblem(int n, double outlier_ratio, double noise_px, unsigned seed)
   return p;
 }
 
-double RotationError(const Rigid3& a, const Rigid3& b) {
-  return a.rotation.angularDistance(b.rotation);
-}
-double TranslationError(const Rigid3& a, const Rigid3& b) {
-  return (a.translation - b.translation).norm();
-}
-
 class OutlierRatio : public ::testing::TestWithParam<double> {};
 
 TEST_P(OutlierRatio, NoiseFreeRecoversThePoseTo1e6) {
@@ -59,8 +53,7 @@ TEST_P(OutlierRatio, NoiseFreeRecoversThePoseTo1e6) {
   PoseEstimate e;
   std::vector<std::uint8_t> inliers;
   ASSERT_TRUE(estimator.Estimate(p.normalized, p.points, kF, kF, &e, &inliers));
-  EXPECT_LT(RotationError(e.cam_from_world, p.truth), 1e-6);
-  EXPECT_LT(TranslationError(e.cam_from_world, p.truth), 1e-6);
+  EXPECT_THAT(e.cam_from_world, testing::IsNearPose(p.truth, 1e-6, 1e-6));
   int correct = 0;
   for (std::size_t i = 0; i < inliers.size(); ++i) correct += (inliers[i] != 0) == p.is_inlier[i];
   EXPECT_GE(correct, 495);  // an outlier may land near its true projection by chance
@@ -75,8 +68,7 @@ TEST(AbsolutePoseTest, NoisyCorrespondencesGiveAnAccuratePoseAndRms) {
   AbsolutePoseEstimator estimator({}, 400);
   PoseEstimate e;
   ASSERT_TRUE(estimator.Estimate(p.normalized, p.points, kF, kF, &e));
-  EXPECT_LT(RotationError(e.cam_from_world, p.truth), 2e-3);
-  EXPECT_LT(TranslationError(e.cam_from_world, p.truth), 5e-3);
+  EXPECT_THAT(e.cam_from_world, testing::IsNearPose(p.truth, 2e-3, 5e-3));
   EXPECT_NEAR(e.rms_error_px, std::sqrt(2.0), 0.3);  // two axes of 1 px noise
   EXPECT_NEAR(e.num_inliers, 200, 8);
 }
@@ -137,8 +129,7 @@ TEST(AbsolutePoseTest, RefineConvergesFromAPerturbedPose) {
           .normalized();
   start.translation += Eigen::Vector3d(0.05, -0.03, 0.1);
   const Rigid3 refined = estimator.Refine(p.normalized, p.points, kF, kF, start, 1.0);
-  EXPECT_LT(RotationError(refined, p.truth), 1e-9);
-  EXPECT_LT(TranslationError(refined, p.truth), 1e-9);
+  EXPECT_THAT(refined, testing::IsNearPose(p.truth, 1e-9, 1e-9));
 }
 
 TEST(AbsolutePoseTest, OptionsAreChecked) {

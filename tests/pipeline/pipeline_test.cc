@@ -7,6 +7,7 @@
 #include "sextant/core/error.h"
 #include "sextant/pipeline/pipeline.h"
 #include "sextant/testing/alloc_counter.h"
+#include "sextant/testing/pose_matchers.h"
 #include "synthetic_world.h"
 
 namespace sextant {
@@ -50,8 +51,9 @@ class RecordingSink : public PoseSink {
   std::atomic<std::size_t> count_{0};
 };
 
+// The larger of the rotation (rad) and translation distances.
 double PoseError(const Rigid3& a, const Rigid3& b) {
-  return std::max(a.rotation.angularDistance(b.rotation), (a.translation - b.translation).norm());
+  return std::max(testing::RotationDistance(a, b), testing::TranslationDistance(a, b));
 }
 
 struct World {
@@ -108,7 +110,7 @@ TEST_P(LosslessWorkers, DeliverEveryFrameInOrderAndTrackIt) {
     EXPECT_EQ(r.number, static_cast<std::uint64_t>(i));
     EXPECT_EQ(r.sequence, static_cast<std::uint64_t>(i));
     ASSERT_EQ(r.verdict, PoseVerdict::kOk) << "frame " << i;
-    EXPECT_LT(PoseError(r.pose, WorldPose(i / kFps)), 1e-6) << "frame " << i;
+    EXPECT_THAT(r.pose, testing::IsNearPose(WorldPose(i / kFps), 1e-6, 1e-6)) << "frame " << i;
     guided += r.mode == MatchingMode::kGuided;
   }
   EXPECT_EQ(sink.records()[0].mode, MatchingMode::kGlobal);

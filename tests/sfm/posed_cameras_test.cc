@@ -7,6 +7,7 @@
 #include "sextant/core/error.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/pose_matchers.h"
 
 namespace sextant {
 namespace {
@@ -31,8 +32,7 @@ TEST(PosedCamerasTest, SharedListAgreesWithTheColmapModel) {
   for (const PosedCamera& c : cams) {
     const Image* image = rec.FindImageByName(c.name);
     ASSERT_NE(image, nullptr) << c.name;
-    EXPECT_LT(image->cam_from_world.rotation.angularDistance(c.cam_from_world.rotation), 1e-9);
-    EXPECT_LT((image->cam_from_world.translation - c.cam_from_world.translation).norm(), 1e-9);
+    EXPECT_THAT(image->cam_from_world, testing::IsNearPose(c.cam_from_world, 1e-9, 1e-9));
     EXPECT_NEAR(rec.cameras.at(image->camera_id).cx, c.camera.cx, 1e-9);
   }
 }

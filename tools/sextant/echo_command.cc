@@ -16,6 +16,7 @@
 
 #include "command.h"
 #include "sextant/core/error.h"
+#include "sextant/core/statistics.h"
 #include "sextant/dds/publisher.h"
 #include "sextant/dds/subscriber.h"
 #include "sextant/dds/topics.h"
@@ -153,13 +154,9 @@ class Printer {
  private:
   bool Full() const { return count_ > 0 && received_ >= count_; }
 
-  static std::string Percentiles(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    const auto at = [&](double p) {
-      return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
-    };
-    return fmt::format("p50 {:.2f} / p90 {:.2f} / p99 {:.2f} / max {:.2f} ms", at(0.5), at(0.9),
-                       at(0.99), v.back());
+  static std::string Percentiles(const std::vector<double>& v) {
+    return fmt::format("p50 {:.2f} / p90 {:.2f} / p99 {:.2f} / max {:.2f} ms", Percentile(v, 50),
+                       Percentile(v, 90), Percentile(v, 99), Percentile(v, 100));
   }
 
   static std::string Text(const dds::ReceivedPose& r, double latency_ms) {

@@ -19,6 +19,7 @@
 #include "sextant/localize/evaluation.h"
 #include "sextant/localize/frame_camera.h"
 #include "sextant/localize/localizer.h"
+#include "sextant/localize/run_evaluation.h"
 #include "sextant/map/map_file.h"
 #include "sextant/sfm/posed_cameras.h"
 
@@ -190,13 +191,6 @@ void RegisterLocate(CLI::App& app, int* exit_code) {
   });
 }
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 struct EvalArguments {
   std::string poses, truth, report, json, baseline, baseline_name = "baseline", paper, out, frames,
                                                     plot;
@@ -204,106 +198,19 @@ struct EvalArguments {
   int repeats = 30;
 };
 
-struct ImageError {
-  std::string name;
-  PoseError error;
-};
-
-// Errors of every pose of the list that has a ground truth, Sim(3)-aligned first when asked.
-// Poses without one (motion capture has gaps) are counted and named in `without_truth`.
-std::vector<ImageError> Evaluate(const std::vector<PoseEntry>& poses,
-                                 const std::map<std::string, const PosedCamera*>& truth, bool align,
-                                 Similarity3* alignment, std::vector<std::string>* without_truth) {
-  std::vector<Eigen::Vector3d> estimated_centres, true_centres;
-  std::vector<const PoseEntry*> evaluated;
-  for (const PoseEntry& p : poses) {
-    const auto it = truth.find(p.name);
-    if (it == truth.end()) {
-      without_truth->push_back(p.name);
-      continue;
-    }
-    evaluated.push_back(&p);
-    estimated_centres.push_back(p.cam_from_world.Centre());
-    true_centres.push_back(it->second->cam_from_world.Centre());
-  }
-  *alignment = Similarity3{};
-  if (align) *alignment = AlignCentres(estimated_centres, true_centres);
-  std::vector<ImageError> errors;
-  for (const PoseEntry* p : evaluated) {
-    const Rigid3 estimate = align ? alignment->TransformPose(p->cam_from_world) : p->cam_from_world;
-    errors.push_back({p->name, ComparePoses(estimate, truth.at(p->name)->cam_from_world)});
-  }
-  return errors;
-}
-
-// The frames a run was given: data lines of a TUM rgb.txt (`timestamp path`) or of a list of
-// images, for the share of frames tracked (a truth sampled at 100 Hz is no frame count).
-struct FrameEntry {
-  double time = 0;   // the rgb.txt timestamp, else the line's index
-  std::string name;  // the image's file name
-  bool has_time = false;
-};
-std::vector<FrameEntry> ReadFrameList(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) ThrowInputError(path, "cannot open the frame list");
-  std::vector<FrameEntry> frames;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream fields(line);
-    std::vector<std::string> tokens;
-    for (std::string t; fields >> t;) tokens.push_back(t);
-    if (tokens.empty() || tokens[0][0] == '#') continue;
-    FrameEntry f{static_cast<double>(frames.size()),
-                 std::filesystem::path(tokens.back()).filename().string()};
-    if (tokens.size() >= 2) {
-      std::size_t used = 0;
-      try {
-        f.time = std::stod(tokens[0], &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != tokens[0].size() || !std::isfinite(f.time)) {
-        ThrowInputError(path, frames.size() + 1, fmt::format("'{}' is not a timestamp", tokens[0]));
-      }
-      f.has_time = true;
-    }
-    frames.push_back(std::move(f));
-  }
-  return frames;
-}
-
-struct Summary {
-  double rotation_deg, translation_percent, centre_m, rate;
-  std::size_t registered;
-};
-
-// `registered`: the poses given, with or without a ground truth.
-Summary Summarize(const std::vector<ImageError>& errors, std::size_t registered,
-                  std::size_t queried) {
-  std::vector<double> rot, rel, centre;
-  for (const ImageError& e : errors) {
-    rot.push_back(e.error.rotation_deg);
-    rel.push_back(100 * e.error.translation_relative);
-    centre.push_back(e.error.centre_m);
-  }
-  return {Median(rot), Median(rel), Median(centre),
-          queried > 0 ? static_cast<double>(registered) / static_cast<double>(queried) : 0,
-          registered};
-}
-
-nlohmann::json SummaryJson(const Summary& s, const std::vector<ImageError>& errors) {
+nlohmann::json SummaryJson(const ErrorSummary& s, const std::vector<NamedPoseError>& errors) {
   nlohmann::json rows = nlohmann::json::array();
-  for (const ImageError& e : errors) {
+  for (const NamedPoseError& e : errors) {
     rows.push_back({{"name", e.name},
                     {"rotation_deg", e.error.rotation_deg},
                     {"translation_percent", 100 * e.error.translation_relative},
                     {"centre_m", e.error.centre_m}});
   }
   return {{"registered", s.registered},
-          {"registration_rate", s.rate},
-          {"median_rotation_deg", s.rotation_deg},
-          {"median_translation_percent", s.translation_percent},
-          {"median_centre_m", s.centre_m},
+          {"registration_rate", s.registration_rate},
+          {"median_rotation_deg", s.median_rotation_deg},
+          {"median_translation_percent", s.median_translation_percent},
+          {"median_centre_m", s.median_centre_m},
           {"images", rows}};
 }
 
@@ -368,25 +275,18 @@ void RegisterEval(CLI::App& app, int* exit_code) {
       for (const TimedPose& t : truth_timed) {
         truth.push_back({fmt::format("{:.6f}", t.timestamp), Camera{}, t.cam_from_world});
       }
+      std::vector<std::string> truth_names;
+      for (const PosedCamera& c : truth) truth_names.push_back(c.name);
       auto named = [&](const std::string& path, std::vector<double>* times) {
-        std::vector<PoseEntry> entries;
-        if (HasNoDataLines(path)) return entries;  // nothing tracked
+        if (HasNoDataLines(path)) return std::vector<PoseEntry>{};  // nothing tracked
         if (!LooksLikeTumTrajectory(path)) {
           ThrowInputError(path,
                           "the truth is a TUM trajectory, so the poses must be one too "
                           "(timestamp tx ty tz qx qy qz qw)");
         }
         const std::vector<TimedPose> estimates = ReadTumTrajectory(path);
-        const std::vector<int> match = AssociateByTime(estimates, truth_timed, 0.02);
-        for (std::size_t i = 0; i < estimates.size(); ++i) {
-          // A pose with no truth within 20 ms keeps its own time as its name: Evaluate counts
-          // and lists it, and the others are still evaluated.
-          times->push_back(estimates[i].timestamp);
-          entries.push_back({static_cast<std::uint32_t>(i + 1), estimates[i].cam_from_world, 1,
-                             match[i] < 0 ? fmt::format("t={:.6f}", estimates[i].timestamp)
-                                          : truth[static_cast<std::size_t>(match[i])].name});
-        }
-        return entries;
+        for (const TimedPose& e : estimates) times->push_back(e.timestamp);
+        return NamePosesByTime(estimates, truth_timed, truth_names, 0.02);
       };
       our_poses = named(args->poses, &our_times);
       std::vector<double> baseline_times;
@@ -399,8 +299,8 @@ void RegisterEval(CLI::App& app, int* exit_code) {
       our_poses = read(args->poses);
       if (!args->baseline.empty()) baseline_poses = read(args->baseline);
     }
-    std::map<std::string, const PosedCamera*> truth_by_name;
-    for (const PosedCamera& c : truth) truth_by_name[c.name] = &c;
+    std::map<std::string, Rigid3> truth_by_name;
+    for (const PosedCamera& c : truth) truth_by_name[c.name] = c.cam_from_world;
     // What registration is counted against: the frames given, the locate report's images, or
     // else the truth's entries when they name images (a timed truth is sampled at its own rate,
     // so then only the poses themselves are counted).
@@ -421,24 +321,19 @@ void RegisterEval(CLI::App& app, int* exit_code) {
         ThrowInputError(args->report, fmt::format("not a locate report: {}", e.what()));
       }
     }
-    Similarity3 alignment, baseline_alignment;
-    std::vector<std::string> without_truth, baseline_without_truth;
-    const std::vector<ImageError> ours =
-        Evaluate(our_poses, truth_by_name, args->align, &alignment, &without_truth);
-    const double scale = alignment.scale;
-    std::vector<ImageError> theirs;
-    std::map<std::string, const ImageError*> theirs_by_name;
+    const PoseListErrors ours = EvaluatePoseList(our_poses, truth_by_name, args->align);
+    PoseListErrors theirs;
+    std::map<std::string, const NamedPoseError*> theirs_by_name;
     if (!args->baseline.empty()) {
-      theirs = Evaluate(baseline_poses, truth_by_name, args->align, &baseline_alignment,
-                        &baseline_without_truth);
-      for (const ImageError& e : theirs) theirs_by_name[e.name] = &e;
+      theirs = EvaluatePoseList(baseline_poses, truth_by_name, args->align);
+      for (const NamedPoseError& e : theirs.errors) theirs_by_name[e.name] = &e;
     }
     const bool compare = !args->baseline.empty();
     const std::string& other = args->baseline_name;
     fmt::print("| image | rotation (deg) | eq. 3 (%) | centre (m) |{}\n",
                compare ? fmt::format(" {0} rotation | {0} eq. 3 | {0} centre |", other) : "");
     fmt::print("|---|---|---|---|{}\n", compare ? "---|---|---|" : "");
-    for (const ImageError& e : ours) {
+    for (const NamedPoseError& e : ours.errors) {
       std::string extra;
       if (compare) {
         const auto it = theirs_by_name.find(e.name);
@@ -451,21 +346,23 @@ void RegisterEval(CLI::App& app, int* exit_code) {
       fmt::print("| {} | {:.4f} | {:.4f} | {:.4f} |{}\n", e.name, e.error.rotation_deg,
                  100 * e.error.translation_relative, e.error.centre_m, extra);
     }
-    auto print_summary = [&](const std::string& who, const Summary& s, double sim3_scale,
-                             const std::vector<std::string>& missing) {
+    auto print_summary = [&](const std::string& who, const ErrorSummary& s,
+                             const PoseListErrors& errors_of) {
+      const std::vector<std::string>& missing = errors_of.without_truth;
       const std::string count =
-          frames_known
-              ? fmt::format("registered {}/{} ({:.0f}%)", s.registered, queried, 100 * s.rate)
-              : fmt::format("{} poses (give --frames for the share of frames tracked)",
-                            s.registered);
+          frames_known ? fmt::format("registered {}/{} ({:.0f}%)", s.registered, queried,
+                                     100 * s.registration_rate)
+                       : fmt::format("{} poses (give --frames for the share of frames tracked)",
+                                     s.registered);
       const std::string errors =
           s.registered == missing.size()
               ? "no pose to compare with the truth"
               : fmt::format(
                     "median rotation {:.4f} deg, median eq. 3 {:.4f} %, median centre error "
                     "{:.4f} m{}",
-                    s.rotation_deg, s.translation_percent, s.centre_m,
-                    args->align ? fmt::format(" (after Sim(3) alignment, scale {:.6f})", sim3_scale)
+                    s.median_rotation_deg, s.median_translation_percent, s.median_centre_m,
+                    args->align ? fmt::format(" (after Sim(3) alignment, scale {:.6f})",
+                                              errors_of.alignment.scale)
                                 : "");
       fmt::print("{}: {}; {}{}\n", who, count, errors,
                  missing.empty() ? ""
@@ -473,17 +370,17 @@ void RegisterEval(CLI::App& app, int* exit_code) {
                                                "errors), first: {}",
                                                missing.size(), missing.front()));
     };
-    const Summary our_summary = Summarize(ours, our_poses.size(), queried);
+    const ErrorSummary our_summary = SummarizeErrors(ours.errors, our_poses.size(), queried);
     fmt::print("\n");
-    print_summary("sextant", our_summary, scale, without_truth);
-    Summary their_summary{};
+    print_summary("sextant", our_summary, ours);
+    ErrorSummary their_summary;
     if (compare) {
-      their_summary = Summarize(theirs, baseline_poses.size(), queried);
-      print_summary(other, their_summary, baseline_alignment.scale, baseline_without_truth);
+      their_summary = SummarizeErrors(theirs.errors, baseline_poses.size(), queried);
+      print_summary(other, their_summary, theirs);
     }
     if (!args->plot.empty()) {
-      std::map<std::string, const ImageError*> errors_by_name;
-      for (const ImageError& e : ours) errors_by_name[e.name] = &e;
+      std::map<std::string, const NamedPoseError*> errors_by_name;
+      for (const NamedPoseError& e : ours.errors) errors_by_name[e.name] = &e;
       // The frames in time order: the list given, else the poses themselves.
       if (frame_list.empty()) {
         for (std::size_t i = 0; i < our_poses.size(); ++i) {
@@ -515,19 +412,19 @@ void RegisterEval(CLI::App& app, int* exit_code) {
                    it != pose_by_name.end()) {
           pose = it->second;
         }
-        const PosedCamera* truth_of = nullptr;
+        const Rigid3* truth_of = nullptr;
         if (timed) {
           if (truth_of_frame[i] >= 0)
-            truth_of = &truth[static_cast<std::size_t>(truth_of_frame[i])];
+            truth_of = &truth[static_cast<std::size_t>(truth_of_frame[i])].cam_from_world;
         } else if (const auto it = truth_by_name.find(frame_list[i].name);
                    it != truth_by_name.end()) {
-          truth_of = it->second;
+          truth_of = &it->second;
         }
         if (pose != nullptr) {
           row.posed = true;
-          row.estimated_centre =
-              (args->align ? alignment.TransformPose(pose->cam_from_world) : pose->cam_from_world)
-                  .Centre();
+          row.estimated_centre = (args->align ? ours.alignment.TransformPose(pose->cam_from_world)
+                                              : pose->cam_from_world)
+                                     .Centre();
           if (const auto e = errors_by_name.find(pose->name); e != errors_by_name.end()) {
             row.rotation_error_deg = e->second->error.rotation_deg;
             row.centre_error_m = e->second->error.centre_m;
@@ -535,7 +432,7 @@ void RegisterEval(CLI::App& app, int* exit_code) {
         }
         if (truth_of != nullptr) {
           row.has_truth = true;
-          row.true_centre = truth_of->cam_from_world.Centre();
+          row.true_centre = truth_of->Centre();
         }
         rows.push_back(row);
       }
@@ -544,12 +441,15 @@ void RegisterEval(CLI::App& app, int* exit_code) {
       spdlog::info("plots (trajectory, rotation_error, centre_error) in {}", args->plot);
     }
     if (!args->json.empty()) {
-      nlohmann::json j = SummaryJson(our_summary, ours);
+      nlohmann::json j = SummaryJson(our_summary, ours.errors);
       j["queried"] = queried;
       j["frames_known"] = frames_known;
-      j["without_truth"] = without_truth;
+      j["without_truth"] = ours.without_truth;
       j["aligned"] = args->align;
-      if (compare) j["baseline"] = SummaryJson(their_summary, theirs), j["baseline_name"] = other;
+      if (compare) {
+        j["baseline"] = SummaryJson(their_summary, theirs.errors);
+        j["baseline_name"] = other;
+      }
       const std::string text = j.dump(2) + "\n";
       WriteFileAtomically(args->json, [&](std::ostream& out) { out << text; });
     }

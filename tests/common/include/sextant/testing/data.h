@@ -55,4 +55,9 @@ inline void WriteBytes(const std::filesystem::path& path, const std::vector<std:
             static_cast<std::streamsize>(bytes.size()));
 }
 
+// Writes `text` to `path` (a test's hand-made text file).
+inline void WriteText(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream(path) << text;
+}
+
 }  // namespace sextant::testing

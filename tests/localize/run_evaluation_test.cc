@@ -1,0 +1,119 @@
+#include "sextant/localize/run_evaluation.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "sextant/core/error.h"
+#include "sextant/testing/data.h"
+
+namespace sextant {
+namespace {
+
+Rigid3 CameraAt(const Eigen::Vector3d& centre, double yaw_deg = 0) {
+  Rigid3 world_from_cam;
+  world_from_cam.rotation =
+      Eigen::AngleAxisd(yaw_deg * std::numbers::pi / 180, Eigen::Vector3d::UnitY());
+  world_from_cam.translation = centre;
+  return world_from_cam.Inverse();
+}
+
+TEST(EvaluatePoseListTest, ErrorsOfThePosesWithATruthAndTheNamesOfTheOthers) {
+  const std::map<std::string, Rigid3> truth{{"a.png", CameraAt({0, 0, 0})},
+                                            {"b.png", CameraAt({1, 0, 0})}};
+  const std::vector<PoseEntry> poses{{1, CameraAt({0, 0, 0.1}), 1, "a.png"},
+                                     {2, CameraAt({1, 0, 0}, 2.0), 1, "b.png"},
+                                     {3, CameraAt({5, 0, 0}), 1, "c.png"}};
+  const PoseListErrors result = EvaluatePoseList(poses, truth, false);
+  ASSERT_EQ(result.errors.size(), 2u);
+  EXPECT_EQ(result.errors[0].name, "a.png");
+  EXPECT_NEAR(result.errors[0].error.centre_m, 0.1, 1e-12);
+  EXPECT_NEAR(result.errors[0].error.rotation_deg, 0, 1e-9);
+  EXPECT_NEAR(result.errors[1].error.rotation_deg, 2.0, 1e-9);
+  EXPECT_NEAR(result.errors[1].error.centre_m, 0, 1e-12);
+  EXPECT_THAT(result.without_truth, ::testing::ElementsAre("c.png"));
+  EXPECT_EQ(result.alignment.scale, 1);
+}
+
+TEST(EvaluatePoseListTest, AlignmentRemovesAScaledAndMovedFrame) {
+  std::map<std::string, Rigid3> truth;
+  std::vector<PoseEntry> poses;
+  const Eigen::Vector3d centres[] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 1, 1}};
+  for (int i = 0; i < 5; ++i) {
+    const std::string name = std::to_string(i) + ".png";
+    truth[name] = CameraAt(centres[i], 10.0 * i);
+    // The same cameras in a frame half as large, shifted by (3, 0, 0).
+    poses.push_back({static_cast<std::uint32_t>(i + 1),
+                     CameraAt(0.5 * centres[i] + Eigen::Vector3d(3, 0, 0), 10.0 * i), 1, name});
+  }
+  const PoseListErrors unaligned = EvaluatePoseList(poses, truth, false);
+  EXPECT_GT(unaligned.errors[0].error.centre_m, 2.9);
+  const PoseListErrors aligned = EvaluatePoseList(poses, truth, true);
+  EXPECT_NEAR(aligned.alignment.scale, 2.0, 1e-9);
+  for (const NamedPoseError& e : aligned.errors) {
+    EXPECT_LT(e.error.centre_m, 1e-9) << e.name;
+    EXPECT_LT(e.error.rotation_deg, 1e-6) << e.name;
+  }
+}
+
+TEST(SummarizeErrorsTest, MediansAndTheShareRegistered) {
+  std::vector<NamedPoseError> errors(3);
+  errors[0].error = {1.0, 0.01, 0.5};
+  errors[1].error = {3.0, 0.03, 0.1};
+  errors[2].error = {2.0, 0.02, 0.3};
+  const ErrorSummary s = SummarizeErrors(errors, 4, 8);
+  EXPECT_EQ(s.registered, 4u);
+  EXPECT_DOUBLE_EQ(s.registration_rate, 0.5);
+  EXPECT_DOUBLE_EQ(s.median_rotation_deg, 2.0);
+  EXPECT_DOUBLE_EQ(s.median_translation_percent, 2.0);
+  EXPECT_DOUBLE_EQ(s.median_centre_m, 0.3);
+  const ErrorSummary none = SummarizeErrors({}, 0, 0);
+  EXPECT_EQ(none.registration_rate, 0);
+  EXPECT_TRUE(std::isnan(none.median_rotation_deg));
+}
+
+TEST(NamePosesByTimeTest, TheNearestTruthWithinTheWindowElseTheOwnTime) {
+  const std::vector<TimedPose> truth{{1.00, {}}, {1.10, {}}, {1.20, {}}};
+  const std::vector<std::string> names{"t1.00", "t1.10", "t1.20"};
+  const std::vector<TimedPose> estimates{{1.005, {}}, {1.15, {}}, {1.21, {}}};
+  const std::vector<PoseEntry> named = NamePosesByTime(estimates, truth, names, 0.02);
+  ASSERT_EQ(named.size(), 3u);
+  EXPECT_EQ(named[0].name, "t1.00");
+  EXPECT_EQ(named[1].name, "t=1.150000");  // 50 ms from either neighbour
+  EXPECT_EQ(named[2].name, "t1.20");
+  EXPECT_EQ(named[2].id, 3u);
+}
+
+TEST(ReadFrameListTest, TumListsAndPlainImageLists) {
+  testing::ScratchDir dir;
+  testing::WriteText(dir / "rgb.txt", "# color images\n1.5 rgb/1.5.png\n\n1.6 rgb/1.6.png\n");
+  const std::vector<FrameEntry> timed = ReadFrameList(dir / "rgb.txt");
+  ASSERT_EQ(timed.size(), 2u);
+  EXPECT_TRUE(timed[0].has_time);
+  EXPECT_DOUBLE_EQ(timed[1].time, 1.6);
+  EXPECT_EQ(timed[1].name, "1.6.png");
+  testing::WriteText(dir / "list.txt", "images/a.png\nimages/b.png\n");
+  const std::vector<FrameEntry> plain = ReadFrameList(dir / "list.txt");
+  ASSERT_EQ(plain.size(), 2u);
+  EXPECT_FALSE(plain[0].has_time);
+  EXPECT_DOUBLE_EQ(plain[1].time, 1);
+  EXPECT_EQ(plain[1].name, "b.png");
+}
+
+TEST(ReadFrameListTest, ABadTimestampNamesTheFileLine) {
+  testing::ScratchDir dir;
+  testing::WriteText(dir / "rgb.txt", "# header\n# header\n1.5 a.png\nsoon b.png\n");
+  try {
+    ReadFrameList(dir / "rgb.txt");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("rgb.txt:4:"));
+    EXPECT_THAT(e.what(), ::testing::HasSubstr("'soon' is not a timestamp"));
+  }
+  EXPECT_THROW(ReadFrameList(dir / "missing.txt"), InputError);
+}
+
+}  // namespace
+}  // namespace sextant
