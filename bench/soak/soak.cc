@@ -36,6 +36,7 @@ extern char** environ;
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using sextant::Percentile;
 
 long ResidentKiB(pid_t pid) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/status");
