@@ -25,6 +25,7 @@ extern "C" {
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "bench_data.h"
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/statistics.h"
 #include "sextant/features/extractor.h"
@@ -337,33 +338,18 @@ nlohmann::json RunFrameSet(const FrameSet& set, int repeats, bool with_warps) {
 
 int main(int argc, char** argv) {
   using namespace sextant;
-  std::filesystem::path data = std::getenv("SEXTANT_DATA") ? std::getenv("SEXTANT_DATA") : "";
-  std::filesystem::path synth;
+  CLI::App app("SIFT extraction: Sextant's and VLFeat's against OpenCV's, on the shared scenes");
+  std::filesystem::path data, synth;
   int frames = 3, repeats = 5;
   std::string json_out;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string flag = argv[i];
-    if (flag == "--data") {
-      data = argv[i + 1];
-    } else if (flag == "--synth") {
-      synth = argv[i + 1];
-    } else if (flag == "--frames") {
-      frames = std::max(1, std::atoi(argv[i + 1]));
-    } else if (flag == "--repeats") {
-      repeats = std::max(1, std::atoi(argv[i + 1]));
-    } else if (flag == "--json") {
-      json_out = argv[i + 1];
-    } else {
-      fmt::print(stderr,
-                 "usage: bench_sift [--data DIR] [--synth DIR] [--frames N] [--repeats N] "
-                 "[--json OUT]\n");
-      return 2;
-    }
-  }
-  if (data.empty()) {
-    fmt::print(stderr, "set SEXTANT_DATA or pass --data\n");
-    return 2;
-  }
+  bench::AddDataOption(app, &data);
+  app.add_option("--synth", synth, "also a rendered scene's frames (a `sextant synth` folder)")
+      ->check(CLI::ExistingDirectory);
+  app.add_option("--frames", frames, "frames per scene (default 3)")->check(CLI::Range(1, 1000000));
+  app.add_option("--repeats", repeats, "timed runs per frame (default 5)")
+      ->check(CLI::Range(1, 1000000));
+  app.add_option("--json", json_out, "write the results as JSON");
+  CLI11_PARSE(app, argc, argv);
   try {
     cv::setNumThreads(1);
     fmt::print("sextant-sift {} vectorised for {}\n", kSextantSiftVersion,

@@ -3,10 +3,10 @@
 // and the builder's defaults), then Sextant's Localizer on every query. Prints registration and
 // median errors (eq. 4 rotation, eq. 3 translation) per scene and extractor, and JSON.
 //
-//   bench_sift_localize [--data DIR] [--scene NAME]... [--threads N] [--sweep 1] [--exact 1]
+//   bench_sift_localize [--data DIR] [--scene NAME]... [--threads N] [--sweep] [--exact]
 //                       [--json OUT]
 //
-// --exact 1 makes the matcher exhaustive: the default's randomised KD-trees (FLANN) change the
+// --exact makes the matcher exhaustive: the default's randomised KD-trees (FLANN) change the
 // matches, and the medians, from run to run.
 #include <fmt/format.h>
 
@@ -20,6 +20,7 @@
 #include <opencv2/core/utility.hpp>
 #include <optional>
 
+#include "bench_data.h"
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/parallel.h"
 #include "sextant/core/statistics.h"
@@ -179,36 +180,20 @@ nlohmann::json RunScene(const std::filesystem::path& scene, int threads, bool sw
 }  // namespace sextant
 
 int main(int argc, char** argv) {
-  std::filesystem::path data = std::getenv("SEXTANT_DATA") ? std::getenv("SEXTANT_DATA") : "";
+  CLI::App app("Localization of the held-out images with each extractor's map");
+  std::filesystem::path data;
   std::vector<std::string> scenes;
   std::string json_out;
   int threads = 1;
   bool sweep = false, exact = false;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string flag = argv[i];
-    if (flag == "--data") {
-      data = argv[i + 1];
-    } else if (flag == "--scene") {
-      scenes.push_back(argv[i + 1]);
-    } else if (flag == "--threads") {
-      threads = std::max(1, std::atoi(argv[i + 1]));
-    } else if (flag == "--exact") {
-      exact = std::string(argv[i + 1]) == "1";
-    } else if (flag == "--sweep") {
-      sweep = std::string(argv[i + 1]) == "1";
-    } else if (flag == "--json") {
-      json_out = argv[i + 1];
-    } else {
-      fmt::print(stderr,
-                 "usage: bench_sift_localize [--data DIR] [--scene NAME]... [--threads N] "
-                 "[--sweep 1] [--exact 1] [--json OUT]\n");
-      return 2;
-    }
-  }
-  if (data.empty()) {
-    fmt::print(stderr, "set SEXTANT_DATA or pass --data\n");
-    return 2;
-  }
+  sextant::bench::AddDataOption(app, &data);
+  app.add_option("--scene", scenes, "a scene folder under --data (repeatable; default: all three)");
+  app.add_option("--threads", threads, "extraction threads (default 1)")
+      ->check(CLI::Range(1, 1000000));
+  app.add_flag("--sweep", sweep, "also variants of the first octave 0 that find more keypoints");
+  app.add_flag("--exact", exact, "exact nearest neighbours instead of the KD-tree forest");
+  app.add_option("--json", json_out, "write the results as JSON");
+  CLI11_PARSE(app, argc, argv);
   if (scenes.empty()) {
     scenes = {"strecha_fountain_P11_quarter", "strecha_fountain_P11", "strecha_herzjesu_P25"};
   }

@@ -17,6 +17,7 @@
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "bench_data.h"
 #include "sextant/core/atomic_file.h"
 #include "sextant/image/gray_decoder.h"
 #include "sextant/localize/evaluation.h"
@@ -220,26 +221,15 @@ nlohmann::json RunFrame(const std::string& label, const KeypointMap& map_ref,
 
 int main(int argc, char** argv) {
   using namespace sextant;
-  std::filesystem::path data = std::getenv("SEXTANT_DATA") ? std::getenv("SEXTANT_DATA") : "";
+  CLI::App app("The localizer's steps (matching, RANSAC, refinement) against OpenCV's");
+  std::filesystem::path data;
   int repeats = 11;
   std::string json_out;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string flag = argv[i];
-    if (flag == "--data")
-      data = argv[i + 1];
-    else if (flag == "--repeats")
-      repeats = std::max(1, std::atoi(argv[i + 1]));
-    else if (flag == "--json")
-      json_out = argv[i + 1];
-    else {
-      fmt::print(stderr, "usage: bench_localize_steps [--data DIR] [--repeats N] [--json OUT]\n");
-      return 2;
-    }
-  }
-  if (data.empty()) {
-    fmt::print(stderr, "set SEXTANT_DATA or pass --data\n");
-    return 2;
-  }
+  bench::AddDataOption(app, &data);
+  app.add_option("--repeats", repeats, "timed runs per step (default 11)")
+      ->check(CLI::Range(1, 1000000));
+  app.add_option("--json", json_out, "write the results as JSON");
+  CLI11_PARSE(app, argc, argv);
   try {
     cv::setNumThreads(1);  // one core each, as in shared/notes/sift-baseline.md
     nlohmann::json all = nlohmann::json::array();

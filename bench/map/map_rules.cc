@@ -19,6 +19,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/features2d.hpp>
 
+#include "bench_data.h"
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/parallel.h"
 #include "sextant/core/statistics.h"
@@ -286,31 +287,17 @@ nlohmann::json RunScene(const std::filesystem::path& scene, const std::vector<Ru
 }  // namespace sextant
 
 int main(int argc, char** argv) {
-  std::filesystem::path data = std::getenv("SEXTANT_DATA") ? std::getenv("SEXTANT_DATA") : "";
+  CLI::App app("The map builder's keep rules, measured by localizing the held-out images");
+  std::filesystem::path data;
   std::vector<std::string> scenes;
-  std::string json_out;
-  bool candidates = false;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string flag = argv[i];
-    if (flag == "--data")
-      data = argv[i + 1];
-    else if (flag == "--scene")
-      scenes.push_back(argv[i + 1]);
-    else if (flag == "--json")
-      json_out = argv[i + 1];
-    else if (flag == "--rules")
-      candidates = std::string(argv[i + 1]) == "candidates";
-    else {
-      fmt::print(stderr,
-                 "usage: bench_map_rules [--data DIR] [--scene NAME]... [--rules all|candidates] "
-                 "[--json OUT]\n");
-      return 2;
-    }
-  }
-  if (data.empty()) {
-    fmt::print(stderr, "set SEXTANT_DATA or pass --data\n");
-    return 2;
-  }
+  std::string json_out, rules = "all";
+  sextant::bench::AddDataOption(app, &data);
+  app.add_option("--scene", scenes, "a scene folder under --data (repeatable; default: all three)");
+  app.add_option("--rules", rules, "all, or only the candidates for the default")
+      ->check(CLI::IsMember({"all", "candidates"}));
+  app.add_option("--json", json_out, "write the results as JSON");
+  CLI11_PARSE(app, argc, argv);
+  const bool candidates = rules == "candidates";
   if (scenes.empty()) {
     scenes = {"strecha_fountain_P11_quarter", "strecha_fountain_P11", "strecha_herzjesu_P25"};
   }
