@@ -3,4 +3,4 @@ sextant_add_library(sfm
           src/bundler.cc src/image_size.cc src/ply.cc src/normals.cc
           src/posed_cameras.cc src/model_statistics.cc
   DEPS sextant::core
-  PRIVATE_DEPS nanoflann::nanoflann opencv_imgcodecs)
+  PRIVATE_DEPS sextant::core_internal nanoflann::nanoflann opencv_imgcodecs)

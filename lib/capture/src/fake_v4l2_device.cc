@@ -16,7 +16,7 @@
 #include "capture_internal.h"
 #include "sextant/capture/replay.h"
 #include "sextant/core/error.h"
-#include "sextant/core/text_parse.h"
+#include "sextant/internal/text_parse.h"
 #include "sextant/image/gray.h"
 
 namespace sextant {

@@ -13,7 +13,7 @@
 
 #include "capture_internal.h"
 #include "sextant/core/error.h"
-#include "sextant/core/text_parse.h"
+#include "sextant/internal/text_parse.h"
 #include "sextant/image/gray_decoder.h"
 #include "sextant/image/image_files.h"
 #include "sextant/image/opencv_codecs.h"

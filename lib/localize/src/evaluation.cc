@@ -10,7 +10,7 @@
 
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
-#include "sextant/core/text_parse.h"
+#include "sextant/internal/text_parse.h"
 
 namespace sextant {
 

@@ -24,7 +24,7 @@
 
 #include "image_size.h"
 #include "sextant/core/error.h"
-#include "sextant/core/text_parse.h"
+#include "sextant/internal/text_parse.h"
 
 namespace sextant {
 namespace {

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "sextant/core/camera.h"
-#include "sextant/core/text_parse.h"
+#include "sextant/internal/text_parse.h"
 
 namespace sextant::internal {
 

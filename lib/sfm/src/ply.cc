@@ -14,7 +14,7 @@
 #include "binary_io.h"
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
-#include "sextant/core/text_parse.h"
+#include "sextant/internal/text_parse.h"
 
 namespace sextant {
 namespace {
