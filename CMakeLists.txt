@@ -101,6 +101,7 @@ endif()
 if(SEXTANT_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
+  include(GoogleTest)
 endif()
 
 add_subdirectory(lib)

@@ -21,16 +21,36 @@ function(sextant_add_library name)
   sextant_set_warnings(sextant_${name})
 endfunction()
 
-# sextant_add_test(MODULE NAME SOURCES ... DEPS ...): one executable per module suite,
-# registered with CTest as <module>/<name>.
+# sextant_add_test(MODULE NAME SOURCES ... DEPS ... [SERIAL] [PROPERTIES ...]): one
+# executable per module suite, each of its test cases its own CTest test named
+# <module>/<name>/<Suite.Case> (listed when ctest runs), labelled with the module. SERIAL: the
+# cases never run at the same time as each other (they share DDS domains or processes); other
+# suites still run beside them. PROPERTIES: more CTest properties for every case.
 function(sextant_add_test module name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;DEPS;PROPERTIES" ${ARGN})
   set(target test_${module}_${name})
   add_executable(${target} ${ARG_SOURCES})
   target_link_libraries(${target} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
   sextant_set_warnings(${target})
-  add_test(NAME ${module}/${name} COMMAND ${target})
-  set_tests_properties(${module}/${name} PROPERTIES
-                       ENVIRONMENT "SEXTANT_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEXTANT_BINARY_DIR=${PROJECT_BINARY_DIR}"
-                       LABELS "${module};${ARG_LABELS}")
+  # sextant/testing/build_paths.h: relative paths only, the same in every clone.
+  file(RELATIVE_PATH binary_from_exe ${CMAKE_CURRENT_BINARY_DIR} ${PROJECT_BINARY_DIR})
+  file(RELATIVE_PATH source_from_binary ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(${target} PRIVATE
+                             SEXTANT_TEST_BINARY_DIR_FROM_EXE="${binary_from_exe}"
+                             SEXTANT_TEST_SOURCE_DIR_FROM_BINARY="${source_from_binary}")
+  set(lock "")
+  if(ARG_SERIAL)
+    set(lock RESOURCE_LOCK ${target})
+  endif()
+  # The list is read when ctest runs (PRE_TEST), so that building runs no test binary; sanitizer
+  # builds start slowly, hence the long discovery timeout.
+  gtest_discover_tests(${target}
+    TEST_PREFIX "${module}/${name}/"
+    DISCOVERY_MODE PRE_TEST
+    DISCOVERY_TIMEOUT 60
+    NO_PRETTY_VALUES
+    PROPERTIES
+      LABELS "${module}"
+      ${lock}
+      ${ARG_PROPERTIES})
 endfunction()

@@ -13,15 +13,16 @@ endif()
 add_test(NAME daemon/scene COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/make_scene.sh ${scene_tool} ${scene_dir})
 set_tests_properties(daemon/scene PROPERTIES FIXTURES_SETUP daemon_scene TIMEOUT 600)
 
-# daemon_process_test(NAME SOURCE TIMEOUT DEPENDS...): a test that runs the real sextantd on
-# the scene made by daemon/scene.
+# daemon_process_test(NAME SOURCE TIMEOUT DEPENDS...): tests that run the real sextantd on the
+# scene made by daemon/scene, one case at a time (TIMEOUT seconds each).
 function(daemon_process_test name source timeout)
   sextant_add_test(daemon ${name} SOURCES ${source}
-    DEPS sextant::dds sextant::localize sextant_testing opencv_imgcodecs)
-  set_tests_properties(daemon/${name} PROPERTIES
-    FIXTURES_REQUIRED daemon_scene
-    ENVIRONMENT "SEXTANT_SOURCE_DIR=${PROJECT_SOURCE_DIR};SEXTANT_BINARY_DIR=${PROJECT_BINARY_DIR};SEXTANT_TEST_SCENE=${scene_dir}"
-    TIMEOUT ${timeout})
+    DEPS sextant::dds sextant::localize sextant_testing opencv_imgcodecs
+    SERIAL
+    PROPERTIES FIXTURES_REQUIRED daemon_scene TIMEOUT ${timeout})
+  file(RELATIVE_PATH scene_from_binary ${PROJECT_BINARY_DIR} ${scene_dir})
+  target_compile_definitions(test_daemon_${name} PRIVATE
+                             SEXTANT_TEST_SCENE_FROM_BINARY="${scene_from_binary}")
   add_dependencies(test_daemon_${name} sextantd ${ARGN})
 endfunction()
 

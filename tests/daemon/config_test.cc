@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "sextant/core/error.h"
+#include "sextant/testing/build_paths.h"
 #include "sextant/testing/data.h"
 
 namespace sextant::daemon {
@@ -33,16 +34,14 @@ class ConfigTest : public ::testing::Test {
 
 // The shipped, commented config is complete and valid as it is.
 TEST_F(ConfigTest, ShippedConfigLoads) {
-  const char* source = std::getenv("SEXTANT_SOURCE_DIR");
-  ASSERT_NE(source, nullptr) << "SEXTANT_SOURCE_DIR is not set (run through ctest)";
-  const DaemonConfig c = LoadConfig(std::filesystem::path(source) / "config/sextant.yaml");
+  const DaemonConfig c = LoadConfig(testing::SourceDir() / "config/sextant.yaml");
   EXPECT_EQ(c.camera_name, "sextant");
   EXPECT_EQ(c.map, "/var/lib/sextant/map.smap");
   EXPECT_EQ(c.source, SourceType::kV4l2);
   EXPECT_EQ(c.v4l2.width, 640);
   EXPECT_EQ(c.pipeline.policy, DropPolicy::kNewestWins);
   EXPECT_TRUE(c.replay.drop_late);
-  EXPECT_EQ(c.dds.profiles, std::filesystem::path(source) / "config/dds/sextant-loopback.xml");
+  EXPECT_EQ(c.dds.profiles, testing::SourceDir() / "config/dds/sextant-loopback.xml");
 }
 
 TEST_F(ConfigTest, ReadsValuesAndResolvesRelativePaths) {

@@ -12,17 +12,13 @@
 #include "process.h"
 #include "sextant/dds/subscriber.h"
 #include "sextant/localize/evaluation.h"
+#include "sextant/testing/build_paths.h"
 #include "sextant/testing/data.h"
 #include "sextant/testing/dev_shm.h"
 
 namespace sextant {
 
 using namespace std::chrono_literals;
-
-inline std::filesystem::path EnvPath(const char* name) {
-  const char* value = std::getenv(name);
-  return value ? std::filesystem::path(value) : std::filesystem::path();
-}
 
 struct Truth {
   Eigen::Vector3d centre;
@@ -66,12 +62,13 @@ struct Received {
 class DaemonTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    scene_ = EnvPath("SEXTANT_TEST_SCENE");
+    scene_ = (testing::BinaryDir() / SEXTANT_TEST_SCENE_FROM_BINARY).lexically_normal();
     ASSERT_TRUE(std::filesystem::exists(scene_ / "desk.smap"))
-        << "SEXTANT_TEST_SCENE must name the folder made by tests/daemon/make_scene.sh (ctest "
-           "runs it as the fixture daemon/scene)";
-    binary_ = EnvPath("SEXTANT_BINARY_DIR") / "daemon/sextantd";
-    source_ = EnvPath("SEXTANT_SOURCE_DIR");
+        << scene_
+        << " has no desk.smap: tests/daemon/make_scene.sh makes it (ctest runs it as "
+           "the fixture daemon/scene)";
+    binary_ = testing::BinaryDir() / "daemon/sextantd";
+    source_ = testing::SourceDir();
     ASSERT_TRUE(std::filesystem::exists(binary_)) << binary_;
     map_ = scratch_.path() / "map.smap";
     std::filesystem::copy_file(scene_ / "desk.smap", map_);

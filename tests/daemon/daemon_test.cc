@@ -202,9 +202,9 @@ TEST_F(DaemonTest, TwoCamerasOnOneDomainKeepTheirPosesApart) {
     }
   }
   const std::filesystem::path left = config_for("left"), right = config_for("right");
-  testing::Process echo({(EnvPath("SEXTANT_BINARY_DIR") / "tools/sextant").string(), "echo",
-                         "--domain", std::to_string(kDomain), "--camera", "all", "--format",
-                         "jsonl", "--count", "60", "--timeout", "60"},
+  testing::Process echo({(testing::BinaryDir() / "tools/sextant").string(), "echo", "--domain",
+                         std::to_string(kDomain), "--camera", "all", "--format", "jsonl", "--count",
+                         "60", "--timeout", "60"},
                         scratch_.path() / "echo.jsonl");
   ASSERT_TRUE(echo.started());
   auto left_daemon = Start(left);

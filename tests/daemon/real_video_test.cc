@@ -20,8 +20,8 @@ TEST_F(DaemonTest, TracksRealHandHeldVideoWithTheDefaults) {
   const std::filesystem::path kitchen = data / "sevenscenes_redkitchen";
   const std::filesystem::path map = scratch_.path() / "kitchen.smap";
   {
-    testing::Process build({(EnvPath("SEXTANT_BINARY_DIR") / "tools/sextant").string(), "map",
-                            "build", "--no-progress", "--extractor", "sextant-sift", "--sfm",
+    testing::Process build({(testing::BinaryDir() / "tools/sextant").string(), "map", "build",
+                            "--no-progress", "--extractor", "sextant-sift", "--sfm",
                             (kitchen / "colmap/train_split/sparse_bin").string(), "--images",
                             (kitchen / "frames").string(), "--out", map.string()},
                            scratch_.path() / "build.log");

@@ -2,6 +2,7 @@
 // then a burst of ten, then SIGTERM; a second run gets SIGINT. In every cell the status keeps
 // its period, the watchdog its pings, a stop exits 0 within a second, and a refused map leaves
 // the old one serving. Each cell is printed as a row of the table in docs/daemon.md.
+#include <cctype>
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
@@ -65,6 +66,22 @@ const char* StateName(State state) {
       return "1M-keypoint map still loading";
   }
   return "?";
+}
+
+// The state's name as a test name: its words before any parenthesis, capitalised and joined
+// ("camera unplugged for good" -> CameraUnpluggedForGood).
+std::string TestNameOf(const std::string& state_name) {
+  std::string name;
+  bool word_start = true;
+  for (const char c : state_name.substr(0, state_name.find(" ("))) {
+    if (!std::isalnum(static_cast<unsigned char>(c))) {
+      word_start = true;
+      continue;
+    }
+    name += word_start ? static_cast<char>(std::toupper(static_cast<unsigned char>(c))) : c;
+    word_start = false;
+  }
+  return name;
 }
 
 bool MapIsRefusedThere(State state) {
@@ -375,7 +392,10 @@ INSTANTIATE_TEST_SUITE_P(States, SignalsTest,
                                            State::kCameraUnplugged, State::kCameraGone,
                                            State::kReplayEnded, State::kMapMissing,
                                            State::kMapCorrupt, State::kMapRewritten,
-                                           State::kBigMapLoading));
+                                           State::kBigMapLoading),
+                         [](const ::testing::TestParamInfo<State>& test_param) {
+                           return TestNameOf(StateName(test_param.param));
+                         });
 
 // A hundred reloads, each awaited: resident memory after the last is what it was after the
 // tenth (old localizers are freed, none piles up).

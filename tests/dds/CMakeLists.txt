@@ -9,14 +9,14 @@ target_compile_definitions(sextant_dds_test_util
                            PRIVATE SEXTANT_DDS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config/dds")
 sextant_set_warnings(sextant_dds_test_util)
 
-sextant_add_test(dds dds_test
+sextant_add_test(dds dds_test SERIAL
   SOURCES dds_test.cc profiles_test.cc qos_log_test.cc
   DEPS sextant_dds_test_util sextant_dds_types fastrtps spdlog::spdlog)
 # profiles_test and qos_log_test reach the QoS helpers in lib/dds/src.
 target_include_directories(test_dds_dds_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/dds/src)
 
 # Links the operator-new counter (counting on the publishing thread only).
-sextant_add_test(dds alloc_test
+sextant_add_test(dds alloc_test SERIAL
   SOURCES alloc_test.cc
   DEPS sextant_dds_test_util sextant_alloc_counter fastrtps)
 
@@ -28,7 +28,7 @@ target_link_libraries(cyclone_pose_listener PRIVATE sextant_cyclone_types Cyclon
 # The project's warnings on this file only (idlc's generated C is compiled in this target too).
 set_source_files_properties(cyclone_pose_listener.c PROPERTIES COMPILE_OPTIONS
                             "-Wall;-Wextra;-Wpedantic;-Wshadow;-Wconversion;$<$<BOOL:${SEXTANT_WERROR}>:-Werror>")
-sextant_add_test(dds cyclone_interop_test
+sextant_add_test(dds cyclone_interop_test SERIAL
   SOURCES cyclone_interop_test.cc
   DEPS sextant_dds_test_util)
 target_compile_definitions(test_dds_cyclone_interop_test PRIVATE
@@ -36,7 +36,7 @@ target_compile_definitions(test_dds_cyclone_interop_test PRIVATE
 add_dependencies(test_dds_cyclone_interop_test cyclone_pose_listener)
 
 # Runs the built `sextant echo` (found through SEXTANT_BINARY_DIR, which ctest sets).
-sextant_add_test(dds echo_test
+sextant_add_test(dds echo_test SERIAL
   SOURCES echo_test.cc
   DEPS sextant_dds_test_util nlohmann_json::nlohmann_json)
 add_dependencies(test_dds_echo_test sextant)

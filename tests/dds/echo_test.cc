@@ -11,20 +11,14 @@
 
 #include "dds_test_util.h"
 #include "sextant/dds/publisher.h"
+#include "sextant/testing/build_paths.h"
 
 namespace sextant::dds {
 namespace {
 
 using namespace std::chrono_literals;
 
-std::string SextantBinary() {
-  const char* dir = std::getenv("SEXTANT_BINARY_DIR");
-  if (dir == nullptr) {
-    ADD_FAILURE() << "SEXTANT_BINARY_DIR is unset (ctest sets it to the build folder)";
-    return "/nonexistent/sextant";
-  }
-  return std::string(dir) + "/tools/sextant";
-}
+std::string SextantBinary() { return (sextant::testing::BinaryDir() / "tools/sextant").string(); }
 
 // Publishes a pose every 10 ms on its own thread while alive.
 class BackgroundPublisher {

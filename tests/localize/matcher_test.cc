@@ -87,7 +87,10 @@ TEST_P(BothIndexes, ASecondDescriptorOfTheSamePointDoesNotCompete) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Indexes, BothIndexes,
-                         ::testing::Values(MatcherIndex::kExact, MatcherIndex::kKdTree));
+                         ::testing::Values(MatcherIndex::kExact, MatcherIndex::kKdTree),
+                         [](const ::testing::TestParamInfo<MatcherIndex>& test_param) {
+                           return test_param.param == MatcherIndex::kExact ? "Exact" : "KdTree";
+                         });
 
 TEST(MatcherTest, MutualCheckKeepsTheNearestQueryPerKeypoint) {
   const KeypointMap map = MapWith({{Row(10)}, {Row(200)}});

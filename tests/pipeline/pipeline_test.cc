@@ -127,7 +127,8 @@ TEST_P(LosslessWorkers, DeliverEveryFrameInOrderAndTrackIt) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Pipeline, LosslessWorkers, ::testing::Values(1, 2, 3));
+INSTANTIATE_TEST_SUITE_P(Pipeline, LosslessWorkers, ::testing::Values(1, 2, 3),
+                         ::testing::PrintToStringParamName());
 
 class NewestWinsWorkers : public ::testing::TestWithParam<int> {};
 
@@ -172,7 +173,8 @@ TEST_P(NewestWinsWorkers, DropCountAndBoundLatency) {
       << "latency grew: one pass through the stages takes " << pass_ms << " ms";
 }
 
-INSTANTIATE_TEST_SUITE_P(Pipeline, NewestWinsWorkers, ::testing::Values(1, 2));
+INSTANTIATE_TEST_SUITE_P(Pipeline, NewestWinsWorkers, ::testing::Values(1, 2),
+                         ::testing::PrintToStringParamName());
 
 // Under newest-wins a worker stuck on one frame costs that frame only: the other worker goes
 // on, poses keep coming in order, and the late frame is dropped, not published out of order.

@@ -41,6 +41,14 @@ TEST_P(CameraProjection, MatchesOpenCv) {
   }
 }
 
+// The COLMAP model's name, the second field of the cameras.txt line, names the test.
+std::string ModelName(const ::testing::TestParamInfo<ModelCase>& test_param) {
+  std::istringstream line(test_param.param.line);
+  std::string id, model;
+  line >> id >> model;
+  return model;
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Models, CameraProjection,
     ::testing::Values(
@@ -54,7 +62,8 @@ INSTANTIATE_TEST_SUITE_P(
                   {-0.08, 0.02, 0, 0}},
         ModelCase{"1 OPENCV 640 480 500 510 321 239 -0.08 0.02 0.001 -0.002",
                   {500, 510, 320.5, 238.5},
-                  {-0.08, 0.02, 0.001, -0.002}}));
+                  {-0.08, 0.02, 0.001, -0.002}}),
+    ModelName);
 
 }  // namespace
 }  // namespace sextant

@@ -78,7 +78,10 @@ TEST_P(SceneTest, WriteThenReadGivesTheSameModel) {
 
 INSTANTIATE_TEST_SUITE_P(Strecha, SceneTest,
                          ::testing::Values("strecha_fountain_P11_quarter", "strecha_fountain_P11",
-                                           "strecha_herzjesu_P25"));
+                                           "strecha_herzjesu_P25"),
+                         [](const ::testing::TestParamInfo<std::string>& test_param) {
+                           return test_param.param;
+                         });
 
 TEST(ColmapQuarterFountain, CameraIsInTheOpenCvConvention) {
   const Reconstruction rec = ReadColmap(DataDir() / "strecha_fountain_P11_quarter" / "colmap");

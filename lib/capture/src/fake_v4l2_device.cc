@@ -16,8 +16,8 @@
 #include "capture_internal.h"
 #include "sextant/capture/replay.h"
 #include "sextant/core/error.h"
-#include "sextant/internal/text_parse.h"
 #include "sextant/image/gray.h"
+#include "sextant/internal/text_parse.h"
 
 namespace sextant {
 namespace {

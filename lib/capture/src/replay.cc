@@ -13,10 +13,10 @@
 
 #include "capture_internal.h"
 #include "sextant/core/error.h"
-#include "sextant/internal/text_parse.h"
 #include "sextant/image/gray_decoder.h"
 #include "sextant/image/image_files.h"
 #include "sextant/image/opencv_codecs.h"
+#include "sextant/internal/text_parse.h"
 
 namespace sextant {
 namespace {
