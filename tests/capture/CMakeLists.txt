@@ -1,10 +1,8 @@
 sextant_add_test(capture capture_test
   SOURCES replay_test.cc v4l2_test.cc
   DEPS sextant::capture sextant_testing opencv_imgcodecs opencv_imgproc opencv_videoio)
-target_include_directories(test_capture_capture_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 # Replaces operator new and malloc to count allocations: its own executable.
 sextant_add_test(capture allocation_test
   SOURCES allocation_test.cc
   DEPS sextant::capture sextant_testing opencv_imgcodecs)
-target_include_directories(test_capture_allocation_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

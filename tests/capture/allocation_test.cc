@@ -18,7 +18,7 @@
 #include "sextant/capture/replay.h"
 #include "sextant/capture/v4l2.h"
 #include "sextant/testing/data.h"
-#include "test_frames.h"
+#include "sextant/testing/frames.h"
 
 namespace {
 

@@ -14,7 +14,7 @@
 
 #include "sextant/core/error.h"
 #include "sextant/testing/data.h"
-#include "test_frames.h"
+#include "sextant/testing/frames.h"
 
 namespace sextant {
 namespace {

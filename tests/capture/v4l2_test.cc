@@ -14,7 +14,7 @@
 #include "sextant/capture/fake_v4l2_device.h"
 #include "sextant/core/error.h"
 #include "sextant/testing/data.h"
-#include "test_frames.h"
+#include "sextant/testing/frames.h"
 
 namespace sextant {
 namespace {
@@ -23,6 +23,7 @@ using ::testing::AllOf;
 using testing::FrameNumberOf;
 using ::testing::HasSubstr;
 using testing::NumberedFrame;
+using testing::ReadFrame;
 using testing::ScratchDir;
 
 constexpr int kWidth = 64, kHeight = 48;
@@ -66,16 +67,6 @@ std::string OpenError(const FakeV4l2Options& fake_options,
     return error.what();
   }
   return "(no InputError)";
-}
-
-// Reads until a frame comes (at most `attempts` calls).
-ReadStatus ReadFrame(FrameSource* source, cv::Mat* gray, FrameStamp* stamp, int attempts = 50) {
-  ReadStatus status = ReadStatus::kNoFrame;
-  for (int i = 0; i < attempts; ++i) {
-    status = source->Read(gray, stamp);
-    if (status != ReadStatus::kNoFrame) return status;
-  }
-  return status;
 }
 
 TEST(V4l2FormatTest, PrefersGrey) {

@@ -1,5 +1,5 @@
-// Small generated frames for the capture tests: each says which frame it is through its level,
-// so order and content can be checked after encoding.
+// Small generated frames for the capture and fake camera tests: each says which frame it is
+// through its level, so order and content can be checked after encoding.
 #pragma once
 
 #include <cmath>
@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "sextant/capture/frame_source.h"
 #include "sextant/testing/data.h"
 
 namespace sextant::testing {
@@ -61,6 +62,17 @@ inline void WriteTruncatedJpeg(const std::filesystem::path& path, int i) {
   std::vector<std::uint8_t> bytes = Encode(".jpg", NumberedFrame(i));
   bytes.resize(bytes.size() * 6 / 10);
   WriteBytes(path, bytes);
+}
+
+// Reads until a frame comes (at most `attempts` calls): a camera may have none ready yet.
+inline ReadStatus ReadFrame(FrameSource* source, cv::Mat* gray, FrameStamp* stamp,
+                            int attempts = 50) {
+  ReadStatus status = ReadStatus::kNoFrame;
+  for (int i = 0; i < attempts; ++i) {
+    status = source->Read(gray, stamp);
+    if (status != ReadStatus::kNoFrame) return status;
+  }
+  return status;
 }
 
 }  // namespace sextant::testing
