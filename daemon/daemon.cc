@@ -2,6 +2,7 @@
 
 #include "dds_sink.h"
 #include "map_loader.h"
+#include "source.h"
 
 #include <fmt/format.h>
 #include <signal.h>
@@ -17,8 +18,6 @@
 #include <sstream>
 #include <thread>
 
-#include "sextant/capture/replay.h"
-#include "sextant/capture/v4l2.h"
 #include "sextant/core/error.h"
 #include "sextant/dds/publisher.h"
 #include "sextant/localize/frame_camera.h"
@@ -27,16 +26,6 @@ namespace sextant::daemon {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-std::unique_ptr<FrameSource> OpenSource(const DaemonConfig& config) {
-  if (config.source == SourceType::kReplay) {
-    // Lossless back-pressure promises every frame: the replay must not drop late ones.
-    ReplayOptions replay = config.replay;
-    replay.drop_late = replay.drop_late && config.pipeline.policy == DropPolicy::kNewestWins;
-    return OpenReplay(replay);
-  }
-  return OpenV4l2(config.v4l2);
-}
 
 void Notify(const std::string& message) { sd_notify(0, message.c_str()); }
 
