@@ -7,7 +7,8 @@ add_library(sextantd_lib STATIC config.cc daemon.cc dds_sink.cc map_loader.cc so
 target_include_directories(sextantd_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sextantd_lib PUBLIC sextant::pipeline sextant::capture sextant::localize
                                           sextant::map sextant::dds sextant::image yaml-cpp
-                                   PRIVATE PkgConfig::SYSTEMD PkgConfig::XXHASH spdlog::spdlog)
+                                   PRIVATE sextant::fake_camera PkgConfig::SYSTEMD
+                                           PkgConfig::XXHASH spdlog::spdlog)
 sextant_set_warnings(sextantd_lib)
 
 add_executable(sextantd main.cc)

@@ -2,8 +2,22 @@
 
 #include "sextant/capture/replay.h"
 #include "sextant/capture/v4l2.h"
+#include "sextant/core/error.h"
+#include "sextant/fake_camera/device_string.h"
 
 namespace sextant::daemon {
+namespace {
+
+std::unique_ptr<V4l2Device> CreateDevice(const std::string& device) {
+  if (!IsFakeV4l2DeviceString(device)) return CreateSystemV4l2Device();
+  try {
+    return std::make_unique<FakeV4l2Device>(ParseFakeV4l2DeviceString(device));
+  } catch (const InputError& e) {
+    throw InputError(std::string("source.v4l2.device: ") + e.what());
+  }
+}
+
+}  // namespace
 
 std::unique_ptr<FrameSource> OpenSource(const DaemonConfig& config) {
   if (config.source == SourceType::kReplay) {
@@ -12,7 +26,7 @@ std::unique_ptr<FrameSource> OpenSource(const DaemonConfig& config) {
     replay.drop_late = replay.drop_late && config.pipeline.policy == DropPolicy::kNewestWins;
     return OpenReplay(replay);
   }
-  return OpenV4l2(config.v4l2);
+  return OpenV4l2(config.v4l2, CreateDevice(config.v4l2.device));
 }
 
 }  // namespace sextant::daemon

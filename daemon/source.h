@@ -1,4 +1,5 @@
-// The daemon's frame source from its configuration: a replay or a V4L2 camera.
+// The daemon's frame source from its configuration: a replay, a V4L2 camera, or the fake
+// camera when source.v4l2.device starts with "fake:" (docs/daemon.md, "Fake camera").
 #pragma once
 
 #include <memory>
@@ -8,7 +9,8 @@
 
 namespace sextant::daemon {
 
-// Opens and starts it. Throws InputError naming the device when it cannot.
+// Opens and starts it. Throws InputError naming the field (source.v4l2.device: ...) or the
+// device when it cannot.
 std::unique_ptr<FrameSource> OpenSource(const DaemonConfig& config);
 
 }  // namespace sextant::daemon

@@ -14,9 +14,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <vector>
 
-#include "sextant/capture/fake_v4l2_device.h"
 #include "sextant/capture/replay.h"
 #include "sextant/capture/v4l2.h"
+#include "sextant/fake_camera/fake_v4l2_device.h"
 #include "sextant/testing/data.h"
 #include "sextant/testing/frames.h"
 

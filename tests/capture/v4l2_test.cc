@@ -7,24 +7,19 @@
 #include <atomic>
 #include <chrono>
 #include <functional>
-#include <opencv2/imgcodecs.hpp>
 #include <thread>
 #include <vector>
 
-#include "sextant/capture/fake_v4l2_device.h"
 #include "sextant/core/error.h"
-#include "sextant/testing/data.h"
+#include "sextant/fake_camera/fake_v4l2_device.h"
 #include "sextant/testing/frames.h"
 
 namespace sextant {
 namespace {
 
 using ::testing::AllOf;
-using testing::FrameNumberOf;
 using ::testing::HasSubstr;
-using testing::NumberedFrame;
 using testing::ReadFrame;
-using testing::ScratchDir;
 
 constexpr int kWidth = 64, kHeight = 48;
 
@@ -446,80 +441,6 @@ TEST(V4l2ReopenTest, UnplugFromAnotherThreadAndReplug) {
   stop.store(true);
   status_reader.join();
   EXPECT_GE(observed_frames, 1u);
-}
-
-TEST(V4l2DeviceStringTest, SelectsTheFakeCamera) {
-  V4l2Options options = CameraOptions();
-  options.device = "fake:?formats=YUYV,GREY&sizes=64x48,320x240&paced=0";
-  const auto source = OpenV4l2(options);
-  EXPECT_EQ(source->Describe(), "v4l2 " + options.device + " 64x48 GREY 30 fps");
-  cv::Mat gray;
-  FrameStamp stamp;
-  EXPECT_EQ(ReadFrame(source.get(), &gray, &stamp), ReadStatus::kFrame);
-  EXPECT_EQ(cv::norm(gray, MakePatternFrameGenerator(64, 48)(0), cv::NORM_INF), 0);
-}
-
-TEST(V4l2DeviceStringTest, CyclesReplayFramesAndUnplugsAsScripted) {
-  ScratchDir dir;
-  for (int i = 0; i < 3; ++i) {
-    cv::imwrite((dir / (std::to_string(i) + ".png")).string(), NumberedFrame(i));
-  }
-  V4l2Options options = CameraOptions();
-  options.device = "fake:" + dir.path().string() + "?formats=GREY&paced=0&unplug_at=5&unplug_ms=50";
-  options.reopen_min_ms = 10;
-  const auto source = OpenV4l2(options);
-  cv::Mat gray;
-  FrameStamp stamp;
-  std::vector<int> numbers;
-  for (int i = 0; i < 5; ++i) {
-    ASSERT_EQ(ReadFrame(source.get(), &gray, &stamp), ReadStatus::kFrame);
-    numbers.push_back(FrameNumberOf(gray));
-  }
-  EXPECT_EQ(numbers, (std::vector<int>{0, 1, 2, 0, 1}));
-  EXPECT_EQ(source->Read(&gray, &stamp), ReadStatus::kDeviceLost);
-  ASSERT_EQ(ReadFrame(source.get(), &gray, &stamp), ReadStatus::kFrame);
-  EXPECT_EQ(FrameNumberOf(gray), 2);  // frame 5 of the cycle
-  EXPECT_EQ(source->counters().reopens, 1u);
-}
-
-TEST(V4l2DeviceStringTest, ErrorsNameTheBadKey) {
-  const auto error_of = [](const std::string& device) {
-    try {
-      ParseFakeV4l2DeviceString(device);
-    } catch (const InputError& error) {
-      return std::string(error.what());
-    }
-    return std::string("(no InputError)");
-  };
-  EXPECT_THAT(
-      error_of("fake:?bogus=1"),
-      AllOf(HasSubstr("device 'fake:?bogus=1': key 'bogus': unknown key"), HasSubstr("unplug_at")));
-  EXPECT_THAT(error_of("fake:?unplug_at=soon"),
-              HasSubstr("key 'unplug_at': expected an integer in [0, "));
-  EXPECT_THAT(error_of("fake:?formats=NV12"), HasSubstr("key 'formats': unknown format 'NV12'"));
-  EXPECT_THAT(error_of("fake:?sizes=64by48"), HasSubstr("key 'sizes': expected WxH"));
-  EXPECT_THAT(error_of("fake:?paced"), HasSubstr("key 'paced': has no value"));
-  EXPECT_THAT(error_of("fake:/no/such/folder"),
-              HasSubstr("/no/such/folder: replay path not found"));
-  EXPECT_THAT(error_of("fake:?sizes=63x48"), HasSubstr("width must be even"));
-}
-
-// The fake cycling the shared scene: what the daemon's end-to-end tests will run on.
-TEST(V4l2DeviceStringTest, FakeCameraOnTheSharedScene) {
-  const std::filesystem::path data = testing::DataDir();
-  ASSERT_FALSE(data.empty());
-  const std::filesystem::path images = data / "strecha_fountain_P11_quarter" / "images";
-  V4l2Options options;
-  options.device = "fake:" + images.string() + "?formats=MJPEG&paced=0";
-  options.width = 768;
-  options.height = 512;
-  const auto source = OpenV4l2(options);
-  cv::Mat gray;
-  FrameStamp stamp;
-  ASSERT_EQ(ReadFrame(source.get(), &gray, &stamp), ReadStatus::kFrame);
-  const cv::Mat first = cv::imread((images / "0000.jpg").string(), cv::IMREAD_GRAYSCALE);
-  ASSERT_FALSE(first.empty());
-  EXPECT_LT(cv::norm(gray, first, cv::NORM_L1) / static_cast<double>(gray.total()), 3.0);
 }
 
 }  // namespace

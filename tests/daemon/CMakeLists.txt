@@ -1,4 +1,6 @@
 sextant_add_test(daemon config SOURCES config_test.cc DEPS sextantd_lib sextant_testing)
+# Which source a config opens; a "fake:" device is the fake camera (no hardware needed).
+sextant_add_test(daemon source SOURCES source_test.cc DEPS sextantd_lib sextant_testing)
 
 # The built-in scene with a short video and its map, made once per build folder. Sanitizer
 # builds take it from the release build (scripts/test), so they need not build `sextant`.

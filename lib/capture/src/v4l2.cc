@@ -11,7 +11,6 @@
 #include <vector>
 
 #include "capture_internal.h"
-#include "sextant/capture/fake_v4l2_device.h"
 #include "sextant/core/error.h"
 #include "sextant/image/gray_decoder.h"
 
@@ -488,11 +487,6 @@ std::unique_ptr<FrameSource> OpenV4l2(const V4l2Options& options,
 }
 
 std::unique_ptr<FrameSource> OpenV4l2(const V4l2Options& options) {
-  options.Check();
-  if (options.device.starts_with("fake:")) {
-    return OpenV4l2(options,
-                    std::make_unique<FakeV4l2Device>(ParseFakeV4l2DeviceString(options.device)));
-  }
   return OpenV4l2(options, CreateSystemV4l2Device());
 }
 

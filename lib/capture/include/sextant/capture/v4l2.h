@@ -22,7 +22,7 @@ const char* V4l2PixelFormatName(V4l2PixelFormat format);  // "auto", "GREY", "YU
 bool ParseV4l2PixelFormat(const std::string& text, V4l2PixelFormat* format);
 
 struct V4l2Options {
-  // A device node, or "fake:<frames>?key=value&..." for the fake camera (fake_v4l2_device.h).
+  // The device node; with a V4l2Device given to OpenV4l2, only the name it reports.
   std::string device = "/dev/video0";
   int width = 640, height = 480;  // the driver must give exactly this size
   double fps = 30;                // requested with S_PARM; the driver's answer is nominal_fps()
@@ -38,7 +38,7 @@ struct V4l2Options {
 // driver adjusts the size; never after that (later failures go through the reopen loop).
 std::unique_ptr<FrameSource> OpenV4l2(const V4l2Options& options,
                                       std::unique_ptr<V4l2Device> device);
-// The system device, or the fake one when options.device starts with "fake:".
+// The system device (CreateSystemV4l2Device) at options.device.
 std::unique_ptr<FrameSource> OpenV4l2(const V4l2Options& options);
 
 }  // namespace sextant

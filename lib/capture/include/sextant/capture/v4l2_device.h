@@ -1,5 +1,5 @@
 // The system calls V4L2 capture needs, behind an interface so the capture code runs against a
-// fake camera (fake_v4l2_device.h) on machines without one.
+// fake camera (sextant::fake_camera) on machines without one.
 #pragma once
 
 #include <cstddef>

@@ -1,33 +1,25 @@
 // A fake UVC camera at the ioctl level, for tests and for the daemon's fault tests on machines
-// without a camera (the config selects it with a "fake:" device string). It offers formats and
-// sizes, honours S_FMT, S_PARM, REQBUFS, QUERYBUF, QBUF, DQBUF, STREAMON and STREAMOFF, owns the
-// memory it hands out through Mmap, fills buffers from a frame generator in the negotiated format
-// (GREY, YUYV, MJPEG via turbojpeg) with sequence numbers and MONOTONIC timestamps at the
+// without a camera (the config selects it with a "fake:" device string, device_string.h). It offers
+// formats and sizes, honours S_FMT, S_PARM, REQBUFS, QUERYBUF, QBUF, DQBUF, STREAMON and STREAMOFF,
+// owns the memory it hands out through Mmap, fills buffers from a frame generator in the negotiated
+// format (GREY, YUYV, MJPEG via turbojpeg) with sequence numbers and MONOTONIC timestamps at the
 // negotiated rate, and can be unplugged: every call then fails with ENODEV, Open with ENOENT.
 #pragma once
 
 #include <atomic>
 #include <cstdint>
-#include <filesystem>
-#include <functional>
 #include <memory>
-#include <opencv2/core/mat.hpp>
+#include <opencv2/core/types.hpp>
 #include <string>
 #include <vector>
 
 #include "sextant/capture/v4l2_device.h"
+#include "sextant/fake_camera/frame_generators.h"
 
 namespace sextant {
-
-// The grey image of frame `index` (counted since the device was created; any size, resized to
-// the negotiated one). Returning a shared Mat (a preloaded frame) keeps the fake allocation-free.
-using FrameGenerator = std::function<cv::Mat(std::uint64_t index)>;
-
-// Cycles the frames of a replay source (replay.h: folder, rgb.txt or video), decoded once here,
-// so poses computed on fake-camera frames are real. Throws InputError like OpenReplay.
-FrameGenerator MakeReplayFrameGenerator(const std::filesystem::path& path);
-// A deterministic texture that shifts with the index (16 precomputed frames, then repeats).
-FrameGenerator MakePatternFrameGenerator(int width, int height);
+namespace internal {
+class FakeFrameWriter;  // src/frame_writer.h
+}  // namespace internal
 
 struct FakeV4l2Format {
   std::uint32_t fourcc = 0;     // V4L2_PIX_FMT_GREY, _YUYV, _MJPEG or _RGB24
@@ -103,6 +95,7 @@ class FakeV4l2Device final : public V4l2Device {
   bool SessionDead() const;
   int StreamOn();
   void StreamOff();
+  std::int64_t NextDueNs() const;  // MONOTONIC time frame stream_frame_ is due when paced
   void Produce(std::int64_t now_ns, bool one_now);
   void Fill(Buffer* buffer, std::uint64_t frame_number, std::int64_t timestamp_ns);
   int SetFormat(void* format, bool apply);
@@ -132,20 +125,7 @@ class FakeV4l2Device final : public V4l2Device {
   std::int64_t stream_start_ns_ = 0;
   std::uint64_t stream_frame_ = 0;  // V4L2 sequence of the next frame
   std::uint64_t next_frame_ = 0;    // generator index of the next frame
-  cv::Mat converted_, resized_, bgr_;
-  struct JpegCompressorDeleter {
-    void operator()(void* handle) const noexcept;  // tjDestroy
-  };
-  std::unique_ptr<void, JpegCompressorDeleter> jpeg_compressor_;  // tjhandle
+  std::unique_ptr<internal::FakeFrameWriter> writer_;
 };
-
-// The fake's options from a device string "fake:<frames>?key=value&key=value", where <frames> is
-// a replay path (MakeReplayFrameGenerator) or empty for the pattern. Keys:
-//   formats=GREY,YUYV,MJPEG,RGB3   offered formats in order (default YUYV,MJPEG)
-//   sizes=WxH[,WxH...]             offered sizes (default: the frames' size; pattern 640x480)
-//   max_fps=F  paced=0|1  padding=BYTES  quality=1..100  buffers=N
-//   unplug_at=FRAME  unplug_ms=MS  unplug_every=FRAMES  corrupt=FRAME[,FRAME...]
-// Throws InputError naming the bad key or value.
-FakeV4l2Options ParseFakeV4l2DeviceString(const std::string& device);
 
 }  // namespace sextant
