@@ -14,11 +14,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <vector>
 
-#include "sextant/capture/fake_v4l2_device.h"
 #include "sextant/capture/replay.h"
 #include "sextant/capture/v4l2.h"
+#include "sextant/fake_camera/fake_v4l2_device.h"
 #include "sextant/testing/data.h"
-#include "test_frames.h"
+#include "sextant/testing/frames.h"
 
 namespace {
 
