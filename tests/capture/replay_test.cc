@@ -35,6 +35,41 @@ std::unique_ptr<FrameSource> Open(const std::filesystem::path& path,
   return OpenReplay(options);
 }
 
+// What the pacing bounds allow beyond the schedule, measured on this machine now rather than
+// fixed: the slowest read of the same frames unpaced, and the worst lateness of a few short
+// sleeps. A loaded machine widens the bounds instead of failing them; an idle one keeps them
+// tight.
+struct MeasuredSlack {
+  double read_ms = 0;     // the slowest Read of the frames when not paced
+  double wake_up_ms = 0;  // the worst oversleep of a 2 ms sleep
+  double Allowed() const { return 5 + 2 * (read_ms + wake_up_ms); }
+};
+
+MeasuredSlack MeasureSlack(const std::filesystem::path& path) {
+  MeasuredSlack slack;
+  const auto source = Open(path);
+  cv::Mat gray;
+  FrameStamp stamp;
+  for (;;) {
+    const auto before = std::chrono::steady_clock::now();
+    const ReadStatus status = source->Read(&gray, &stamp);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - before)
+            .count();
+    if (status == ReadStatus::kEndOfStream) break;
+    slack.read_ms = std::max(slack.read_ms, ms);
+  }
+  for (int i = 0; i < 20; ++i) {
+    const auto before = std::chrono::steady_clock::now();
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - before)
+            .count();
+    slack.wake_up_ms = std::max(slack.wake_up_ms, ms - 2);
+  }
+  return slack;
+}
+
 struct Delivery {
   std::vector<ReadStatus> statuses;
   std::vector<int> numbers;  // FrameNumberOf each delivered frame
@@ -221,6 +256,7 @@ TEST(ReplayTest, FixedRatePacingHoldsWithoutDrift) {
   options.path = dir.path();
   options.pacing = ReplayPacing::kFixedRate;
   options.fps = 50;
+  const MeasuredSlack slack = MeasureSlack(dir.path());
   const auto source = OpenReplay(options);
   EXPECT_DOUBLE_EQ(source->nominal_fps(), 50);
   cv::Mat gray;
@@ -242,9 +278,10 @@ TEST(ReplayTest, FixedRatePacingHoldsWithoutDrift) {
   }
   const double total_s = static_cast<double>(now_ns() - start_ns) * 1e-9;
   ASSERT_EQ(stamps.size(), 20u);
-  // Frame 19 is due at 19/50 s; "20 frames at 50 fps" take 0.4 s give or take 20 %.
-  EXPECT_GT(total_s, 0.32);
-  EXPECT_LT(total_s, 0.48);
+  // Frame 19 is due at 19/50 s: not sooner, and later only by what this machine needs now.
+  EXPECT_GT(total_s, 0.38 - 0.5e-3);
+  EXPECT_LT(total_s, 0.38 + 1e-3 * slack.Allowed())
+      << "slowest read " << slack.read_ms << " ms, wake-up " << slack.wake_up_ms << " ms";
   for (std::size_t i = 0; i < stamps.size(); ++i) {
     // Stamps are the due times: exactly i / 50 s apart, whatever the sleeps did.
     EXPECT_NEAR(
@@ -254,7 +291,7 @@ TEST(ReplayTest, FixedRatePacingHoldsWithoutDrift) {
     const double lateness_ms =
         static_cast<double>(delivered_ns[i] - stamps[i].capture_monotonic_ns) * 1e-6;
     EXPECT_GT(lateness_ms, -0.5) << "frame " << i;
-    EXPECT_LT(lateness_ms, 40) << "frame " << i;
+    EXPECT_LT(lateness_ms, slack.Allowed()) << "frame " << i;
     // Realtime and monotonic stamps are the same instant (offset of the clocks now).
     const auto offset_now_ns =
         static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -274,6 +311,7 @@ TEST(ReplayTest, SlowRateReturnsNoFrameWithinTheWaitLimit) {
   options.path = dir.path();
   options.pacing = ReplayPacing::kFixedRate;
   options.fps = 4;  // frame 1 is due 250 ms after frame 0
+  const MeasuredSlack slack = MeasureSlack(dir.path());
   const auto source = OpenReplay(options);
   cv::Mat gray;
   FrameStamp stamp;
@@ -282,8 +320,9 @@ TEST(ReplayTest, SlowRateReturnsNoFrameWithinTheWaitLimit) {
   EXPECT_EQ(source->Read(&gray, &stamp), ReadStatus::kNoFrame);
   const double waited_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - before).count();
-  EXPECT_GT(waited_ms, 80);
-  EXPECT_LT(waited_ms, 150);
+  // The wait limit is 100 ms.
+  EXPECT_GT(waited_ms, 95);
+  EXPECT_LT(waited_ms, 100 + slack.Allowed());
   int no_frames = 1;
   ReadStatus status = ReadStatus::kNoFrame;
   while ((status = source->Read(&gray, &stamp)) == ReadStatus::kNoFrame) ++no_frames;
@@ -308,7 +347,7 @@ TEST(ReplayTest, AsFastAsPossibleDoesNotWait) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - before).count();
   EXPECT_EQ(delivery.numbers.size(), 20u);
-  EXPECT_LT(seconds, 1.0);
+  EXPECT_LT(seconds, 19.0 / 4) << "a quarter of the paced schedule's 19 s";
   // The recorded clock still says index / fps.
   EXPECT_DOUBLE_EQ(delivery.stamps.back().source_time_s, 19.0);
 }
@@ -481,6 +520,7 @@ TEST(ReplayTest, DropLateCatchesUpWithTheClock) {
       options.fps = 50;
       options.preload = preload;
       options.drop_late = true;
+      const MeasuredSlack slack = MeasureSlack(options.path);
       const auto source = OpenReplay(options);
       cv::Mat gray;
       FrameStamp stamp;
@@ -514,7 +554,8 @@ TEST(ReplayTest, DropLateCatchesUpWithTheClock) {
         }
       }
       EXPECT_GT(numbers[5] - numbers[4], 5) << "the frame after the nap is the one due now";
-      EXPECT_LT(lateness_after_nap_ms, 20.0 + 40.0) << "within a period (and scheduling slack)";
+      EXPECT_LT(lateness_after_nap_ms, 20.0 + slack.Allowed())
+          << "within a period, and what reading and waking take here now";
     }
   }
 }

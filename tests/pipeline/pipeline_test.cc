@@ -263,8 +263,10 @@ TEST(Pipeline, ReportsTheStageThatStalls) {
   options.policy = DropPolicy::kLossless;
   options.stall_timeout_ms = 100;
   std::atomic<bool> release{false}, blocked{false};
+  std::atomic<std::int64_t> blocked_at_ns{0};
   options.before_stage = [&](Stage stage, const Frame& frame) {
     if (stage == Stage::kExtract && frame.number == 10) {
+      blocked_at_ns.store(MonotonicNs());
       blocked.store(true);
       while (!release.load()) std::this_thread::sleep_for(1ms);
     }
@@ -272,7 +274,9 @@ TEST(Pipeline, ReportsTheStageThatStalls) {
   auto pipeline = world.MakePipeline(options, &source, &sink);
   pipeline->Start();
   while (!blocked.load()) std::this_thread::sleep_for(1ms);
-  EXPECT_FALSE(pipeline->Stalled(MonotonicNs()).has_value());
+  // Not stalled when the block began, whenever this thread gets to look (a loaded machine may
+  // run it late); stalled once the timeout has passed in real time.
+  EXPECT_FALSE(pipeline->Stalled(blocked_at_ns.load()).has_value());
   std::this_thread::sleep_for(250ms);
   const std::optional<Stage> stalled = pipeline->Stalled(MonotonicNs());
   ASSERT_TRUE(stalled.has_value());
