@@ -1,6 +1,6 @@
 # One GoogleTest executable per module suite, CTest names <module>/<test>.
 add_subdirectory(common)
-foreach(module core image sfm features plot map map_builder synth localize capture fake_camera dds pipeline daemon cli)
+foreach(module core image sfm features plot map map_builder synth localize capture fake_camera dds pipeline experiment daemon cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

@@ -1,7 +1,7 @@
 // The paper's experiment (Lin et al. 2013, sec. 3) end to end on a data set: a train/query
-// split, maps for a sweep of th_v (th_d 5) and of th_d (th_v 0, all points), repeated pose
-// estimates per query with mean and standard deviation, tables, plots like Fig. 8 and overlays
-// like Fig. 9.
+// split, maps for a sweep of th_v (th_d 5), of th_d (th_v 0, all points) and with the map
+// builder's defaults for comparison, repeated pose estimates per query with mean and standard
+// deviation, tables, plots like Fig. 8 and overlays like Fig. 9.
 #pragma once
 
 #include <filesystem>
@@ -20,8 +20,9 @@ struct PaperExperimentOptions {
 
 // `dataset` holds images/, cameras_w2c.txt and colmap/train_split/ (or colmap/sparse_* with
 // the queries excluded). Queries: every fourth image of cameras_w2c.txt from the third. Writes
-// into `out`: table.md, results.json, fig8_rotation_th_v.{png,svg,json} and the three other
-// Fig. 8 panels, and fig9_<query>.png overlays. Returns the Markdown table.
+// into `out`: table.md, results.json, the four Fig. 8 panels fig8a_rotation_th_v,
+// fig8b_rotation_th_d, fig8c_translation_th_v and fig8d_translation_th_d (.png, .svg, .json),
+// and fig9_<query>.png overlays. Returns the Markdown table.
 std::string RunPaperExperiment(const std::filesystem::path& dataset,
                                const std::filesystem::path& out,
                                const PaperExperimentOptions& options);
