@@ -146,11 +146,7 @@ void DescriptorMatcher::MatchKdTree(const Features& query, std::vector<Match2D3D
 void DescriptorMatcher::Reserve(std::size_t max_query, const Camera& camera) {
   // The smaller window has the finer grid.
   const double window = std::min(options_.guided_window_px, options_.rematch_window_px);
-  const auto cells = static_cast<std::size_t>((static_cast<int>(camera.width / window) + 1) *
-                                              (static_cast<int>(camera.height / window) + 1));
-  cell_start_.reserve(cells + 1);
-  cell_fill_.reserve(cells + 1);
-  cell_items_.reserve(max_query);
+  query_grid_.Reserve(max_query, camera.width, camera.height, window);
   claim_distance_.reserve(max_query);
   claim_keypoint_.reserve(max_query);
 }
@@ -165,28 +161,10 @@ void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
                                     std::vector<Match2D3D>* matches) {
   matches->clear();
   const double window = window_px;
-  const int columns = static_cast<int>(camera.width / window) + 1;
-  const int rows = static_cast<int>(camera.height / window) + 1;
-  auto cell_of = [&](double x, double y) {
-    const int cx = std::clamp(static_cast<int>((x + 0.5) / window), 0, columns - 1);
-    const int cy = std::clamp(static_cast<int>((y + 0.5) / window), 0, rows - 1);
-    return static_cast<std::size_t>(cy * columns + cx);
-  };
-  // Bucket the query keypoints by cell.
-  const std::size_t cells = static_cast<std::size_t>(columns * rows);
-  cell_start_.assign(cells + 1, 0);
-  for (const Keypoint& k : query.keypoints) cell_start_[cell_of(k.x, k.y) + 1]++;
-  for (std::size_t c = 0; c < cells; ++c) cell_start_[c + 1] += cell_start_[c];
-  cell_fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
-  cell_items_.resize(query.size());
-  for (std::size_t q = 0; q < query.size(); ++q) {
-    const Keypoint& k = query.keypoints[q];
-    cell_items_[cell_fill_[cell_of(k.x, k.y)]++] = static_cast<std::uint32_t>(q);
-  }
+  query_grid_.Build(query.keypoints, camera.width, camera.height, window);
   claim_distance_.assign(query.size(), std::numeric_limits<float>::infinity());
   claim_keypoint_.assign(query.size(), 0);
 
-  const double window2 = window * window;
   const float ratio2 = static_cast<float>(ratio * ratio);
   auto consider = [&](std::uint32_t i) {
     const Eigen::Vector3d p = predicted * map_.positions[i];
@@ -196,34 +174,21 @@ void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
         uv.y() > camera.height + window) {
       return;
     }
-    const int cx = static_cast<int>((uv.x() + 0.5) / window);
-    const int cy = static_cast<int>((uv.y() + 0.5) / window);
     std::int32_t best = std::numeric_limits<std::int32_t>::max(), second = best;
     std::uint32_t best_query = 0;
-    for (int gy = std::max(cy - 1, 0); gy <= std::min(cy + 1, rows - 1); ++gy) {
-      for (int gx = std::max(cx - 1, 0); gx <= std::min(cx + 1, columns - 1); ++gx) {
-        const std::size_t cell = static_cast<std::size_t>(gy * columns + gx);
-        for (std::uint32_t b = cell_start_[cell]; b < cell_start_[cell + 1]; ++b) {
-          const std::uint32_t q = cell_items_[b];
-          const Keypoint& k = query.keypoints[q];
-          const double dx = k.x - uv.x(), dy = k.y - uv.y();
-          if (dx * dx + dy * dy > window2) continue;
-          const std::uint8_t* a = query.descriptors.data() + q * kDescriptorSize;
-          for (std::uint32_t d = map_.descriptor_offsets[i]; d < map_.descriptor_offsets[i + 1];
-               ++d) {
-            const std::int32_t d2 =
-                SquaredDistance(a, map_.descriptors.data() + d * kDescriptorSize);
-            if (d2 < best) {
-              if (q != best_query) second = best;
-              best = d2;
-              best_query = q;
-            } else if (d2 < second && q != best_query) {
-              second = d2;
-            }
-          }
+    query_grid_.ForEachWithin(uv.x(), uv.y(), window, [&](std::uint32_t q, double) {
+      const std::uint8_t* a = query.descriptors.data() + q * kDescriptorSize;
+      for (std::uint32_t d = map_.descriptor_offsets[i]; d < map_.descriptor_offsets[i + 1]; ++d) {
+        const std::int32_t d2 = SquaredDistance(a, map_.descriptors.data() + d * kDescriptorSize);
+        if (d2 < best) {
+          if (q != best_query) second = best;
+          best = d2;
+          best_query = q;
+        } else if (d2 < second && q != best_query) {
+          second = d2;
         }
       }
-    }
+    });
     if (best == std::numeric_limits<std::int32_t>::max()) return;
     if (!(static_cast<float>(best) < ratio2 * static_cast<float>(second))) return;
     const float distance = std::sqrt(static_cast<float>(best));

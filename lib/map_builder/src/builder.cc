@@ -16,6 +16,7 @@
 #include "sextant/core/error.h"
 #include "sextant/core/parallel.h"
 #include "sextant/core/pixel_convention.h"
+#include "sextant/features/keypoint_grid.h"
 #include "sextant/image/gray_decoder.h"
 
 namespace sextant {
@@ -66,97 +67,47 @@ MapBuilderOptions MapBuilderOptions::Paper() {
 
 namespace {
 
-// Detections of one image on a uniform grid, for radius queries. With kMergeSamePosition each
-// detection is a position shared by one or more keypoints (SIFT's orientation duplicates).
-class DetectionGrid {
- public:
-  DetectionGrid(const std::vector<Keypoint>& keypoints, const MapBuilderOptions& options,
-                double max_radius, int width, int height)
-      : cell_(std::max(max_radius, 1.0)),
-        columns_(static_cast<int>(std::ceil((width + 1) / cell_)) + 1),
-        rows_(static_cast<int>(std::ceil((height + 1) / cell_)) + 1) {
-    // Sort keypoint indices by position so that duplicates are adjacent.
-    std::vector<std::int32_t> order(keypoints.size());
-    std::iota(order.begin(), order.end(), 0);
-    std::sort(order.begin(), order.end(), [&](std::int32_t a, std::int32_t b) {
-      const Keypoint &ka = keypoints[static_cast<std::size_t>(a)],
-                     &kb = keypoints[static_cast<std::size_t>(b)];
-      return ka.x != kb.x ? ka.x < kb.x : ka.y < kb.y;
-    });
-    const bool merge = options.duplicates == DuplicateRule::kMergeSamePosition;
-    const double same2 = options.same_position_px * options.same_position_px;
-    for (std::int32_t index : order) {
-      const Keypoint& k = keypoints[static_cast<std::size_t>(index)];
-      if (merge && !detections_.empty()) {
-        // A duplicate sits at the same x (sorted), so it is among the last few detections.
-        bool merged = false;
-        for (std::size_t back = detections_.size(); back-- > 0;) {
-          Detection& d = detections_[back];
-          if (k.x - d.x > options.same_position_px) break;
-          const double dx = k.x - d.x, dy = k.y - d.y;
-          if (dx * dx + dy * dy <= same2) {
-            merged = true;
-            break;
-          }
-        }
-        if (merged) continue;
-      }
-      detections_.push_back({k.x, k.y, index});
-    }
-    // Bucket detections by cell (CSR).
-    cell_start_.assign(static_cast<std::size_t>(columns_ * rows_) + 1, 0);
-    std::vector<int> cell_of(detections_.size());
-    for (std::size_t i = 0; i < detections_.size(); ++i) {
-      cell_of[i] = CellIndex(detections_[i].x, detections_[i].y);
-      cell_start_[static_cast<std::size_t>(cell_of[i]) + 1]++;
-    }
-    std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
-    std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
-    bucket_.resize(detections_.size());
-    for (std::size_t i = 0; i < detections_.size(); ++i) {
-      bucket_[fill[static_cast<std::size_t>(cell_of[i])]++] = static_cast<std::uint32_t>(i);
-    }
-  }
-
-  // Calls visit(detection keypoint index, squared distance) for detections within `radius`
-  // (radius <= the grid's max radius).
-  template <typename Visit>
-  void ForEachWithin(double x, double y, double radius, Visit&& visit) const {
-    const int cx = CellX(x), cy = CellY(y);
-    const double r2 = radius * radius;
-    for (int gy = std::max(cy - 1, 0); gy <= std::min(cy + 1, rows_ - 1); ++gy) {
-      for (int gx = std::max(cx - 1, 0); gx <= std::min(cx + 1, columns_ - 1); ++gx) {
-        const int cell = gy * columns_ + gx;
-        for (std::uint32_t b = cell_start_[static_cast<std::size_t>(cell)];
-             b < cell_start_[static_cast<std::size_t>(cell) + 1]; ++b) {
-          const Detection& d = detections_[bucket_[b]];
-          const double dx = d.x - x, dy = d.y - y;
-          const double d2 = dx * dx + dy * dy;
-          if (d2 < r2) visit(d.keypoint, d2);
-        }
-      }
-    }
-  }
-
- private:
-  struct Detection {
-    float x, y;
-    std::int32_t keypoint;  // the first keypoint at this position
-  };
-  int CellX(double x) const {
-    return std::clamp(static_cast<int>((x + 0.5) / cell_), 0, columns_ - 1);
-  }
-  int CellY(double y) const {
-    return std::clamp(static_cast<int>((y + 0.5) / cell_), 0, rows_ - 1);
-  }
-  int CellIndex(double x, double y) const { return CellY(y) * columns_ + CellX(x); }
-
-  double cell_;
-  int columns_, rows_;
-  std::vector<Detection> detections_;
-  std::vector<std::uint32_t> cell_start_;
-  std::vector<std::uint32_t> bucket_;
+// The positions matched against: every keypoint, or with kMergeSamePosition one per position
+// shared by several keypoints (SIFT's orientation duplicates), the first of them in (x, y) order.
+struct Detections {
+  std::vector<Keypoint> positions;
+  std::vector<std::int32_t> keypoint;  // the keypoint index of each position
 };
+
+Detections CollectDetections(const std::vector<Keypoint>& keypoints,
+                             const MapBuilderOptions& options) {
+  // Sort keypoint indices by position so that duplicates are adjacent.
+  std::vector<std::int32_t> order(keypoints.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::int32_t a, std::int32_t b) {
+    const Keypoint &ka = keypoints[static_cast<std::size_t>(a)],
+                   &kb = keypoints[static_cast<std::size_t>(b)];
+    return ka.x != kb.x ? ka.x < kb.x : ka.y < kb.y;
+  });
+  const bool merge = options.duplicates == DuplicateRule::kMergeSamePosition;
+  const double same2 = options.same_position_px * options.same_position_px;
+  Detections detections;
+  for (std::int32_t index : order) {
+    const Keypoint& k = keypoints[static_cast<std::size_t>(index)];
+    if (merge && !detections.positions.empty()) {
+      // A duplicate sits at the same x (sorted), so it is among the last few detections.
+      bool merged = false;
+      for (std::size_t back = detections.positions.size(); back-- > 0;) {
+        const Keypoint& d = detections.positions[back];
+        if (k.x - d.x > options.same_position_px) break;
+        const double dx = k.x - d.x, dy = k.y - d.y;
+        if (dx * dx + dy * dy <= same2) {
+          merged = true;
+          break;
+        }
+      }
+      if (merged) continue;
+    }
+    detections.positions.push_back(k);
+    detections.keypoint.push_back(index);
+  }
+  return detections;
+}
 
 // Depth buffer of the whole cloud on a coarse grid, for the optional occlusion test.
 class OcclusionBuffer {
@@ -209,7 +160,10 @@ ViewMatch MatchPointsToView(const std::vector<Eigen::Vector3d>& points,
   result.keypoint.assign(n, -1);
   if (options.collect_report) result.unique_within_radius.assign(n, 0);
 
-  const DetectionGrid grid(keypoints, options, MaxRadius(options), camera.width, camera.height);
+  const Detections detections = CollectDetections(keypoints, options);
+  const double max_radius = MaxRadius(options);
+  const KeypointGrid grid(detections.positions, camera.width, camera.height,
+                          std::max(max_radius, 1.0));
   const bool cull = options.back_face_culling && normals.size() == n;
   const double cos_max_angle = std::cos(options.max_view_angle_deg * M_PI / 180.0);
   const Eigen::Vector3d centre = cam_from_world.Centre();
@@ -244,10 +198,10 @@ ViewMatch MatchPointsToView(const std::vector<Eigen::Vector3d>& points,
       radius2[r] = options.report_radii[r] * options.report_radii[r];
     }
     const double th_d2 = options.th_d * options.th_d;
-    grid.ForEachWithin(uv.x(), uv.y(), MaxRadius(options), [&](std::int32_t k, double d2) {
+    grid.ForEachWithin(uv.x(), uv.y(), max_radius, [&](std::uint32_t detection, double d2) {
       if (d2 < th_d2) {
         ++count;
-        found = k;
+        found = detections.keypoint[detection];
       }
       for (std::size_t r = 0; r < num_radii; ++r) count_within[r] += d2 < radius2[r];
     });

@@ -14,6 +14,7 @@
 #include "sextant/core/error.h"
 #include "sextant/core/parallel.h"
 #include "sextant/core/pixel_convention.h"
+#include "sextant/features/keypoint_grid.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/sfm/posed_cameras.h"
 #include "sextant/synth/random.h"
@@ -176,53 +177,6 @@ bool Visible(const Scene& scene, const Camera& camera, const Rigid3& cam_from_wo
 
 namespace {
 
-// Keypoints of one image bucketed on a grid, for nearest-keypoint queries.
-class KeypointGrid {
- public:
-  KeypointGrid(const std::vector<Keypoint>& keypoints, int width, int height, double cell)
-      : keypoints_(keypoints), cell_(cell) {
-    cols_ = static_cast<int>(width / cell) + 2;
-    rows_ = static_cast<int>(height / cell) + 2;
-    buckets_.resize(static_cast<std::size_t>(cols_) * rows_);
-    for (std::size_t i = 0; i < keypoints.size(); ++i) {
-      buckets_[Bucket(keypoints[i].x, keypoints[i].y)].push_back(static_cast<int>(i));
-    }
-  }
-  // The nearest keypoint within radius (<= cell), lowest index on ties; -1 when none.
-  int Nearest(const Eigen::Vector2d& p, double radius, double* distance) const {
-    const int bx = Column(p.x()), by = Row(p.y());
-    int best = -1;
-    double best_d = radius;
-    for (int y = std::max(0, by - 1); y <= std::min(rows_ - 1, by + 1); ++y) {
-      for (int x = std::max(0, bx - 1); x <= std::min(cols_ - 1, bx + 1); ++x) {
-        for (int i : buckets_[static_cast<std::size_t>(y) * cols_ + x]) {
-          const Keypoint& k = keypoints_[static_cast<std::size_t>(i)];
-          const double d = std::hypot(k.x - p.x(), k.y - p.y());
-          if (d < best_d || (d == best_d && best >= 0 && i < best)) {
-            best_d = d;
-            best = i;
-          }
-        }
-      }
-    }
-    *distance = best_d;
-    return best;
-  }
-
- private:
-  int Column(double x) const {
-    return std::clamp(static_cast<int>((x + 0.5) / cell_), 0, cols_ - 1);
-  }
-  int Row(double y) const { return std::clamp(static_cast<int>((y + 0.5) / cell_), 0, rows_ - 1); }
-  std::size_t Bucket(double x, double y) const {
-    return static_cast<std::size_t>(Row(y)) * cols_ + Column(x);
-  }
-  const std::vector<Keypoint>& keypoints_;
-  double cell_;
-  int cols_ = 0, rows_ = 0;
-  std::vector<std::vector<int>> buckets_;
-};
-
 std::uint64_t CellKey(const Eigen::Vector3d& p, double cell, int dx = 0, int dy = 0, int dz = 0) {
   auto c = [&](double v, int d) {
     return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / cell)) + d) &
@@ -330,11 +284,11 @@ Reconstruction MakeSparseModel(const Scene& scene, const Camera& camera,
             continue;
           }
           const Eigen::Vector2d uv = camera.ImageFromCam(poses[i] * candidates[c].point);
-          double d = 0;
-          const int k = grids[i].Nearest(uv, options.max_reprojection_px, &d);
+          const std::int32_t k = grids[i].Nearest(uv.x(), uv.y(), options.max_reprojection_px);
           if (k >= 0) {
-            observations[c].push_back(
-                {static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(k), d});
+            const Keypoint& kp = features[i].keypoints[static_cast<std::size_t>(k)];
+            observations[c].push_back({static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(k),
+                                       std::hypot(kp.x - uv.x(), kp.y - uv.y())});
           }
         }
       },

@@ -10,6 +10,7 @@
 #include "sextant/core/camera.h"
 #include "sextant/core/rigid3.h"
 #include "sextant/features/features.h"
+#include "sextant/features/keypoint_grid.h"
 #include "sextant/map/keypoint_map.h"
 
 namespace sextant {
@@ -89,9 +90,9 @@ class DescriptorMatcher {
   const DescriptorForest* forest_ = nullptr;
   std::unique_ptr<ForestSearch> search_;
   int neighbours_ = 2;  // 3 when several descriptors belong to one keypoint
-  // Guided matching's grid of query keypoints (CSR by cell) and per-query best claims, reused
-  // from frame to frame.
-  std::vector<std::uint32_t> cell_start_, cell_items_, cell_fill_;
+  // Guided matching's grid of query keypoints and per-query best claims, reused from frame to
+  // frame.
+  KeypointGrid query_grid_;
   std::vector<float> claim_distance_;
   std::vector<std::uint32_t> claim_keypoint_;
   std::unique_ptr<LocalMap> local_map_;
