@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "sextant/core/error.h"
+#include "view_matching.h"
 
 namespace sextant {
 namespace {

@@ -18,6 +18,7 @@
 #include "sextant/core/pixel_convention.h"
 #include "sextant/features/keypoint_grid.h"
 #include "sextant/image/gray_decoder.h"
+#include "view_matching.h"
 
 namespace sextant {
 

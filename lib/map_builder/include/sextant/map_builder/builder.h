@@ -122,20 +122,6 @@ MapBuildResult BuildKeypointMap(const Reconstruction& reconstruction,
                                 const MapBuilderOptions& options,
                                 const ExtractorOptions& extractor_options);
 
-// The part of Fig. 1 that works on one training image, exposed for tests on hand-made scenes:
-// for each point, whether it is visible (n_i1 counts) and, when exactly one detection lies
-// within th_d, the index of that keypoint (-1 otherwise).
-struct ViewMatch {
-  std::vector<std::uint8_t> visible;
-  std::vector<std::int32_t> keypoint;
-  // Bit r set when exactly one detection lies within report_radii[r] (collect_report only).
-  std::vector<std::uint8_t> unique_within_radius;
-};
-ViewMatch MatchPointsToView(const std::vector<Eigen::Vector3d>& points,
-                            const std::vector<Eigen::Vector3d>& normals, const Camera& camera,
-                            const Rigid3& cam_from_world, const std::vector<Keypoint>& keypoints,
-                            const MapBuilderOptions& options);
-
 // Eq. (2) and the other aggregations, over one point's 2D descriptors (rows of 128 bytes).
 // With kAll the rows are returned unchanged.
 std::vector<std::uint8_t> AggregateDescriptors(const std::vector<std::uint8_t>& rows,
