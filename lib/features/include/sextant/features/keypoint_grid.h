@@ -68,8 +68,11 @@ class KeypointGrid {
   std::vector<Item> items_;
 };
 
+// Always inlined: in guided matching's per-keypoint loop an out-of-line copy keeps the visitor's
+// running best in memory, ~6 % slower at 1280x720 (bench_localize_steps).
 template <typename Visit>
-void KeypointGrid::ForEachWithin(double x, double y, double radius, Visit&& visit) const {
+[[gnu::always_inline]] inline void KeypointGrid::ForEachWithin(double x, double y, double radius,
+                                                               Visit&& visit) const {
   // A keypoint within one cell size of (x, y) lies in its cell or in one of the eight around it.
   assert(radius <= cell_size_);
   if (items_.empty()) return;
