@@ -6,7 +6,9 @@
 
 #include <cmath>
 
+#include "descriptor_aggregation.h"
 #include "sextant/core/error.h"
+#include "view_matching.h"
 
 namespace sextant {
 namespace {
