@@ -90,6 +90,22 @@ class LineReader {
   std::size_t line_number_ = 0;
 };
 
+// `token` as a number of type T (a finite floating-point value, or an integer in T's range),
+// or a failure at the reader's line naming what was expected.
+template <typename T>
+T NumberField(const LineReader& reader, std::string_view token, std::string_view what) {
+  T value = 0;
+  if (!ParseNumber(token, &value)) {
+    if constexpr (std::is_floating_point_v<T>) {
+      reader.Fail("expected " + std::string(what) + " (a finite number), got " + Quote(token));
+    } else {
+      reader.Fail("expected " + std::string(what) + " (an integer" +
+                  (std::is_signed_v<T> ? "" : " >= 0") + " in range), got " + Quote(token));
+    }
+  }
+  return value;
+}
+
 // The whitespace-separated fields of one line, consumed in order.
 class Fields {
  public:
@@ -111,23 +127,10 @@ class Fields {
     return tokens_[next_++];
   }
   // A finite floating-point value.
-  double Double(std::string_view what) {
-    const std::string_view token = Token(what);
-    double value = 0;
-    if (!ParseNumber(token, &value)) {
-      reader_.Fail("expected " + std::string(what) + " (a finite number), got " + Quote(token));
-    }
-    return value;
-  }
+  double Double(std::string_view what) { return NumberField<double>(reader_, Token(what), what); }
   template <typename T>
   T Integer(std::string_view what) {
-    const std::string_view token = Token(what);
-    T value = 0;
-    if (!ParseNumber(token, &value)) {
-      reader_.Fail("expected " + std::string(what) + " (an integer" +
-                   (std::is_signed_v<T> ? "" : " >= 0") + " in range), got " + Quote(token));
-    }
-    return value;
+    return NumberField<T>(reader_, Token(what), what);
   }
   // Everything from the next field to the end of the line, trimmed (names with spaces).
   std::string_view Rest(std::string_view what) {
@@ -172,23 +175,10 @@ class TokenReader {
     if (!Next(&token)) lines_.Fail("expected " + std::string(what) + ", but the file ends");
     return token;
   }
-  double Double(std::string_view what) {
-    const std::string_view token = Token(what);
-    double value = 0;
-    if (!ParseNumber(token, &value)) {
-      lines_.Fail("expected " + std::string(what) + " (a finite number), got " + Quote(token));
-    }
-    return value;
-  }
+  double Double(std::string_view what) { return NumberField<double>(lines_, Token(what), what); }
   template <typename T>
   T Integer(std::string_view what) {
-    const std::string_view token = Token(what);
-    T value = 0;
-    if (!ParseNumber(token, &value)) {
-      lines_.Fail("expected " + std::string(what) + " (an integer" +
-                  (std::is_signed_v<T> ? "" : " >= 0") + " in range), got " + Quote(token));
-    }
-    return value;
+    return NumberField<T>(lines_, Token(what), what);
   }
   // The rest of the current line, or the next line when the current one is used up.
   std::string_view Line(std::string_view what) {
