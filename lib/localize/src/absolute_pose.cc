@@ -5,7 +5,9 @@
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <string>
 
 #include "sextant/core/error.h"
 #include "sextant/localize/p3p.h"

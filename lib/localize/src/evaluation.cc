@@ -5,8 +5,11 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <fstream>
 #include <sstream>
+#include <string_view>
+#include <utility>
 
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"

@@ -3,6 +3,7 @@
 // have been compared. Allocates nothing per query.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 

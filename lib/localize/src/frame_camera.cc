@@ -1,5 +1,8 @@
 #include "sextant/localize/frame_camera.h"
 
+#include <string>
+#include <vector>
+
 #include <fmt/format.h>
 
 #include "sextant/core/error.h"

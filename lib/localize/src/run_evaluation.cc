@@ -3,8 +3,10 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 #include "sextant/core/error.h"
 #include "sextant/core/statistics.h"

@@ -6,6 +6,7 @@
 #include <array>
 #include <numeric>
 #include <random>
+#include <utility>
 
 #include "sextant/core/error.h"
 #include "sextant/core/parallel.h"

@@ -7,6 +7,10 @@
 #include <array>
 #include <cstring>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <ostream>
+#include <utility>
+#include <vector>
 
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"

@@ -1,6 +1,7 @@
 // Pose lists and their errors against ground truth (the paper's eq. 3 and 4).
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <istream>
 #include <string>

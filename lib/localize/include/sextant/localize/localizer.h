@@ -3,6 +3,8 @@
 // offline is what runs online.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <opencv2/core/mat.hpp>
 #include <string>

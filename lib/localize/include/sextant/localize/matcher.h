@@ -3,6 +3,7 @@
 // enough, k = 2 with Lowe's ratio test.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <vector>

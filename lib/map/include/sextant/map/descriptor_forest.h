@@ -4,6 +4,7 @@
 // copy of the descriptors is needed.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
