@@ -54,3 +54,26 @@ function(sextant_add_test module name)
       ${lock}
       ${ARG_PROPERTIES})
 endfunction()
+
+# sextant_add_node_test(MODULE NAME SCRIPT file.mjs [FILES ...] [ARGS ...] [SERIAL]
+# [PROPERTIES ...]): a test run by Node.js with the independent JS clients of tests/js (npm ci
+# into <build>/js by the js/npm_ci fixture). The script and FILES are copied beside
+# node_modules, where ES modules find their packages. Named <module>/<NAME>.
+function(sextant_add_node_test module name)
+  cmake_parse_arguments(ARG "SERIAL" "SCRIPT" "FILES;ARGS;PROPERTIES" ${ARGN})
+  find_program(SEXTANT_NODE node REQUIRED)
+  set(js_dir ${PROJECT_BINARY_DIR}/js)
+  foreach(file ${ARG_SCRIPT} ${ARG_FILES})
+    get_filename_component(file_name ${file} NAME)
+    configure_file(${file} ${js_dir}/${module}/${file_name} COPYONLY)
+  endforeach()
+  get_filename_component(script_name ${ARG_SCRIPT} NAME)
+  add_test(NAME ${module}/${name} COMMAND ${SEXTANT_NODE} ${js_dir}/${module}/${script_name}
+                                          ${ARG_ARGS})
+  set(lock "")
+  if(ARG_SERIAL)
+    set(lock RESOURCE_LOCK ${module}_node)
+  endif()
+  set_tests_properties(${module}/${name} PROPERTIES LABELS "${module}" FIXTURES_REQUIRED
+                       sextant_js ${lock} ${ARG_PROPERTIES})
+endfunction()
