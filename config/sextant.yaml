@@ -5,7 +5,8 @@
 # --wait-for-readers N, --log-level. `sextantd --check-config -c FILE` validates a file and exits.
 
 # This camera box's name on the DDS network. It prefixes every topic (rt/<name>/pose,
-# rt/<name>/pose_cov, <name>/camera_pose, <name>/status) and keys the rich CameraPose type.
+# rt/<name>/pose_cov, rt/<name>/map_points, <name>/camera_pose, <name>/status) and keys the rich
+# CameraPose type. docs/daemon.md lists every topic with its type and QoS.
 # ROS name rules: [A-Za-z][A-Za-z0-9_]*, at most 63 characters.
 camera_name: sextant
 
@@ -107,9 +108,21 @@ pipeline:
   stop_timeout_ms: 5000    # SIGTERM: a stop still waiting for a stage after this is logged
                            # (which stage) and ends with exit code 1
 
+# The TF tree (REP 105). Without odometry: map -> camera on rt/tf with every pose. With odom_frame
+# and base_frame: map -> odom, composed with the odom -> base that the robot's odometry
+# publishes on rt/tf, so the tree stays map -> odom -> base -> camera. With a base_frame the
+# camera's mounting goes on rt/tf_static (base -> camera, or camera -> base without odometry).
+tf:
+  publish: true
+  map_frame: map           # header.frame_id of every pose and transform
+  camera_frame: ""         # "": <camera_name>_optical_frame (REP 103: z forward, x right, y down)
+  odom_frame: ""           # e.g. odom; needs base_frame
+  base_frame: ""           # e.g. base_link
+  camera_in_base: {x: 0, y: 0, z: 0, qx: 0, qy: 0, qz: 0, qw: 1}  # the camera frame in the base's
+  max_odom_age_s: 0.2      # odometry this much older than a frame still composes map -> odom
+
 dds:
   domain: 0
-  frame_id: map            # header.frame_id of the poses
   # Fast DDS XML profiles. The shipped one keeps all traffic on loopback; sextant-lan.xml
   # publishes on every interface (an explicit choice). Empty: built-in loopback settings.
   profiles: dds/sextant-loopback.xml  # relative: beside this file (/etc/sextant/dds/)
@@ -119,6 +132,9 @@ dds:
   # publishing then allocates nothing, but ROS 2's default (reliable) subscribers no longer
   # match; subscribe with SensorDataQoS / --qos-reliability best_effort.
   pose_reliability: profile
+  initial_pose: true       # read rt/initialpose (RViz's "2D Pose Estimate"): guides the next frame
+  diagnostics: true        # diagnostic_msgs on rt/diagnostics, every status period
+  map_points: true         # the map's keypoints (PointCloud2) on rt/<camera_name>/map_points
   wait_for_readers: 0      # start tracking once this many pose readers matched (replays)
   wait_for_readers_s: 10   # ... waiting at most this long
 

@@ -303,8 +303,14 @@ void DaemonConfig::Check() const {
     throw InputError("dds.wait_for_readers_s must be in [0, 3600]");
   }
   if (!std::regex_match(dds.frame_id, RosName())) {
-    throw InputError(fmt::format("dds.frame_id: '{}' is not a ROS name", dds.frame_id));
+    throw InputError(fmt::format("tf.map_frame: '{}' is not a ROS name", dds.frame_id));
   }
+  // The frames' own checks and how they relate (the publisher names its fields tf.*).
+  dds::PublisherOptions frames = dds;
+  frames.camera = camera_name;
+  frames.profiles.clear();  // checked when the daemon opens it, with its path
+  frames.allow_lan = false;
+  frames.Check();
   CheckStopTimeout(stop_timeout_ms);
   if (status_period_ms < 50 || status_period_ms > 60000) {
     throw InputError("status.period_ms must be in [50, 60000]");
@@ -315,6 +321,43 @@ void DaemonConfig::Check() const {
         "log.level: '{}' is not one of trace, debug, info, warn, error, off", log_level));
   }
 }
+
+namespace {
+
+// tf: the frames and the static camera -> base transform.
+void ReadTf(const Reader& r, const YAML::Node& t, dds::PublisherOptions* o) {
+  r.Keys(t, "tf",
+         {"publish", "map_frame", "camera_frame", "odom_frame", "base_frame", "camera_in_base",
+          "max_odom_age_s"});
+  r.Get(t, "publish", "tf", &o->tf.publish);
+  r.Get(t, "map_frame", "tf", &o->frame_id);
+  r.Get(t, "camera_frame", "tf", &o->tf.camera_frame);
+  r.Get(t, "odom_frame", "tf", &o->tf.odom_frame);
+  r.Get(t, "base_frame", "tf", &o->tf.base_frame);
+  r.Get(t, "max_odom_age_s", "tf", &o->tf.max_odom_age_s);
+  if (const YAML::Node m = r.Section(t, "camera_in_base", "tf"); m) {
+    r.Keys(m, "tf.camera_in_base", {"x", "y", "z", "qx", "qy", "qz", "qw"});
+    Rigid3& pose = o->tf.base_from_camera;
+    double q[4] = {pose.rotation.x(), pose.rotation.y(), pose.rotation.z(), pose.rotation.w()};
+    r.Get(m, "x", "tf.camera_in_base", &pose.translation.x());
+    r.Get(m, "y", "tf.camera_in_base", &pose.translation.y());
+    r.Get(m, "z", "tf.camera_in_base", &pose.translation.z());
+    r.Get(m, "qx", "tf.camera_in_base", &q[0]);
+    r.Get(m, "qy", "tf.camera_in_base", &q[1]);
+    r.Get(m, "qz", "tf.camera_in_base", &q[2]);
+    r.Get(m, "qw", "tf.camera_in_base", &q[3]);
+    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    // Four printed decimals are a unit quaternion to about 1e-4: normalize those, refuse the rest.
+    if (std::abs(norm - 1) > 1e-3) {
+      r.Fail(m, "tf.camera_in_base",
+             fmt::format("(qx, qy, qz, qw) must be a unit quaternion, its norm is {:.6f}", norm));
+    }
+    pose.rotation = Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized();
+  }
+  r.Checked(t, "tf", [&] { o->tf.Check(); });
+}
+
+}  // namespace
 
 DaemonConfig LoadConfig(const std::filesystem::path& file) {
   std::error_code error;
@@ -344,7 +387,7 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
     if (!root || root.IsNull()) return c;  // an empty file: every default
     r.Keys(root, "",
            {"camera_name", "map", "source", "intrinsics", "extractor", "matcher", "pose",
-            "tracking", "pipeline", "dds", "status", "log"});
+            "tracking", "pipeline", "tf", "dds", "status", "log"});
     r.Get(root, "camera_name", "", &c.camera_name);
     r.Get(root, "map", "", &c.map);
     if (const YAML::Node s = r.Section(root, "source", ""); s) {
@@ -415,12 +458,16 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
         CheckStopTimeout(c.stop_timeout_ms);
       });
     }
+    if (const YAML::Node t = r.Section(root, "tf", ""); t) ReadTf(r, t, &c.dds);
     if (const YAML::Node d = r.Section(root, "dds", ""); d) {
+      if (d["frame_id"]) r.Fail(d["frame_id"], "dds.frame_id", "moved to tf.map_frame");
       r.Keys(d, "dds",
-             {"domain", "frame_id", "profiles", "allow_lan", "deadline_ms", "pose_reliability",
-              "wait_for_readers", "wait_for_readers_s"});
+             {"domain", "profiles", "allow_lan", "deadline_ms", "pose_reliability", "initial_pose",
+              "diagnostics", "map_points", "wait_for_readers", "wait_for_readers_s"});
       r.Get(d, "domain", "dds", &c.dds.domain);
-      r.Get(d, "frame_id", "dds", &c.dds.frame_id);
+      r.Get(d, "initial_pose", "dds", &c.dds.read_initial_pose);
+      r.Get(d, "diagnostics", "dds", &c.dds.publish_diagnostics);
+      r.Get(d, "map_points", "dds", &c.dds.publish_map_points);
       r.Get(d, "profiles", "dds", &c.dds.profiles);
       r.Get(d, "allow_lan", "dds", &c.dds.allow_lan);
       r.Get(d, "deadline_ms", "dds", &c.dds.deadline_ms);

@@ -18,8 +18,11 @@
 #include <sstream>
 #include <thread>
 
+#include "sextant/core/clock.h"
 #include "sextant/core/error.h"
+#include "sextant/core/statistics.h"
 #include "sextant/dds/publisher.h"
+#include "sextant/dds/topics.h"
 #include "sextant/localize/frame_camera.h"
 
 namespace sextant::daemon {
@@ -175,6 +178,7 @@ class Daemon {
       }
       if (phase_ == Phase::kWaitingForReaders) MaybeStartTracking();
       if (pipeline_) FollowSwaps();
+      TakeInitialPose();
       ReadLast();
       if (!ready_ && last_.published > 0) {
         ready_ = true;
@@ -231,6 +235,7 @@ class Daemon {
       readers_deadline_ =
           Clock::now() + std::chrono::duration_cast<Clock::duration>(
                              std::chrono::duration<double>(config_.dds.wait_for_readers_s));
+      PublishMapPoints(map);
       MaybeStartTracking();
       FinishReload();
       return true;
@@ -257,6 +262,7 @@ class Daemon {
         spdlog::info("map {} replaced by a newer load before any frame used it", pending_id_);
       }
       pending_id_ = result.loaded.id;
+      pending_map_ = result.loaded.map;
       pending_generation_ = result.generation;
       pending_keypoints_ = result.loaded.map->size();
       message_ = fmt::format("map loaded ({} keypoints, {:.2f} s), waiting for a frame",
@@ -300,6 +306,29 @@ class Daemon {
       pending_generation_ = 0;
       message_ = fmt::format("map reloaded ({} keypoints)", pending_keypoints_);
       spdlog::info("{}, id {}", message_, map_id_);
+      PublishMapPoints(*pending_map_);
+      pending_map_.reset();
+    }
+  }
+
+  // The map in use, for RViz and the view under the moving camera (latched).
+  void PublishMapPoints(const KeypointMap& map) {
+    if (!config_.dds.publish_map_points) return;
+    if (publisher_->PublishMapPoints(map.positions)) {
+      spdlog::info("published the map's {} keypoints on {}", map.size(),
+                   dds::MapPointsTopic(config_.camera_name));
+    }
+  }
+
+  // An initial pose from rt/initialpose guides the next frame's matching. One that comes before
+  // the pipeline waits for it.
+  void TakeInitialPose() {
+    dds::InitialPose pose;
+    if (publisher_->TakeInitialPose(&pose)) pending_prior_ = pose.world_from_cam.Inverse();
+    if (pending_prior_ && pipeline_) {
+      pipeline_->locate().OfferPrior(*pending_prior_);
+      pending_prior_.reset();
+      message_ = "initial pose received: the next frame is matched near it";
     }
   }
 
@@ -395,6 +424,7 @@ class Daemon {
       last_state_ = state;
     }
     PublishStatus(state, stage);
+    PublishDiagnostics(state, stage);
     Notify(fmt::format("STATUS={} {:.1f} fps, {} poses", state, fps_, last_.published));
   }
 
@@ -444,6 +474,55 @@ class Daemon {
     publisher_->PublishStatus(status);
   }
 
+  // diagnostic_msgs for ROS tools (rqt_robot_monitor, the diagnostic aggregator): the level from
+  // the state, the figures as key/values.
+  void PublishDiagnostics(const std::string& state, const std::string& stalled_stage) {
+    if (!config_.dds.publish_diagnostics) return;
+    dds::DiagnosticsSample d;
+    d.stamp_ns = ClockNs(CLOCK_REALTIME);
+    d.name = "sextant: " + config_.camera_name;
+    d.hardware_id = source_ ? source_->Describe() : "";
+    if (state == "tracking") {
+      d.level = dds::DiagnosticLevel::kOk;
+      d.message = "tracking";
+    } else if (state == "weak" || state == "starting" || state == "stopping") {
+      d.level = dds::DiagnosticLevel::kWarn;
+      d.message = state == "weak" ? "tracking with few inliers" : state;
+    } else {
+      d.level = dds::DiagnosticLevel::kError;
+      d.message = state == "stalled"       ? "the " + stalled_stage + " stage is stuck"
+                  : state == "camera_lost" ? "camera lost: " + source_->last_error()
+                                           : "lost: no pose";
+    }
+    const auto recent_count =
+        static_cast<std::ptrdiff_t>(std::min<std::uint64_t>(last_.published, LastFrame::kRecent));
+    const std::vector<double> recent(last_.recent_total_ms.begin(),
+                                     last_.recent_total_ms.begin() + recent_count);
+    const double p50 = recent.empty() ? 0 : Percentile(recent, 50);
+    const double p99 = recent.empty() ? 0 : Percentile(recent, 99);
+    std::uint64_t drops = 0;
+    if (pipeline_) {
+      for (const auto& stage : pipeline_->Counters().stages) drops += stage.dropped;
+    }
+    d.values = {
+        {"state", state},
+        {"inliers", std::to_string(last_.inliers)},
+        {"fps", fmt::format("{:.1f}", fps_)},
+        {"latency_p50_ms", fmt::format("{:.1f}", p50)},
+        {"latency_p99_ms", fmt::format("{:.1f}", p99)},
+        {"drops", std::to_string(drops)},
+        {"poses_published", std::to_string(last_.published)},
+        {"map_id", map_id_},
+        {"map", config_.map.string()},
+        {"camera_device", d.hardware_id},
+    };
+    if (!config_.dds.tf.odom_frame.empty()) {
+      d.values.emplace_back("odometry_received", std::to_string(publisher_->odometry_received()));
+      d.values.emplace_back("tf_skipped", std::to_string(publisher_->tf_skipped()));
+    }
+    publisher_->PublishDiagnostics(d);
+  }
+
   void LogSummary() {
     const PipelineCounters c = pipeline_->Counters();
     spdlog::info(
@@ -466,6 +545,8 @@ class Daemon {
   std::unique_ptr<MapLoader> loader_;
   bool reloading_ = false;  // RELOADING=1 told to systemd, READY=1 not yet
   std::string pending_id_;  // a loaded map offered to the locate stage, not yet in use
+  std::shared_ptr<const KeypointMap> pending_map_;  // its keypoints, published once in use
+  std::optional<Rigid3> pending_prior_;             // an initial pose before the pipeline
   std::uint64_t pending_generation_ = 0;
   std::size_t pending_keypoints_ = 0;
   Clock::time_point readers_deadline_;

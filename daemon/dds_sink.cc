@@ -51,11 +51,16 @@ void FillPoseSample(const Frame& frame, dds::PoseSample* sample) {
 void DdsSink::Publish(const Frame& frame) noexcept {
   FillPoseSample(frame, &sample_);
   if (!publisher_->PublishPose(sample_)) failures_.fetch_add(1, std::memory_order_relaxed);
-  if (++published_ == 1) first_publish_ns_ = MonotonicNs();
-  ok_ += sample_.state == dds::TrackingState::kTracking;
-  weak_ += sample_.state == dds::TrackingState::kWeak;
-  last_.Publish(
-      {published_, ok_, weak_, sample_.state, sample_.latency.total_ms, first_publish_ns_});
+  LastFrame& f = frame_;
+  if (f.published == 0) f.first_publish_ns = MonotonicNs();
+  f.recent_total_ms[f.published % LastFrame::kRecent] = sample_.latency.total_ms;
+  ++f.published;
+  f.ok += sample_.state == dds::TrackingState::kTracking;
+  f.weak += sample_.state == dds::TrackingState::kWeak;
+  f.state = sample_.state;
+  f.total_ms = sample_.latency.total_ms;
+  f.inliers = sample_.inliers;
+  last_.Publish(f);
 }
 
 }  // namespace sextant::daemon

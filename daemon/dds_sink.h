@@ -3,11 +3,12 @@
 // latencies. Allocation-free per frame: one sample is reused.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 
+#include "sextant/core/latest_value.h"
 #include "sextant/dds/publisher.h"
-#include "sextant/pipeline/latest_value.h"
 #include "sextant/pipeline/stages.h"
 
 namespace sextant::daemon {
@@ -20,6 +21,11 @@ struct LastFrame {
   dds::TrackingState state = dds::TrackingState::kLost;
   float total_ms = 0;
   std::int64_t first_publish_ns = 0;  // when the first pose went out (monotonic clock)
+  int inliers = 0;                    // of the last frame
+  // Capture-to-publish latencies of the last kRecent frames (a ring; `published` counts them),
+  // for the diagnostics' p50 and p99.
+  static constexpr std::size_t kRecent = 128;
+  std::array<float, kRecent> recent_total_ms{};
 };
 
 dds::TrackingState StateOf(PoseVerdict verdict);
@@ -37,8 +43,7 @@ class DdsSink : public PoseSink {
  private:
   dds::Publisher* publisher_;
   dds::PoseSample sample_;
-  std::uint64_t published_ = 0, ok_ = 0, weak_ = 0;
-  std::int64_t first_publish_ns_ = 0;
+  LastFrame frame_;  // filled here, handed over through last_
   LatestValue<LastFrame> last_;
   std::atomic<std::uint64_t> failures_{0};
 };

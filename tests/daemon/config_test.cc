@@ -66,6 +66,44 @@ TEST_F(ConfigTest, ReadsValuesAndResolvesRelativePaths) {
   EXPECT_EQ(c.localizer.matcher.guided_max_keypoints, MatcherOptions{}.guided_max_keypoints);
 }
 
+TEST_F(ConfigTest, ReadsTheTfTreeAndTheRosInputs) {
+  const DaemonConfig c = LoadConfig(
+      Write("map: m.smap\ncamera_name: desk\ntf:\n  map_frame: world\n  odom_frame: odom\n"
+            "  base_frame: base_link\n  camera_in_base: {x: 0.1, y: 0, z: 0.5, qx: 0.5, qy: -0.5, "
+            "qz: 0.5, qw: -0.5}\n  max_odom_age_s: 0.1\ndds:\n  initial_pose: false\n"
+            "  diagnostics: false\n  map_points: false\n"));
+  EXPECT_EQ(c.dds.frame_id, "world");
+  EXPECT_TRUE(c.dds.tf.publish);
+  EXPECT_EQ(c.dds.tf.CameraFrame("desk"), "desk_optical_frame");
+  EXPECT_EQ(c.dds.tf.odom_frame, "odom");
+  EXPECT_EQ(c.dds.tf.base_frame, "base_link");
+  EXPECT_DOUBLE_EQ(c.dds.tf.base_from_camera.translation.z(), 0.5);
+  EXPECT_DOUBLE_EQ(c.dds.tf.base_from_camera.rotation.w(), -0.5);
+  EXPECT_DOUBLE_EQ(c.dds.tf.base_from_camera.rotation.y(), -0.5);
+  EXPECT_DOUBLE_EQ(c.dds.tf.max_odom_age_s, 0.1);
+  EXPECT_FALSE(c.dds.read_initial_pose);
+  EXPECT_FALSE(c.dds.publish_diagnostics);
+  EXPECT_FALSE(c.dds.publish_map_points);
+}
+
+TEST_F(ConfigTest, TfErrorsNameTheField) {
+  const std::string moved = ErrorOf("map: m.smap\ndds:\n  frame_id: world\n");
+  EXPECT_NE(moved.find(":3: dds.frame_id: moved to tf.map_frame"), std::string::npos) << moved;
+  const std::string no_base = ErrorOf("map: m.smap\ntf:\n  odom_frame: odom\n");
+  EXPECT_NE(no_base.find("tf.base_frame: needed with tf.odom_frame"), std::string::npos) << no_base;
+  const std::string quaternion =
+      ErrorOf("map: m.smap\ntf:\n  camera_in_base: {qx: 1, qy: 1, qz: 0, qw: 0}\n");
+  EXPECT_NE(quaternion.find(":3: tf.camera_in_base: (qx, qy, qz, qw) must be a unit quaternion"),
+            std::string::npos)
+      << quaternion;
+  const std::string same = ErrorOf("map: m.smap\ntf:\n  camera_frame: map\n");
+  EXPECT_NE(same.find("tf.camera_frame: 'map' is the map frame too"), std::string::npos) << same;
+  const std::string slash = ErrorOf("map: m.smap\ntf:\n  base_frame: /base\n");
+  EXPECT_NE(slash.find("tf.base_frame: '/base' is not a tf2 frame id"), std::string::npos) << slash;
+  const std::string typo = ErrorOf("map: m.smap\ntf:\n  camera_in_bsae: {}\n");
+  EXPECT_NE(typo.find(":3: tf.camera_in_bsae: unknown key"), std::string::npos) << typo;
+}
+
 TEST_F(ConfigTest, ErrorsNameFileLineAndField) {
   const std::string typo = ErrorOf("map: m.smap\npipeline:\n  queue_capacty: 3\n");
   EXPECT_NE(typo.find("sextant.yaml:3: pipeline.queue_capacty: unknown key"), std::string::npos)

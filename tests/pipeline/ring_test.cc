@@ -4,7 +4,7 @@
 #include <thread>
 #include <vector>
 
-#include "sextant/pipeline/latest_value.h"
+#include "sextant/core/latest_value.h"
 #include "sextant/pipeline/spsc_ring.h"
 
 namespace sextant {

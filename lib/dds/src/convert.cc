@@ -1,5 +1,8 @@
 #include "convert.h"
 
+#include <bit>
+#include <cstring>
+
 namespace sextant::dds::internal {
 
 void ToWire(std::int64_t stamp_ns, wire_time::Time_* time) {
@@ -32,6 +35,67 @@ Rigid3 FromWire(const wire_geometry::Pose_& pose) {
   r.rotation = Eigen::Quaterniond(pose.orientation().w(), pose.orientation().x(),
                                   pose.orientation().y(), pose.orientation().z());
   return r;
+}
+
+void ToWire(const Rigid3& parent_from_child, wire_geometry::Transform_* transform) {
+  transform->translation().x(parent_from_child.translation.x());
+  transform->translation().y(parent_from_child.translation.y());
+  transform->translation().z(parent_from_child.translation.z());
+  transform->rotation().x(parent_from_child.rotation.x());
+  transform->rotation().y(parent_from_child.rotation.y());
+  transform->rotation().z(parent_from_child.rotation.z());
+  transform->rotation().w(parent_from_child.rotation.w());
+}
+
+Rigid3 FromWire(const wire_geometry::Transform_& transform) {
+  Rigid3 r;
+  r.translation = {transform.translation().x(), transform.translation().y(),
+                   transform.translation().z()};
+  r.rotation = Eigen::Quaterniond(transform.rotation().w(), transform.rotation().x(),
+                                  transform.rotation().y(), transform.rotation().z());
+  return r;
+}
+
+void ToWire(const DiagnosticsSample& sample, diagnostic_msgs::msg::dds_::DiagnosticArray_* array) {
+  ToWire(sample.stamp_ns, &array->header().stamp());
+  array->status().resize(1);
+  diagnostic_msgs::msg::dds_::DiagnosticStatus_& status = array->status()[0];
+  status.level(static_cast<std::uint8_t>(sample.level));
+  status.name(sample.name);
+  status.message(sample.message);
+  status.hardware_id(sample.hardware_id);
+  status.values().resize(sample.values.size());
+  for (std::size_t i = 0; i < sample.values.size(); ++i) {
+    status.values()[i].key(sample.values[i].first);
+    status.values()[i].value(sample.values[i].second);
+  }
+}
+
+void ToWire(const std::vector<Eigen::Vector3d>& points,
+            sensor_msgs::msg::dds_::PointCloud2_* cloud) {
+  static_assert(std::endian::native == std::endian::little, "PointCloud2 is written little-endian");
+  constexpr std::uint8_t kFloat32 = 7;  // sensor_msgs/PointField FLOAT32
+  cloud->fields().resize(3);
+  const char* names[3] = {"x", "y", "z"};
+  for (std::size_t i = 0; i < 3; ++i) {
+    cloud->fields()[i].name(names[i]);
+    cloud->fields()[i].offset(static_cast<std::uint32_t>(4 * i));
+    cloud->fields()[i].datatype(kFloat32);
+    cloud->fields()[i].count(1);
+  }
+  constexpr std::uint32_t kPointStep = 12;
+  cloud->height(1);
+  cloud->width(static_cast<std::uint32_t>(points.size()));
+  cloud->is_bigendian(false);
+  cloud->point_step(kPointStep);
+  cloud->row_step(static_cast<std::uint32_t>(kPointStep * points.size()));
+  cloud->is_dense(true);
+  std::vector<std::uint8_t>& data = cloud->data();
+  data.resize(kPointStep * points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3f p = points[i].cast<float>();
+    std::memcpy(data.data() + kPointStep * i, p.data(), kPointStep);
+  }
 }
 
 void ToWire(const Matrix6d& covariance, std::array<double, 36>* row_major) {

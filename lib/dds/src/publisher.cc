@@ -1,6 +1,7 @@
 #include "sextant/dds/publisher.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -11,22 +12,71 @@
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <map>
+#include <mutex>
 
 #include "convert.h"
 #include "participant.h"
 #include "sextant/core/error.h"
+#include "sextant/core/latest_value.h"
 #include "sextant/dds/topics.h"
 #include "sextantPubSubTypes.h"
+#include "transform_history.h"
 
 namespace sextant::dds {
 
 namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
 
+namespace {
+
+// tf2 frame ids: no leading '/', no spaces, bounded like the rest of Sextant's names.
+void CheckFrameId(const std::string& frame, const char* field, bool may_be_empty) {
+  if (frame.empty() && may_be_empty) return;
+  if (frame.empty() || frame.size() > kMaxCameraNameLength || frame.front() == '/' ||
+      frame.find_first_of(" \t\n") != std::string::npos) {
+    throw InputError(
+        fmt::format("{}: '{}' is not a tf2 frame id (1..{} characters, no leading '/', no spaces)",
+                    field, frame, kMaxCameraNameLength));
+  }
+}
+
+}  // namespace
+
+std::string TfOptions::CameraFrame(const std::string& camera) const {
+  return camera_frame.empty() ? camera + "_optical_frame" : camera_frame;
+}
+
+void TfOptions::Check() const {
+  CheckFrameId(camera_frame, "tf.camera_frame", true);
+  CheckFrameId(odom_frame, "tf.odom_frame", true);
+  CheckFrameId(base_frame, "tf.base_frame", true);
+  if (!odom_frame.empty() && base_frame.empty()) {
+    throw InputError(
+        "tf.base_frame: needed with tf.odom_frame (map -> odom is composed from odom -> base)");
+  }
+  if (!odom_frame.empty() && odom_frame == base_frame) {
+    throw InputError(fmt::format("tf.base_frame: '{}' is also the odom frame", base_frame));
+  }
+  if (std::abs(base_from_camera.rotation.norm() - 1.0) > 1e-6) {
+    throw InputError(
+        fmt::format("tf.camera_in_base: the rotation is not a unit quaternion (|q| = {})",
+                    base_from_camera.rotation.norm()));
+  }
+  if (!(max_odom_age_s >= 0)) {
+    throw InputError(fmt::format("tf.max_odom_age_s: {} is negative", max_odom_age_s));
+  }
+}
+
 void PublisherOptions::Check() const {
   internal::CheckDomainAndProfiles(domain, profiles);
+  tf.Check();
   if (!IsValidCameraName(camera)) {
     throw InputError(fmt::format(
         "camera: '{}' is not a camera name ([A-Za-z][A-Za-z0-9_]*, at most {} characters, not "
@@ -41,6 +91,18 @@ void PublisherOptions::Check() const {
     throw InputError(
         "allow_lan: applies only to the built-in settings; with a profiles file the file "
         "chooses the transports");
+  }
+  const std::string camera_frame = tf.CameraFrame(camera);
+  for (const auto& [frame, field] :
+       {std::pair{camera_frame, "tf.camera_frame"}, std::pair{tf.odom_frame, "tf.odom_frame"},
+        std::pair{tf.base_frame, "tf.base_frame"}}) {
+    if (frame == frame_id) {
+      throw InputError(fmt::format("{}: '{}' is the map frame too", field, frame));
+    }
+  }
+  if (camera_frame == tf.odom_frame || camera_frame == tf.base_frame) {
+    throw InputError(
+        fmt::format("tf.camera_frame: '{}' is also the odom or base frame", camera_frame));
   }
   if (deadline_ms < 0) {
     throw InputError(fmt::format("deadline_ms: {} is negative (0 means no deadline)", deadline_ms));
@@ -72,33 +134,134 @@ class WriterListener : public fdds::DataWriterListener {
   }
 };
 
+// The inputs a localizer reads: rt/initialpose, and odometry on rt/tf (only with
+// tf.odom_frame). Fast DDS may call on_data_available from several receive threads: the mutex
+// keeps the sample buffers and the single writer of each LatestValue to one at a time.
+class InputListener : public fdds::DataReaderListener {
+ public:
+  explicit InputListener(const PublisherOptions& options) : options_(options) {}
+
+  void on_data_available(fdds::DataReader* reader) override {
+    std::lock_guard lock(mutex_);
+    try {
+      fdds::SampleInfo info;
+      if (reader->get_topicdescription()->get_name() == kInitialPoseTopic) {
+        while (reader->take_next_sample(&initial_pose_msg_, &info) == ReturnCode_t::RETCODE_OK) {
+          if (info.valid_data) OnInitialPose();
+        }
+      } else {
+        while (reader->take_next_sample(&tf_msg_, &info) == ReturnCode_t::RETCODE_OK) {
+          if (info.valid_data) OnTransforms();
+        }
+      }
+    } catch (const std::exception& e) {  // never end Fast DDS's thread
+      spdlog::error("DDS: reading '{}': {}", reader->get_topicdescription()->get_name(), e.what());
+    }
+  }
+
+  void on_requested_incompatible_qos(fdds::DataReader* reader,
+                                     const fdds::RequestedIncompatibleQosStatus& status) override {
+    spdlog::warn(
+        "DDS: a writer of '{}' does not offer the QoS this reader requests: policy {} ({})",
+        reader->get_topicdescription()->get_name(),
+        static_cast<std::uint32_t>(status.last_policy_id),
+        internal::QosPolicyName(status.last_policy_id));
+  }
+
+  LatestValue<InitialPose>& initial_pose() { return initial_pose_; }
+  LatestValue<internal::TransformHistory>& odometry() { return odometry_; }
+  std::uint64_t odometry_received() const {
+    return odometry_received_.load(std::memory_order_relaxed);
+  }
+
+ private:
+  void OnInitialPose() {
+    const std::string& frame = initial_pose_msg_.header().frame_id();
+    if (frame != options_.frame_id) {
+      spdlog::warn("DDS: an initial pose in frame '{}' was ignored: poses are in '{}'", frame,
+                   options_.frame_id);
+      return;
+    }
+    InitialPose pose;
+    pose.stamp_ns = internal::FromWire(initial_pose_msg_.header().stamp());
+    const Rigid3 given = internal::FromWire(initial_pose_msg_.pose().pose());
+    // RViz gives the robot's pose (its base) when there is one; the camera sits on it.
+    pose.world_from_cam =
+        options_.tf.base_frame.empty() ? given : given * options_.tf.base_from_camera;
+    pose.world_from_cam.rotation.normalize();
+    pose.covariance = internal::FromWire(initial_pose_msg_.pose().covariance());
+    const Eigen::Vector3d c = pose.world_from_cam.translation;
+    spdlog::info("DDS: initial pose received: camera at ({:.3f}, {:.3f}, {:.3f}) in '{}'", c.x(),
+                 c.y(), c.z(), frame);
+    initial_pose_.Publish(pose);
+  }
+
+  void OnTransforms() {
+    bool added = false;
+    for (const auto& t : tf_msg_.transforms()) {
+      if (t.header().frame_id() != options_.tf.odom_frame ||
+          t.child_frame_id() != options_.tf.base_frame) {
+        continue;  // our own map -> odom, and everybody else's frames
+      }
+      history_.Add(internal::FromWire(t.header().stamp()), internal::FromWire(t.transform()));
+      odometry_received_.fetch_add(1, std::memory_order_relaxed);
+      added = true;
+    }
+    if (added) odometry_.Publish(history_);
+  }
+
+  const PublisherOptions& options_;
+  std::mutex mutex_;
+  geometry_msgs::msg::dds_::PoseWithCovarianceStamped_ initial_pose_msg_;
+  tf2_msgs::msg::dds_::TFMessage_ tf_msg_;
+  internal::TransformHistory history_;  // written here, copied out through odometry_
+  LatestValue<InitialPose> initial_pose_;
+  LatestValue<internal::TransformHistory> odometry_;
+  std::atomic<std::uint64_t> odometry_received_{0};
+};
+
 }  // namespace
 
 struct Publisher::Impl {
   PublisherOptions options;
+  std::string camera_frame;
   WriterListener listener;
+  std::unique_ptr<InputListener> inputs;
   fdds::DomainParticipant* participant = nullptr;
+  std::map<std::string, fdds::Topic*, std::less<>> topics;
   fdds::DataWriter* pose_writer = nullptr;
   fdds::DataWriter* pose_cov_writer = nullptr;
   fdds::DataWriter* camera_pose_writer = nullptr;
   fdds::DataWriter* status_writer = nullptr;
-  // Reused for every write; camera and frame_id are set once.
+  fdds::DataWriter* tf_writer = nullptr;  // null without tf.publish
+  fdds::DataWriter* tf_static_writer = nullptr;
+  fdds::DataWriter* diagnostics_writer = nullptr;
+  fdds::DataWriter* map_points_writer = nullptr;
+  // Reused for every write; camera and frame ids are set once.
   geometry_msgs::msg::dds_::PoseStamped_ pose_msg;
   geometry_msgs::msg::dds_::PoseWithCovarianceStamped_ pose_cov_msg;
   sextant::msg::dds_::CameraPose_ camera_pose_msg;
   sextant::msg::dds_::Status_ status_msg;
+  tf2_msgs::msg::dds_::TFMessage_ tf_msg;  // one transform: map -> camera or map -> odom
+  diagnostic_msgs::msg::dds_::DiagnosticArray_ diagnostics_msg;
+  // The publish thread's copy of the odometry (odom -> base); refreshed when new.
+  internal::TransformHistory odometry;
+  std::atomic<std::uint64_t> tf_skipped{0};
 
   ~Impl() { internal::DeleteParticipant(participant); }
 
-  fdds::Topic* MakeTopic(fdds::TopicDataType* type, TopicKind kind) {
+  // One topic per name, its type registered once (several endpoints share rt/tf).
+  fdds::Topic* MakeTopic(fdds::TopicDataType* type, std::string_view name) {
     fdds::TypeSupport support(type);
-    if (support.register_type(participant) != ReturnCode_t::RETCODE_OK) {
+    if (participant->find_type(support.get_type_name()).empty() &&
+        support.register_type(participant) != ReturnCode_t::RETCODE_OK) {
       throw IoError(fmt::format("DDS: cannot register type {}", support.get_type_name()));
     }
-    const std::string name = TopicName(kind, options.camera);
-    fdds::Topic* topic =
-        participant->create_topic(name, support.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    if (auto found = topics.find(name); found != topics.end()) return found->second;
+    fdds::Topic* topic = participant->create_topic(std::string(name), support.get_type_name(),
+                                                   fdds::TOPIC_QOS_DEFAULT);
     if (topic == nullptr) throw IoError(fmt::format("DDS: cannot create topic '{}'", name));
+    topics.emplace(std::string(name), topic);
     return topic;
   }
 
@@ -112,6 +275,149 @@ struct Publisher::Impl {
     }
     return writer;
   }
+
+  void MakeReader(fdds::Subscriber* subscriber, fdds::Topic* topic,
+                  const fdds::DataReaderQos& qos) {
+    if (subscriber->create_datareader(topic, qos, inputs.get(), fdds::StatusMask::all()) ==
+        nullptr) {
+      throw IoError(fmt::format("DDS: cannot create the reader of '{}' (Fast DDS's log says why)",
+                                topic->get_name()));
+    }
+  }
+
+  void CreateWriters(fdds::Publisher* publisher) {
+    const fdds::DataWriterQos pose_qos = internal::PoseWriterQos(
+        publisher, options.profiles, options.deadline_ms, options.pose_reliability);
+    const fdds::DataWriterQos status_qos = internal::StatusWriterQos(publisher, options.profiles);
+    // Like AMCL's amcl_pose: a late subscriber gets the last pose (transient local, depth 1).
+    fdds::DataWriterQos pose_cov_qos = pose_qos;
+    pose_cov_qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+    // Latched and large (a map of 100k points is 1.2 MB), published once per map.
+    fdds::DataWriterQos latched_qos = status_qos;
+    latched_qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+    latched_qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+    latched_qos.endpoint().history_memory_policy =
+        eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
+    // tf2 listeners expect samples in order, without a deadline on every transform.
+    fdds::DataWriterQos tf_qos = pose_qos;
+    tf_qos.deadline().period = eprosima::fastrtps::c_TimeInfinite;
+    fdds::DataWriterQos diagnostics_qos = status_qos;
+    diagnostics_qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+    diagnostics_qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+
+    const std::string& camera = options.camera;
+    pose_writer = MakeWriter(publisher,
+                             MakeTopic(new geometry_msgs::msg::dds_::PoseStamped_PubSubType(),
+                                       TopicName(TopicKind::kPose, camera)),
+                             pose_qos);
+    pose_cov_writer =
+        MakeWriter(publisher,
+                   MakeTopic(new geometry_msgs::msg::dds_::PoseWithCovarianceStamped_PubSubType(),
+                             TopicName(TopicKind::kPoseCov, camera)),
+                   pose_cov_qos);
+    camera_pose_writer = MakeWriter(publisher,
+                                    MakeTopic(new sextant::msg::dds_::CameraPose_PubSubType(),
+                                              TopicName(TopicKind::kCameraPose, camera)),
+                                    pose_qos);
+    status_writer = MakeWriter(publisher,
+                               MakeTopic(new sextant::msg::dds_::Status_PubSubType(),
+                                         TopicName(TopicKind::kStatus, camera)),
+                               status_qos);
+    if (options.tf.publish) {
+      tf_writer = MakeWriter(
+          publisher, MakeTopic(new tf2_msgs::msg::dds_::TFMessage_PubSubType(), kTfTopic), tf_qos);
+      if (!options.tf.base_frame.empty()) {
+        tf_static_writer = MakeWriter(
+            publisher, MakeTopic(new tf2_msgs::msg::dds_::TFMessage_PubSubType(), kTfStaticTopic),
+            latched_qos);
+      }
+    }
+    if (options.publish_diagnostics) {
+      diagnostics_writer =
+          MakeWriter(publisher,
+                     MakeTopic(new diagnostic_msgs::msg::dds_::DiagnosticArray_PubSubType(),
+                               kDiagnosticsTopic),
+                     diagnostics_qos);
+    }
+    if (options.publish_map_points) {
+      map_points_writer = MakeWriter(
+          publisher,
+          MakeTopic(new sensor_msgs::msg::dds_::PointCloud2_PubSubType(), MapPointsTopic(camera)),
+          latched_qos);
+    }
+  }
+
+  void CreateReaders() {
+    const bool read_odometry = options.tf.publish && !options.tf.odom_frame.empty();
+    if (!options.read_initial_pose && !read_odometry) return;
+    inputs = std::make_unique<InputListener>(options);
+    fdds::Subscriber* subscriber =
+        participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT, nullptr);
+    if (subscriber == nullptr) throw IoError("DDS: cannot create a subscriber");
+    if (options.read_initial_pose) {
+      // Reliable, as RViz and `ros2 topic pub` send it: a one-shot message must not be lost.
+      fdds::DataReaderQos qos = internal::PoseReaderQos(true, 1);
+      MakeReader(subscriber,
+                 MakeTopic(new geometry_msgs::msg::dds_::PoseWithCovarianceStamped_PubSubType(),
+                           kInitialPoseTopic),
+                 qos);
+    }
+    if (read_odometry) {
+      // Best effort matches every odometry writer, reliable or not.
+      MakeReader(subscriber, MakeTopic(new tf2_msgs::msg::dds_::TFMessage_PubSubType(), kTfTopic),
+                 internal::PoseReaderQos(false, 32));
+    }
+  }
+
+  void PublishStaticTransform() {
+    if (tf_static_writer == nullptr) return;
+    tf2_msgs::msg::dds_::TFMessage_ message;
+    message.transforms().resize(1);
+    auto& t = message.transforms()[0];
+    ToWireNow(&t.header().stamp());
+    // In the odometry tree the camera hangs below the base; without it, the base below the
+    // camera (a frame has one parent).
+    if (options.tf.odom_frame.empty()) {
+      t.header().frame_id(camera_frame);
+      t.child_frame_id(options.tf.base_frame);
+      internal::ToWire(options.tf.base_from_camera.Inverse(), &t.transform());
+    } else {
+      t.header().frame_id(options.tf.base_frame);
+      t.child_frame_id(camera_frame);
+      internal::ToWire(options.tf.base_from_camera, &t.transform());
+    }
+    if (!tf_static_writer->write(&message)) {
+      throw IoError("DDS: the static transform could not be written");
+    }
+  }
+
+  static void ToWireNow(builtin_interfaces::msg::dds_::Time_* stamp) {
+    timespec now{};
+    clock_gettime(CLOCK_REALTIME, &now);
+    internal::ToWire(static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec, stamp);
+  }
+
+  // The frame's transform: map -> camera, or map -> odom from the odometry at its time. False
+  // when there is nothing to write (no odometry then).
+  bool FillTransform(const PoseSample& sample) {
+    auto& t = tf_msg.transforms()[0];
+    internal::ToWire(sample.stamp_ns, &t.header().stamp());
+    if (options.tf.odom_frame.empty()) {
+      internal::ToWire(sample.world_from_cam, &t.transform());
+      return true;
+    }
+    inputs->odometry().TakeNewest(&odometry);
+    const auto max_age_ns = static_cast<std::int64_t>(options.tf.max_odom_age_s * 1e9);
+    const std::optional<Rigid3> odom_from_base = odometry.Lookup(sample.stamp_ns, max_age_ns);
+    if (!odom_from_base) {
+      tf_skipped.fetch_add(1, std::memory_order_relaxed);
+      return false;
+    }
+    const Rigid3 map_from_odom =
+        sample.world_from_cam * options.tf.base_from_camera.Inverse() * odom_from_base->Inverse();
+    internal::ToWire(map_from_odom, &t.transform());
+    return true;
+  }
 };
 
 Publisher::Publisher(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -121,6 +427,7 @@ std::unique_ptr<Publisher> Publisher::Create(const PublisherOptions& options) {
   options.Check();
   auto impl = std::make_unique<Impl>();
   impl->options = options;
+  impl->camera_frame = options.tf.CameraFrame(options.camera);
   impl->participant = internal::CreateParticipant(
       options.domain, internal::ParticipantQos(options.domain, options.profiles, options.allow_lan,
                                                "sextant/" + options.camera));
@@ -128,32 +435,19 @@ std::unique_ptr<Publisher> Publisher::Create(const PublisherOptions& options) {
   fdds::Publisher* publisher =
       impl->participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT, nullptr);
   if (publisher == nullptr) throw IoError("DDS: cannot create a publisher");
-  const fdds::DataWriterQos pose_qos = internal::PoseWriterQos(
-      publisher, options.profiles, options.deadline_ms, options.pose_reliability);
-  const fdds::DataWriterQos status_qos = internal::StatusWriterQos(publisher, options.profiles);
-
-  impl->pose_writer = impl->MakeWriter(
-      publisher,
-      impl->MakeTopic(new geometry_msgs::msg::dds_::PoseStamped_PubSubType(), TopicKind::kPose),
-      pose_qos);
-  impl->pose_cov_writer = impl->MakeWriter(
-      publisher,
-      impl->MakeTopic(new geometry_msgs::msg::dds_::PoseWithCovarianceStamped_PubSubType(),
-                      TopicKind::kPoseCov),
-      pose_qos);
-  impl->camera_pose_writer = impl->MakeWriter(
-      publisher,
-      impl->MakeTopic(new sextant::msg::dds_::CameraPose_PubSubType(), TopicKind::kCameraPose),
-      pose_qos);
-  impl->status_writer = impl->MakeWriter(
-      publisher, impl->MakeTopic(new sextant::msg::dds_::Status_PubSubType(), TopicKind::kStatus),
-      status_qos);
+  impl->CreateWriters(publisher);
+  impl->CreateReaders();
 
   impl->pose_msg.header().frame_id(options.frame_id);
   impl->pose_cov_msg.header().frame_id(options.frame_id);
   impl->camera_pose_msg.camera(options.camera);
   impl->camera_pose_msg.frame_id(options.frame_id);
   impl->status_msg.camera(options.camera);
+  impl->tf_msg.transforms().resize(1);
+  impl->tf_msg.transforms()[0].header().frame_id(options.frame_id);
+  impl->tf_msg.transforms()[0].child_frame_id(
+      options.tf.odom_frame.empty() ? impl->camera_frame : options.tf.odom_frame);
+  impl->PublishStaticTransform();
   spdlog::debug("DDS: publishing camera '{}' on domain {} ({})", options.camera, options.domain,
                 options.profiles.empty()
                     ? std::string(options.allow_lan ? "all interfaces" : "loopback only")
@@ -177,12 +471,53 @@ bool Publisher::PublishPose(const PoseSample& sample) noexcept {
     if (sample.state != TrackingState::kLost) {
       ok = m.pose_writer->write(&m.pose_msg);
       ok = m.pose_cov_writer->write(&m.pose_cov_msg) && ok;
+      if (m.tf_writer != nullptr && m.FillTransform(sample)) {
+        ok = m.tf_writer->write(&m.tf_msg) && ok;
+      }
     }
     ok = m.camera_pose_writer->write(&m.camera_pose_msg) && ok;
     return ok;
   } catch (...) {  // Fast DDS's write is not noexcept (it allocates for reliable writers)
     return false;
   }
+}
+
+bool Publisher::PublishDiagnostics(const DiagnosticsSample& diagnostics) noexcept {
+  if (impl_->diagnostics_writer == nullptr) return false;
+  try {
+    internal::ToWire(diagnostics, &impl_->diagnostics_msg);
+    return impl_->diagnostics_writer->write(&impl_->diagnostics_msg);
+  } catch (const std::exception& e) {
+    spdlog::error("DDS: cannot publish the diagnostics: {}", e.what());
+    return false;
+  }
+}
+
+bool Publisher::PublishMapPoints(const std::vector<Eigen::Vector3d>& points) noexcept {
+  if (impl_->map_points_writer == nullptr) return false;
+  try {
+    sensor_msgs::msg::dds_::PointCloud2_ cloud;
+    cloud.header().frame_id(impl_->options.frame_id);
+    Impl::ToWireNow(&cloud.header().stamp());
+    internal::ToWire(points, &cloud);
+    return impl_->map_points_writer->write(&cloud);
+  } catch (const std::exception& e) {
+    spdlog::error("DDS: cannot publish the map points: {}", e.what());
+    return false;
+  }
+}
+
+bool Publisher::TakeInitialPose(InitialPose* pose) {
+  return impl_->inputs != nullptr && impl_->options.read_initial_pose &&
+         impl_->inputs->initial_pose().TakeNewest(pose);
+}
+
+std::uint64_t Publisher::odometry_received() const {
+  return impl_->inputs ? impl_->inputs->odometry_received() : 0;
+}
+
+std::uint64_t Publisher::tf_skipped() const {
+  return impl_->tf_skipped.load(std::memory_order_relaxed);
 }
 
 bool Publisher::PublishStatus(const StatusSample& status) noexcept {

@@ -44,6 +44,13 @@ std::string TopicName(TopicKind kind, std::string_view camera) {
   return {};
 }
 
+std::string MapPointsTopic(std::string_view camera) {
+  std::string name = "rt/";
+  name.append(camera);
+  name.append("/map_points");
+  return name;
+}
+
 std::optional<ParsedTopic> ParseTopicName(std::string_view topic) {
   for (const TopicPattern& p : kPatterns) {
     if (topic.size() <= p.suffix.size() || !topic.ends_with(p.suffix)) continue;

@@ -105,7 +105,13 @@ void LocateStage::Process(Frame* frame) noexcept {
     result.failure = "feature extraction failed";
   } else {
     try {
-      const std::optional<Rigid3> predicted = motion_.Predict(t);
+      std::optional<Rigid3> predicted = motion_.Predict(t);
+      Rigid3 prior;
+      if (prior_.TakeNewest(&prior)) {
+        predicted = prior;
+        motion_.Reset();  // the old track must not pull the next prediction back
+        priors_used_.fetch_add(1, std::memory_order_acq_rel);
+      }
       result =
           localizer_->LocalizeFeatures(frame->features, camera_, predicted ? &*predicted : nullptr);
     } catch (...) {

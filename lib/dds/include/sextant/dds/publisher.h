@@ -1,9 +1,11 @@
 // Publishes one camera's poses and status over DDS (Fast DDS underneath, kept out of this header).
 #pragma once
 
+#include <Eigen/Core>
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "sextant/dds/samples.h"
 
@@ -22,6 +24,23 @@ enum class PoseReliability {
   kBestEffort,
 };
 
+// The TF tree a localizer publishes (REP 105). Without odometry: map -> camera on rt/tf, and
+// with a base_frame the static camera -> base on rt/tf_static. With odom_frame and base_frame:
+// map -> odom on rt/tf, composed with the odom -> base that odometry publishes on rt/tf, and
+// the static base -> camera, so the tree stays map -> odom -> base -> camera.
+struct TfOptions {
+  bool publish = true;
+  std::string camera_frame;  // empty: <camera>_optical_frame (REP 103: z forward, y down)
+  std::string odom_frame;    // empty: no odometry (then map -> camera)
+  std::string base_frame;    // empty: no base (needed with odom_frame)
+  Rigid3 base_from_camera;   // where the camera sits on the base (the static transform)
+  // Odometry this much older than a frame is still used (extrapolated as constant); older
+  // odometry skips the frame's map -> odom.
+  double max_odom_age_s = 0.2;
+  void Check() const;  // throws InputError naming the field
+  std::string CameraFrame(const std::string& camera) const;
+};
+
 struct PublisherOptions {
   int domain = 0;                  // 0..kMaxDomainId
   std::string camera = "sextant";  // ROS name token (IsValidCameraName); prefixes every topic
@@ -34,7 +53,13 @@ struct PublisherOptions {
   int deadline_ms = 200;   // offered deadline of the pose writers (0: none); overrides profiles
   PoseReliability pose_reliability =
       PoseReliability::kProfile;  // overrides profiles unless kProfile
-  void Check() const;             // throws InputError naming the field
+  TfOptions tf;
+  // Read rt/initialpose (PoseWithCovarianceStamped in frame_id; the base's pose when
+  // tf.base_frame is set, else the camera's) for TakeInitialPose.
+  bool read_initial_pose = true;
+  bool publish_diagnostics = true;  // the rt/diagnostics writer
+  bool publish_map_points = true;   // the rt/<camera>/map_points writer
+  void Check() const;               // throws InputError naming the field
 };
 
 class Publisher {
@@ -47,11 +72,25 @@ class Publisher {
   Publisher(const Publisher&) = delete;
   Publisher& operator=(const Publisher&) = delete;
 
-  // Writes the pose to its three topics; a lost frame (state kLost) only to <camera>/camera_pose,
-  // so that the ROS topics carry real poses only. Call from one thread at a time. Allocates nothing
-  // once warm (the samples are reused and the writers preallocate their history); false when a
-  // writer refused the sample.
+  // Writes the pose to its three topics and its transform to rt/tf; a lost frame (state kLost)
+  // only to <camera>/camera_pose, so that the ROS topics carry real poses only. Call from one
+  // thread at a time. Allocates nothing once warm with best-effort writers (the samples are
+  // reused and the writers preallocate their history); false when a writer refused the sample.
   bool PublishPose(const PoseSample& sample) noexcept;
+  // One DiagnosticStatus in a DiagnosticArray on rt/diagnostics (reliable, volatile). Not for
+  // the per-frame path: copies the strings.
+  bool PublishDiagnostics(const DiagnosticsSample& diagnostics) noexcept;
+  // The map's keypoints as a PointCloud2 (x, y, z float32) in frame_id on
+  // rt/<camera>/map_points (reliable, transient local: a late RViz still gets it). Call when a
+  // map comes into use; allocates.
+  bool PublishMapPoints(const std::vector<Eigen::Vector3d>& points) noexcept;
+  // The newest initial pose received since the last call (any one thread), as the camera's
+  // pose in frame_id; false when none came. A pose in another frame is logged and dropped.
+  bool TakeInitialPose(InitialPose* pose);
+  // Odometry transforms (odom -> base) received, and frames whose map -> odom was skipped for
+  // want of odometry at their time.
+  std::uint64_t odometry_received() const;
+  std::uint64_t tf_skipped() const;
   // Writes <camera>/status (RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1: a late joiner gets the last
   // one). Not for the per-frame path: copies the strings. Call from one thread at a time (it may
   // be another than PublishPose's).

@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "sextant/core/rigid3.h"
 
@@ -68,6 +70,27 @@ struct StatusSample {
   std::uint64_t poses_published = 0;
   std::uint64_t skipped_frames = 0;
   std::array<std::uint64_t, 4> drops{};  // per stage, indexed by DropStage
+};
+
+// diagnostic_msgs/DiagnosticStatus levels (the wire values).
+enum class DiagnosticLevel : std::uint8_t { kOk = 0, kWarn = 1, kError = 2, kStale = 3 };
+
+// One DiagnosticStatus, published in a DiagnosticArray on rt/diagnostics.
+struct DiagnosticsSample {
+  std::int64_t stamp_ns = 0;  // CLOCK_REALTIME
+  DiagnosticLevel level = DiagnosticLevel::kOk;
+  std::string name;         // "sextant: <camera>"
+  std::string message;      // one line: the state and why
+  std::string hardware_id;  // the camera device or replay
+  std::vector<std::pair<std::string, std::string>> values;
+};
+
+// A pose prior from rt/initialpose (RViz's "2D Pose Estimate"), already turned into the
+// camera's pose in the map frame.
+struct InitialPose {
+  std::int64_t stamp_ns = 0;  // header.stamp
+  Rigid3 world_from_cam;
+  Matrix6d covariance = Matrix6d::Zero();  // as sent, of the pose the sender gave
 };
 
 }  // namespace sextant::dds

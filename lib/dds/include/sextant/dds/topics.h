@@ -23,6 +23,14 @@ enum class TopicKind {
 
 std::string TopicName(TopicKind kind, std::string_view camera);
 
+// The ROS topics every localizer shares (not prefixed by the camera).
+inline constexpr std::string_view kTfTopic = "rt/tf";                    // tf2_msgs TFMessage
+inline constexpr std::string_view kTfStaticTopic = "rt/tf_static";       // the same, latched
+inline constexpr std::string_view kDiagnosticsTopic = "rt/diagnostics";  // DiagnosticArray
+inline constexpr std::string_view kInitialPoseTopic = "rt/initialpose";  // PoseWithCovStamped
+// rt/<camera>/map_points: sensor_msgs PointCloud2 of the map's keypoints.
+std::string MapPointsTopic(std::string_view camera);
+
 struct ParsedTopic {
   TopicKind kind = TopicKind::kCameraPose;
   std::string camera;  // the part before the suffix, without "rt/"

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "sextant/core/camera.h"
+#include "sextant/core/latest_value.h"
 #include "sextant/core/rigid3.h"
 #include "sextant/features/extractor.h"
 #include "sextant/localize/localizer.h"
@@ -81,6 +82,14 @@ class LocateStage {
   // Any thread but the stage's: the localizer replaced by the last swap, for the caller to free
   // off the hot path. Until it is taken, the stage takes no further swap.
   std::unique_ptr<LocalizerSwap> TakeRetired();
+  // One thread but the stage's (the daemon's main loop): a pose prior (an initial pose from
+  // the user) that the next frame's matching is guided by, in place of the motion model's
+  // prediction. A prior from a user overrides tracking: the track may be on the wrong copy of
+  // a repeated structure.
+  void OfferPrior(const Rigid3& cam_from_world) { prior_.Publish(cam_from_world); }
+  // Priors taken into a frame so far.
+  std::uint64_t priors_used() const { return priors_used_.load(std::memory_order_acquire); }
+
   // How many swaps have happened, and the generation of the localizer now in use (0: the
   // first).
   std::uint64_t swaps() const { return swaps_.load(std::memory_order_acquire); }
@@ -97,6 +106,8 @@ class LocateStage {
   std::atomic<LocalizerSwap*> retired_{nullptr};
   std::atomic<std::uint64_t> swaps_{0};
   std::atomic<std::uint64_t> active_generation_{0};
+  LatestValue<Rigid3> prior_;
+  std::atomic<std::uint64_t> priors_used_{0};
 };
 
 // Where finished frames go (the DDS writers in the daemon, a recorder in tests). Called on the
