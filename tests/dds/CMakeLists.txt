@@ -40,3 +40,23 @@ sextant_add_test(dds echo_test SERIAL
   SOURCES echo_test.cc
   DEPS sextant_dds_test_util nlohmann_json::nlohmann_json)
 add_dependencies(test_dds_echo_test sextant)
+
+# The ROS 2 topics (tf, tf_static, diagnostics, map points, initial pose, odometry) against a
+# Cyclone DDS peer playing the ROS tools.
+add_executable(cyclone_ros_peer cyclone_ros_peer.c)
+target_link_libraries(cyclone_ros_peer PRIVATE sextant_cyclone_types CycloneDDS::ddsc)
+set_source_files_properties(cyclone_ros_peer.c PROPERTIES COMPILE_OPTIONS
+                            "-Wall;-Wextra;-Wpedantic;-Wshadow;-Wconversion;$<$<BOOL:${SEXTANT_WERROR}>:-Werror>")
+sextant_add_test(dds ros_topics_test SERIAL
+  SOURCES ros_topics_test.cc
+  DEPS sextant_dds_test_util)
+target_compile_definitions(test_dds_ros_topics_test PRIVATE
+                           CYCLONE_ROS_PEER="$<TARGET_FILE:cyclone_ros_peer>")
+add_dependencies(test_dds_ros_topics_test cyclone_ros_peer)
+
+# The odometry ring (lib/dds/src).
+sextant_add_test(dds transform_history_test
+  SOURCES transform_history_test.cc
+  DEPS sextant::dds sextant_testing)
+target_include_directories(test_dds_transform_history_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/dds/src)
+target_sources(test_dds_transform_history_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/dds/src/transform_history.cc)
