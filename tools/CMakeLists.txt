@@ -3,7 +3,7 @@ add_executable(sextant
   sextant/synth_command.cc sextant/echo_command.cc)
 target_link_libraries(sextant PRIVATE sextant::experiment sextant::localize sextant::synth
                                       sextant::map_builder sextant::sfm sextant::features sextant::core
-                                      sextant::dds
+                                      sextant::dds sextant::record
                                       CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 sextant_set_warnings(sextant)
 install(TARGETS sextant RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -3,6 +3,6 @@
 find_package(ZLIB REQUIRED)
 
 sextant_add_library(record
-  SOURCES src/mcap_writer.cc src/ros2_schemas.cc
+  SOURCES src/mcap_writer.cc src/ros2_recorder.cc src/ros2_schemas.cc
   DEPS sextant::core
   PRIVATE_DEPS ZLIB::ZLIB fmt::fmt)

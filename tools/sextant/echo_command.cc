@@ -21,6 +21,7 @@
 #include "sextant/dds/subscriber.h"
 #include "sextant/dds/topics.h"
 #include "sextant/localize/evaluation.h"
+#include "sextant/record/ros2_recorder.h"
 
 namespace sextant::cli {
 namespace {
@@ -37,7 +38,8 @@ struct EchoArguments {
   double timeout_s = 0;  // 0: none
   std::string profiles;
   bool reliable = false;
-  std::string tum;  // write the tracked poses as a TUM trajectory here
+  std::string tum;   // write the tracked poses as a TUM trajectory here
+  std::string mcap;  // record every sample received to this MCAP file
 };
 
 std::string StampText(std::int64_t ns) {
@@ -68,12 +70,14 @@ class Printer {
     if (received_ == 0) first_ns_ = r.receive_realtime_ns;
     last_ns_ = r.receive_realtime_ns;
     ++received_;
-    const std::string line = format_ == "jsonl" ? Json(r, latency_ms)
-                             : format_ == "csv" ? Csv(r)
-                                                : Text(r, latency_ms);
-    std::fputs(line.c_str(), stdout);
-    std::fputc('\n', stdout);
-    std::fflush(stdout);
+    if (format_ != "none") {
+      const std::string line = format_ == "jsonl" ? Json(r, latency_ms)
+                               : format_ == "csv" ? Csv(r)
+                                                  : Text(r, latency_ms);
+      std::fputs(line.c_str(), stdout);
+      std::fputc('\n', stdout);
+      std::fflush(stdout);
+    }
     if (Full()) done_.notify_all();
   }
 
@@ -81,7 +85,8 @@ class Printer {
     std::lock_guard lock(mutex_);
     if (Full()) return;
     ++received_;
-    if (format_ == "jsonl") {
+    if (format_ == "none") {
+    } else if (format_ == "jsonl") {
       const nlohmann::json j = {{"camera", camera},
                                 {"status", s.state},
                                 {"stalled_stage", s.stalled_stage},
@@ -118,11 +123,11 @@ class Printer {
     if (Full()) done_.notify_all();
   }
 
-  // Until `count` samples arrived (true), a signal, or `deadline` (false).
+  // Until `count` samples arrived (true), a signal, Stop() or `deadline` (false).
   bool Wait(std::optional<std::chrono::steady_clock::time_point> deadline) {
     std::unique_lock lock(mutex_);
     while (!Full()) {
-      if (stop_requested) return false;
+      if (stop_requested || stopped_) return false;
       if (deadline && std::chrono::steady_clock::now() >= *deadline) return false;
       // Signal handlers cannot notify a condition variable, so poll the flag.
       done_.wait_for(lock, std::chrono::milliseconds(50));
@@ -133,6 +138,18 @@ class Printer {
   int received() const {
     std::lock_guard lock(mutex_);
     return received_;
+  }
+
+  // --count samples have arrived: what comes after is neither printed nor recorded.
+  bool done() const {
+    std::lock_guard lock(mutex_);
+    return Full();
+  }
+
+  void Stop() {
+    std::lock_guard lock(mutex_);
+    stopped_ = true;
+    done_.notify_all();
   }
 
   void PrintSummary() const {
@@ -242,6 +259,7 @@ class Printer {
   mutable std::mutex mutex_;
   std::condition_variable done_;
   int received_ = 0;
+  bool stopped_ = false;
   std::int64_t first_ns_ = 0, last_ns_ = 0;
   std::vector<double> capture_to_receive_ms_;
   std::vector<double> publisher_total_ms_;
@@ -262,8 +280,8 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code) {
   echo->add_option("--topic", args->topic,
                    "explicit DDS topic, type from its suffix: rt/<camera>/pose, "
                    "rt/<camera>/pose_cov, <camera>/camera_pose, <camera>/status");
-  echo->add_option("--format", args->format, "text, csv or jsonl")
-      ->check(CLI::IsMember({"text", "csv", "jsonl"}));
+  echo->add_option("--format", args->format, "text, csv, jsonl, or none (the summary only)")
+      ->check(CLI::IsMember({"text", "csv", "jsonl", "none"}));
   echo->add_option("--count", args->count, "exit 0 after this many samples (0: no limit)")
       ->check(CLI::NonNegativeNumber);
   echo->add_option("--timeout", args->timeout_s,
@@ -276,6 +294,10 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code) {
   echo->add_option("--tum", args->tum,
                    "also write the tracked poses as a TUM trajectory (source time, world_from_cam) "
                    "for `sextant eval --truth groundtruth.txt`; needs the rich topic");
+  echo->add_option("--mcap", args->mcap,
+                   "also record every sample received (and, by camera, its status) to this MCAP "
+                   "file, ros2 profile, for Foxglove or `ros2 bag`; written as FILE.part and "
+                   "renamed when echo stops");
   OnRun(echo, exit_code, [args] {
     dds::SubscriberOptions options;
     options.domain = args->domain;
@@ -287,6 +309,12 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code) {
     const std::optional<dds::ParsedTopic> topic =
         args->topic.empty() ? std::nullopt : dds::ParseTopicName(args->topic);
     const bool status_topic = topic && topic->kind == dds::TopicKind::kStatus;
+
+    // Before subscribing: a path that cannot be written fails here, with its name.
+    std::optional<record::Ros2Recorder> recorder;
+    if (!args->mcap.empty()) recorder.emplace(args->mcap);
+    std::mutex recording_mutex;
+    std::string recording_error;  // the first one; the recording is then abandoned
 
     Printer printer(args->format, args->count);
     std::optional<std::chrono::steady_clock::time_point> deadline;
@@ -301,6 +329,30 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code) {
     sigaction(SIGINT, &action, nullptr);
     sigaction(SIGTERM, &action, nullptr);
 
+    dds::StatusCallback on_status;
+    if (status_topic) {
+      on_status = [&printer](const std::string& camera, const dds::StatusSample& s) {
+        printer.OnStatus(camera, s);
+      };
+    } else if (recorder && !topic) {
+      // Recording by camera: the status too, recorded but neither printed nor counted.
+      on_status = [](const std::string&, const dds::StatusSample&) {};
+    }
+    dds::SerializedCallback on_serialized;
+    if (recorder) {
+      on_serialized = [&](const dds::SerializedSample& s) {
+        if (printer.done()) return;  // the --count-th sample was the last
+        try {
+          recorder->Write(s.ros_topic, s.ros_type, s.cdr, s.receive_realtime_ns,
+                          s.source_realtime_ns);
+        } catch (const std::exception& e) {
+          std::lock_guard lock(recording_mutex);
+          if (recording_error.empty()) recording_error = e.what();
+          printer.Stop();
+        }
+      };
+    }
+
     bool complete = false;
     std::mutex trajectory_mutex;
     std::vector<TimedPose> trajectory;
@@ -314,15 +366,21 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code) {
               trajectory.push_back({r.pose.source_time_s, r.pose.world_from_cam.Inverse()});
             }
           },
-          status_topic ? dds::StatusCallback(
-                             [&printer](const std::string& camera, const dds::StatusSample& s) {
-                               printer.OnStatus(camera, s);
-                             })
-                       : dds::StatusCallback());
+          on_status, on_serialized);
       spdlog::debug("echo: listening on domain {}", args->domain);
       complete = printer.Wait(deadline);
     }  // no callback runs after the subscriber is gone
     printer.PrintSummary();
+    if (recorder) {
+      if (!recording_error.empty()) {
+        throw IoError(fmt::format("echo: recording to {} failed, nothing kept: {}", args->mcap,
+                                  recording_error));
+      }
+      recorder->Close();
+      spdlog::info("echo: {} message(s) on {} topic(s) recorded to {} ({} bytes)",
+                   recorder->message_count(), recorder->topic_count(), args->mcap,
+                   recorder->bytes_written());
+    }
     if (!args->tum.empty()) {
       // Sorted by time, one pose per instant (several cameras would collide: use --camera).
       std::sort(trajectory.begin(), trajectory.end(),

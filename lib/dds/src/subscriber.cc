@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <fastdds/rtps/common/SerializedPayload.h>
 #include <condition_variable>
 #include <ctime>
 #include <deque>
@@ -76,6 +77,30 @@ std::string TypeName(TopicKind kind) {
   return {};
 }
 
+// The ROS names of a DDS topic and type: rt/cam/pose -> /cam/pose (Sextant's own topics have
+// no rt/ prefix: cam/camera_pose -> /cam/camera_pose), and
+// geometry_msgs::msg::dds_::PoseStamped_ -> geometry_msgs/msg/PoseStamped.
+std::string RosTopicName(const std::string& dds_topic) {
+  return "/" + (dds_topic.rfind("rt/", 0) == 0 ? dds_topic.substr(3) : dds_topic);
+}
+
+std::string RosTypeName(std::string dds_type) {
+  if (const std::size_t at = dds_type.find("::dds_::"); at != std::string::npos) {
+    dds_type.erase(at, 6);
+  }
+  if (!dds_type.empty() && dds_type.back() == '_') dds_type.pop_back();
+  std::string ros;
+  for (std::size_t i = 0; i < dds_type.size(); ++i) {
+    if (dds_type.compare(i, 2, "::") == 0) {
+      ros += '/';
+      ++i;
+    } else {
+      ros += dds_type[i];
+    }
+  }
+  return ros;
+}
+
 fdds::TopicDataType* NewTypeSupport(TopicKind kind) {
   switch (kind) {
     case TopicKind::kPose:
@@ -94,12 +119,18 @@ fdds::TopicDataType* NewTypeSupport(TopicKind kind) {
 class Reader : public fdds::DataReaderListener {
  public:
   Reader(TopicKind kind, std::string topic, std::string camera, const PoseCallback* on_pose,
-         const StatusCallback* on_status)
+         const StatusCallback* on_status, const SerializedCallback* on_serialized)
       : kind_(kind),
         topic_(std::move(topic)),
         camera_(std::move(camera)),
         on_pose_(on_pose),
-        on_status_(on_status) {}
+        on_status_(on_status),
+        on_serialized_(on_serialized),
+        type_(NewTypeSupport(kind)) {
+    serialized_.topic = topic_;
+    serialized_.ros_topic = RosTopicName(topic_);
+    serialized_.ros_type = RosTypeName(TypeName(kind));
+  }
 
   void on_data_available(fdds::DataReader* reader) override {
     // Each receive thread (one per port) may call this; the sample buffers are shared.
@@ -158,9 +189,25 @@ class Reader : public fdds::DataReaderListener {
     fdds::SampleInfo info;
     while (reader->take_next_sample(message, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
-      const std::int64_t received = info.reception_timestamp.to_ns();
-      handle(received > 0 ? received : RealtimeNs());
+      std::int64_t received = info.reception_timestamp.to_ns();
+      if (received <= 0) received = RealtimeNs();
+      if (*on_serialized_) Serialized(message, received, info.source_timestamp.to_ns());
+      handle(received);
     }
+  }
+
+  // Serializes the sample again with its type support (this reader's own buffers, reused).
+  void Serialized(void* message, std::int64_t received, std::int64_t source) {
+    const std::uint32_t size = type_->getSerializedSizeProvider(message)();
+    payload_.reserve(size);
+    if (!type_->serialize(message, &payload_)) {
+      throw IoError(fmt::format("DDS: cannot serialize a sample of '{}' again", topic_));
+    }
+    const auto* bytes = reinterpret_cast<const std::byte*>(payload_.data);
+    serialized_.cdr.assign(bytes, bytes + payload_.length);
+    serialized_.receive_realtime_ns = received;
+    serialized_.source_realtime_ns = source > 0 ? source : 0;
+    (*on_serialized_)(serialized_);
   }
 
   ReceivedPose Plain(const std_msgs::msg::dds_::Header_& header, std::int64_t received) const {
@@ -179,6 +226,10 @@ class Reader : public fdds::DataReaderListener {
   const std::string camera_;
   const PoseCallback* on_pose_;
   const StatusCallback* on_status_;
+  const SerializedCallback* on_serialized_;
+  std::unique_ptr<fdds::TopicDataType> type_;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload_;
+  SerializedSample serialized_;
   geometry_msgs::msg::dds_::PoseStamped_ pose_;
   geometry_msgs::msg::dds_::PoseWithCovarianceStamped_ pose_cov_;
   sextant::msg::dds_::CameraPose_ camera_pose_;
@@ -191,6 +242,7 @@ struct Subscriber::Impl : public fdds::DomainParticipantListener {
   SubscriberOptions options;
   PoseCallback on_pose;
   StatusCallback on_status;
+  SerializedCallback on_serialized;
   fdds::DomainParticipant* participant = nullptr;
   fdds::Subscriber* subscriber = nullptr;
 
@@ -268,7 +320,8 @@ struct Subscriber::Impl : public fdds::DomainParticipantListener {
     fdds::Topic* topic =
         participant->create_topic(topic_name, support.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     if (topic == nullptr) throw IoError(fmt::format("DDS: cannot create topic '{}'", topic_name));
-    auto reader = std::make_unique<Reader>(kind, topic_name, camera, &on_pose, &on_status);
+    auto reader =
+        std::make_unique<Reader>(kind, topic_name, camera, &on_pose, &on_status, &on_serialized);
     const fdds::DataReaderQos qos = kind == TopicKind::kStatus
                                         ? internal::StatusReaderQos()
                                         : internal::PoseReaderQos(options.reliable, 32);
@@ -284,7 +337,8 @@ Subscriber::Subscriber(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Subscriber::~Subscriber() = default;
 
 std::unique_ptr<Subscriber> Subscriber::Create(const SubscriberOptions& options,
-                                               PoseCallback on_pose, StatusCallback on_status) {
+                                               PoseCallback on_pose, StatusCallback on_status,
+                                               SerializedCallback on_serialized) {
   options.Check();
   if (!on_pose) throw InputError("Subscriber: on_pose is empty");
   std::optional<ParsedTopic> explicit_topic;
@@ -299,6 +353,7 @@ std::unique_ptr<Subscriber> Subscriber::Create(const SubscriberOptions& options,
   impl->options = options;
   impl->on_pose = std::move(on_pose);
   impl->on_status = std::move(on_status);
+  impl->on_serialized = std::move(on_serialized);
   const std::string name =
       "sextant/echo/" + (options.camera.empty() ? std::string("all") : options.camera);
   impl->participant = internal::CreateParticipant(

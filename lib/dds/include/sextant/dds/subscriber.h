@@ -1,11 +1,13 @@
 // Receives Sextant's poses and status: the subscriber behind `sextant echo`.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "sextant/dds/samples.h"
 
@@ -35,16 +37,31 @@ struct SubscriberOptions {
   void Check() const;              // throws InputError naming the field
 };
 
+// A sample as it travels: for recordings (MCAP, ROS bags), which store the CDR as is.
+struct SerializedSample {
+  std::string topic;      // the DDS topic: rt/cam/pose, cam/camera_pose
+  std::string ros_topic;  // its ROS name: /cam/pose, /cam/camera_pose
+  std::string ros_type;   // geometry_msgs/msg/PoseStamped, sextant/msg/CameraPose
+  // The CDR with its 4-byte encapsulation header (re-serialized from the sample taken, the same
+  // bytes for these final types).
+  std::vector<std::byte> cdr;
+  std::int64_t receive_realtime_ns = 0;  // CLOCK_REALTIME when the sample arrived
+  std::int64_t source_realtime_ns = 0;   // the writer's source timestamp; 0 when unknown
+};
+
 using PoseCallback = std::function<void(const ReceivedPose&)>;
 using StatusCallback = std::function<void(const std::string& camera, const StatusSample&)>;
+using SerializedCallback = std::function<void(const SerializedSample&)>;
 
 class Subscriber {
  public:
   // The callbacks run on Fast DDS's threads, one sample at a time per topic, possibly
-  // concurrently across topics. Without on_status no status topic is read. Throws InputError
-  // or IoError.
+  // concurrently across topics. Without on_status no status topic is read. on_serialized, when
+  // given, gets every sample of every topic read, just before its typed callback. Throws
+  // InputError or IoError.
   static std::unique_ptr<Subscriber> Create(const SubscriberOptions& options, PoseCallback on_pose,
-                                            StatusCallback on_status = {});
+                                            StatusCallback on_status = {},
+                                            SerializedCallback on_serialized = {});
   ~Subscriber();  // no callback runs after it returns
   Subscriber(const Subscriber&) = delete;
   Subscriber& operator=(const Subscriber&) = delete;
