@@ -3,7 +3,7 @@
 find_package(ZLIB REQUIRED)
 
 sextant_add_test(record mcap_writer_test
-  SOURCES mcap_writer_test.cc
+  SOURCES mcap_writer_test.cc ros2_recorder_test.cc
   DEPS sextant::record sextant_testing ZLIB::ZLIB)
 
 # Writes <build>/tests/record/recordings/ for record/mcap_read (DDS domain 127).
