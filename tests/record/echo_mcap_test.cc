@@ -1,7 +1,7 @@
 // `sextant echo --mcap` against a real publisher in this process (DDS domain 127): writes the
 // recordings, the values published and the schema texts into <build>/tests/record/recordings,
 // where the Node test (read_mcap.mjs) reads them back with @mcap/core and @foxglove's CDR
-// reader. Each way echo stops is recorded once: --count, SIGINT, --timeout.
+// reader. Each way echo stops is recorded once: --count, SIGINT, SIGTERM, --timeout.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -175,14 +175,15 @@ TEST_F(EchoMcapTest, CameraUntilCount) {
   EXPECT_FALSE(std::filesystem::exists(path.string() + ".part"));
 }
 
-TEST_F(EchoMcapTest, RosPoseUntilSigint) {
-  const std::filesystem::path path = FreshOutput(Name() + ".mcap");
+// Records rt/<camera>/pose until `signal` arrives, after 10 samples.
+void RecordPoseUntil(int signal, const std::string& name) {
+  const std::filesystem::path path = FreshOutput(name + ".mcap");
   testing::Child echo({SextantBinary(), "echo", "--domain", std::to_string(kDomain), "--topic",
                        std::string("rt/") + kCamera + "/pose", "--reliable", "--mcap",
                        path.string()});
   std::string line;
   for (int i = 0; i < 10; ++i) ASSERT_TRUE(echo.ReadLine(&line, 10s)) << echo.ReadAllStderr();
-  echo.Signal(SIGINT);
+  echo.Signal(signal);
   int lines = 0;
   const int exit_code = Drain(&echo, &lines, 5s);
   const std::string err = echo.ReadAllStderr();
@@ -191,16 +192,20 @@ TEST_F(EchoMcapTest, RosPoseUntilSigint) {
   EXPECT_FALSE(std::filesystem::exists(path.string() + ".part"));
 }
 
+TEST_F(EchoMcapTest, RosPoseUntilSigint) { RecordPoseUntil(SIGINT, Name()); }
+TEST_F(EchoMcapTest, RosPoseUntilSigterm) { RecordPoseUntil(SIGTERM, Name()); }
+
 TEST_F(EchoMcapTest, RosPoseCovUntilTimeout) {
   const std::filesystem::path path = FreshOutput(Name() + ".mcap");
   testing::Child echo({SextantBinary(), "echo", "--domain", std::to_string(kDomain), "--topic",
                        std::string("rt/") + kCamera + "/pose_cov", "--timeout", "2", "--format",
-                       "none", "--mcap", path.string()});
+                       "none", "--mcap", path.string(), "--mcap-chunk-kib", "8"});
   int lines = 0;
   const int exit_code = Drain(&echo, &lines, 10s);
   const std::string err = echo.ReadAllStderr();
   EXPECT_EQ(exit_code, 0) << err;
   EXPECT_EQ(lines, 0) << "--format none prints no sample";
+  EXPECT_GT(std::filesystem::file_size(path), 3 * 8192u) << "several chunks, for the reader";
   EXPECT_TRUE(std::filesystem::exists(path)) << err;
   EXPECT_FALSE(std::filesystem::exists(path.string() + ".part"));
 }

@@ -36,12 +36,14 @@ function same(actual, expected, what) {
 }
 
 // What each recording must hold: topic -> [ROS type, least message count, exact count or null].
+// RosPoseCovUntilTimeout has chunks of 8 KiB, so several.
 const recordings = {
   CameraUntilCount: {
     "/rec_cam/camera_pose": ["sextant/msg/CameraPose", 20, 20],
     "/rec_cam/status": ["sextant/msg/Status", 1, null],
   },
   RosPoseUntilSigint: { "/rec_cam/pose": ["geometry_msgs/msg/PoseStamped", 10, null] },
+  RosPoseUntilSigterm: { "/rec_cam/pose": ["geometry_msgs/msg/PoseStamped", 10, null] },
   RosPoseCovUntilTimeout: {
     "/rec_cam/pose_cov": ["geometry_msgs/msg/PoseWithCovarianceStamped", 1, null],
   },
@@ -173,6 +175,9 @@ async function readRecording(name, topics) {
     check(new Set(list).size === list.length, `${name}: a frame recorded twice on ${topic}`);
   }
   const total = Object.values(counts).reduce((a, b) => a + b, 0);
+  if (name === "RosPoseCovUntilTimeout") {
+    check(indexed.chunkIndexes.length >= 3, `${name}: ${indexed.chunkIndexes.length} chunk(s)`);
+  }
   same(indexed.statistics?.messageCount, BigInt(total), `${name}: statistics message count`);
 
   // Streamed: every record in order, CRCs of chunks checked by the reader.

@@ -12,6 +12,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "command.h"
@@ -40,6 +41,7 @@ struct EchoArguments {
   bool reliable = false;
   std::string tum;   // write the tracked poses as a TUM trajectory here
   std::string mcap;  // record every sample received to this MCAP file
+  int mcap_chunk_kib = 1024;
 };
 
 std::string StampText(std::int64_t ns) {
@@ -298,6 +300,10 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code) {
                    "also record every sample received (and, by camera, its status) to this MCAP "
                    "file, ros2 profile, for Foxglove or `ros2 bag`; written as FILE.part and "
                    "renamed when echo stops");
+  echo->add_option("--mcap-chunk-kib", args->mcap_chunk_kib,
+                   "MCAP chunk size: smaller chunks let readers seek finer, larger ones index "
+                   "less")
+      ->check(CLI::Range(1, 1 << 20));
   OnRun(echo, exit_code, [args] {
     dds::SubscriberOptions options;
     options.domain = args->domain;
@@ -312,7 +318,11 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code) {
 
     // Before subscribing: a path that cannot be written fails here, with its name.
     std::optional<record::Ros2Recorder> recorder;
-    if (!args->mcap.empty()) recorder.emplace(args->mcap);
+    if (!args->mcap.empty()) {
+      record::McapWriterOptions mcap_options;
+      mcap_options.chunk_size = static_cast<std::size_t>(args->mcap_chunk_kib) * 1024;
+      recorder.emplace(args->mcap, mcap_options);
+    }
     std::mutex recording_mutex;
     std::string recording_error;  // the first one; the recording is then abandoned
 
