@@ -4,6 +4,7 @@
 // reader. Each way echo stops is recorded once: --count, SIGINT, SIGTERM, --timeout.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/resource.h>
 
 #include <atomic>
 #include <chrono>
@@ -207,6 +208,31 @@ TEST_F(EchoMcapTest, RosPoseCovUntilTimeout) {
   EXPECT_EQ(lines, 0) << "--format none prints no sample";
   EXPECT_GT(std::filesystem::file_size(path), 3 * 8192u) << "several chunks, for the reader";
   EXPECT_TRUE(std::filesystem::exists(path)) << err;
+  EXPECT_FALSE(std::filesystem::exists(path.string() + ".part"));
+}
+
+// A full disk mid-recording, as the file size limit makes it (echo inherits the limit and the
+// ignored SIGXFSZ): echo stops, exits 1 naming the file, and leaves nothing.
+TEST_F(EchoMcapTest, DiskErrorMidRecordingLeavesNothing) {
+  const std::filesystem::path path = FreshOutput(Name() + ".mcap");
+  rlimit old_limit{};
+  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &old_limit), 0);
+  const auto old_handler = signal(SIGXFSZ, SIG_IGN);
+  rlimit limit = old_limit;
+  limit.rlim_cur = 4096;
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &limit), 0);
+  testing::Child echo({SextantBinary(), "echo", "--domain", std::to_string(kDomain), "--topic",
+                       std::string("rt/") + kCamera + "/pose_cov", "--timeout", "10", "--format",
+                       "none", "--mcap", path.string(), "--mcap-chunk-kib", "1"});
+  setrlimit(RLIMIT_FSIZE, &old_limit);
+  signal(SIGXFSZ, old_handler);
+  const auto start = std::chrono::steady_clock::now();
+  const int exit_code = echo.Wait(15s);
+  const std::string err = echo.ReadAllStderr();
+  EXPECT_EQ(exit_code, 1) << err;
+  EXPECT_LT(std::chrono::steady_clock::now() - start, 8s) << "did not stop at the error";
+  EXPECT_NE(err.find("recording to " + path.string() + " failed"), std::string::npos) << err;
+  EXPECT_FALSE(std::filesystem::exists(path));
   EXPECT_FALSE(std::filesystem::exists(path.string() + ".part"));
 }
 
