@@ -256,7 +256,6 @@ TEST(McapWriterTest, ChunksAreIndexedAndCrcChecked) {
   }
   EXPECT_EQ(chunk_indexes, chunks.size());
   EXPECT_EQ(indexed_messages, 20u);
-  EXPECT_EQ(indexed_messages, 20u);
   EXPECT_GE(message_indexes, chunks.size());
 }
 
