@@ -6,7 +6,7 @@ sextant_add_test(record mcap_writer_test
   SOURCES mcap_writer_test.cc ros2_recorder_test.cc
   DEPS sextant::record sextant_testing ZLIB::ZLIB)
 
-# Writes <build>/tests/record/recordings/ for record/mcap_read (DDS domain 127).
+# Writes <build>/tests/record/recordings/ for record/mcap_read (DDS domain 119).
 sextant_add_test(record echo_mcap_test SERIAL
   SOURCES echo_mcap_test.cc
   DEPS sextant_dds_test_util sextant::record nlohmann_json::nlohmann_json

@@ -1,4 +1,4 @@
-// `sextant echo --mcap` against a real publisher in this process (DDS domain 127): writes the
+// `sextant echo --mcap` against a real publisher in this process (DDS domain 119): writes the
 // recordings, the values published and the schema texts into <build>/tests/record/recordings,
 // where the Node test (read_mcap.mjs) reads them back with @mcap/core and @foxglove's CDR
 // reader. Each way echo stops is recorded once: --count, SIGINT, SIGTERM, --timeout.
@@ -24,7 +24,7 @@ namespace {
 
 using namespace std::chrono_literals;
 
-constexpr int kDomain = 127;
+constexpr int kDomain = 119;
 constexpr const char* kCamera = "rec_cam";
 
 std::string SextantBinary() { return (sextant::testing::BinaryDir() / "tools/sextant").string(); }
