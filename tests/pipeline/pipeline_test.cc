@@ -383,6 +383,59 @@ TEST(LocateStage, SwapsFreeNothingAndANewerOfferReplacesAPendingOne) {
   pool.Release(frame);
 }
 
+// A repeated structure: the same points twice, 20 m apart. Global matching finds two equal
+// candidates for every keypoint and the ratio test rejects them all; an initial pose near the
+// truth (RViz's "2D Pose Estimate") makes matching guided, near one copy only.
+TEST(LocateStage, AnInitialPoseLocalizesWhatGlobalMatchingCannot) {
+  World world;
+  auto doubled = std::make_shared<KeypointMap>(*world.map);
+  const KeypointMap& one = *world.map;
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    doubled->positions.push_back(one.positions[i] + Eigen::Vector3d(20, 0, 0));
+    doubled->normals.push_back(one.normals[i]);
+    doubled->num_visible.push_back(one.num_visible[i]);
+    doubled->num_detected.push_back(one.num_detected[i]);
+    doubled->observation_offsets.push_back(0);
+  }
+  doubled->descriptors.insert(doubled->descriptors.end(), one.descriptors.begin(),
+                              one.descriptors.end());
+  doubled->descriptor_offsets.clear();
+  for (std::size_t i = 0; i <= doubled->size(); ++i) {
+    doubled->descriptor_offsets.push_back(static_cast<std::uint32_t>(i));
+  }
+  LocateStage stage(world.MakeLocalizer(doubled), WorldCamera(), TrackingOptions{});
+  WorldExtractor extractor(world.map, kFps);  // sees the first copy
+  FramePool pool(1, 640, 480, 2048);
+  Frame* frame = pool.Acquire();
+  auto locate = [&](int number) {
+    testing::StampFrameNumber(&frame->gray, static_cast<std::uint32_t>(number));
+    frame->stamp.source_time_s = number / kFps;
+    extractor.Extract(frame->gray, &frame->features);
+    stage.Process(frame);
+    return frame->result;
+  };
+  for (int number = 0; number < 5; ++number) {
+    EXPECT_EQ(locate(number).pose.verdict, PoseVerdict::kLost) << "frame " << number;
+  }
+  // 5 cm and about a degree off the truth.
+  const Rigid3 truth = WorldPose(5 / kFps);
+  const Rigid3 nudge{Eigen::Quaterniond(Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY())),
+                     {0.05, 0, 0}};
+  stage.OfferPrior(nudge * truth);
+  const LocalizationResult with_prior = locate(5);
+  EXPECT_EQ(stage.priors_used(), 1u);
+  ASSERT_EQ(with_prior.pose.verdict, PoseVerdict::kOk);
+  EXPECT_EQ(with_prior.mode, MatchingMode::kGuided);
+  EXPECT_LT(PoseError(with_prior.pose.cam_from_world, truth), 1e-6);
+  for (int number = 6; number < 12; ++number) {  // tracking goes on from there
+    const LocalizationResult r = locate(number);
+    EXPECT_EQ(r.pose.verdict, PoseVerdict::kOk) << "frame " << number;
+    EXPECT_LT(PoseError(r.pose.cam_from_world, WorldPose(number / kFps)), 1e-6);
+  }
+  EXPECT_EQ(stage.priors_used(), 1u) << "a prior is used once";
+  pool.Release(frame);
+}
+
 // The hot path: once tracking, no thread of the pipeline allocates (source, extraction stand-in,
 // guided matching, pose, sink).
 TEST(Pipeline, SteadyStateAllocatesNothing) {
