@@ -90,6 +90,7 @@ pose:
 tracking:
   constant_velocity: true  # predict the next pose from the last two (else: the last pose)
   max_prediction_gap_s: 0.5
+  initial_pose_window_px: 80  # guided search radius around an initial pose (rt/initialpose)
 
 pipeline:
   drop_policy: auto        # newest_wins (real time: a late stage skips to the newest frame,

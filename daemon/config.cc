@@ -418,9 +418,11 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
     }
     ReadLocalizer(r, root, &c.localizer, &c.extractor_from_map);
     if (const YAML::Node t = r.Section(root, "tracking", ""); t) {
-      r.Keys(t, "tracking", {"constant_velocity", "max_prediction_gap_s"});
+      r.Keys(t, "tracking",
+             {"constant_velocity", "max_prediction_gap_s", "initial_pose_window_px"});
       r.Get(t, "constant_velocity", "tracking", &c.tracking.constant_velocity);
       r.Get(t, "max_prediction_gap_s", "tracking", &c.tracking.max_prediction_gap_s);
+      r.Get(t, "initial_pose_window_px", "tracking", &c.tracking.initial_pose_window_px);
       r.Checked(t, "tracking", [&] { c.tracking.Check(); });
     }
     if (const YAML::Node p = r.Section(root, "pipeline", ""); p) {

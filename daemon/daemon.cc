@@ -329,6 +329,7 @@ class Daemon {
       pipeline_->locate().OfferPrior(*pending_prior_);
       pending_prior_.reset();
       message_ = "initial pose received: the next frame is matched near it";
+      spdlog::info("{}", message_);
     }
   }
 
@@ -482,7 +483,8 @@ class Daemon {
     d.stamp_ns = ClockNs(CLOCK_REALTIME);
     d.name = "sextant: " + config_.camera_name;
     d.hardware_id = source_ ? source_->Describe() : "";
-    if (state == "tracking") {
+    // The states are the status's: the last verdict (ok, weak, lost) or the daemon's own.
+    if (state == "ok") {
       d.level = dds::DiagnosticLevel::kOk;
       d.message = "tracking";
     } else if (state == "weak" || state == "starting" || state == "stopping") {

@@ -45,6 +45,10 @@ set_tests_properties(daemon/library_closure PROPERTIES LABELS daemon RESOURCE_LO
 
 daemon_process_test(faults faults_test.cc 300)
 
+# As a ROS 2 node sees it: tf, diagnostics, map points and an initial pose, from a Cyclone peer.
+daemon_process_test(ros ros_test.cc 300 cyclone_ros_peer)
+target_compile_definitions(test_daemon_ros PRIVATE CYCLONE_ROS_PEER="$<TARGET_FILE:cyclone_ros_peer>")
+
 # Signals (SIGHUP, a burst, SIGTERM, SIGINT) in every state of the daemon, and memory over
 # reloads.
 daemon_process_test(signals signals_test.cc 1200)

@@ -10,10 +10,12 @@
  *   cyclone_ros_peer <domain> cloud <topic> <timeout_s>
  *       the first PointCloud2 (transient local): <frame_id> <width> <height> <point_step>
  *       <fields as name:offset:datatype,...> <x0> <y0> <z0> <x_last> <y_last> <z_last>
- *   cyclone_ros_peer <domain> odom <odom> <base> <rate_hz> <seconds> <tx> <ty> <tz> <qx> <qy> <qz>
- * <qw> publishes that odom -> base transform on rt/tf, stamped now, at rate_hz cyclone_ros_peer
- * <domain> initialpose <frame_id> <timeout_s> <x> <y> <z> <qx> <qy> <qz> <qw> waits for a reader of
- * rt/initialpose, sends one pose (reliable), waits for its ack
+ *   cyclone_ros_peer <domain> latched-pose <topic> <timeout_s>
+ *       the first PoseWithCovarianceStamped of a transient-local reader: <sec> <nanosec> <x> <y>
+ * <z> cyclone_ros_peer <domain> odom <odom> <base> <rate_hz> <seconds> <tx> <ty> <tz> <qx> <qy>
+ * <qz> <qw> publishes that odom -> base transform on rt/tf, stamped now, at rate_hz
+ * cyclone_ros_peer <domain> initialpose <frame_id> <timeout_s> <x> <y> <z> <qx> <qy> <qz> <qw>
+ * waits for a reader of rt/initialpose, sends one pose (reliable), waits for its ack
  *
  * Exit codes: 0 done, 1 timeout, 2 bad use. Configure Cyclone with CYCLONEDDS_URI. */
 #include <dds/dds.h>
@@ -29,10 +31,11 @@ static int Usage(const char* program) {
           "usage: %s <domain> tf <topic> <count> <timeout_s>\n"
           "       %s <domain> diagnostics <count> <timeout_s>\n"
           "       %s <domain> cloud <topic> <timeout_s>\n"
+          "       %s <domain> latched-pose <topic> <timeout_s>\n"
           "       %s <domain> odom <odom> <base> <rate_hz> <seconds> <tx> <ty> <tz> <qx> <qy> <qz> "
           "<qw>\n"
           "       %s <domain> initialpose <frame_id> <timeout_s> <x> <y> <z> <qx> <qy> <qz> <qw>\n",
-          program, program, program, program, program);
+          program, program, program, program, program, program);
   return 2;
 }
 
@@ -131,6 +134,14 @@ static long PrintCloud(const void* sample) {
   }
   printf(" %.9g %.9g %.9g %.9g %.9g %.9g\n", first[0], first[1], first[2], last[0], last[1],
          last[2]);
+  fflush(stdout);
+  return 1;
+}
+
+static long PrintPose(const void* sample) {
+  const geometry_msgs_msg_dds__PoseWithCovarianceStamped_* m = sample;
+  printf("%d %u %.17g %.17g %.17g\n", (int)m->header.stamp.sec, (unsigned)m->header.stamp.nanosec,
+         m->pose.pose.position.x, m->pose.pose.position.y, m->pose.pose.position.z);
   fflush(stdout);
   return 1;
 }
@@ -249,6 +260,10 @@ int main(int argc, char** argv) {
     const dds_entity_t reader =
         Reader(participant, &sensor_msgs_msg_dds__PointCloud2__desc, argv[3], 1);
     code = Take(participant, reader, 1, strtod(argv[4], NULL), PrintCloud) >= 1 ? 0 : 1;
+  } else if (strcmp(mode, "latched-pose") == 0 && argc == 5) {
+    const dds_entity_t reader =
+        Reader(participant, &geometry_msgs_msg_dds__PoseWithCovarianceStamped__desc, argv[3], 1);
+    code = Take(participant, reader, 1, strtod(argv[4], NULL), PrintPose) >= 1 ? 0 : 1;
   } else if (strcmp(mode, "odom") == 0 && argc == 14) {
     code = PublishOdometry(participant, argv);
   } else if (strcmp(mode, "initialpose") == 0 && argc == 12) {

@@ -236,6 +236,27 @@ TEST(RosTopicsTest, DiagnosticsAndMapPointsReachRosTools) {
   EXPECT_EQ(line, "1 sextant: ros|tracking with few inliers|/dev/video0|state=weak;inliers=17;");
 }
 
+// Like AMCL's amcl_pose: a subscriber that comes late still gets the last pose.
+TEST(RosTopicsTest, PoseCovIsLatchedForALateSubscriber) {
+  constexpr int kDomain = 114;
+  const auto publisher = Publisher::Create(Options(kDomain));
+  PoseSample last;
+  for (std::uint64_t frame = 1; frame <= 3; ++frame) {
+    last = testing::MakePose(frame);
+    last.state = TrackingState::kTracking;
+    ASSERT_TRUE(publisher->PublishPose(last));
+  }
+  auto late = StartPeer(kDomain, {"latched-pose", TopicName(TopicKind::kPoseCov, "ros"), "10"});
+  std::string text;
+  ASSERT_TRUE(late->ReadLine(&text, 10s)) << late->ReadAllStderr();
+  std::istringstream in(text);
+  std::int64_t sec = 0, nanosec = 0;
+  Eigen::Vector3d p;
+  ASSERT_TRUE(in >> sec >> nanosec >> p.x() >> p.y() >> p.z()) << text;
+  EXPECT_EQ(sec * 1'000'000'000 + nanosec, last.stamp_ns);
+  EXPECT_EQ(p, last.world_from_cam.translation);
+}
+
 TEST(RosTopicsTest, InitialPoseIsTheCameraPoseFromTheBasePose) {
   constexpr int kDomain = 118;
   PublisherOptions options = Options(kDomain);

@@ -73,12 +73,17 @@ LocalizationResult Localizer::Localize(const cv::Mat& gray, const Camera& camera
 }
 
 LocalizationResult Localizer::LocalizeFeatures(const Features& features, const Camera& camera,
-                                               const Rigid3* predicted) {
+                                               const Rigid3* predicted, double guided_window_px) {
   LocalizationResult result;
   result.keypoints = static_cast<int>(features.size());
   if (predicted != nullptr) {
     const auto start = std::chrono::steady_clock::now();
-    matcher_.MatchGuided(features, camera, *predicted, &matches_);
+    if (guided_window_px > 0) {
+      matcher_.MatchGuided(features, camera, *predicted, guided_window_px, options_.matcher.ratio,
+                           &matches_);
+    } else {
+      matcher_.MatchGuided(features, camera, *predicted, &matches_);
+    }
     result.timings.matching_ms = MillisecondsSince(start);
     result.mode = MatchingMode::kGuided;
     Solve(features, camera, &result);

@@ -37,6 +37,9 @@ void TrackingOptions::Check() const {
   if (!(max_prediction_gap_s > 0 && max_prediction_gap_s <= 60)) {
     throw InputError("max_prediction_gap_s must be in (0, 60]");
   }
+  if (!(initial_pose_window_px >= 1 && initial_pose_window_px <= 1000)) {
+    throw InputError("initial_pose_window_px must be in [1, 1000]");
+  }
 }
 
 void MotionModel::Update(double t, const Rigid3* cam_from_world) {
@@ -67,7 +70,7 @@ std::optional<Rigid3> MotionModel::Predict(double t) const {
 
 LocateStage::LocateStage(std::unique_ptr<Localizer> localizer, const Camera& camera,
                          const TrackingOptions& tracking)
-    : localizer_(std::move(localizer)), camera_(camera), motion_(tracking) {
+    : localizer_(std::move(localizer)), camera_(camera), tracking_(tracking), motion_(tracking) {
   tracking.Check();
 }
 
@@ -106,14 +109,16 @@ void LocateStage::Process(Frame* frame) noexcept {
   } else {
     try {
       std::optional<Rigid3> predicted = motion_.Predict(t);
+      double window_px = 0;  // the matcher's own
       Rigid3 prior;
       if (prior_.TakeNewest(&prior)) {
         predicted = prior;
+        window_px = tracking_.initial_pose_window_px;
         motion_.Reset();  // the old track must not pull the next prediction back
         priors_used_.fetch_add(1, std::memory_order_acq_rel);
       }
-      result =
-          localizer_->LocalizeFeatures(frame->features, camera_, predicted ? &*predicted : nullptr);
+      result = localizer_->LocalizeFeatures(frame->features, camera_,
+                                            predicted ? &*predicted : nullptr, window_px);
     } catch (...) {
       result = LocalizationResult{};
       result.failure = "localization failed";

@@ -66,9 +66,12 @@ class Localizer {
   // by it; when the guided pose is lost, global matching relocalizes.
   LocalizationResult Localize(const cv::Mat& gray, const Camera& camera,
                               const Rigid3* predicted = nullptr);
-  // With features already extracted (their keypoints in the image of `camera`).
+  // With features already extracted (their keypoints in the image of `camera`). A positive
+  // `guided_window_px` widens (or narrows) the guided search around the prediction for this
+  // frame, for a prior less certain than the last pose (a user's initial pose).
   LocalizationResult LocalizeFeatures(const Features& features, const Camera& camera,
-                                      const Rigid3* predicted = nullptr);
+                                      const Rigid3* predicted = nullptr,
+                                      double guided_window_px = 0);
 
   // Sizes the per-frame buffers for up to `max_keypoints` query keypoints in images of
   // `camera`: a localizer built off the hot path (a map reload) then neither allocates nor frees

@@ -38,6 +38,9 @@ struct TrackingOptions {
   bool constant_velocity = true;
   // No prediction across a gap longer than this (seconds of capture time): global matching.
   double max_prediction_gap_s = 0.5;
+  // Guided search radius around the projections of an initial pose (OfferPrior): a user's
+  // pose is coarser than the last tracked one (3 cm at 0.5 m is already ~30 px at 640x480).
+  double initial_pose_window_px = 80;
   void Check() const;
 };
 
@@ -101,6 +104,7 @@ class LocateStage {
  private:
   std::unique_ptr<Localizer> localizer_;
   Camera camera_;
+  TrackingOptions tracking_;
   MotionModel motion_;
   std::atomic<LocalizerSwap*> pending_{nullptr};
   std::atomic<LocalizerSwap*> retired_{nullptr};
