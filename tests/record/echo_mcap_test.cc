@@ -82,6 +82,9 @@ StatusSample MakeStatus() {
   return s;
 }
 
+// Exact in float32, as PointCloud2 carries them.
+std::vector<Eigen::Vector3d> MapPoints() { return {{1.5, -2.25, 3.0}, {0, 0.125, -8}, {4, 5, 6}}; }
+
 // Publishes a pose every 10 ms while alive, and the status once; keeps what it sent, by frame.
 class RecordingPublisher {
  public:
@@ -92,6 +95,7 @@ class RecordingPublisher {
     options.profiles = testing::LoopbackProfile();
     publisher_ = Publisher::Create(options);
     publisher_->PublishStatus(MakeStatus());
+    publisher_->PublishMapPoints(MapPoints());  // latched: echo, started later, still gets it
     thread_ = std::thread([this] {
       for (std::uint64_t frame = 1; !stop_; ++frame) {
         const PoseSample sample = testing::MakePose(frame);
@@ -130,10 +134,13 @@ class RecordingPublisher {
                                    {"skipped_frames", s.skipped_frames},
                                    {"drops", s.drops},
                                    {"map_loading", s.map_loading}};
+    nlohmann::json points = nlohmann::json::array();
+    for (const Eigen::Vector3d& p : MapPoints()) points.push_back({p.x(), p.y(), p.z()});
     std::ofstream(path) << nlohmann::json{
         {"camera", kCamera},
         {"frame_id", "map"},
         {"frames", frames},
+        {"map_points", points},
         {"status", status}}.dump(1);
   }
 

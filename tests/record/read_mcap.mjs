@@ -41,6 +41,9 @@ const recordings = {
   CameraUntilCount: {
     "/rec_cam/camera_pose": ["sextant/msg/CameraPose", 20, 20],
     "/rec_cam/status": ["sextant/msg/Status", 1, null],
+    // The ROS context: map -> camera with each tracked pose, and the latched map.
+    "/tf": ["tf2_msgs/msg/TFMessage", 1, null],
+    "/rec_cam/map_points": ["sensor_msgs/msg/PointCloud2", 1, 1],
   },
   RosPoseUntilSigint: { "/rec_cam/pose": ["geometry_msgs/msg/PoseStamped", 10, null] },
   RosPoseUntilSigterm: { "/rec_cam/pose": ["geometry_msgs/msg/PoseStamped", 10, null] },
@@ -103,6 +106,35 @@ function checkMessage(topic, message, expected, byStamp, what) {
     same([l.queue_ms, l.extract_ms, l.match_ms, l.pose_ms, l.total_ms], sent.latency,
          `${what} latency`);
     return sent.frame;
+  }
+  if (topic.endsWith("/map_points")) {
+    same([message.header.frame_id, message.width, message.height, message.point_step,
+          message.is_bigendian, message.is_dense],
+         [expected.frame_id, expected.map_points.length, 1, 12, false, true], `${what} layout`);
+    same(message.fields.map((f) => [f.name, f.offset, f.datatype, f.count]),
+         [["x", 0, 7, 1], ["y", 4, 7, 1], ["z", 8, 7, 1]], `${what} fields`);
+    const data = new DataView(message.data.buffer, message.data.byteOffset, message.data.byteLength);
+    const points = [];
+    for (let i = 0; i < message.width; i++) {
+      points.push([0, 4, 8].map((o) => data.getFloat32(12 * i + o, true)));
+    }
+    same(points, expected.map_points, `${what} points`);
+    return undefined;
+  }
+  if (topic === "/tf") {
+    for (const t of message.transforms) {
+      same([t.header.frame_id, t.child_frame_id], [expected.frame_id, `${expected.camera}_optical_frame`],
+           `${what} frames`);
+      const sent = byStamp.get(`${t.header.stamp.sec}.${t.header.stamp.nanosec}`);
+      check(sent !== undefined, `${what}: a transform at a stamp never published`);
+      if (!sent) continue;
+      check(sent.state !== 2, `${what}: a transform of a lost frame`);
+      same([t.transform.translation.x, t.transform.translation.y, t.transform.translation.z],
+           sent.position, `${what} translation`);
+      same([t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
+            t.transform.rotation.w], sent.orientation_xyzw, `${what} rotation`);
+    }
+    return undefined;
   }
   // The plain ROS types: found by their stamp.
   const stamp = `${message.header.stamp.sec}.${message.header.stamp.nanosec}`;

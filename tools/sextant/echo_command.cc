@@ -298,8 +298,9 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code) {
                    "for `sextant eval --truth groundtruth.txt`; needs the rich topic");
   echo->add_option("--mcap", args->mcap,
                    "also record every sample received (and, by camera, its status) to this MCAP "
-                   "file, ros2 profile, for Foxglove or `ros2 bag`; written as FILE.part and "
-                   "renamed when echo stops");
+                   "file, ros2 profile, for Foxglove or `ros2 bag`, with the ROS context: /tf, "
+                   "/tf_static, /diagnostics and each camera's map_points; written as FILE.part "
+                   "and renamed when echo stops");
   echo->add_option("--mcap-chunk-kib", args->mcap_chunk_kib,
                    "MCAP chunk size: smaller chunks let readers seek finer, larger ones index "
                    "less")
@@ -311,6 +312,7 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code) {
     options.topic = args->topic;
     options.profiles = args->profiles;
     options.reliable = args->reliable;
+    options.ros_context = !args->mcap.empty();
     options.Check();
     const std::optional<dds::ParsedTopic> topic =
         args->topic.empty() ? std::nullopt : dds::ParseTopicName(args->topic);

@@ -236,6 +236,57 @@ class Reader : public fdds::DataReaderListener {
   sextant::msg::dds_::Status_ status_;
 };
 
+// A reader of a ROS topic whose samples only go to the serialized callback (the ROS context
+// of a recording): takes into a sample of its type support and serializes it again.
+class RawReader : public fdds::DataReaderListener {
+ public:
+  RawReader(std::string topic, fdds::TopicDataType* type, const SerializedCallback* on_serialized)
+      : topic_(std::move(topic)),
+        type_(type),
+        sample_(type_->createData()),
+        on_serialized_(on_serialized) {
+    serialized_.topic = topic_;
+    serialized_.ros_topic = RosTopicName(topic_);
+    serialized_.ros_type = RosTypeName(type_->getName());
+  }
+  ~RawReader() override { type_->deleteData(sample_); }
+  RawReader(const RawReader&) = delete;
+  RawReader& operator=(const RawReader&) = delete;
+
+  void on_data_available(fdds::DataReader* reader) override {
+    std::lock_guard lock(mutex_);
+    try {
+      fdds::SampleInfo info;
+      while (reader->take_next_sample(sample_, &info) == ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data) continue;
+        std::int64_t received = info.reception_timestamp.to_ns();
+        if (received <= 0) received = RealtimeNs();
+        payload_.reserve(type_->getSerializedSizeProvider(sample_)());
+        if (!type_->serialize(sample_, &payload_)) {
+          throw IoError(fmt::format("DDS: cannot serialize a sample of '{}' again", topic_));
+        }
+        const auto* bytes = reinterpret_cast<const std::byte*>(payload_.data);
+        serialized_.cdr.assign(bytes, bytes + payload_.length);
+        serialized_.receive_realtime_ns = received;
+        const std::int64_t source = info.source_timestamp.to_ns();
+        serialized_.source_realtime_ns = source > 0 ? source : 0;
+        (*on_serialized_)(serialized_);
+      }
+    } catch (const std::exception& e) {  // a callback's error must not end Fast DDS's thread
+      spdlog::error("DDS: reading '{}': {}", topic_, e.what());
+    }
+  }
+
+ private:
+  std::mutex mutex_;
+  const std::string topic_;
+  std::unique_ptr<fdds::TopicDataType> type_;
+  void* sample_;
+  const SerializedCallback* on_serialized_;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload_;
+  SerializedSample serialized_;
+};
+
 }  // namespace
 
 struct Subscriber::Impl : public fdds::DomainParticipantListener {
@@ -254,8 +305,9 @@ struct Subscriber::Impl : public fdds::DomainParticipantListener {
   std::set<std::string> known_topics;  // guarded by queue_mutex
   bool stopping = false;               // guarded by queue_mutex
   mutable std::mutex setup_mutex;
-  std::set<std::string> registered_types;        // guarded by setup_mutex
-  std::vector<std::unique_ptr<Reader>> readers;  // guarded by setup_mutex
+  std::set<std::string> registered_types;               // guarded by setup_mutex
+  std::vector<std::unique_ptr<Reader>> readers;         // guarded by setup_mutex
+  std::vector<std::unique_ptr<RawReader>> raw_readers;  // guarded by setup_mutex
   std::thread worker;  // all-cameras mode: makes the readers discovery asks for
 
   ~Impl() override {
@@ -301,6 +353,10 @@ struct Subscriber::Impl : public fdds::DomainParticipantListener {
       const std::string topic = TopicName(next.kind, next.camera);
       try {
         MakeReader(next.kind, topic, next.camera);
+        if (next.kind == TopicKind::kCameraPose && WantsRosContext()) {
+          MakeRawReader<sensor_msgs::msg::dds_::PointCloud2_PubSubType>(MapPointsTopic(next.camera),
+                                                                        true);
+        }
         spdlog::debug("DDS: reading '{}'", topic);
       } catch (const std::exception& e) {
         spdlog::error("{}", e.what());
@@ -308,9 +364,13 @@ struct Subscriber::Impl : public fdds::DomainParticipantListener {
     }
   }
 
-  void MakeReader(TopicKind kind, const std::string& topic_name, const std::string& camera) {
-    std::lock_guard lock(setup_mutex);
-    fdds::TypeSupport support(NewTypeSupport(kind));
+  bool WantsRosContext() const {
+    return options.ros_context && on_serialized && options.topic.empty();
+  }
+
+  // Registers the type once; the caller holds setup_mutex.
+  fdds::Topic* MakeTopic(fdds::TopicDataType* type, const std::string& topic_name) {
+    fdds::TypeSupport support(type);
     if (registered_types.count(support.get_type_name()) == 0) {
       if (support.register_type(participant) != ReturnCode_t::RETCODE_OK) {
         throw IoError(fmt::format("DDS: cannot register type {}", support.get_type_name()));
@@ -320,6 +380,28 @@ struct Subscriber::Impl : public fdds::DomainParticipantListener {
     fdds::Topic* topic =
         participant->create_topic(topic_name, support.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     if (topic == nullptr) throw IoError(fmt::format("DDS: cannot create topic '{}'", topic_name));
+    return topic;
+  }
+
+  // A ROS context topic (reliable, as tf2 and RViz read them; latched ones transient local).
+  template <typename PubSubType>
+  void MakeRawReader(std::string_view name, bool latched) {
+    std::lock_guard lock(setup_mutex);
+    const std::string topic_name(name);
+    fdds::Topic* topic = MakeTopic(new PubSubType(), topic_name);
+    auto reader = std::make_unique<RawReader>(topic_name, new PubSubType(), &on_serialized);
+    const fdds::DataReaderQos qos =
+        latched ? internal::StatusReaderQos() : internal::PoseReaderQos(true, 100);
+    if (subscriber->create_datareader(topic, qos, reader.get(), fdds::StatusMask::all()) ==
+        nullptr) {
+      throw IoError(fmt::format("DDS: cannot create the reader of '{}'", topic_name));
+    }
+    raw_readers.push_back(std::move(reader));
+  }
+
+  void MakeReader(TopicKind kind, const std::string& topic_name, const std::string& camera) {
+    std::lock_guard lock(setup_mutex);
+    fdds::Topic* topic = MakeTopic(NewTypeSupport(kind), topic_name);
     auto reader =
         std::make_unique<Reader>(kind, topic_name, camera, &on_pose, &on_status, &on_serialized);
     const fdds::DataReaderQos qos = kind == TopicKind::kStatus
@@ -370,6 +452,16 @@ std::unique_ptr<Subscriber> Subscriber::Create(const SubscriberOptions& options,
     if (impl->on_status) {
       impl->MakeReader(TopicKind::kStatus, TopicName(TopicKind::kStatus, options.camera),
                        options.camera);
+    }
+  }
+  if (impl->WantsRosContext()) {
+    impl->MakeRawReader<tf2_msgs::msg::dds_::TFMessage_PubSubType>(kTfTopic, false);
+    impl->MakeRawReader<tf2_msgs::msg::dds_::TFMessage_PubSubType>(kTfStaticTopic, true);
+    impl->MakeRawReader<diagnostic_msgs::msg::dds_::DiagnosticArray_PubSubType>(kDiagnosticsTopic,
+                                                                                false);
+    if (!options.camera.empty()) {
+      impl->MakeRawReader<sensor_msgs::msg::dds_::PointCloud2_PubSubType>(
+          MapPointsTopic(options.camera), true);
     }
   }
   if (impl->WantsAll()) impl->worker = std::thread([p = impl.get()] { p->RunWorker(); });

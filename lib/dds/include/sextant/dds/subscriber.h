@@ -34,7 +34,11 @@ struct SubscriberOptions {
   std::string topic;
   std::filesystem::path profiles;  // as PublisherOptions::profiles (participant profile only)
   bool reliable = false;           // RELIABLE pose readers instead of BEST_EFFORT
-  void Check() const;              // throws InputError naming the field
+  // With a serialized callback (recordings) and no explicit topic: also read the ROS context
+  // of the cameras, rt/tf, rt/tf_static, rt/diagnostics and rt/<camera>/map_points, so that a
+  // recording shows the map and the frames. They reach only the serialized callback.
+  bool ros_context = false;
+  void Check() const;  // throws InputError naming the field
 };
 
 // A sample as it travels: for recordings (MCAP, ROS bags), which store the CDR as is.
