@@ -28,9 +28,9 @@ function(daemon_process_test name source timeout)
   add_dependencies(test_daemon_${name} sextantd ${ARGN})
 endfunction()
 
-daemon_process_test(end_to_end daemon_test.cc 300 cyclone_pose_listener sextant)
+daemon_process_test(end_to_end daemon_test.cc 300 cyclone_ros_peer sextant)
 target_compile_definitions(test_daemon_end_to_end PRIVATE
-                           CYCLONE_POSE_LISTENER="$<TARGET_FILE:cyclone_pose_listener>")
+                           CYCLONE_ROS_PEER="$<TARGET_FILE:cyclone_ros_peer>")
 
 add_test(NAME daemon/systemd_unit
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_unit.sh ${PROJECT_BINARY_DIR}/systemd/sextant.service

@@ -58,7 +58,7 @@ class CycloneDaemonTest : public DaemonTest {
     constexpr int kCount = 20;
     setenv("CYCLONEDDS_URI",
            ("file://" + (source_ / "config/dds/cyclone-loopback.xml").string()).c_str(), 1);
-    testing::Process listener({CYCLONE_POSE_LISTENER, std::to_string(domain), "rt/cyclone/pose",
+    testing::Process listener({CYCLONE_ROS_PEER, std::to_string(domain), "pose", "rt/cyclone/pose",
                                std::to_string(kCount), "60", reliability},
                               scratch_.path() / "cyclone.log");
     unsetenv("CYCLONEDDS_URI");

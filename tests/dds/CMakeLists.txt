@@ -23,17 +23,19 @@ sextant_add_test(dds alloc_test SERIAL
 # Cyclone DDS interop: a C reader built from the same IDL by idlc, run by the test as a child.
 idlc_generate(TARGET sextant_cyclone_types FILES ${PROJECT_SOURCE_DIR}/idl/sextant.idl
               DEFAULT_EXTENSIBILITY final)
-add_executable(cyclone_pose_listener cyclone_pose_listener.c)
-target_link_libraries(cyclone_pose_listener PRIVATE sextant_cyclone_types CycloneDDS::ddsc)
+# The Cyclone side of every interop test: a pose subscriber and the ROS tools (tf2, diagnostics,
+# RViz's map and initial pose, odometry), in one program.
+add_executable(cyclone_ros_peer cyclone_ros_peer.c)
+target_link_libraries(cyclone_ros_peer PRIVATE sextant_cyclone_types CycloneDDS::ddsc)
 # The project's warnings on this file only (idlc's generated C is compiled in this target too).
-set_source_files_properties(cyclone_pose_listener.c PROPERTIES COMPILE_OPTIONS
+set_source_files_properties(cyclone_ros_peer.c PROPERTIES COMPILE_OPTIONS
                             "-Wall;-Wextra;-Wpedantic;-Wshadow;-Wconversion;$<$<BOOL:${SEXTANT_WERROR}>:-Werror>")
 sextant_add_test(dds cyclone_interop_test SERIAL
   SOURCES cyclone_interop_test.cc
   DEPS sextant_dds_test_util)
 target_compile_definitions(test_dds_cyclone_interop_test PRIVATE
-                           CYCLONE_POSE_LISTENER="$<TARGET_FILE:cyclone_pose_listener>")
-add_dependencies(test_dds_cyclone_interop_test cyclone_pose_listener)
+                           CYCLONE_ROS_PEER="$<TARGET_FILE:cyclone_ros_peer>")
+add_dependencies(test_dds_cyclone_interop_test cyclone_ros_peer)
 
 # Runs the built `sextant echo` (found through SEXTANT_BINARY_DIR, which ctest sets).
 sextant_add_test(dds echo_test SERIAL
@@ -41,12 +43,8 @@ sextant_add_test(dds echo_test SERIAL
   DEPS sextant_dds_test_util nlohmann_json::nlohmann_json)
 add_dependencies(test_dds_echo_test sextant)
 
-# The ROS 2 topics (tf, tf_static, diagnostics, map points, initial pose, odometry) against a
-# Cyclone DDS peer playing the ROS tools.
-add_executable(cyclone_ros_peer cyclone_ros_peer.c)
-target_link_libraries(cyclone_ros_peer PRIVATE sextant_cyclone_types CycloneDDS::ddsc)
-set_source_files_properties(cyclone_ros_peer.c PROPERTIES COMPILE_OPTIONS
-                            "-Wall;-Wextra;-Wpedantic;-Wshadow;-Wconversion;$<$<BOOL:${SEXTANT_WERROR}>:-Werror>")
+# The ROS 2 topics (tf, tf_static, diagnostics, map points, initial pose, odometry) against the
+# Cyclone peer playing the ROS tools.
 sextant_add_test(dds ros_topics_test SERIAL
   SOURCES ros_topics_test.cc
   DEPS sextant_dds_test_util)

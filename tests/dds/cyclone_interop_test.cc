@@ -1,4 +1,4 @@
-// Sextant's Fast DDS publisher to a Cyclone DDS reader (tests/dds/cyclone_pose_listener.c, built
+// Sextant's Fast DDS publisher to a Cyclone DDS reader (tests/dds/cyclone_ros_peer.c, built
 // from the same IDL with idlc) in another process, on loopback: the ROS 2 naming (rt/ topic,
 // geometry_msgs::msg::dds_::PoseStamped_, no key, final/XCDR1) is what makes them match.
 #include <gtest/gtest.h>
@@ -40,7 +40,7 @@ void ExpectCycloneReaderGetsPoses(int domain, const std::string& reliability,
   constexpr int kCount = 10;
   const std::string uri =
       "CYCLONEDDS_URI=file://" + testing::ConfigFile("cyclone-loopback.xml").string();
-  testing::Child listener({CYCLONE_POSE_LISTENER, std::to_string(domain), "rt/cyc/pose",
+  testing::Child listener({CYCLONE_ROS_PEER, std::to_string(domain), "pose", "rt/cyc/pose",
                            std::to_string(kCount), "10", reliability},
                           {uri});
   std::string line;
@@ -118,7 +118,7 @@ TEST(CycloneInteropTest, BestEffortCycloneReaderGetsBestEffortPoses) {
 TEST(CycloneInteropTest, ListenerTimesOutWithoutAPublisher) {
   const std::string uri =
       "CYCLONEDDS_URI=file://" + testing::ConfigFile("cyclone-loopback.xml").string();
-  testing::Child listener({CYCLONE_POSE_LISTENER, "126", "rt/nobody/pose", "1", "0.5"}, {uri});
+  testing::Child listener({CYCLONE_ROS_PEER, "126", "pose", "rt/nobody/pose", "1", "0.5"}, {uri});
   EXPECT_EQ(listener.Wait(5s), 1);
   EXPECT_NE(listener.ReadAllStderr().find("timeout"), std::string::npos);
 }

@@ -1,6 +1,11 @@
 /* A ROS 2 node's side of Sextant's ROS topics, in Cyclone DDS (types from idl/sextant.idl by
- * idlc): what a tf2 listener, a diagnostics monitor, RViz's map display, RViz's "2D Pose
- * Estimate" and a robot's odometry would do on the wire. Prints "ready" once its endpoints exist.
+ * idlc): what a pose subscriber, a tf2 listener, a diagnostics monitor, RViz's map display,
+ * RViz's "2D Pose Estimate" and a robot's odometry would do on the wire. Prints "ready" once its
+ * endpoints exist.
+ *
+ *   cyclone_ros_peer <domain> pose <topic> <count> <timeout_s> [reliable|best_effort]
+ *       one line per PoseStamped: <frame_id> <sec> <nanosec> <px> <py> <pz> <qx> <qy> <qz> <qw>
+ *       (volatile; reliable as ROS 2's default subscriptions, best effort as SensorDataQoS)
  *
  *   cyclone_ros_peer <domain> tf <topic> <count> <timeout_s>
  *       one line per transform: <parent> <child> <sec> <nanosec> <tx> <ty> <tz> <qx> <qy> <qz> <qw>
@@ -28,14 +33,15 @@
 
 static int Usage(const char* program) {
   fprintf(stderr,
-          "usage: %s <domain> tf <topic> <count> <timeout_s>\n"
+          "usage: %s <domain> pose <topic> <count> <timeout_s> [reliable|best_effort]\n"
+          "       %s <domain> tf <topic> <count> <timeout_s>\n"
           "       %s <domain> diagnostics <count> <timeout_s>\n"
           "       %s <domain> cloud <topic> <timeout_s>\n"
           "       %s <domain> latched-pose <topic> <timeout_s>\n"
           "       %s <domain> odom <odom> <base> <rate_hz> <seconds> <tx> <ty> <tz> <qx> <qy> <qz> "
           "<qw>\n"
           "       %s <domain> initialpose <frame_id> <timeout_s> <x> <y> <z> <qx> <qy> <qz> <qw>\n",
-          program, program, program, program, program, program);
+          program, program, program, program, program, program, program);
   return 2;
 }
 
@@ -53,11 +59,12 @@ static dds_entity_t Check(dds_entity_t entity, const char* what) {
 }
 
 static dds_entity_t Reader(dds_entity_t participant, const dds_topic_descriptor_t* type,
-                           const char* topic_name, int transient_local) {
+                           const char* topic_name, int transient_local, int best_effort) {
   const dds_entity_t topic =
       Check(dds_create_topic(participant, type, topic_name, NULL, NULL), "dds_create_topic");
   dds_qos_t* qos = dds_create_qos();
-  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_reliability(qos, best_effort ? DDS_RELIABILITY_BEST_EFFORT : DDS_RELIABILITY_RELIABLE,
+                       DDS_SECS(1));
   dds_qset_durability(qos,
                       transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
   dds_qset_history(qos, DDS_HISTORY_KEEP_ALL, 0);
@@ -88,6 +95,16 @@ static long Take(dds_entity_t participant, dds_entity_t reader, long count, doub
     }
   }
   return received;
+}
+
+static long PrintPoseStamped(const void* sample) {
+  const geometry_msgs_msg_dds__PoseStamped_* m = sample;
+  printf("%s %d %u %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", m->header.frame_id,
+         (int)m->header.stamp.sec, (unsigned)m->header.stamp.nanosec, m->pose.position.x,
+         m->pose.position.y, m->pose.position.z, m->pose.orientation.x, m->pose.orientation.y,
+         m->pose.orientation.z, m->pose.orientation.w);
+  fflush(stdout);
+  return 1;
 }
 
 static long PrintTransforms(const void* sample) {
@@ -243,26 +260,37 @@ int main(int argc, char** argv) {
   const dds_entity_t participant =
       Check(dds_create_participant(domain, NULL, NULL), "dds_create_participant");
   int code = 2;
-  if (strcmp(mode, "tf") == 0 && argc == 6) {
+  if (strcmp(mode, "pose") == 0 && (argc == 6 || argc == 7)) {
+    const int best_effort = argc == 7 && strcmp(argv[6], "best_effort") == 0;
+    if (argc == 7 && !best_effort && strcmp(argv[6], "reliable") != 0) {
+      dds_delete(participant);
+      return Usage(argv[0]);
+    }
+    const long count = strtol(argv[4], NULL, 10);
+    const dds_entity_t reader =
+        Reader(participant, &geometry_msgs_msg_dds__PoseStamped__desc, argv[3], 0, best_effort);
+    code =
+        Take(participant, reader, count, strtod(argv[5], NULL), PrintPoseStamped) >= count ? 0 : 1;
+  } else if (strcmp(mode, "tf") == 0 && argc == 6) {
     const long count = strtol(argv[4], NULL, 10);
     const int is_static = strstr(argv[3], "tf_static") != NULL;
     const dds_entity_t reader =
-        Reader(participant, &tf2_msgs_msg_dds__TFMessage__desc, argv[3], is_static);
+        Reader(participant, &tf2_msgs_msg_dds__TFMessage__desc, argv[3], is_static, 0);
     code =
         Take(participant, reader, count, strtod(argv[5], NULL), PrintTransforms) >= count ? 0 : 1;
   } else if (strcmp(mode, "diagnostics") == 0 && argc == 5) {
     const long count = strtol(argv[3], NULL, 10);
-    const dds_entity_t reader =
-        Reader(participant, &diagnostic_msgs_msg_dds__DiagnosticArray__desc, "rt/diagnostics", 0);
+    const dds_entity_t reader = Reader(participant, &diagnostic_msgs_msg_dds__DiagnosticArray__desc,
+                                       "rt/diagnostics", 0, 0);
     code =
         Take(participant, reader, count, strtod(argv[4], NULL), PrintDiagnostics) >= count ? 0 : 1;
   } else if (strcmp(mode, "cloud") == 0 && argc == 5) {
     const dds_entity_t reader =
-        Reader(participant, &sensor_msgs_msg_dds__PointCloud2__desc, argv[3], 1);
+        Reader(participant, &sensor_msgs_msg_dds__PointCloud2__desc, argv[3], 1, 0);
     code = Take(participant, reader, 1, strtod(argv[4], NULL), PrintCloud) >= 1 ? 0 : 1;
   } else if (strcmp(mode, "latched-pose") == 0 && argc == 5) {
     const dds_entity_t reader =
-        Reader(participant, &geometry_msgs_msg_dds__PoseWithCovarianceStamped__desc, argv[3], 1);
+        Reader(participant, &geometry_msgs_msg_dds__PoseWithCovarianceStamped__desc, argv[3], 1, 0);
     code = Take(participant, reader, 1, strtod(argv[4], NULL), PrintPose) >= 1 ? 0 : 1;
   } else if (strcmp(mode, "odom") == 0 && argc == 14) {
     code = PublishOdometry(participant, argv);
@@ -272,7 +300,7 @@ int main(int argc, char** argv) {
     dds_delete(participant);
     return Usage(argv[0]);
   }
-  if (code == 1) fprintf(stderr, "%s: timed out or failed\n", mode);
+  if (code == 1) fprintf(stderr, "%s: timeout or failure\n", mode);
   dds_delete(participant);
   return code;
 }
