@@ -19,5 +19,6 @@ void RegisterMapCommands(CLI::App& app, int* exit_code);
 void RegisterLocalizeCommands(CLI::App& app, int* exit_code);
 void RegisterSynthCommands(CLI::App& app, int* exit_code);
 void RegisterEchoCommand(CLI::App& app, int* exit_code);
+void RegisterViewCommand(CLI::App& app, int* exit_code);
 
 }  // namespace sextant::cli

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   cli::RegisterLocalizeCommands(app, &exit_code);
   cli::RegisterSynthCommands(app, &exit_code);
   cli::RegisterEchoCommand(app, &exit_code);
+  cli::RegisterViewCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,18 @@
+# `sextant view`: the Foxglove WebSocket protocol's encoding (unit tests), the server's
+# options, port and files (a raw socket client), then real clients nobody here wrote (Node.js,
+# tests/js): Foxglove's own FoxgloveClient and headless Chromium on the page, while sextantd
+# replays the daemon tests' desk scene. Each Node test has its own DDS domain (210..219).
+sextant_add_test(view protocol SOURCES protocol_test.cc DEPS sextant::view nlohmann_json::nlohmann_json)
+sextant_add_test(view server SOURCES server_test.cc DEPS sextant::view)
+
+set(view_node_args $<TARGET_FILE:sextant> $<TARGET_FILE:sextantd> ${SEXTANT_TEST_SCENE_DIR}
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+sextant_add_node_test(view foxglove_client SCRIPT foxglove_client_test.mjs FILES harness.mjs
+  ARGS ${view_node_args} 210
+  PROPERTIES FIXTURES_REQUIRED "sextant_js;daemon_scene" TIMEOUT 180)
+sextant_add_node_test(view page SCRIPT page_test.mjs FILES harness.mjs
+  ARGS ${view_node_args} 212
+  PROPERTIES FIXTURES_REQUIRED "sextant_js;daemon_scene" TIMEOUT 240 RESOURCE_LOCK chromium)
+sextant_add_node_test(view cli SCRIPT cli_test.mjs FILES harness.mjs
+  ARGS ${view_node_args} 214
+  PROPERTIES TIMEOUT 60)

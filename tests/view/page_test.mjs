@@ -1,0 +1,57 @@
+// Headless Chromium (Debian's, driven by playwright-core) opens the page of `sextant view`
+// while sextantd replays the desk scene: the page, a client of the same Foxglove WebSocket
+// server, must count growing poses, show the state and the map, and draw it (a screenshot is
+// saved in the build tree: view.png).
+import fs from "node:fs";
+import path from "node:path";
+import { chromium } from "playwright-core";
+import { args, check, main, sleep, startDaemon, startView, freePort, waitFor } from "./harness.mjs";
+
+await main(async () => {
+  const port = await freePort();
+  await startView(port, ["--map", path.join(args.sceneDir, "desk.smap")]);
+  startDaemon();
+
+  const browser = await chromium.launch({
+    executablePath: "/usr/bin/chromium",
+    args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+           "--use-gl=swiftshader", "--enable-unsafe-swiftshader"],
+  });
+  try {
+    const page = await browser.newPage({ viewport: { width: 1280, height: 720 } });
+    const errors = [];
+    page.on("pageerror", (error) => errors.push(error.message));
+    page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
+    await page.goto(`http://127.0.0.1:${port}/`);
+    check(await page.title() === "sextant view", "the page loads");
+
+    const state = () => page.evaluate(() => ({ ...window.sextantView, lastPose: undefined }));
+    await waitFor(async () => (await state()).posesReceived > 0, 90000, "the page's first pose");
+    const first = (await state()).posesReceived;
+    await sleep(3000);
+    const later = await state();
+    check(later.posesReceived > first + 20,
+          `the page's pose count grows (${first} then ${later.posesReceived} 3 s later)`);
+    check(later.connected, "the page is connected");
+    check(later.mapPoints > 100, `the page has the map's ${later.mapPoints} points`);
+    check(later.cameras.includes("desk"), "the page knows the camera desk");
+    const shown = Number(await page.textContent("#poses-received"));
+    check(shown >= first, `the page shows the count (${shown})`);
+    check(["tracking", "weak", "lost"].includes(await page.textContent("#state")),
+          `the page shows the state (${await page.textContent("#state")})`);
+    check(/\d+ of \d+ matches/.test(await page.textContent("#inliers")), "the page shows inliers");
+    await waitFor(async () => /fps/.test(await page.textContent("#daemon")), 10000, "the status");
+    check(later.webgl, "WebGL runs (swiftshader)");
+    check(errors.length === 0, `no script errors (${errors.join(" | ")})`);
+
+    // Let the trajectory grow a little for the picture.
+    await sleep(2000);
+    const screenshot = path.join(args.outDir, "view.png");
+    fs.mkdirSync(args.outDir, { recursive: true });
+    await page.screenshot({ path: screenshot });
+    check(fs.statSync(screenshot).size > 10000, `screenshot saved: ${screenshot}`);
+  } finally {
+    await browser.close();
+  }
+});

@@ -1,0 +1,100 @@
+// `sextant view`: a web page of the live poses, status and map, fed from DDS and served on
+// localhost, in the Foxglove WebSocket protocol (the page and Foxglove are its clients).
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <csignal>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include "command.h"
+#include "sextant/core/error.h"
+#include "sextant/dds/publisher.h"
+#include "sextant/dds/subscriber.h"
+#include "sextant/map/map_file.h"
+#include "sextant/view/view_server.h"
+
+namespace sextant::cli {
+namespace {
+
+volatile std::sig_atomic_t stop_requested = 0;
+extern "C" void RequestViewStop(int) { stop_requested = 1; }
+
+struct ViewArguments {
+  int domain = 0;
+  std::string camera = "all";
+  std::string profiles;
+  std::string map;
+  std::string map_frame = "map";
+  view::ViewServerOptions server;
+};
+
+}  // namespace
+
+void RegisterViewCommand(CLI::App& app, int* exit_code) {
+  auto args = std::make_shared<ViewArguments>();
+  CLI::App* command = app.add_subcommand(
+      "view",
+      "Serve a live web page of the map, the camera's trajectory, its state and latency, fed "
+      "from DDS; Foxglove can connect to the same port (Foxglove WebSocket protocol)");
+  command->add_option("--domain", args->domain, "DDS domain id")
+      ->check(CLI::Range(0, dds::kMaxDomainId));
+  command->add_option("--camera", args->camera,
+                      "camera name, or all: every <camera>/camera_pose found by discovery");
+  command->add_option("--port", args->server.port, "TCP port of the page and the WebSocket");
+  command->add_option("--bind", args->server.bind,
+                      "address to listen on; 0.0.0.0 opens the page to the network");
+  command->add_option("--map", args->map,
+                      "also show this map file's points (until the daemon publishes its own)");
+  command->add_option("--map-frame", args->map_frame, "frame_id of --map's points");
+  command->add_option("--profiles", args->profiles,
+                      "Fast DDS XML profiles file (config/dds/); default: loopback only");
+  OnRun(command, exit_code, [args] {
+    args->server.Check();
+    dds::SubscriberOptions options;
+    options.domain = args->domain;
+    options.camera = args->camera == "all" ? "" : args->camera;
+    options.profiles = args->profiles;
+    options.Check();
+
+    std::vector<float> map_xyz;
+    if (!args->map.empty()) {
+      const KeypointMap map = ReadMap(args->map);
+      map_xyz.reserve(3 * map.size());
+      for (const Eigen::Vector3d& p : map.positions) {
+        for (int i = 0; i < 3; ++i) map_xyz.push_back(static_cast<float>(p[i]));
+      }
+    }
+
+    struct sigaction action {};
+    action.sa_handler = RequestViewStop;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGINT, &action, nullptr);
+    sigaction(SIGTERM, &action, nullptr);
+
+    std::unique_ptr<view::ViewServer> server = view::ViewServer::Start(args->server);
+    if (!map_xyz.empty()) {
+      server->OnMapPoints(options.camera, args->map_frame, map_xyz);
+      spdlog::info("view: {} map points from {}", map_xyz.size() / 3, args->map);
+    }
+    {
+      auto subscriber = dds::Subscriber::Create(
+          options, [&server](const dds::ReceivedPose& pose) { server->OnPose(pose); },
+          [&server](const std::string& camera, const dds::StatusSample& status) {
+            server->OnStatus(camera, status);
+          });
+      const std::string host = args->server.bind == "0.0.0.0" ? "localhost" : args->server.bind;
+      // Printed on stdout, so that scripts and tests learn when the page is up.
+      fmt::print("sextant view: http://{}:{}/ (Foxglove: ws://{}:{}), DDS domain {}, camera {}\n",
+                 host, server->port(), host, server->port(), args->domain, args->camera);
+      std::fflush(stdout);
+      // Signal handlers cannot notify anyone, so poll the flag.
+      while (!stop_requested) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }  // no callback runs after the subscriber is gone
+    spdlog::info("view: stopping");
+  });
+}
+
+}  // namespace sextant::cli
