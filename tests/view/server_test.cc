@@ -27,8 +27,9 @@ int FreePort() {
   return ntohs(address.sin_port);
 }
 
-// The whole response to one request (the server closes after it: HTTP/1.0).
-std::string Request(int port, const std::string& request) {
+// The response to one request: whole (websocketpp closes after every HTTP response), or only
+// its head (an accepted WebSocket stays open).
+std::string Request(int port, const std::string& request, bool head_only = false) {
   const int s = socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in address{};
   address.sin_family = AF_INET;
@@ -43,6 +44,7 @@ std::string Request(int port, const std::string& request) {
   char buffer[65536];
   for (ssize_t n; (n = recv(s, buffer, sizeof(buffer), 0)) > 0;) {
     response.append(buffer, static_cast<std::size_t>(n));
+    if (head_only && response.find("\r\n\r\n") != std::string::npos) break;
   }
   close(s);
   return response;
@@ -101,7 +103,7 @@ TEST(ViewServer, APortInUseIsAClearError) {
     EXPECT_NE(std::string(e.what()).find(std::to_string(options.port)), std::string::npos);
   }
   // The first one still serves.
-  EXPECT_EQ(StatusLine(Get(options.port, "/")), "HTTP/1.0 200 OK");
+  EXPECT_EQ(StatusLine(Get(options.port, "/")), "HTTP/1.1 200 OK");
 }
 
 TEST(ViewServer, ServesThePageAndThreeJs) {
@@ -109,16 +111,16 @@ TEST(ViewServer, ServesThePageAndThreeJs) {
   options.port = FreePort();
   auto server = ViewServer::Start(options);
   const std::string page = Get(options.port, "/");
-  EXPECT_EQ(StatusLine(page), "HTTP/1.0 200 OK");
+  EXPECT_EQ(StatusLine(page), "HTTP/1.1 200 OK");
   EXPECT_NE(page.find("Content-Type: text/html"), std::string::npos);
   EXPECT_NE(page.find("<title>sextant view</title>"), std::string::npos);
   for (const char* path : {"/view.js", "/charts.js", "/view.css", "/index.html?x=1"}) {
-    EXPECT_EQ(StatusLine(Get(options.port, path)), "HTTP/1.0 200 OK") << path;
+    EXPECT_EQ(StatusLine(Get(options.port, path)), "HTTP/1.1 200 OK") << path;
   }
   const std::string three = Get(options.port, "/three/three.min.js");
-  EXPECT_EQ(StatusLine(three), "HTTP/1.0 200 OK");
+  EXPECT_EQ(StatusLine(three), "HTTP/1.1 200 OK");
   EXPECT_NE(three.find("REVISION"), std::string::npos);
-  EXPECT_EQ(StatusLine(Get(options.port, "/three/OrbitControls.js")), "HTTP/1.0 200 OK");
+  EXPECT_EQ(StatusLine(Get(options.port, "/three/OrbitControls.js")), "HTTP/1.1 200 OK");
 }
 
 TEST(ViewServer, UnknownPathsAndTraversalAre404) {
@@ -129,11 +131,12 @@ TEST(ViewServer, UnknownPathsAndTraversalAre404) {
        {"/nope", "/../../../../etc/passwd", "/three/../../../../etc/passwd", "/%2e%2e/etc/passwd",
         "/three/build/three.js", "/view.js/", "//view.js", "/CMakeLists.txt"}) {
     const std::string response = Get(options.port, path);
-    EXPECT_EQ(StatusLine(response), "HTTP/1.0 404 Not Found") << path;
+    EXPECT_EQ(StatusLine(response), "HTTP/1.1 404 Not Found") << path;
     EXPECT_EQ(response.find("root:"), std::string::npos) << path;
   }
-  EXPECT_EQ(StatusLine(Request(options.port, "POST / HTTP/1.0\r\nContent-Length: 0\r\n\r\n")),
-            "HTTP/1.0 405 Method Not Allowed");
+  // Only GET: websocketpp itself refuses a POST (400), or the server does (405).
+  const std::string post = StatusLine(Request(options.port, "POST / HTTP/1.1\r\nHost: x\r\n\r\n"));
+  EXPECT_TRUE(post.starts_with("HTTP/1.1 4")) << post;
 }
 
 TEST(ViewServer, AWebSocketWithoutTheFoxgloveSubprotocolIsRefused) {
@@ -144,8 +147,8 @@ TEST(ViewServer, AWebSocketWithoutTheFoxgloveSubprotocolIsRefused) {
       "GET / HTTP/1.1\r\nHost: localhost\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
       "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n";
   EXPECT_EQ(StatusLine(Request(options.port, upgrade + "\r\n")), "HTTP/1.1 400 Bad Request");
-  const std::string accepted =
-      Request(options.port, upgrade + "Sec-WebSocket-Protocol: foxglove.websocket.v1\r\n\r\n");
+  const std::string accepted = Request(
+      options.port, upgrade + "Sec-WebSocket-Protocol: foxglove.websocket.v1\r\n\r\n", true);
   EXPECT_EQ(StatusLine(accepted), "HTTP/1.1 101 Switching Protocols");
   EXPECT_NE(accepted.find("Sec-WebSocket-Protocol: foxglove.websocket.v1"), std::string::npos);
 }

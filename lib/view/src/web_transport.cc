@@ -23,6 +23,7 @@ class WebsocketppTransport final : public WebTransport {
       : subprotocol_(std::move(subprotocol)), handlers_(std::move(handlers)) {}
 
   ~WebsocketppTransport() override {
+    if (!thread_.joinable()) return;  // Listen() failed: nothing runs
     asio::post(server_.get_io_service(), [this] {
       websocketpp::lib::error_code ignored;
       server_.stop_listening(ignored);
@@ -32,7 +33,7 @@ class WebsocketppTransport final : public WebTransport {
       connections_.clear();
       server_.stop();
     });
-    if (thread_.joinable()) thread_.join();
+    thread_.join();
   }
 
   void Listen(const std::string& bind, int port) {
