@@ -63,8 +63,8 @@ await main(async () => {
                            Number.isFinite(p.pose.orientation.w) && p.timestamp.sec > 0),
         "every foxglove.PoseInFrame has a frame, a finite pose and a stamp");
   const rich = byTopic.get(`/${camera}/camera_pose`);
-  check(rich.filter((m) => m.message.state === "tracking").length >= 10,
-        `the desk replay is tracked (${rich.filter((m) => m.message.state === "tracking").length} tracking of ${rich.length})`);
+  check(rich.filter((m) => m.message.state === "ok").length >= 10,
+        `the desk replay is tracked (${rich.filter((m) => m.message.state === "ok").length} ok of ${rich.length}; one: ${JSON.stringify(rich.at(-1).message).slice(0, 120)})`);
   check(rich.every((m) => m.message.camera === camera && m.message.latency_ms.total > 0 &&
                           Number.isInteger(m.message.inliers)),
         "every sextant.CameraPose names its camera, inliers and latency");
@@ -90,7 +90,7 @@ await main(async () => {
     }
   }
   const size = Math.max(...max.map((m, k) => m - min[k]));
-  const centre = rich.find((m) => m.message.state === "tracking").message.pose.position;
+  const centre = rich.find((m) => m.message.state === "ok").message.pose.position;
   check([centre.x, centre.y, centre.z].every((c, k) => c > min[k] - size && c < max[k] + size),
         "a tracked camera is near the map");
   await waitFor(() => byTopic.get(`/${camera}/status`).some((m) => m.message.fps > 0), 10000,

@@ -38,7 +38,7 @@ await main(async () => {
     check(later.cameras.includes("desk"), "the page knows the camera desk");
     const shown = Number(await page.textContent("#poses-received"));
     check(shown >= first, `the page shows the count (${shown})`);
-    check(["tracking", "weak", "lost"].includes(await page.textContent("#state")),
+    check(["ok", "weak", "lost"].includes(await page.textContent("#state")),
           `the page shows the state (${await page.textContent("#state")})`);
     check(/\d+ of \d+ matches/.test(await page.textContent("#inliers")), "the page shows inliers");
     await waitFor(async () => /fps/.test(await page.textContent("#daemon")), 10000, "the status");

@@ -103,7 +103,7 @@ std::string CameraPoseSchema() {
                         {"frame", Integer()},
                         {"source_time_s", Number()},
                         {"pose", PoseSchema()},
-                        {"state", {{"type", "string"}, {"enum", {"tracking", "weak", "lost"}}}},
+                        {"state", {{"type", "string"}, {"enum", {"ok", "weak", "lost"}}}},
                         {"mode", {{"type", "string"}, {"enum", {"global", "guided"}}}},
                         {"inliers", Integer()},
                         {"matches", Integer()},
