@@ -5,7 +5,9 @@ import { args, check, freePort, main, run, startView } from "./harness.mjs";
 
 async function refused(argv, pattern, what) {
   const child = run("sextant view", args.sextant, ["view", "--domain", String(args.domain), ...argv]);
+  const timer = setTimeout(() => child.kill("SIGKILL"), 10000);  // it serves instead of failing
   const { code } = await child.exited;
+  clearTimeout(timer);
   check(code !== 0 && code !== null && pattern.test(child.output),
         `${what}: exit ${code}, "${child.output.trim()}"`);
 }
