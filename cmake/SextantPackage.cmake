@@ -100,6 +100,8 @@ set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 # The scripts in bin/ run COLMAP (tools/colmap_triangulate); the rest needs nothing beyond the
 # shared libraries.
 set(CPACK_DEBIAN_PACKAGE_SUGGESTS colmap)
+# `sextant view` serves three.js from Debian's package (no CDN); the rest of Sextant runs without.
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS libjs-three)
 set(CPACK_DEBIAN_PACKAGE_DESCRIPTION
     "camera tracker: localizes a camera against a 3D keypoint map over DDS
 Sextant keeps a prebuilt 3D keypoint map in memory (Lin et al. 2013), finds

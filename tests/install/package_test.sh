@@ -68,6 +68,7 @@ for file in usr/bin/sextant-colmap-triangulate usr/bin/sextant-colmap-register-q
   usr/lib/systemd/system/sextant.service etc/sextant/sextant.yaml \
   etc/sextant/dds/sextant-loopback.xml etc/sextant/dds/sextant-lan.xml \
   etc/sextant/dds/cyclone-loopback.xml usr/share/sextant/idl/sextant.idl \
+  usr/share/sextant/view/index.html usr/share/sextant/view/view.js \
   usr/share/doc/sextant/copyright usr/share/doc/sextant/changelog.gz \
   usr/share/doc/sextant/daemon.md usr/share/man/man1/sextant.1.gz \
   usr/share/man/man8/sextantd.8.gz usr/share/man/man1/sextant-colmap-triangulate.1.gz \

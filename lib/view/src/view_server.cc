@@ -200,7 +200,11 @@ std::unique_ptr<ViewServer> ViewServer::Start(const ViewServerOptions& options) 
 }
 
 ViewServer::ViewServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
-ViewServer::~ViewServer() { impl_->transport.reset(); }
+ViewServer::~ViewServer() {
+  // Stopped before it is reset: its handlers use `transport`, which reset() nulls first.
+  impl_->transport->Stop();
+  impl_->transport.reset();
+}
 
 void ViewServer::OnPose(const dds::ReceivedPose& pose) {
   std::lock_guard lock(impl_->mutex);

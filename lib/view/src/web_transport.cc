@@ -22,8 +22,10 @@ class WebsocketppTransport final : public WebTransport {
   WebsocketppTransport(std::string subprotocol, TransportHandlers handlers)
       : subprotocol_(std::move(subprotocol)), handlers_(std::move(handlers)) {}
 
-  ~WebsocketppTransport() override {
-    if (!thread_.joinable()) return;  // Listen() failed: nothing runs
+  ~WebsocketppTransport() override { Stop(); }
+
+  void Stop() override {
+    if (!thread_.joinable()) return;  // stopped, or Listen() failed: nothing runs
     asio::post(server_.get_io_service(), [this] {
       websocketpp::lib::error_code ignored;
       server_.stop_listening(ignored);

@@ -34,7 +34,9 @@ class WebTransport {
   static std::unique_ptr<WebTransport> Start(const std::string& bind, int port,
                                              const std::string& subprotocol,
                                              TransportHandlers handlers);
-  virtual ~WebTransport() = default;  // closes every connection; no handler runs after it
+  virtual ~WebTransport() = default;  // Stop()s
+  // Closes every connection and stops the thread: no handler runs after it returns.
+  virtual void Stop() = 0;
 
   // Thread-safe: queued for the transport's thread. A client more than `kMaxBufferedBytes`
   // behind loses the message instead of growing the server's memory; `droppable` false (a

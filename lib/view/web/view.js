@@ -4,6 +4,7 @@
 
 const SUBPROTOCOL = "foxglove.websocket.v1";
 const MAX_TRAJECTORY = 20000;  // points per camera's line; older ones scroll out
+const FRUSTUM_SCALE = 0.12;    // a camera's drawn size, of the map's radius
 
 // What tests and curious users can read (window.sextantView in the console).
 const view = {
@@ -38,9 +39,13 @@ const scene3d = (() => {
   const scene = new THREE.Scene();
   const camera = new THREE.PerspectiveCamera(60, 1, 0.01, 1000);
   camera.position.set(2, -2, -2);
-  const controls = new THREE.OrbitControls(camera, renderer.domElement);
-  controls.enableDamping = true;
   scene.add(new THREE.AxesHelper(0.3));
+  // OrbitControls takes the camera's "up" when it is made: made again when that changes.
+  function makeControls() {
+    const controls = new THREE.OrbitControls(camera, renderer.domElement);
+    controls.enableDamping = true;
+    return controls;
+  }
 
   function resize() {
     const width = container.clientWidth, height = container.clientHeight;
@@ -51,13 +56,14 @@ const scene3d = (() => {
   window.addEventListener("resize", resize);
   resize();
 
+  const state = { scene, camera, controls: makeControls(), makeControls };
   function animate() {
     requestAnimationFrame(animate);
-    controls.update();
+    state.controls.update();
     renderer.render(scene, camera);
   }
   animate();
-  return { scene, camera, controls };
+  return state;
 })();
 
 let mapObject = null;
@@ -76,7 +82,7 @@ function showMapPoints(xyz) {
   geometry.setAttribute("position", new THREE.BufferAttribute(xyz, 3));
   geometry.computeBoundingSphere();
   mapBounds = geometry.boundingSphere;
-  const material = new THREE.PointsMaterial({ color: 0x9fb4c8, size: 2, sizeAttenuation: false });
+  const material = new THREE.PointsMaterial({ color: 0x9fb4c8, size: 3, sizeAttenuation: false });
   mapObject = new THREE.Points(geometry, material);
   scene3d.scene.add(mapObject);
   frameView();
@@ -86,7 +92,7 @@ function showMapPoints(xyz) {
 // frame), once, when both are known; the map alone is seen from a fixed side.
 function frameView(pose) {
   if (!scene3d || framed || !mapBounds) return;
-  const { camera, controls } = scene3d;
+  const { camera } = scene3d;
   const centre = mapBounds.center.clone();
   const radius = Math.max(mapBounds.radius, 0.1);
   if (pose) {
@@ -94,6 +100,8 @@ function frameView(pose) {
     const up = new THREE.Vector3(0, -1, 0).applyQuaternion(q);
     const forward = new THREE.Vector3(0, 0, 1).applyQuaternion(q);
     camera.up.copy(up);
+    scene3d.controls.dispose();
+    scene3d.controls = scene3d.makeControls();
     camera.position.copy(position(pose.pose.position))
       .addScaledVector(forward, -radius * 1.2)
       .addScaledVector(up, radius * 0.8);
@@ -101,12 +109,12 @@ function frameView(pose) {
   } else {
     camera.position.copy(centre).add(new THREE.Vector3(1, -1, -1.5).multiplyScalar(radius));
   }
-  controls.target.copy(centre);
+  scene3d.controls.target.copy(centre);
   camera.near = radius / 100;
   camera.far = radius * 100;
   camera.updateProjectionMatrix();
-  controls.update();
-  for (const c of cameraStates.values()) c.frustum.scale.setScalar(radius * 0.08);
+  scene3d.controls.update();
+  for (const c of cameraStates.values()) c.frustum.scale.setScalar(radius * FRUSTUM_SCALE);
 }
 
 const position = (p) => new THREE.Vector3(p.x, p.y, p.z);
@@ -146,7 +154,7 @@ function cameraState(name) {
     c.line = new THREE.Line(geometry, new THREE.LineBasicMaterial({ color }));
     c.line.frustumCulled = false;
     c.frustum = makeFrustum(color);
-    c.frustum.scale.setScalar(mapBounds ? mapBounds.radius * 0.08 : 0.1);
+    c.frustum.scale.setScalar(mapBounds ? mapBounds.radius * FRUSTUM_SCALE : 0.1);
     scene3d.scene.add(c.line, c.frustum);
   }
   cameraStates.set(name, c);
