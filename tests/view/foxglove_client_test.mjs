@@ -95,9 +95,9 @@ await main(async () => {
         "a tracked camera is near the map");
   await waitFor(() => byTopic.get(`/${camera}/status`).some((m) => m.message.fps > 0), 10000,
                 "a status with a frame rate");
-  check(count(`/${camera}/trajectory`) >= 1 &&
-        byTopic.get(`/${camera}/trajectory`).at(-1).message.poses.length > 1,
-        "the trajectory comes as foxglove.PosesInFrame");
+  // Sent whole, once a second: the first one may hold only the first pose.
+  await waitFor(() => (byTopic.get(`/${camera}/trajectory`).at(-1)?.message.poses.length ?? 0) > 10,
+                10000, "a trajectory (foxglove.PosesInFrame) of more than 10 poses");
 
   // A client that speaks nonsense: error statuses, and the server lives on.
   const rogue = new WebSocket(`ws://127.0.0.1:${port}/`, [FoxgloveClient.SUPPORTED_SUBPROTOCOL]);
