@@ -1,6 +1,7 @@
 // `sextant view`'s command line: a port out of range or already taken, or a bind that is no
-// address, is a clear error and a non-zero exit; SIGTERM stops it cleanly.
+// address, is a clear error and a non-zero exit; SIGTERM stops it cleanly, clients connected.
 import net from "node:net";
+import WebSocket from "ws";
 import { args, check, freePort, main, run, startView } from "./harness.mjs";
 
 async function refused(argv, pattern, what) {
@@ -29,7 +30,16 @@ await main(async () => {
   const response = await fetch(`http://127.0.0.1:${port}/`);
   check(response.status === 200, "it serves the page");
   check((await fetch(`http://127.0.0.1:${port}/nope`)).status === 404, "unknown paths are 404");
+  // A client still connected when it stops: closed, no crash.
+  const client = new WebSocket(`ws://127.0.0.1:${port}/`, ["foxglove.websocket.v1"]);
+  const first = await new Promise((resolve, reject) => {
+    client.once("message", (data) => resolve(JSON.parse(data.toString())));
+    client.once("error", reject);
+  });
+  check(first.op === "serverInfo", "a client first gets serverInfo");
+  const closed = new Promise((resolve) => client.once("close", (code) => resolve(code)));
   view.kill("SIGTERM");
   const { code } = await view.exited;
-  check(code === 0, `SIGTERM stops it with exit 0 (${code})`);
+  check(code === 0, `SIGTERM stops it with exit 0, a client connected (${code})`);
+  check(await closed === 1001, "the client was closed as going away (1001)");
 });

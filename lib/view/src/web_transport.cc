@@ -3,7 +3,9 @@
 #define ASIO_STANDALONE
 #include "web_transport.h"
 
+#include <chrono>
 #include <map>
+#include <memory>
 #include <thread>
 #include <utility>
 #include <websocketpp/config/asio_no_tls.hpp>
@@ -26,14 +28,18 @@ class WebsocketppTransport final : public WebTransport {
 
   void Stop() override {
     if (!thread_.joinable()) return;  // stopped, or Listen() failed: nothing runs
+    // Clients get a close frame (going away): the io runs until they answered, 1 s at most.
     asio::post(server_.get_io_service(), [this] {
+      stopping_ = true;
       websocketpp::lib::error_code ignored;
       server_.stop_listening(ignored);
+      if (connections_.empty()) return server_.stop();
       for (auto& [id, handle] : connections_) {
         server_.close(handle, websocketpp::close::status::going_away, "server stopping", ignored);
       }
-      connections_.clear();
-      server_.stop();
+      stop_timer_ =
+          std::make_unique<asio::steady_timer>(server_.get_io_service(), std::chrono::seconds(1));
+      stop_timer_->async_wait([this](const asio::error_code&) { server_.stop(); });
     });
     thread_.join();
   }
@@ -128,6 +134,7 @@ class WebsocketppTransport final : public WebTransport {
     connections_.erase(id);
     ids_.erase(it);
     if (handlers_.on_close) handlers_.on_close(id);
+    if (stopping_ && connections_.empty()) server_.stop();
   }
 
   void ServeHttp(Handle handle) {
@@ -167,6 +174,8 @@ class WebsocketppTransport final : public WebTransport {
   std::thread thread_;
   int port_ = 0;
   // Only the io thread touches these.
+  bool stopping_ = false;
+  std::unique_ptr<asio::steady_timer> stop_timer_;
   ConnectionId next_id_ = 1;
   std::map<ConnectionId, Handle> connections_;
   std::map<Handle, ConnectionId, std::owner_less<Handle>> ids_;
