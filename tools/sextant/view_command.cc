@@ -41,14 +41,20 @@ void RegisterViewCommand(CLI::App& app, int* exit_code) {
       "from DDS; Foxglove can connect to the same port (Foxglove WebSocket protocol)");
   command->add_option("--domain", args->domain, "DDS domain id")
       ->check(CLI::Range(0, dds::kMaxDomainId));
-  command->add_option("--camera", args->camera,
-                      "camera name, or all: every <camera>/camera_pose found by discovery");
-  command->add_option("--port", args->server.port, "TCP port of the page and the WebSocket");
-  command->add_option("--bind", args->server.bind,
-                      "address to listen on; 0.0.0.0 opens the page to the network");
+  command
+      ->add_option("--camera", args->camera,
+                   "camera name, or all: every <camera>/camera_pose found by discovery")
+      ->capture_default_str();
+  command->add_option("--port", args->server.port, "TCP port of the page and the WebSocket")
+      ->capture_default_str();
+  command
+      ->add_option("--bind", args->server.bind,
+                   "address to listen on; 0.0.0.0 opens the page to the network")
+      ->capture_default_str();
   command->add_option("--map", args->map,
                       "also show this map file's points (until the daemon publishes its own)");
-  command->add_option("--map-frame", args->map_frame, "frame_id of --map's points");
+  command->add_option("--map-frame", args->map_frame, "frame_id of --map's points")
+      ->capture_default_str();
   command->add_option("--profiles", args->profiles,
                       "Fast DDS XML profiles file (config/dds/); default: loopback only");
   OnRun(command, exit_code, [args] {
