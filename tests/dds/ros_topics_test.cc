@@ -6,11 +6,13 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <mutex>
 #include <sstream>
 #include <thread>
 
 #include "dds_test_util.h"
 #include "sextant/dds/publisher.h"
+#include "sextant/dds/subscriber.h"
 #include "sextant/dds/topics.h"
 #include "sextant/testing/pose_matchers.h"
 
@@ -217,6 +219,36 @@ TEST(RosTopicsTest, DiagnosticsAndMapPointsReachRosTools) {
   std::string text;
   ASSERT_TRUE(cloud->ReadLine(&text, 10s)) << cloud->ReadAllStderr();
   EXPECT_EQ(text, "fountain 3 1 12 x:0:7,y:4:7,z:8:7 1.5 -2.25 3 -4 5.5 0.125");
+
+  // Sextant's own subscriber (behind `sextant view`) finds the camera and decodes the points.
+  std::mutex mutex;
+  std::vector<float> decoded;
+  std::string camera, frame;
+  SubscriberOptions subscriber_options;
+  subscriber_options.domain = kDomain;
+  subscriber_options.profiles = testing::LoopbackProfile();
+  SubscriberCallbacks callbacks;
+  callbacks.pose = [](const ReceivedPose&) {};
+  callbacks.map_points = [&](const std::string& c, const std::string& f,
+                             const std::vector<float>& xyz) {
+    std::lock_guard lock(mutex);
+    camera = c;
+    frame = f;
+    decoded = xyz;
+  };
+  const auto subscriber = Subscriber::Create(subscriber_options, std::move(callbacks));
+  ASSERT_TRUE(testing::WaitFor(
+      [&] {
+        std::lock_guard lock(mutex);
+        return !decoded.empty();
+      },
+      10s));
+  {
+    std::lock_guard lock(mutex);
+    EXPECT_EQ(camera, "ros");
+    EXPECT_EQ(frame, "fountain");
+    EXPECT_EQ(decoded, (std::vector<float>{1.5f, -2.25f, 3, 0, 0, 0, -4, 5.5f, 0.125f}));
+  }
 
   auto monitor = StartPeer(kDomain, {"diagnostics", "1", "10"});
   DiagnosticsSample d;

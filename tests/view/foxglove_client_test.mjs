@@ -13,7 +13,8 @@ const decoder = new TextDecoder();
 
 await main(async () => {
   const port = await freePort();
-  await startView(port, ["--map", path.join(args.sceneDir, "desk.smap")]);
+  // No --map: the daemon's own map comes over DDS (rt/<camera>/map_points).
+  await startView(port, []);
   startDaemon();
 
   const client = new FoxgloveClient({

@@ -9,7 +9,8 @@ import { args, check, main, sleep, startDaemon, startView, freePort, waitFor } f
 
 await main(async () => {
   const port = await freePort();
-  await startView(port, ["--map", path.join(args.sceneDir, "desk.smap")]);
+  // No --map: the daemon's own map comes over DDS (rt/<camera>/map_points).
+  await startView(port, []);
   startDaemon();
 
   const browser = await chromium.launch({

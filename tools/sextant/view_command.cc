@@ -86,11 +86,18 @@ void RegisterViewCommand(CLI::App& app, int* exit_code) {
       spdlog::info("view: {} map points from {}", map_xyz.size() / 3, args->map);
     }
     {
-      auto subscriber = dds::Subscriber::Create(
-          options, [&server](const dds::ReceivedPose& pose) { server->OnPose(pose); },
-          [&server](const std::string& camera, const dds::StatusSample& status) {
-            server->OnStatus(camera, status);
-          });
+      dds::SubscriberCallbacks callbacks;
+      callbacks.pose = [&server](const dds::ReceivedPose& pose) { server->OnPose(pose); };
+      callbacks.status = [&server](const std::string& camera, const dds::StatusSample& status) {
+        server->OnStatus(camera, status);
+      };
+      // The daemon's own map (rt/<camera>/map_points, latched), which follows its reloads.
+      callbacks.map_points = [&server](const std::string& camera, const std::string& frame_id,
+                                       const std::vector<float>& xyz) {
+        spdlog::info("view: {} map points of camera {}", xyz.size() / 3, camera);
+        server->OnMapPoints(camera, frame_id, xyz);
+      };
+      auto subscriber = dds::Subscriber::Create(options, std::move(callbacks));
       const std::string host = args->server.bind == "0.0.0.0" ? "localhost" : args->server.bind;
       // Printed on stdout, so that scripts and tests learn when the page is up.
       fmt::print("sextant view: http://{}:{}/ (Foxglove: ws://{}:{}), DDS domain {}, camera {}\n",

@@ -5,6 +5,7 @@
 
 #include <fastdds/rtps/common/SerializedPayload.h>
 #include <condition_variable>
+#include <cstring>
 #include <ctime>
 #include <deque>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -287,6 +288,71 @@ class RawReader : public fdds::DataReaderListener {
   SerializedSample serialized_;
 };
 
+// A camera's map points: decodes the PointCloud2's x, y, z float32 fields, wherever its
+// point layout puts them.
+class MapPointsReader : public fdds::DataReaderListener {
+ public:
+  MapPointsReader(std::string topic, std::string camera, const MapPointsCallback* on_map_points)
+      : topic_(std::move(topic)), camera_(std::move(camera)), on_map_points_(on_map_points) {}
+
+  void on_data_available(fdds::DataReader* reader) override {
+    std::lock_guard lock(mutex_);
+    try {
+      fdds::SampleInfo info;
+      while (reader->take_next_sample(&cloud_, &info) == ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data) continue;
+        if (const std::string error = Decode(); !error.empty()) {
+          spdlog::warn("DDS: '{}': a point cloud Sextant cannot read: {}", topic_, error);
+          continue;
+        }
+        (*on_map_points_)(camera_, cloud_.header().frame_id(), xyz_);
+      }
+    } catch (const std::exception& e) {  // a callback's error must not end Fast DDS's thread
+      spdlog::error("DDS: reading '{}': {}", topic_, e.what());
+    }
+  }
+
+ private:
+  // Fills xyz_; the reason when the cloud has no float32 x, y, z or is shorter than it says.
+  std::string Decode() {
+    constexpr std::uint8_t kFloat32 = 7;
+    std::uint32_t offsets[3] = {0, 0, 0};
+    int found = 0;
+    for (int axis = 0; axis < 3; ++axis) {
+      const char* name = axis == 0 ? "x" : axis == 1 ? "y" : "z";
+      for (const auto& field : cloud_.fields()) {
+        if (field.name() == name && field.datatype() == kFloat32 && field.count() == 1) {
+          offsets[axis] = field.offset();
+          ++found;
+          break;
+        }
+      }
+    }
+    if (found != 3) return "no float32 fields x, y and z";
+    if (cloud_.is_bigendian()) return "big-endian data";
+    const std::size_t points = static_cast<std::size_t>(cloud_.width()) * cloud_.height();
+    const std::size_t step = cloud_.point_step();
+    for (std::uint32_t offset : offsets) {
+      if (offset + 4 > step) return "a field beyond point_step";
+    }
+    if (cloud_.data().size() < points * step) return "less data than width x height x point_step";
+    xyz_.resize(3 * points);
+    for (std::size_t i = 0; i < points; ++i) {
+      for (int axis = 0; axis < 3; ++axis) {
+        std::memcpy(&xyz_[3 * i + axis], cloud_.data().data() + i * step + offsets[axis], 4);
+      }
+    }
+    return "";
+  }
+
+  std::mutex mutex_;
+  const std::string topic_;
+  const std::string camera_;
+  const MapPointsCallback* on_map_points_;
+  sensor_msgs::msg::dds_::PointCloud2_ cloud_;
+  std::vector<float> xyz_;
+};
+
 }  // namespace
 
 struct Subscriber::Impl : public fdds::DomainParticipantListener {
@@ -294,6 +360,7 @@ struct Subscriber::Impl : public fdds::DomainParticipantListener {
   PoseCallback on_pose;
   StatusCallback on_status;
   SerializedCallback on_serialized;
+  MapPointsCallback on_map_points;
   fdds::DomainParticipant* participant = nullptr;
   fdds::Subscriber* subscriber = nullptr;
 
@@ -305,9 +372,10 @@ struct Subscriber::Impl : public fdds::DomainParticipantListener {
   std::set<std::string> known_topics;  // guarded by queue_mutex
   bool stopping = false;               // guarded by queue_mutex
   mutable std::mutex setup_mutex;
-  std::set<std::string> registered_types;               // guarded by setup_mutex
-  std::vector<std::unique_ptr<Reader>> readers;         // guarded by setup_mutex
-  std::vector<std::unique_ptr<RawReader>> raw_readers;  // guarded by setup_mutex
+  std::set<std::string> registered_types;                     // guarded by setup_mutex
+  std::vector<std::unique_ptr<Reader>> readers;               // guarded by setup_mutex
+  std::vector<std::unique_ptr<RawReader>> raw_readers;        // guarded by setup_mutex
+  std::vector<std::unique_ptr<MapPointsReader>> map_readers;  // guarded by setup_mutex
   std::thread worker;  // all-cameras mode: makes the readers discovery asks for
 
   ~Impl() override {
@@ -353,6 +421,7 @@ struct Subscriber::Impl : public fdds::DomainParticipantListener {
       const std::string topic = TopicName(next.kind, next.camera);
       try {
         MakeReader(next.kind, topic, next.camera);
+        if (next.kind == TopicKind::kCameraPose && on_map_points) MakeMapPointsReader(next.camera);
         if (next.kind == TopicKind::kCameraPose && WantsRosContext()) {
           MakeRawReader<sensor_msgs::msg::dds_::PointCloud2_PubSubType>(MapPointsTopic(next.camera),
                                                                         true);
@@ -399,6 +468,19 @@ struct Subscriber::Impl : public fdds::DomainParticipantListener {
     raw_readers.push_back(std::move(reader));
   }
 
+  void MakeMapPointsReader(const std::string& camera) {
+    std::lock_guard lock(setup_mutex);
+    const std::string topic_name = MapPointsTopic(camera);
+    fdds::Topic* topic =
+        MakeTopic(new sensor_msgs::msg::dds_::PointCloud2_PubSubType(), topic_name);
+    auto reader = std::make_unique<MapPointsReader>(topic_name, camera, &on_map_points);
+    if (subscriber->create_datareader(topic, internal::StatusReaderQos(), reader.get(),
+                                      fdds::StatusMask::all()) == nullptr) {
+      throw IoError(fmt::format("DDS: cannot create the reader of '{}'", topic_name));
+    }
+    map_readers.push_back(std::move(reader));
+  }
+
   void MakeReader(TopicKind kind, const std::string& topic_name, const std::string& camera) {
     std::lock_guard lock(setup_mutex);
     fdds::Topic* topic = MakeTopic(NewTypeSupport(kind), topic_name);
@@ -421,8 +503,18 @@ Subscriber::~Subscriber() = default;
 std::unique_ptr<Subscriber> Subscriber::Create(const SubscriberOptions& options,
                                                PoseCallback on_pose, StatusCallback on_status,
                                                SerializedCallback on_serialized) {
+  return Create(
+      options,
+      SubscriberCallbacks{std::move(on_pose), std::move(on_status), std::move(on_serialized), {}});
+}
+
+std::unique_ptr<Subscriber> Subscriber::Create(const SubscriberOptions& options,
+                                               SubscriberCallbacks callbacks) {
   options.Check();
-  if (!on_pose) throw InputError("Subscriber: on_pose is empty");
+  if (!callbacks.pose) throw InputError("Subscriber: on_pose is empty");
+  PoseCallback& on_pose = callbacks.pose;
+  StatusCallback& on_status = callbacks.status;
+  SerializedCallback& on_serialized = callbacks.serialized;
   std::optional<ParsedTopic> explicit_topic;
   if (!options.topic.empty()) {
     explicit_topic = ParseTopicName(options.topic);
@@ -436,6 +528,7 @@ std::unique_ptr<Subscriber> Subscriber::Create(const SubscriberOptions& options,
   impl->on_pose = std::move(on_pose);
   impl->on_status = std::move(on_status);
   impl->on_serialized = std::move(on_serialized);
+  impl->on_map_points = std::move(callbacks.map_points);
   const std::string name =
       "sextant/echo/" + (options.camera.empty() ? std::string("all") : options.camera);
   impl->participant = internal::CreateParticipant(
@@ -453,6 +546,9 @@ std::unique_ptr<Subscriber> Subscriber::Create(const SubscriberOptions& options,
       impl->MakeReader(TopicKind::kStatus, TopicName(TopicKind::kStatus, options.camera),
                        options.camera);
     }
+  }
+  if (impl->on_map_points && !options.camera.empty() && options.topic.empty()) {
+    impl->MakeMapPointsReader(options.camera);
   }
   if (impl->WantsRosContext()) {
     impl->MakeRawReader<tf2_msgs::msg::dds_::TFMessage_PubSubType>(kTfTopic, false);

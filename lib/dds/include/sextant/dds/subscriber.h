@@ -56,6 +56,20 @@ struct SerializedSample {
 using PoseCallback = std::function<void(const ReceivedPose&)>;
 using StatusCallback = std::function<void(const std::string& camera, const StatusSample&)>;
 using SerializedCallback = std::function<void(const SerializedSample&)>;
+// A camera's map as it publishes it on rt/<camera>/map_points (PointCloud2): x, y, z float32
+// per point in frame_id.
+using MapPointsCallback = std::function<void(const std::string& camera, const std::string& frame_id,
+                                             const std::vector<float>& xyz)>;
+
+// What a Subscriber hands over; empty callbacks read nothing of theirs.
+struct SubscriberCallbacks {
+  PoseCallback pose;  // required
+  StatusCallback status;
+  SerializedCallback serialized;
+  // Each camera's map points (latched: a subscriber that comes late still gets them). Not with
+  // an explicit topic.
+  MapPointsCallback map_points;
+};
 
 class Subscriber {
  public:
@@ -66,6 +80,8 @@ class Subscriber {
   static std::unique_ptr<Subscriber> Create(const SubscriberOptions& options, PoseCallback on_pose,
                                             StatusCallback on_status = {},
                                             SerializedCallback on_serialized = {});
+  static std::unique_ptr<Subscriber> Create(const SubscriberOptions& options,
+                                            SubscriberCallbacks callbacks);
   ~Subscriber();  // no callback runs after it returns
   Subscriber(const Subscriber&) = delete;
   Subscriber& operator=(const Subscriber&) = delete;
