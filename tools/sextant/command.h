@@ -20,5 +20,6 @@ void RegisterLocalizeCommands(CLI::App& app, int* exit_code);
 void RegisterSynthCommands(CLI::App& app, int* exit_code);
 void RegisterEchoCommand(CLI::App& app, int* exit_code);
 void RegisterViewCommand(CLI::App& app, int* exit_code);
+void RegisterCalibrateCommand(CLI::App& app, int* exit_code);
 
 }  // namespace sextant::cli

@@ -4,11 +4,69 @@
 #include <filesystem>
 #include <memory>
 
+#include <fmt/format.h>
+
+#include <nlohmann/json.hpp>
+
 #include "command.h"
+#include "sextant/calibration/board.h"
+#include "sextant/calibration/writers.h"
+#include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
+#include "sextant/synth/board.h"
 #include "sextant/synth/dataset.h"
 
 namespace sextant::cli {
+namespace {
+
+// Sheet pixels per board square: the printed edges stay sharp in every view.
+constexpr int kSheetPixelsPerSquare = 40;
+
+// `sextant synth --board`: views of a printed board for `sextant calibrate`, with the truth.
+void WriteBoardViews(const std::string& board_text, synth::BoardViewsOptions options,
+                     const std::filesystem::path& out, bool force) {
+  const calibration::BoardSpec board = calibration::ParseBoardSpec(board_text);
+  std::error_code error;
+  if (!force && std::filesystem::is_directory(out, error) &&
+      !std::filesystem::is_empty(out, error)) {
+    ThrowInputError(out, "folder is not empty; pass --force to write over it");
+  }
+  options.sheet = calibration::DrawBoardSheet(board, kSheetPixelsPerSquare);
+  options.texel = board.square / kSheetPixelsPerSquare;
+  std::vector<Rigid3> poses;
+  const std::vector<cv::Mat> images = synth::RenderBoardViews(options, &poses);
+  std::filesystem::remove_all(out / "images", error);
+  std::filesystem::create_directories(out / "images", error);
+  if (error) throw IoError("cannot create folder " + (out / "images").string());
+  nlohmann::json views = nlohmann::json::array();
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    const std::string name = fmt::format("board_{:03}.png", i);
+    synth::WritePng(images[i], out / "images" / name);
+    const Eigen::Quaterniond& q = poses[i].rotation;
+    const Eigen::Vector3d& t = poses[i].translation;
+    views.push_back(
+        {{"name", name}, {"cam_from_world", {q.w(), q.x(), q.y(), q.z(), t.x(), t.y(), t.z()}}});
+  }
+  const Camera& c = options.camera;
+  const nlohmann::json truth = {{"board", board.ToString()},
+                                {"image_size", {{"width", c.width}, {"height", c.height}}},
+                                {"intrinsics",
+                                 {{"fx", c.fx},
+                                  {"fy", c.fy},
+                                  {"cx", c.cx},
+                                  {"cy", c.cy},
+                                  {"k1", c.k1},
+                                  {"k2", c.k2},
+                                  {"p1", c.p1},
+                                  {"p2", c.p2}}},
+                                {"intrinsics_argument", calibration::IntrinsicsArgument(c)},
+                                {"views", views}};
+  WriteFileAtomically(out / "truth.json", [&](std::ostream& o) { o << truth.dump(2) << "\n"; });
+  spdlog::info("{}: {} board views in images/, the true intrinsics in truth.json", out.string(),
+               images.size());
+}
+
+}  // namespace
 
 void RegisterSynthCommands(CLI::App& app, int* exit_code) {
   auto options = std::make_shared<synth::CaptureOptions>();
@@ -18,6 +76,9 @@ void RegisterSynthCommands(CLI::App& app, int* exit_code) {
   auto height = std::make_shared<int>(480);
   auto fx = std::make_shared<double>(0), fy = std::make_shared<double>(0);
   auto cx = std::make_shared<double>(0), cy = std::make_shared<double>(0);
+  auto p1 = std::make_shared<double>(0), p2 = std::make_shared<double>(0);
+  auto board = std::make_shared<std::string>();
+  auto board_views = std::make_shared<int>(24);
   CLI::App* synth = app.add_subcommand(
       "synth", "Render the built-in desk scene: training and query views, SfM model, video");
   synth->add_option("--out", *out, "folder to write (must be empty unless --force)")->required();
@@ -32,6 +93,12 @@ void RegisterSynthCommands(CLI::App& app, int* exit_code) {
   auto* cy_option = synth->add_option("--cy", *cy, "principal point (default (height-1)/2)");
   synth->add_option("--k1", options->camera.k1, "radial distortion (OpenCV k1, default 0)");
   synth->add_option("--k2", options->camera.k2, "radial distortion (OpenCV k2, default 0)");
+  synth->add_option("--p1", *p1, "tangential distortion (OpenCV p1, --board only; default 0)");
+  synth->add_option("--p2", *p2, "tangential distortion (OpenCV p2, --board only; default 0)");
+  synth->add_option("--board", *board,
+                    "instead of the desk capture, views of a printed board (calibrate's spec, "
+                    "e.g. chessboard:9x6:0.025) into images/ with truth.json");
+  synth->add_option("--board-views", *board_views, "views of the board (default 24)");
   synth->add_option("--train-views", options->train_views, "training views (default 25)");
   synth->add_option("--query-views", options->query_views, "held-out views (default 8)");
   synth->add_option("--video-seconds", options->video_seconds,
@@ -56,6 +123,21 @@ void RegisterSynthCommands(CLI::App& app, int* exit_code) {
     if (cx_option->count()) o.camera.cx = *cx;
     if (cy_option->count()) o.camera.cy = *cy;
     o.show_progress = !*no_progress;
+    if (!board->empty()) {
+      synth::BoardViewsOptions b;
+      b.camera = o.camera;
+      b.camera.model = CameraModel::kOpenCV;
+      b.camera.p1 = *p1;
+      b.camera.p2 = *p2;
+      b.views = *board_views;
+      b.seed = o.scene.seed;
+      b.supersample = o.supersample;
+      b.num_threads = o.num_threads;
+      b.show_progress = o.show_progress;
+      WriteBoardViews(*board, b, *out, o.force);
+      return;
+    }
+    if (*p1 != 0 || *p2 != 0) throw InputError("--p1 and --p2 need --board");
     if (o.camera.HasDistortion()) {
       spdlog::info(
           "distortion: cameras_w2c.txt holds the pinhole part only; the COLMAP model "

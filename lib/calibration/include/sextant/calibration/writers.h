@@ -1,0 +1,23 @@
+// The calibration's outputs, in the forms Sextant's programs take:
+//   intrinsics.yaml   sextantd's `intrinsics:` section (config/sextant.yaml), to paste in
+//   intrinsics.txt    the `--intrinsics fx,fy,cx,cy,k1,k2,p1,p2` value of `sextant locate`
+//   calibration.json  everything: board, image size, frame counts, intrinsics, uncertainties,
+//                     coverage, per-view errors
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "sextant/calibration/calibrate.h"
+
+namespace sextant::calibration {
+
+// "fx,fy,cx,cy,k1,k2,p1,p2", each value exact enough to reproduce the camera to 1e-9.
+std::string IntrinsicsArgument(const Camera& camera);
+std::string IntrinsicsYaml(const CalibrationReport& report);
+std::string ReportJson(const CalibrationReport& report);
+
+// Writes the three files into `folder` (created when missing), each atomically.
+void WriteCalibration(const CalibrationReport& report, const std::filesystem::path& folder);
+
+}  // namespace sextant::calibration
