@@ -2,6 +2,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -39,7 +40,8 @@ void PrintReport(const calibration::CalibrationReport& r, const std::string& out
   }
   fmt::print("per view (RMS px):");
   for (std::size_t i = 0; i < r.views.size(); ++i) {
-    fmt::print("{}{} {:.3f}", i % 4 == 0 ? "\n  " : "   ", r.views[i].name, r.views[i].rms_px);
+    fmt::print("{}{} {:.3f}", i % 4 == 0 ? "\n  " : "   ",
+               std::filesystem::path(r.views[i].name).filename().string(), r.views[i].rms_px);
   }
   fmt::print("\n--intrinsics {}\n", calibration::IntrinsicsArgument(c));
   fmt::print(

@@ -176,6 +176,9 @@ bool DetectBoard(const BoardSpec& board, const cv::Mat& gray, BoardCorners* corn
     return static_cast<int>(corners->ids.size()) >= kMinCharucoCorners;
   }
   const cv::Size pattern(board.cols, board.rows);
+  // OpenCV's quick test for a chessboard of about this size: frames without the board (most of
+  // a video, often) then cost milliseconds instead of the sector detector's half second.
+  if (!cv::checkChessboard(gray, pattern)) return false;
   // The sector-based detector is the more accurate and robust; the classic one (with
   // cornerSubPix) catches some views it misses.
   bool found = cv::findChessboardCornersSB(gray, pattern, corners->pixels,

@@ -57,8 +57,8 @@ Scene BuildBoardScene(const cv::Mat& sheet, double texel) {
   } else {
     bgr = sheet.clone();
   }
-  // Texture rows run along +y; the sheet's first row must be at -y to read unmirrored from
-  // above (camera y down = world -y when world +y is up in the image).
+  // Texture rows run along +y; the sheet's first row must be at +y to read unmirrored from
+  // above with world +y up in the image.
   cv::Mat top;
   cv::flip(bgr, top, 0);
   for (int face = 0; face < 6; ++face) {
@@ -106,15 +106,21 @@ std::vector<Rigid3> BoardViewPoses(const BoardViewsOptions& options) {
       const double azimuth = rng.Uniform(0, 360) * kDeg;
       const double elevation = rng.Uniform(35, 80) * kDeg;
       const double distance = rng.Uniform(options.min_distance, options.max_distance);
-      // Look-at points off the board's centre push it towards the image's edges, where the
-      // distortion is strongest.
-      const Eigen::Vector3d target(rng.Uniform(-1, 1) * half_w * 0.8,
-                                   rng.Uniform(-1, 1) * half_h * 0.8, kBoardThickness);
+      const Eigen::Vector3d target(0, 0, kBoardThickness);
       const Eigen::Vector3d centre =
           target + distance * Eigen::Vector3d(std::cos(elevation) * std::cos(azimuth),
                                               std::cos(elevation) * std::sin(azimuth),
                                               std::sin(elevation));
-      const Rigid3 pose = LookAt(centre, target, rng.Uniform(-30, 30) * kDeg);
+      Rigid3 pose = LookAt(centre, target, rng.Uniform(-30, 30) * kDeg);
+      // Turned so that the board's centre shows at a pixel drawn over the whole image: boards
+      // reach the edges and corners, where the distortion is strongest.
+      const Eigen::Vector2d pixel(rng.Uniform(0.05, 0.95) * camera.width,
+                                  rng.Uniform(0.05, 0.95) * camera.height);
+      const Eigen::Vector2d ray = camera.NormalizedFromImage(pixel);
+      const Eigen::Quaterniond turn = Eigen::Quaterniond::FromTwoVectors(
+          Eigen::Vector3d::UnitZ(), Eigen::Vector3d(ray.x(), ray.y(), 1.0));
+      pose.rotation = (turn * pose.rotation).normalized();
+      pose.translation = turn * pose.translation;
       if (sees_whole_sheet(pose)) {
         poses.push_back(pose);
         found = true;

@@ -2,8 +2,8 @@
 // camera: views whose true intrinsics are known exactly, for testing `sextant calibrate`.
 //
 // The board is a thin box at the table's centre whose top face carries the printed sheet (any
-// image: a chessboard, a ChArUco board; margin included), its first row towards world -y so
-// that a camera looking down with world +y up in the image reads it unmirrored.
+// image: a chessboard, a ChArUco board; margin included), its first row towards world +y and
+// its columns along +x, so that a camera looking down with +y up in the image reads it unmirrored.
 #pragma once
 
 #include <cstdint>
@@ -23,7 +23,7 @@ struct BoardViewsOptions {
   int views = 24;
   std::uint64_t seed = 1;
   // Camera distance from its look-at point on the board, metres.
-  double min_distance = 0.3, max_distance = 0.7;
+  double min_distance = 0.25, max_distance = 0.7;
   int supersample = 2;
   int num_threads = 0;  // 0: one per core
   bool show_progress = true;
@@ -34,9 +34,9 @@ struct BoardViewsOptions {
 // The desk without blocks, and the sheet on a 3 mm board at the table's centre.
 Scene BuildBoardScene(const cv::Mat& sheet, double texel);
 
-// Seeded views that see the whole sheet: from 35-80 degrees above the table, any azimuth, the
-// look-at point spread over the board so that it reaches the image's edges and corners, a
-// random roll. Throws InputError when the camera cannot see the whole sheet from the range.
+// Seeded views that see the whole sheet: from 35-80 degrees above the table, any azimuth, a
+// random roll, the board's centre at a random pixel (so that boards reach the image's edges and
+// corners). Throws InputError when the camera cannot see the whole sheet from the range.
 std::vector<Rigid3> BoardViewPoses(const BoardViewsOptions& options);
 
 // The views (BGR), rendered in parallel; *poses receives their cam_from_world when not null.

@@ -1,0 +1,149 @@
+// `sextant synth --board` then `sextant calibrate`, as a user runs them: the true intrinsics
+// come back, the outputs are the forms Sextant takes, and bad input exits 1 writing nothing.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <sstream>
+
+#include "intrinsics_match.h"
+#include "sextant/synth/dataset.h"
+#include "sextant/testing/data.h"
+
+namespace {
+
+using ::testing::HasSubstr;
+
+struct CommandResult {
+  int exit_code;
+  std::string output;  // stdout and stderr
+};
+
+CommandResult Sextant(const std::string& args) {
+  const std::string command = std::string(SEXTANT_CLI) + " " + args + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return {-1, "popen failed"};
+  std::string output;
+  std::array<char, 4096> buffer;
+  while (std::size_t n = std::fread(buffer.data(), 1, buffer.size(), pipe))
+    output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+}
+
+nlohmann::json ReadJson(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+sextant::Camera CameraFromJson(const nlohmann::json& j) {
+  sextant::Camera c;
+  c.model = sextant::CameraModel::kOpenCV;
+  c.width = j["image_size"]["width"];
+  c.height = j["image_size"]["height"];
+  const nlohmann::json& i = j["intrinsics"];
+  c.fx = i["fx"];
+  c.fy = i["fy"];
+  c.cx = i["cx"];
+  c.cy = i["cy"];
+  c.k1 = i["k1"];
+  c.k2 = i["k2"];
+  c.p1 = i["p1"];
+  c.p2 = i["p2"];
+  return c;
+}
+
+constexpr const char* kBoard = "chessboard:9x6:0.025";
+
+TEST(CalibrateCliTest, RecoversTheRenderedCamera) {
+  sextant::testing::ScratchDir dir;
+  const CommandResult synth = Sextant(
+      std::string("synth --no-progress --board ") + kBoard + " --board-views 22 --supersample 2 " +
+      "--fx 520 --fy 522 --cx 327.5 --cy 236 --k1 -0.12 --k2 0.05 --p1 0.001 --p2 -0.0008 " +
+      "--out " + (dir / "board").string());
+  ASSERT_EQ(synth.exit_code, 0) << synth.output;
+  const sextant::Camera truth = CameraFromJson(ReadJson(dir / "board/truth.json"));
+  EXPECT_EQ(truth.fx, 520);
+
+  const std::string images = (dir / "board/images").string();
+  const CommandResult run = Sextant("calibrate --no-progress --input " + images + " --board " +
+                                    kBoard + " --out " + (dir / "out").string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  std::cout << run.output;
+  const nlohmann::json report = ReadJson(dir / "out/calibration.json");
+  const sextant::Camera found = CameraFromJson(report);
+  EXPECT_TRUE(sextant::testing::IntrinsicsMatch(truth, found)) << run.output;
+  EXPECT_LT(report["rms_px"].get<double>(), 0.3);
+  EXPECT_EQ(report["frames"]["read"], 22);
+  EXPECT_EQ(report["frames"]["with_board"], 22);
+  EXPECT_GE(report["frames"]["kept"].get<int>(), 20);
+  EXPECT_GT(report["coverage"].get<double>(), 0.3);
+  for (const char* p : {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"}) {
+    EXPECT_GT(report["std_dev"][p].get<double>(), 0) << p;
+  }
+  // sextant locate's --intrinsics value, printed and stored; the daemon's YAML section.
+  std::ifstream txt(dir / "out/intrinsics.txt");
+  std::string argument;
+  std::getline(txt, argument);
+  EXPECT_EQ(argument, report["intrinsics_argument"]);
+  EXPECT_THAT(run.output, HasSubstr("--intrinsics " + argument));
+  std::stringstream yaml;
+  yaml << std::ifstream(dir / "out/intrinsics.yaml").rdbuf();
+  EXPECT_THAT(yaml.str(), HasSubstr("\nintrinsics:\n  fx: "));
+
+  // The same frames with a cap and a step: fewer views, the camera still close.
+  const CommandResult capped =
+      Sextant("calibrate --no-progress --step 2 --max-frames 8 --input " + images + " --board " +
+              kBoard + " --out " + (dir / "capped").string());
+  ASSERT_EQ(capped.exit_code, 0) << capped.output;
+  const nlohmann::json c = ReadJson(dir / "capped/calibration.json");
+  EXPECT_EQ(c["frames"]["read"], 11);
+  EXPECT_EQ(c["frames"]["kept"], 8);
+  EXPECT_EQ(c["frames"]["over_max_frames"], 3);
+
+  // Too few usable views: nothing is written.
+  const CommandResult few =
+      Sextant("calibrate --no-progress --step 4 --min-views 8 --input " + images + " --board " +
+              kBoard + " --out " + (dir / "failed").string());
+  EXPECT_EQ(few.exit_code, 1) << few.output;
+  EXPECT_THAT(few.output, HasSubstr(images + ": only 6 usable views of the board (6 frames read"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "failed"));
+}
+
+TEST(CalibrateCliTest, BadInputExitsOneAndWritesNothing) {
+  sextant::testing::ScratchDir dir;
+  std::filesystem::create_directories(dir / "noise");
+  for (int i = 0; i < 3; ++i) {
+    cv::Mat image(120, 160, CV_8UC3);
+    cv::randu(image, 0, 255);
+    sextant::synth::WritePng(image, dir / "noise" / ("n" + std::to_string(i) + ".png"));
+  }
+  sextant::testing::WriteText(dir / "clip.mp4", "not a video");
+  const std::string out = " --out " + (dir / "out").string();
+  for (auto [args, message] : {
+           std::pair{"--input " + (dir / "noise").string() + " --board chessboard:9x6:0.025",
+                     (dir / "noise").string() + ": the board chessboard:9x6:0.025 is in none of "
+                                                "the 3 frames read"},
+           {"--input " + (dir / "missing").string() + " --board chessboard:9x6:0.025",
+            (dir / "missing").string() + ": no such file or folder"},
+           {"--input " + (dir / "clip.mp4").string() + " --board chessboard:9x6:0.025",
+            (dir / "clip.mp4").string() + ": cannot open as a video"},
+           {"--input " + (dir / "noise").string() + " --board chessboard:9x6",
+            "board 'chessboard:9x6': a chessboard has 3 fields"},
+           {"--input " + (dir / "noise").string() + " --board chessboard:9x6:0.025 --step 0",
+            "step must be in"},
+       }) {
+    const CommandResult r = Sextant("calibrate --no-progress " + args + out);
+    EXPECT_EQ(r.exit_code, 1) << args << "\n" << r.output;
+    EXPECT_THAT(r.output, HasSubstr(message)) << args;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out")) << args;
+  }
+  EXPECT_EQ(Sextant("calibrate --input x --board chessboard:9x6:0.025").exit_code, 2);  // no --out
+}
+
+}  // namespace
