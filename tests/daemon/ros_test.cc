@@ -41,13 +41,19 @@ TEST_F(RosDaemonTest, TfDiagnosticsAndTheMapReachRosTools) {
   constexpr int kTransforms = 20;
   const std::string domain = std::to_string(kDomain);
   auto tf = StartPeer("tf.log", {domain, "tf", "rt/tf", std::to_string(kTransforms), "60"});
-  auto diagnostics = StartPeer("diagnostics.log", {domain, "diagnostics", "3", "60"});
+  // Reads until killed: a sanitizer build says "starting" for seconds before it tracks.
+  auto diagnostics = StartPeer("diagnostics.log", {domain, "diagnostics", "100000", "120"});
   Subscribe(kDomain, "ros");
   auto daemon = Start(WriteConfig(kDomain, "ros", true));
   const std::optional<int> listened = tf->Wait(60s);
   ASSERT_TRUE(listened.has_value()) << tf->Log();
   EXPECT_EQ(*listened, 0) << tf->Log() << daemon->Log();
-  ASSERT_EQ(diagnostics->Wait(30s).value_or(-1), 0) << diagnostics->Log();
+  EXPECT_TRUE(WaitFor(
+      [&] { return diagnostics->Log().find("\n0 sextant: ros|tracking|") != std::string::npos; },
+      30s))
+      << "no OK status while tracking:\n"
+      << diagnostics->Log();
+  diagnostics->Signal(SIGKILL);
   // Opened after the daemon published it: the map is latched.
   auto cloud = StartPeer("cloud.log", {domain, "cloud", "rt/ros/map_points", "20"});
   ASSERT_EQ(cloud->Wait(30s).value_or(-1), 0) << cloud->Log();
@@ -80,7 +86,7 @@ TEST_F(RosDaemonTest, TfDiagnosticsAndTheMapReachRosTools) {
 
   // Diagnostics: a named status with the figures a ROS monitor shows.
   const std::vector<std::string> statuses = Lines(diagnostics->Log());
-  ASSERT_EQ(statuses.size(), 3u) << diagnostics->Log();
+  ASSERT_FALSE(statuses.empty()) << diagnostics->Log();
   bool tracking = false;
   for (const std::string& status : statuses) {
     EXPECT_NE(status.find(" sextant: ros|"), std::string::npos) << status;

@@ -9,10 +9,10 @@ set(view_node_args $<TARGET_FILE:sextant> $<TARGET_FILE:sextantd> ${SEXTANT_TEST
                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
 sextant_add_node_test(view foxglove_client SCRIPT foxglove_client_test.mjs FILES harness.mjs
   ARGS ${view_node_args} 210
-  PROPERTIES TIMEOUT 180)
+  PROPERTIES TIMEOUT 400)
 sextant_add_node_test(view page SCRIPT page_test.mjs FILES harness.mjs
   ARGS ${view_node_args} 212
-  PROPERTIES TIMEOUT 240 RESOURCE_LOCK chromium)
+  PROPERTIES TIMEOUT 400 RESOURCE_LOCK chromium)
 sextant_add_node_test(view cli SCRIPT cli_test.mjs FILES harness.mjs
   ARGS ${view_node_args} 214
   PROPERTIES TIMEOUT 60)

@@ -117,7 +117,8 @@ await main(async () => {
   await waitFor(() => statuses.length >= 4, 5000, "four error statuses");
   check(statuses.every((s) => s.level === 2), `nonsense is answered with errors: ${statuses.map((s) => s.message).join(" | ")}`);
   const before = count(`/${camera}/pose`);
-  await waitFor(() => count(`/${camera}/pose`) > before + 5, 10000, "poses after the nonsense");
+  // Generous waits that end as soon as they hold: a sanitizer build of sextantd is ~50x slower.
+  await waitFor(() => count(`/${camera}/pose`) > before + 5, 90000, "poses after the nonsense");
   check(rogue.readyState === WebSocket.OPEN, "the server still serves (and kept the rogue client)");
   rogue.close();
 
@@ -127,8 +128,9 @@ await main(async () => {
   await sleep(500);  // messages already on their way
   const afterUnsubscribe = count(`/${camera}/pose`);
   const richBefore = count(`/${camera}/camera_pose`);
-  await sleep(1500);
-  check(count(`/${camera}/pose`) === afterUnsubscribe && count(`/${camera}/camera_pose`) > richBefore,
+  await waitFor(() => count(`/${camera}/camera_pose`) > richBefore + 3, 90000,
+                "rich poses after the unsubscribe");
+  check(count(`/${camera}/pose`) === afterUnsubscribe,
         "after unsubscribe, that channel stops and the others go on");
   client.close();
 });

@@ -30,10 +30,14 @@ await main(async () => {
     const state = () => page.evaluate(() => ({ ...window.sextantView, lastPose: undefined }));
     await waitFor(async () => (await state()).posesReceived > 0, 90000, "the page's first pose");
     const first = (await state()).posesReceived;
-    await sleep(3000);
+    const start = Date.now();
+    // Ends as soon as it holds (~1 s in release); a sanitizer build of sextantd is ~50x slower.
+    await waitFor(async () => (await state()).posesReceived > first + 20, 90000,
+                  `the page's pose count to grow from ${first}`);
     const later = await state();
     check(later.posesReceived > first + 20,
-          `the page's pose count grows (${first} then ${later.posesReceived} 3 s later)`);
+          `the page's pose count grows (${first} then ${later.posesReceived} ` +
+              `${((Date.now() - start) / 1000).toFixed(1)} s later)`);
     check(later.connected, "the page is connected");
     check(later.mapPoints > 100, `the page has the map's ${later.mapPoints} points`);
     check(later.cameras.includes("desk"), "the page knows the camera desk");
