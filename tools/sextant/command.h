@@ -21,5 +21,7 @@ void RegisterSynthCommands(CLI::App& app, int* exit_code);
 void RegisterEchoCommand(CLI::App& app, int* exit_code);
 void RegisterViewCommand(CLI::App& app, int* exit_code);
 void RegisterCalibrateCommand(CLI::App& app, int* exit_code);
+// `sextant map reconstruct`, under `map`.
+void RegisterReconstructCommand(CLI::App* map, int* exit_code);
 
 }  // namespace sextant::cli

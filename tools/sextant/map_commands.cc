@@ -275,6 +275,7 @@ void RegisterExport(CLI::App* map, int* exit_code) {
 void RegisterMapCommands(CLI::App& app, int* exit_code) {
   CLI::App* map = app.add_subcommand("map", "Build and inspect 3D keypoint maps");
   map->require_subcommand(1);
+  RegisterReconstructCommand(map, exit_code);
   RegisterBuild(map, exit_code);
   RegisterInfo(map, exit_code);
   RegisterExport(map, exit_code);
