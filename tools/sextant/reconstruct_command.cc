@@ -27,7 +27,10 @@ void PrintReport(const reconstruct::ReconstructReport& r) {
     fmt::print(" {} {:.1f} s{}", t.stage, t.seconds, t.resumed ? " (earlier run)" : "");
   }
   fmt::print("\n");
-  if (r.alignment) {
+  if (r.alignment && r.alignment->matched == 2) {
+    fmt::print("frame: scaled by {}: scale {:.6g} (origin and orientation are COLMAP's)\n",
+               r.alignment->method, r.alignment->scale);
+  } else if (r.alignment) {
     fmt::print(
         "frame: aligned by {}: scale {:.6g}, camera centres {:.4f} m RMS ({:.4f} m max) from the "
         "given ones over {} images\n",

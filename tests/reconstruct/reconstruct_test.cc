@@ -1,0 +1,369 @@
+// The reconstruction's pieces without COLMAP: option checks, frame selection on synthetic
+// images, resume markers, and the pipeline's error paths with a stand-in colmap script.
+#include <fmt/format.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "sextant/core/error.h"
+#include "sextant/reconstruct/frame_selection.h"
+#include "sextant/reconstruct/reconstruct.h"
+#include "sextant/reconstruct/stages.h"
+#include "sextant/reconstruct/subprocess.h"
+#include "sextant/sfm/colmap.h"
+
+namespace sextant::reconstruct {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+fs::path MakeTempDir() {
+  std::string pattern = (fs::temp_directory_path() / "reconstruct_test.XXXXXX").string();
+  const char* dir = mkdtemp(pattern.data());
+  if (dir == nullptr) throw std::runtime_error("mkdtemp failed");
+  return dir;
+}
+
+class TempDir {
+ public:
+  TempDir() : path_(MakeTempDir()) {}
+  ~TempDir() { fs::remove_all(path_); }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+// Texture that a shift changes everywhere: smoothed noise.
+cv::Mat Texture(int seed) {
+  cv::Mat image(240, 320, CV_8UC1);
+  cv::RNG rng(static_cast<std::uint64_t>(seed));
+  rng.fill(image, cv::RNG::UNIFORM, 0, 255);
+  cv::GaussianBlur(image, image, cv::Size(0, 0), 1.5);
+  cv::normalize(image, image, 0, 255, cv::NORM_MINMAX);
+  return image;
+}
+
+cv::Mat Shifted(const cv::Mat& image, int dx) {
+  cv::Mat out;
+  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, dx, 0, 1, 0);
+  cv::warpAffine(image, out, shift, image.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  return out;
+}
+
+template <typename F>
+std::string InputErrorOf(F&& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no InputError)";
+}
+
+TEST(Options, CheckNamesTheField) {
+  ReconstructOptions o;
+  o.input = "in";
+  o.work = "work";
+  EXPECT_NO_THROW(o.Check());
+  auto bad = [&](auto change) {
+    ReconstructOptions copy = o;
+    change(copy);
+    return InputErrorOf([&] { copy.Check(); });
+  };
+  EXPECT_THAT(bad([](auto& c) { c.frames.every = 0; }), HasSubstr("every"));
+  EXPECT_THAT(bad([](auto& c) { c.frames.min_relative_sharpness = 2; }),
+              HasSubstr("min_relative_sharpness"));
+  EXPECT_THAT(bad([](auto& c) { c.frames.min_difference = -1; }), HasSubstr("min_difference"));
+  EXPECT_THAT(bad([](auto& c) { c.intrinsics = "525,525,320"; }), HasSubstr("intrinsics"));
+  EXPECT_THAT(bad([](auto& c) { c.intrinsics = "525,x,320,240"; }), HasSubstr("intrinsics"));
+  EXPECT_THAT(bad([](auto& c) { c.intrinsics = "-1,525,320,240"; }), HasSubstr("intrinsics"));
+  EXPECT_THAT(bad([](auto& c) { c.scale_from = "distance:a.png,b.png"; }), HasSubstr("scale_from"));
+  EXPECT_THAT(bad([](auto& c) { c.scale_from = "distance:a.png,b.png,-2"; }),
+              HasSubstr("scale_from"));
+  EXPECT_THAT(bad([](auto& c) { c.scale_from = "/no/such/poses.txt"; }), HasSubstr("scale_from"));
+  EXPECT_THAT(bad([](auto& c) { c.sequential_overlap = 0; }), HasSubstr("sequential_overlap"));
+  EXPECT_THAT(bad([](auto& c) { c.work.clear(); }), HasSubstr("work"));
+}
+
+TEST(Options, ParsesIntrinsics) {
+  const Camera pinhole = ParseIntrinsics("525,526,319.5,239.5");
+  EXPECT_EQ(pinhole.model, CameraModel::kPinhole);
+  EXPECT_DOUBLE_EQ(pinhole.fy, 526);
+  EXPECT_DOUBLE_EQ(pinhole.cx, 319.5);
+  const Camera opencv = ParseIntrinsics("500,500,320,240,0.1,-0.2,0.001,0.002");
+  EXPECT_EQ(opencv.model, CameraModel::kOpenCV);
+  EXPECT_DOUBLE_EQ(opencv.k2, -0.2);
+  EXPECT_DOUBLE_EQ(opencv.p2, 0.002);
+}
+
+TEST(FrameSelection, SkipsBlurredAndRedundantFrames) {
+  TempDir dir;
+  const fs::path in = dir.path() / "in";
+  fs::create_directories(in);
+  const cv::Mat base = Texture(1);
+  cv::Mat blurred;
+  cv::GaussianBlur(Shifted(base, 20), blurred, cv::Size(0, 0), 4);
+  // 00 sharp; 01 the same (redundant); 02 moved; 03 blurred; 04 moved again; 05 nearly 04.
+  cv::imwrite((in / "00.png").string(), base);
+  cv::imwrite((in / "01.png").string(), base);
+  cv::imwrite((in / "02.png").string(), Shifted(base, 10));
+  cv::imwrite((in / "03.png").string(), blurred);
+  cv::imwrite((in / "04.png").string(), Shifted(base, 30));
+  cv::Mat almost = Shifted(base, 30);
+  almost.at<std::uint8_t>(5, 5) ^= 1;
+  cv::imwrite((in / "05.png").string(), almost);
+
+  FrameSelectionOptions options;
+  const FrameSelection s = SelectFrames(in, options, dir.path() / "images", false);
+  EXPECT_EQ(s.read, 6u);
+  EXPECT_EQ(s.blurred, 1u);
+  EXPECT_EQ(s.redundant, 2u);
+  ASSERT_EQ(s.kept.size(), 3u);
+  EXPECT_EQ(s.kept[0].name, "00.png");
+  EXPECT_EQ(s.kept[1].name, "02.png");
+  EXPECT_EQ(s.kept[2].name, "04.png");
+  // Numeric file names are timestamps (TUM's), for --scale-from.
+  ASSERT_TRUE(s.kept[1].timestamp);
+  EXPECT_DOUBLE_EQ(*s.kept[1].timestamp, 2);
+  for (const SelectedFrame& f : s.kept) EXPECT_TRUE(fs::exists(dir.path() / "images" / f.name));
+  EXPECT_FALSE(fs::exists(dir.path() / "images" / "01.png"));
+
+  // --every 2 samples 00 02 04 before filtering; 0 thresholds keep them all.
+  options.every = 2;
+  options.min_difference = 0;
+  options.min_relative_sharpness = 0;
+  const FrameSelection every = SelectFrames(in, options, dir.path() / "images", false);
+  ASSERT_EQ(every.kept.size(), 3u);
+  EXPECT_EQ(every.kept[2].name, "04.png");
+
+  // The list written for later stages reads back.
+  WriteFrameList(s.kept, dir.path() / "frames.txt");
+  const std::vector<SelectedFrame> back = ReadFrameList(dir.path() / "frames.txt");
+  ASSERT_EQ(back.size(), 3u);
+  EXPECT_EQ(back[2].name, "04.png");
+  EXPECT_EQ(back[2].source, (in / "04.png").string());
+}
+
+TEST(FrameSelection, ListGivesTimestamps) {
+  TempDir dir;
+  fs::create_directories(dir.path() / "rgb");
+  std::ofstream list(dir.path() / "rgb.txt");
+  list << "# timestamp filename\n";
+  for (int i = 0; i < 3; ++i) {
+    cv::imwrite((dir.path() / "rgb" / fmt::format("f{}.png", i)).string(),
+                Shifted(Texture(2), 10 * i));
+    list << fmt::format("{}.5 rgb/f{}.png\n", 100 + i, i);
+  }
+  list.close();
+  const FrameSelection s = SelectFrames(dir.path() / "rgb.txt", {}, dir.path() / "images", false);
+  ASSERT_EQ(s.kept.size(), 3u);
+  ASSERT_TRUE(s.kept[2].timestamp);
+  EXPECT_DOUBLE_EQ(*s.kept[2].timestamp, 102.5);
+}
+
+TEST(FrameSelection, BadInputIsAnInputError) {
+  TempDir dir;
+  EXPECT_THAT(InputErrorOf([&] { SelectFrames(dir.path() / "none", {}, dir.path() / "i", false); }),
+              HasSubstr("no such file"));
+  fs::create_directories(dir.path() / "empty");
+  EXPECT_THAT(
+      InputErrorOf([&] { SelectFrames(dir.path() / "empty", {}, dir.path() / "i", false); }),
+      HasSubstr("no images"));
+  fs::create_directories(dir.path() / "corrupt");
+  std::ofstream(dir.path() / "corrupt" / "a.png") << "not a png";
+  EXPECT_THAT(
+      InputErrorOf([&] { SelectFrames(dir.path() / "corrupt", {}, dir.path() / "i", false); }),
+      HasSubstr("no frame could be read"));
+  std::ofstream(dir.path() / "video.mp4") << "not a video";
+  EXPECT_THAT(
+      InputErrorOf([&] { SelectFrames(dir.path() / "video.mp4", {}, dir.path() / "i", false); }),
+      HasSubstr("video"));
+}
+
+TEST(StageMarkers, DoneOnlyWithTheSameArguments) {
+  TempDir dir;
+  const StageMarkers markers(dir.path());
+  EXPECT_FALSE(markers.Done("features", "a 1"));
+  markers.MarkDone("features", "a 1\nb 2", 12.5);
+  ASSERT_TRUE(markers.Done("features", "a 1\nb 2"));
+  EXPECT_DOUBLE_EQ(*markers.Done("features", "a 1\nb 2"), 12.5);
+  EXPECT_FALSE(markers.Done("features", "a 1\nb 3"));
+  markers.Clear("features");
+  EXPECT_FALSE(markers.Done("features", "a 1\nb 2"));
+}
+
+TEST(Subprocess, RunsWithoutAShellAndLogs) {
+  TempDir dir;
+  const std::optional<fs::path> sh = FindProgram("sh");
+  ASSERT_TRUE(sh);
+  const fs::path log = dir.path() / "log";
+  EXPECT_EQ(RunProcess({sh->string(), "-c", "echo out; echo err >&2; echo $MARK; exit 3"}, log,
+                       {"MARK=marked"}),
+            3);
+  EXPECT_EQ(TailOfFile(log, 2), "  err\n  marked\n");
+  EXPECT_FALSE(FindProgram("sextant-no-such-program"));
+  EXPECT_FALSE(FindProgram("/no/such/program"));
+}
+
+// A stand-in for colmap: logs its calls; the mapper copies $FAKE_MODEL into sparse/0; "fail"
+// in $FAKE_FAIL makes the named command fail.
+fs::path WriteFakeColmap(const fs::path& dir) {
+  const fs::path script = dir / "colmap";
+  std::ofstream(script) << R"(#!/bin/sh
+echo "$1" >> "$FAKE_CALLS"
+if [ "$1" = "$FAKE_FAIL" ]; then echo "fake $1: something broke"; exit 3; fi
+case "$1" in
+  feature_extractor) shift; while [ $# -gt 0 ]; do
+      [ "$1" = --database_path ] && echo features > "$2"; shift; done ;;
+  mapper) shift; while [ $# -gt 0 ]; do
+      [ "$1" = --output_path ] && cp -r "$FAKE_MODEL" "$2/0"; shift; done ;;
+esac
+exit 0
+)";
+  ::chmod(script.c_str(), 0755);
+  return script;
+}
+
+Reconstruction ModelWithImages(int count) {
+  Reconstruction r;
+  Camera c;
+  c.width = 320;
+  c.height = 240;
+  c.fx = c.fy = 300;
+  c.cx = 159.5;
+  c.cy = 119.5;
+  r.cameras[1] = c;
+  for (int i = 0; i < count; ++i) {
+    Image image;
+    image.id = static_cast<std::uint32_t>(i + 1);
+    image.camera_id = 1;
+    image.name = fmt::format("{:02d}.png", i * 2);
+    image.cam_from_world.translation = Eigen::Vector3d(0.1 * i, 0.02 * i * i, 0);
+    r.images[image.id] = image;
+  }
+  return r;
+}
+
+class FakeColmap : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    input_ = dir_.path() / "in";
+    fs::create_directories(input_);
+    for (int i = 0; i < 6; ++i) {
+      cv::imwrite((input_ / fmt::format("{:02d}.png", i)).string(), Shifted(Texture(3), 8 * i));
+    }
+    options_.input = input_;
+    options_.work = dir_.path() / "work";
+    options_.colmap = WriteFakeColmap(dir_.path()).string();
+    options_.show_progress = false;
+    calls_ = dir_.path() / "calls";
+    ::setenv("FAKE_CALLS", calls_.c_str(), 1);
+    ::setenv("FAKE_FAIL", "", 1);
+    UseModelWith(4);
+  }
+  void UseModelWith(int images) {
+    const fs::path model = dir_.path() / fmt::format("model{}", images);
+    fs::create_directories(model);
+    WriteColmapText(ModelWithImages(images), model);
+    ::setenv("FAKE_MODEL", model.c_str(), 1);
+  }
+  std::string Calls() {
+    std::ifstream in(calls_);
+    std::string text((std::istreambuf_iterator<char>(in)), {});
+    fs::remove(calls_);
+    return text;
+  }
+
+  TempDir dir_;
+  fs::path input_, calls_;
+  ReconstructOptions options_;
+};
+
+TEST_F(FakeColmap, ResumesFromTheFirstChangedStage) {
+  options_.frames.every = 2;
+  const ReconstructReport first = Reconstruct(options_);
+  EXPECT_EQ(Calls(), "feature_extractor\nsequential_matcher\nmapper\n");
+  EXPECT_EQ(first.frames_given, 3u);
+  EXPECT_EQ(first.registered, 4u);
+  EXPECT_TRUE(fs::exists(options_.work / "model" / "images.bin"));
+  EXPECT_TRUE(fs::exists(options_.work / "report.json"));
+  EXPECT_TRUE(fs::exists(options_.work / "stages" / "mapper.done"));
+
+  // The same arguments: nothing runs again.
+  const ReconstructReport second = Reconstruct(options_);
+  EXPECT_EQ(Calls(), "");
+  ASSERT_EQ(second.stages.size(), 5u);
+  EXPECT_TRUE(second.stages[3].resumed);
+  EXPECT_EQ(second.frames_given, 3u);
+
+  // A matching option changes: matching and mapping run again, not extraction.
+  options_.sequential_overlap = 3;
+  Reconstruct(options_);
+  EXPECT_EQ(Calls(), "sequential_matcher\nmapper\n");
+
+  // Fixed intrinsics change the extraction and everything after it.
+  options_.intrinsics = "300,300,159.5,119.5";
+  Reconstruct(options_);
+  EXPECT_EQ(Calls(), "feature_extractor\nsequential_matcher\nmapper\n");
+  EXPECT_THAT(
+      [&] {
+        std::ifstream in(options_.work / "stages" / "features.done");
+        return std::string((std::istreambuf_iterator<char>(in)), {});
+      }(),
+      HasSubstr("300,300,160,120"));  // COLMAP's corner-origin principal point
+
+  // A distance scale: the two centres end up that far apart.
+  options_.scale_from = "distance:00.png,02.png,2.5";
+  const ReconstructReport scaled = Reconstruct(options_);
+  EXPECT_EQ(Calls(), "");
+  const Reconstruction model = ReadColmap(options_.work / "model");
+  const double distance = (model.FindImageByName("00.png")->cam_from_world.Centre() -
+                           model.FindImageByName("02.png")->cam_from_world.Centre())
+                              .norm();
+  EXPECT_NEAR(distance, 2.5, 1e-9);
+  ASSERT_TRUE(scaled.alignment);
+}
+
+TEST_F(FakeColmap, FailedStageShowsItsLogAndLeavesNoOutput) {
+  Reconstruct(options_);
+  Calls();
+  ::setenv("FAKE_FAIL", "sequential_matcher", 1);
+  options_.sequential_overlap = 4;
+  const std::string error = InputErrorOf([&] { Reconstruct(options_); });
+  EXPECT_THAT(error, HasSubstr("something broke"));
+  EXPECT_THAT(error, HasSubstr((options_.work / "logs" / "matches.log").string()));
+  EXPECT_FALSE(fs::exists(options_.work / "model"));
+  EXPECT_FALSE(fs::exists(options_.work / "report.json"));
+  EXPECT_FALSE(fs::exists(options_.work / "stages" / "matches.done"));
+}
+
+TEST_F(FakeColmap, TooFewRegisteredImagesIsAnError) {
+  UseModelWith(2);
+  EXPECT_THAT(InputErrorOf([&] { Reconstruct(options_); }), HasSubstr("registered 2 of"));
+  EXPECT_FALSE(fs::exists(options_.work / "model"));
+  EXPECT_FALSE(fs::exists(options_.work / "report.json"));
+}
+
+TEST_F(FakeColmap, MissingColmapNamesThePackage) {
+  options_.colmap = (dir_.path() / "no-colmap").string();
+  EXPECT_THAT(InputErrorOf([&] { Reconstruct(options_); }), HasSubstr("apt-get install colmap"));
+  options_.colmap = "colmap";
+  const std::string path = std::getenv("PATH");
+  ::setenv("PATH", dir_.path().c_str(), 1);  // holds only the fake, as "colmap": rename it
+  fs::rename(dir_.path() / "colmap", dir_.path() / "not-colmap");
+  const std::string error = InputErrorOf([&] { Reconstruct(options_); });
+  ::setenv("PATH", path.c_str(), 1);
+  EXPECT_THAT(error, HasSubstr("apt-get install colmap"));
+  EXPECT_FALSE(fs::exists(options_.work / "model"));
+}
+
+}  // namespace
+}  // namespace sextant::reconstruct
