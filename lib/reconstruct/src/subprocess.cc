@@ -84,7 +84,7 @@ std::string TailOfFile(const fs::path& path, int lines) {
   }
   std::string text;
   for (const std::string& l : last) text += "  " + l + "\n";
-  return text;
+  return text.empty() ? "  (the log is empty)\n" : text;
 }
 
 }  // namespace sextant::reconstruct

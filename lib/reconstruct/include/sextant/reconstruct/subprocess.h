@@ -18,7 +18,7 @@ std::optional<std::filesystem::path> FindProgram(const std::string& name);
 int RunProcess(const std::vector<std::string>& argv, const std::filesystem::path& log,
                const std::vector<std::string>& extra_env = {});
 
-// The last `lines` lines of a text file, for error messages.
+// The last `lines` lines of a text file, indented, for error messages ("(the log is empty)").
 std::string TailOfFile(const std::filesystem::path& path, int lines);
 
 }  // namespace sextant::reconstruct
