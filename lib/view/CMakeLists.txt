@@ -14,6 +14,11 @@ target_include_directories(sextant_view_transport SYSTEM PRIVATE ${WEBSOCKETPP_I
                                                                  ${ASIO_INCLUDE_DIR})
 target_link_libraries(sextant_view_transport PRIVATE sextant::core Threads::Threads)
 sextant_set_warnings(sextant_view_transport)
+if(SEXTANT_TSAN)
+  # asio's fenced blocks use std::atomic_thread_fence, which GCC warns ThreadSanitizer does not
+  # model (-Wtsan); the view is not among the threaded suites TSan runs (pipeline, dds).
+  target_compile_options(sextant_view_transport PRIVATE -Wno-tsan)
+endif()
 
 sextant_add_library(view
   SOURCES src/foxglove_protocol.cc src/messages.cc src/view_server.cc src/web_files.cc
