@@ -195,13 +195,14 @@ TEST(RosTopicsTest, WithOdometryTfCarriesMapToOdom) {
 TEST(RosTopicsTest, StaleOdometryPublishesNoMapToOdom) {
   constexpr int kDomain = 116;
   auto odometry = StartPeer(
-      kDomain, {"odom", "odom", "base_link", "50", "0.3", "0", "0", "0", "0", "0", "0", "1"});
+      kDomain, {"odom", "odom", "base_link", "50", "3", "0", "0", "0", "0", "0", "0", "1"});
   PublisherOptions options = Options(kDomain);
   options.tf.odom_frame = "odom";
   options.tf.base_frame = "base_link";
   const auto publisher = Publisher::Create(options);
+  // 3 s of odometry: discovery under a sanitizer can take longer than a short burst lasts.
   ASSERT_TRUE(testing::WaitFor([&] { return publisher->odometry_received() > 0; }, 5s));
-  EXPECT_EQ(odometry->Wait(5s), 0);
+  EXPECT_EQ(odometry->Wait(10s), 0);
   PoseSample pose = testing::MakePose(1);
   pose.state = TrackingState::kTracking;
   pose.stamp_ns = testing::RealtimeNs() + 1'000'000'000;  // 1 s after the last odometry
