@@ -14,26 +14,16 @@
 #include "intrinsics_match.h"
 #include "sextant/synth/dataset.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/run_command.h"
 
 namespace {
 
 using ::testing::HasSubstr;
 
-struct CommandResult {
-  int exit_code;
-  std::string output;  // stdout and stderr
-};
+using sextant::testing::CommandResult;
 
 CommandResult Sextant(const std::string& args) {
-  const std::string command = std::string(SEXTANT_CLI) + " " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return {-1, "popen failed"};
-  std::string output;
-  std::array<char, 4096> buffer;
-  while (std::size_t n = std::fread(buffer.data(), 1, buffer.size(), pipe))
-    output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
+  return sextant::testing::RunCommand(std::string(SEXTANT_CLI) + " " + args);
 }
 
 nlohmann::json ReadJson(const std::filesystem::path& path) {
