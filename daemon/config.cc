@@ -504,6 +504,11 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
 
 void ApplyOverrides(const Overrides& o, DaemonConfig* c) {
   if (o.map) c->map = *o.map;
+  if (o.replay && o.device) throw InputError("--replay and --device: give one source, not both");
+  if (o.device) {
+    c->source = SourceType::kV4l2;
+    c->v4l2.device = *o.device;
+  }
   if (o.replay) {
     c->source = SourceType::kReplay;
     c->replay.path = *o.replay;

@@ -79,7 +79,8 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
 // The command line's overrides of the file (empty / unset: keep the file's value).
 struct Overrides {
   std::optional<std::filesystem::path> map, replay;
-  std::optional<std::string> fps;  // "N" or "max"
+  std::optional<std::string> device;  // a V4L2 camera (or fake:...) instead of the config's source
+  std::optional<std::string> fps;     // "N" or "max"
   std::optional<int> dds_domain;
   std::optional<std::string> camera_name;
   std::optional<std::string> log_level;

@@ -52,12 +52,15 @@ int main(int argc, char** argv) {
                                         sextant::kGitDescribe + ")");
   std::string config_file = "/etc/sextant/sextant.yaml";
   sextant::daemon::Overrides o;
-  std::string map, replay, fps, camera, level;
+  std::string map, replay, device, fps, camera, level;
   int domain = -1, wait_for_readers = -1;
   bool check_only = false;
   app.add_option("-c,--config", config_file, "configuration file (YAML)")->capture_default_str();
   app.add_option("--map", map, "map file, instead of the config's `map`");
   app.add_option("--replay", replay, "replay a folder, rgb.txt list or video instead of a camera");
+  app.add_option("--device", device,
+                 "V4L2 camera (or fake:FRAMES?... for the fake camera) instead of the config's "
+                 "source");
   app.add_option("--fps", fps,
                  "replay (or camera) rate: a number, or 'max' for as fast as possible");
   app.add_option("--dds-domain", domain, "DDS domain id, instead of the config's dds.domain");
@@ -69,6 +72,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (!map.empty()) o.map = map;
   if (!replay.empty()) o.replay = replay;
+  if (!device.empty()) o.device = device;
   if (!fps.empty()) o.fps = fps;
   if (domain >= 0) o.dds_domain = domain;
   if (!camera.empty()) o.camera_name = camera;

@@ -9,9 +9,8 @@ namespace sextant::daemon {
 namespace {
 
 std::unique_ptr<V4l2Device> CreateDevice(const std::string& device) {
-  if (!IsFakeV4l2DeviceString(device)) return CreateSystemV4l2Device();
   try {
-    return std::make_unique<FakeV4l2Device>(ParseFakeV4l2DeviceString(device));
+    return CreateV4l2DeviceFor(device);
   } catch (const InputError& e) {
     throw InputError(std::string("source.v4l2.device: ") + e.what());
   }

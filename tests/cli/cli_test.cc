@@ -6,6 +6,9 @@
 #include <array>
 #include <cstdio>
 #include <fstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -278,6 +281,69 @@ TEST(CliTest, SynthWritesASceneAndRefusesANonEmptyFolder) {
   EXPECT_NE(r.output.find("--force"), std::string::npos) << r.output;
   EXPECT_EQ(Sextant("synth --out " + (dir / "scene").string() + small + " --force").exit_code, 0);
   EXPECT_EQ(Sextant("synth --out " + (dir / "other").string() + " --width -5").exit_code, 1);
+}
+
+// Lines of a TUM list that name frames (not comments).
+int ListedFrames(const std::filesystem::path& list) {
+  std::ifstream in(list);
+  int frames = 0;
+  for (std::string line; std::getline(in, line);) frames += !line.empty() && line[0] != '#';
+  return frames;
+}
+
+TEST(CliTest, RecordWritesAFolderTheReplayReadsAndRefusesToOverwrite) {
+  sextant::testing::ScratchDir dir;
+  const std::string out = (dir / "room").string();
+  CommandResult r = Sextant("record --device fake: --out " + out + " --frames 10 --no-progress");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("recorded 10 frames of 640x480"), std::string::npos) << r.output;
+  EXPECT_EQ(ListedFrames(dir / "room" / "rgb.txt"), 10);
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir / "room" / "rgb"),
+                          std::filesystem::directory_iterator()),
+            10);
+  // The recording is a replay: sextant calibrate reads it (and finds no board in the pattern).
+  r = Sextant("calibrate --input " + out + "/rgb.txt --board chessboard:9x6:0.025 --out " +
+              (dir / "calib").string() + " --no-progress");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("10 frames read"), std::string::npos) << r.output;
+
+  r = Sextant("record --device fake: --out " + out + " --frames 3 --no-progress");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(out + ": exists"), std::string::npos) << r.output;
+  EXPECT_EQ(ListedFrames(dir / "room" / "rgb.txt"), 10) << "the first recording was touched";
+  r = Sextant("record --device fake: --out " + out + " --frames 3 --force --no-progress");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(ListedFrames(dir / "room" / "rgb.txt"), 3);
+}
+
+TEST(CliTest, RecordStopsCleanlyOnSigint) {
+  sextant::testing::ScratchDir dir;
+  const std::string out = (dir / "room").string();
+  // Until a signal: the folder is complete after it, and no .part is left.
+  const CommandResult r = sextant::testing::RunCommand(
+      std::string(SEXTANT_CLI) + " record --device fake: --out " + out +
+      " --no-progress & pid=$!; sleep 1.5; kill -INT $pid; wait $pid");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("stopped by a signal"), std::string::npos) << r.output;
+  EXPECT_GT(ListedFrames(dir / "room" / "rgb.txt"), 5) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "room.part"));
+}
+
+TEST(CliTest, RecordErrorsNameTheDeviceOrOptionAndLeaveNothing) {
+  sextant::testing::ScratchDir dir;
+  const std::string out = " --out " + (dir / "room").string() + " --frames 3 --no-progress";
+  for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+           {"--device /dev/sextant-no-such-camera", "/dev/sextant-no-such-camera: cannot open"},
+           {"--device 'fake:?colour=1'", "colour"},
+           {"--device fake: --size 640", "--size '640'"},
+           {"--device fake: --size 320x240", "320x240"},
+           {"--device fake: --format H264", "--format 'H264'"},
+           {"--device fake: --png-compression 11", "png_compression"}}) {
+    const CommandResult r = Sextant("record " + args + out);
+    EXPECT_EQ(r.exit_code, 1) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << args << "\n" << r.output;
+    EXPECT_TRUE(std::filesystem::is_empty(dir.path())) << args << " left files";
+  }
 }
 
 }  // namespace

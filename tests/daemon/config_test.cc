@@ -256,5 +256,22 @@ TEST_F(ConfigTest, CommandLineOverrides) {
   EXPECT_THROW(ApplyOverrides(o, &c), InputError);
 }
 
+TEST_F(ConfigTest, DeviceOverrideChoosesTheCameraAndExcludesAReplay) {
+  DaemonConfig c =
+      LoadConfig(Write("map: m.smap\nsource:\n  type: replay\n  replay:\n    path: v\n"));
+  Overrides o;
+  o.device = "fake:frames/rgb.txt?paced=1";
+  ApplyOverrides(o, &c);
+  EXPECT_EQ(c.source, SourceType::kV4l2);
+  EXPECT_EQ(c.v4l2.device, "fake:frames/rgb.txt?paced=1");
+  o.replay = "/videos/run1";
+  try {
+    ApplyOverrides(o, &c);
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--replay and --device"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace sextant::daemon

@@ -7,7 +7,6 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
-#include <csignal>
 #include <cstdio>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -26,9 +25,6 @@
 
 namespace sextant::cli {
 namespace {
-
-volatile std::sig_atomic_t stop_requested = 0;
-extern "C" void RequestStop(int) { stop_requested = 1; }
 
 struct EchoArguments {
   int domain = 0;
@@ -129,7 +125,7 @@ class Printer {
   bool Wait(std::optional<std::chrono::steady_clock::time_point> deadline) {
     std::unique_lock lock(mutex_);
     while (!Full()) {
-      if (stop_requested || stopped_) return false;
+      if (StopRequested() || stopped_) return false;
       if (deadline && std::chrono::steady_clock::now() >= *deadline) return false;
       // Signal handlers cannot notify a condition variable, so poll the flag.
       done_.wait_for(lock, std::chrono::milliseconds(50));
@@ -335,11 +331,7 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code) {
                  std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                      std::chrono::duration<double>(args->timeout_s));
     }
-    struct sigaction action {};
-    action.sa_handler = RequestStop;
-    sigemptyset(&action.sa_mask);
-    sigaction(SIGINT, &action, nullptr);
-    sigaction(SIGTERM, &action, nullptr);
+    StopOnSignals();
 
     dds::StatusCallback on_status;
     if (status_topic) {
@@ -405,7 +397,7 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code) {
       WriteTumTrajectory(trajectory, args->tum);
       spdlog::info("echo: {} tracked poses written to {}", trajectory.size(), args->tum);
     }
-    if (stop_requested) return;
+    if (StopRequested()) return;
     if (args->count > 0 && !complete) {
       throw IoError(fmt::format("echo: {} of {} samples arrived within {} s", printer.received(),
                                 args->count, args->timeout_s));

@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   cli::RegisterSynthCommands(app, &exit_code);
   cli::RegisterEchoCommand(app, &exit_code);
   cli::RegisterViewCommand(app, &exit_code);
+  cli::RegisterRecordCommand(app, &exit_code);
   cli::RegisterCalibrateCommand(app, &exit_code);
   try {
     app.parse(argc, argv);

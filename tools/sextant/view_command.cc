@@ -4,7 +4,6 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
-#include <csignal>
 #include <memory>
 #include <thread>
 #include <vector>
@@ -18,9 +17,6 @@
 
 namespace sextant::cli {
 namespace {
-
-volatile std::sig_atomic_t stop_requested = 0;
-extern "C" void RequestViewStop(int) { stop_requested = 1; }
 
 struct ViewArguments {
   int domain = 0;
@@ -74,11 +70,7 @@ void RegisterViewCommand(CLI::App& app, int* exit_code) {
       }
     }
 
-    struct sigaction action {};
-    action.sa_handler = RequestViewStop;
-    sigemptyset(&action.sa_mask);
-    sigaction(SIGINT, &action, nullptr);
-    sigaction(SIGTERM, &action, nullptr);
+    StopOnSignals();
 
     std::unique_ptr<view::ViewServer> server = view::ViewServer::Start(args->server);
     if (!map_xyz.empty()) {
@@ -104,7 +96,7 @@ void RegisterViewCommand(CLI::App& app, int* exit_code) {
                  host, server->port(), host, server->port(), args->domain, args->camera);
       std::fflush(stdout);
       // Signal handlers cannot notify anyone, so poll the flag.
-      while (!stop_requested) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      while (!StopRequested()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }  // no callback runs after the subscriber is gone
     spdlog::info("view: stopping");
   });

@@ -126,4 +126,9 @@ FakeV4l2Options ParseFakeV4l2DeviceString(const std::string& device) {
   return options;
 }
 
+std::unique_ptr<V4l2Device> CreateV4l2DeviceFor(const std::string& device) {
+  if (!IsFakeV4l2DeviceString(device)) return CreateSystemV4l2Device();
+  return std::make_unique<FakeV4l2Device>(ParseFakeV4l2DeviceString(device));
+}
+
 }  // namespace sextant

@@ -2,6 +2,7 @@
 // name it where they name /dev/videoN.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -23,5 +24,9 @@ inline bool IsFakeV4l2DeviceString(std::string_view device) {
 //   unplug_at=FRAME  unplug_ms=MS  unplug_every=FRAMES  corrupt=FRAME[,FRAME...]
 // Throws InputError naming the device and the bad key or value.
 FakeV4l2Options ParseFakeV4l2DeviceString(const std::string& device);
+
+// The device behind a device string: the fake camera for "fake:...", else the system's V4L2
+// (which opens the node itself). Throws InputError like ParseFakeV4l2DeviceString.
+std::unique_ptr<V4l2Device> CreateV4l2DeviceFor(const std::string& device);
 
 }  // namespace sextant
