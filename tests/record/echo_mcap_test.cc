@@ -206,14 +206,15 @@ TEST_F(EchoMcapTest, RosPoseUntilSigterm) { RecordPoseUntil(SIGTERM, Name()); }
 TEST_F(EchoMcapTest, RosPoseCovUntilTimeout) {
   const std::filesystem::path path = FreshOutput(Name() + ".mcap");
   testing::Child echo({SextantBinary(), "echo", "--domain", std::to_string(kDomain), "--topic",
-                       std::string("rt/") + kCamera + "/pose_cov", "--timeout", "2", "--format",
-                       "none", "--mcap", path.string(), "--mcap-chunk-kib", "8"});
+                       std::string("rt/") + kCamera + "/pose_cov", "--timeout", "5", "--format",
+                       "none", "--mcap", path.string(), "--mcap-chunk-kib", "4"});
   int lines = 0;
   const int exit_code = Drain(&echo, &lines, 10s);
   const std::string err = echo.ReadAllStderr();
   EXPECT_EQ(exit_code, 0) << err;
   EXPECT_EQ(lines, 0) << "--format none prints no sample";
-  EXPECT_GT(std::filesystem::file_size(path), 3 * 8192u) << "several chunks, for the reader";
+  // 5 s, not less: under load (a CI build beside it) 2 s once gave too few samples.
+  EXPECT_GT(std::filesystem::file_size(path), 3 * 4096u) << "several chunks, for the reader";
   EXPECT_TRUE(std::filesystem::exists(path)) << err;
   EXPECT_FALSE(std::filesystem::exists(path.string() + ".part"));
 }

@@ -36,7 +36,7 @@ function same(actual, expected, what) {
 }
 
 // What each recording must hold: topic -> [ROS type, least message count, exact count or null].
-// RosPoseCovUntilTimeout has chunks of 8 KiB, so several.
+// RosPoseCovUntilTimeout has chunks of 4 KiB, so several.
 const recordings = {
   CameraUntilCount: {
     "/rec_cam/camera_pose": ["sextant/msg/CameraPose", 20, 20],
