@@ -5,7 +5,7 @@ add_subdirectory(common)
 add_test(NAME js/npm_ci COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/js/npm_setup.sh ${PROJECT_SOURCE_DIR}
                                 ${PROJECT_BINARY_DIR})
 set_tests_properties(js/npm_ci PROPERTIES LABELS js FIXTURES_SETUP sextant_js)
-foreach(module core image sfm features plot map map_builder synth localize capture calibration fake_camera dds pipeline experiment daemon reconstruct cli record view)
+foreach(module core image sfm features plot map map_builder synth localize capture calibration fake_camera dds pipeline experiment daemon reconstruct cli record view docs)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
