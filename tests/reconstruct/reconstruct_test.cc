@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "sextant/core/error.h"
 #include "sextant/reconstruct/frame_selection.h"
@@ -167,6 +168,43 @@ TEST(FrameSelection, ListGivesTimestamps) {
   ASSERT_EQ(s.kept.size(), 3u);
   ASSERT_TRUE(s.kept[2].timestamp);
   EXPECT_DOUBLE_EQ(*s.kept[2].timestamp, 102.5);
+}
+
+// A real video file: MJPEG in AVI (OpenCV's own writer), read through the codecs plugin as
+// `sextant map reconstruct --input room.avi` reads it.
+TEST(FrameSelection, VideoFramesAreSampledTimedAndWrittenAsPng) {
+  TempDir dir;
+  const fs::path video = dir.path() / "room.avi";
+  {
+    cv::VideoWriter writer(video.string(), cv::CAP_OPENCV_MJPEG,
+                           cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10, cv::Size(320, 240));
+    ASSERT_TRUE(writer.isOpened());
+    for (int i = 0; i < 12; ++i) {
+      cv::Mat frame;
+      cv::cvtColor(Shifted(Texture(3), 6 * i), frame, cv::COLOR_GRAY2BGR);
+      writer.write(frame);
+    }
+  }
+  FrameSelectionOptions options;
+  options.every = 3;
+  const FrameSelection s = SelectFrames(video, options, dir.path() / "images", false);
+  EXPECT_EQ(s.read, 4u);
+  EXPECT_EQ(s.unreadable, 0u);
+  ASSERT_EQ(s.kept.size(), 4u);
+  for (std::size_t k = 0; k < s.kept.size(); ++k) {
+    const SelectedFrame& f = s.kept[k];
+    EXPECT_EQ(f.source, fmt::format("frame {}", 3 * k));
+    // index / fps, for --scale-from poses.txt
+    ASSERT_TRUE(f.timestamp) << f.name;
+    EXPECT_NEAR(*f.timestamp, 0.3 * static_cast<double>(k), 1e-9) << f.name;
+    const cv::Mat written =
+        cv::imread((dir.path() / "images" / f.name).string(), cv::IMREAD_GRAYSCALE);
+    ASSERT_EQ(written.size(), cv::Size(320, 240)) << f.name;
+    // JPEG-compressed, so not exact: the written frame is the video's, not another one.
+    cv::Mat expected = Shifted(Texture(3), 6 * 3 * static_cast<int>(k)), difference;
+    cv::absdiff(written, expected, difference);
+    EXPECT_LT(cv::mean(difference)[0], 4) << f.name;
+  }
 }
 
 TEST(FrameSelection, BadInputIsAnInputError) {
