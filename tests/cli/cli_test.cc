@@ -10,7 +10,9 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
+#include <numbers>
 
 #include "sextant/testing/data.h"
 #include "sextant/testing/run_command.h"
@@ -281,6 +283,44 @@ TEST(CliTest, SynthWritesASceneAndRefusesANonEmptyFolder) {
   EXPECT_NE(r.output.find("--force"), std::string::npos) << r.output;
   EXPECT_EQ(Sextant("synth --out " + (dir / "scene").string() + small + " --force").exit_code, 0);
   EXPECT_EQ(Sextant("synth --out " + (dir / "other").string() + " --width -5").exit_code, 1);
+}
+
+// A truth from another sensor of the rig: every estimate is the truth's pose turned by 3 degrees
+// about the camera's x axis. --align leaves the 3 degrees; --sensor-offset finds and removes them.
+TEST(CliTest, EvalSensorOffsetRemovesAFixedRotationBetweenCameraAndTruth) {
+  sextant::testing::ScratchDir dir;
+  {
+    std::ofstream truth(dir / "groundtruth.txt"), poses(dir / "poses.txt");
+    const Eigen::Quaterniond camera_in_sensor(
+        Eigen::AngleAxisd(3 * std::numbers::pi / 180, Eigen::Vector3d::UnitX()));
+    for (int i = 0; i < 30; ++i) {  // turning about y while walking a circle
+      const double a = 0.2 * i;
+      const Eigen::Quaterniond q(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()) *
+                                 Eigen::AngleAxisd(0.3 * std::sin(a), Eigen::Vector3d::UnitX()));
+      const Eigen::Quaterniond e = q * camera_in_sensor;  // world_from_cam
+      const std::string centre = fmt::format("{:.9f} {:.9f} {:.9f}", std::cos(a), 0.0, std::sin(a));
+      truth << fmt::format("{:.6f} {} {:.12f} {:.12f} {:.12f} {:.12f}\n", i / 30.0, centre, q.x(),
+                           q.y(), q.z(), q.w());
+      poses << fmt::format("{:.6f} {} {:.12f} {:.12f} {:.12f} {:.12f}\n", i / 30.0, centre, e.x(),
+                           e.y(), e.z(), e.w());
+    }
+  }
+  const std::string args = "eval --poses " + (dir / "poses.txt").string() + " --truth " +
+                           (dir / "groundtruth.txt").string() + " --json " +
+                           (dir / "e.json").string();
+  CommandResult r = Sextant(args + " --align");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NEAR(nlohmann::json::parse(std::ifstream(dir / "e.json"))["median_rotation_deg"], 3, 1e-4);
+  r = Sextant(args + " --align --sensor-offset");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("and the sensor offset: rotation 3.000 deg"), std::string::npos)
+      << r.output;
+  const nlohmann::json e = nlohmann::json::parse(std::ifstream(dir / "e.json"));
+  EXPECT_LT(e["median_rotation_deg"].get<double>(), 1e-4);
+  EXPECT_NEAR(e["sensor_offset"]["rotation_deg"].get<double>(), 3, 1e-6);
+  EXPECT_LT(e["sensor_offset"]["translation_m"].get<double>(), 1e-6);
+  // Only with --align: a usage error.
+  EXPECT_EQ(Sextant(args + " --sensor-offset").exit_code, 2);
 }
 
 // Lines of a TUM list that name frames (not comments).

@@ -58,6 +58,78 @@ TEST(EvaluatePoseListTest, AlignmentRemovesAScaledAndMovedFrame) {
   }
 }
 
+// A rig whose truth is another sensor's: the tracked camera sits 3 cm beside it, turned by 2
+// degrees. A Sim(3) alignment leaves that offset in every error; the sensor offset removes it.
+TEST(EvaluatePoseListTest, SensorOffsetRemovesAFixedPoseBetweenCameraAndTruthSensor) {
+  Rigid3 offset;  // truth_from_estimated
+  offset.rotation =
+      Eigen::AngleAxisd(2.0 * std::numbers::pi / 180, Eigen::Vector3d(0.3, -1, 0.2).normalized());
+  offset.translation = {0.03, -0.005, 0.01};
+  Similarity3 estimate_from_truth;  // the estimate's world: scaled, turned and moved
+  estimate_from_truth.scale = 0.2;
+  estimate_from_truth.rotation = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized());
+  estimate_from_truth.translation = {1, -2, 0.5};
+  std::map<std::string, Rigid3> truth;
+  std::vector<PoseEntry> poses;
+  for (int i = 0; i < 40; ++i) {
+    const double a = 0.15 * i;
+    Rigid3 world_from_cam;  // a hand-held walk: turning, nodding, rolling a little
+    world_from_cam.rotation = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()) *
+                              Eigen::AngleAxisd(0.3 * std::sin(1.3 * a), Eigen::Vector3d::UnitX()) *
+                              Eigen::AngleAxisd(0.2 * std::cos(0.7 * a), Eigen::Vector3d::UnitZ());
+    world_from_cam.translation = {std::cos(a), 0.1 * std::sin(2 * a), std::sin(a)};
+    const std::string name = std::to_string(i) + ".png";
+    truth[name] = world_from_cam.Inverse();
+    // The tracked camera in the truth's world, then expressed in the estimate's.
+    const Rigid3 estimate_in_truth_world = offset.Inverse() * truth[name];
+    poses.push_back({static_cast<std::uint32_t>(i + 1),
+                     estimate_from_truth.TransformPose(estimate_in_truth_world), 1, name});
+  }
+  const PoseListErrors sim3 = EvaluatePoseList(poses, truth, true);
+  EXPECT_GT(sim3.errors[0].error.rotation_deg, 1.9);
+  EXPECT_FALSE(sim3.sensor_offset);
+  const PoseListErrors with_offset = EvaluatePoseList(poses, truth, true, true);
+  ASSERT_TRUE(with_offset.sensor_offset);
+  EXPECT_NEAR(with_offset.alignment.scale, 5.0, 1e-6);
+  EXPECT_LT((with_offset.sensor_offset->translation - offset.translation).norm(), 1e-9)
+      << with_offset.sensor_offset->translation.transpose();
+  EXPECT_LT(with_offset.sensor_offset->rotation.angularDistance(offset.rotation), 1e-8);
+  for (const NamedPoseError& e : with_offset.errors) {
+    EXPECT_LT(e.error.centre_m, 1e-6) << e.name;
+    EXPECT_LT(e.error.rotation_deg, 1e-5) << e.name;  // acos's precision near 0
+  }
+  // Without rotation the lever arm cannot be told from the worlds' translation: it stays 0.
+  std::vector<PoseEntry> still;
+  for (int i = 0; i < 5; ++i) {
+    still.push_back({static_cast<std::uint32_t>(i + 1),
+                     CameraAt(Eigen::Vector3d(i, i * i, 0.5 * i)), 1, std::to_string(i) + ".png"});
+  }
+  std::map<std::string, Rigid3> still_truth;
+  for (const PoseEntry& p : still) still_truth[p.name] = p.cam_from_world;
+  const PoseListErrors s = EvaluatePoseList(still, still_truth, true, true);
+  EXPECT_LT(s.sensor_offset->translation.norm(), 1e-9);
+}
+
+// A straight path: the centres alone say nothing of the rotation about it; the orientations do.
+TEST(AlignPosesTest, RecoversTheSimilarityOnAStraightPath) {
+  Similarity3 truth_from_estimate;
+  truth_from_estimate.scale = 3;
+  truth_from_estimate.rotation = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, -1, 2).normalized());
+  truth_from_estimate.translation = {0.5, 2, -1};
+  std::vector<Rigid3> estimated, truth;
+  for (int i = 0; i < 8; ++i) {
+    Rigid3 world_from_cam;
+    world_from_cam.rotation = Eigen::AngleAxisd(0.1 * i, Eigen::Vector3d::UnitY());
+    world_from_cam.translation = {0.2 * i, 0, 0};
+    estimated.push_back(world_from_cam.Inverse());
+    truth.push_back(truth_from_estimate.TransformPose(estimated.back()));
+  }
+  const Similarity3 sim = AlignPoses(estimated, truth);
+  EXPECT_NEAR(sim.scale, 3, 1e-9);
+  EXPECT_LT(sim.rotation.angularDistance(truth_from_estimate.rotation), 1e-9);
+  EXPECT_LT((sim.translation - truth_from_estimate.translation).norm(), 1e-9);
+}
+
 TEST(SummarizeErrorsTest, MediansAndTheShareRegistered) {
   std::vector<NamedPoseError> errors(3);
   errors[0].error = {1.0, 0.01, 0.5};

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <sstream>
@@ -194,9 +195,33 @@ void RegisterLocate(CLI::App& app, int* exit_code) {
 struct EvalArguments {
   std::string poses, truth, report, json, baseline, baseline_name = "baseline", paper, out, frames,
                                                     plot;
-  bool align = false, no_progress = false;
+  bool align = false, sensor_offset = false, no_progress = false;
   int repeats = 30;
 };
+
+// The sensor offset as a person reads it: the rotation's angle and the translation.
+std::string DescribeOffset(const Rigid3& truth_from_estimated) {
+  const Eigen::Vector3d& t = truth_from_estimated.translation;
+  return fmt::format(
+      "rotation {:.3f} deg, translation ({:.4f}, {:.4f}, {:.4f}) m",
+      Eigen::AngleAxisd(truth_from_estimated.rotation).angle() * 180 / std::numbers::pi, t.x(),
+      t.y(), t.z());
+}
+
+nlohmann::json OffsetJson(const Rigid3& truth_from_estimated) {
+  const Eigen::Quaterniond& q = truth_from_estimated.rotation;
+  const Eigen::Vector3d& t = truth_from_estimated.translation;
+  return {{"truth_from_estimated",
+           {{"qw", q.w()},
+            {"qx", q.x()},
+            {"qy", q.y()},
+            {"qz", q.z()},
+            {"tx", t.x()},
+            {"ty", t.y()},
+            {"tz", t.z()}}},
+          {"rotation_deg", Eigen::AngleAxisd(q).angle() * 180 / std::numbers::pi},
+          {"translation_m", t.norm()}};
+}
 
 nlohmann::json SummaryJson(const ErrorSummary& s, const std::vector<NamedPoseError>& errors) {
   nlohmann::json rows = nlohmann::json::array();
@@ -244,7 +269,13 @@ void RegisterEval(CLI::App& app, int* exit_code) {
                    "poses of another tool in the same form (tools/colmap_register_queries), "
                    "printed side by side");
   eval->add_option("--baseline-name", args->baseline_name, "the other tool's name in the table");
-  eval->add_flag("--align", args->align, "Sim(3)-align the estimates to the truth first");
+  auto* align =
+      eval->add_flag("--align", args->align, "Sim(3)-align the estimates to the truth first");
+  eval->add_flag("--sensor-offset", args->sensor_offset,
+                 "with --align: also remove a fixed pose between the tracked camera and the "
+                 "sensor the truth was measured on (a depth camera, motion-capture markers), "
+                 "estimated from all the poses, and print it")
+      ->needs(align);
   eval->add_option("--json", args->json, "write the metrics as JSON");
   eval->add_option("--plot", args->plot,
                    "folder for the run's picture: trajectories seen from above, rotation and "
@@ -321,11 +352,12 @@ void RegisterEval(CLI::App& app, int* exit_code) {
         ThrowInputError(args->report, fmt::format("not a locate report: {}", e.what()));
       }
     }
-    const PoseListErrors ours = EvaluatePoseList(our_poses, truth_by_name, args->align);
+    const PoseListErrors ours =
+        EvaluatePoseList(our_poses, truth_by_name, args->align, args->sensor_offset);
     PoseListErrors theirs;
     std::map<std::string, const NamedPoseError*> theirs_by_name;
     if (!args->baseline.empty()) {
-      theirs = EvaluatePoseList(baseline_poses, truth_by_name, args->align);
+      theirs = EvaluatePoseList(baseline_poses, truth_by_name, args->align, args->sensor_offset);
       for (const NamedPoseError& e : theirs.errors) theirs_by_name[e.name] = &e;
     }
     const bool compare = !args->baseline.empty();
@@ -361,8 +393,12 @@ void RegisterEval(CLI::App& app, int* exit_code) {
                     "median rotation {:.4f} deg, median eq. 3 {:.4f} %, median centre error "
                     "{:.4f} m{}",
                     s.median_rotation_deg, s.median_translation_percent, s.median_centre_m,
-                    args->align ? fmt::format(" (after Sim(3) alignment, scale {:.6f})",
-                                              errors_of.alignment.scale)
+                    args->align ? fmt::format(" (after Sim(3) alignment, scale {:.6f}{})",
+                                              errors_of.alignment.scale,
+                                              errors_of.sensor_offset
+                                                  ? ", and the sensor offset: " +
+                                                        DescribeOffset(*errors_of.sensor_offset)
+                                                  : "")
                                 : "");
       fmt::print("{}: {}; {}{}\n", who, count, errors,
                  missing.empty() ? ""
@@ -422,9 +458,8 @@ void RegisterEval(CLI::App& app, int* exit_code) {
         }
         if (pose != nullptr) {
           row.posed = true;
-          row.estimated_centre = (args->align ? ours.alignment.TransformPose(pose->cam_from_world)
-                                              : pose->cam_from_world)
-                                     .Centre();
+          row.estimated_centre =
+              (args->align ? ours.Aligned(pose->cam_from_world) : pose->cam_from_world).Centre();
           if (const auto e = errors_by_name.find(pose->name); e != errors_by_name.end()) {
             row.rotation_error_deg = e->second->error.rotation_deg;
             row.centre_error_m = e->second->error.centre_m;
@@ -446,8 +481,11 @@ void RegisterEval(CLI::App& app, int* exit_code) {
       j["frames_known"] = frames_known;
       j["without_truth"] = ours.without_truth;
       j["aligned"] = args->align;
+      if (ours.sensor_offset) j["sensor_offset"] = OffsetJson(*ours.sensor_offset);
       if (compare) {
         j["baseline"] = SummaryJson(their_summary, theirs.errors);
+        if (theirs.sensor_offset)
+          j["baseline"]["sensor_offset"] = OffsetJson(*theirs.sensor_offset);
         j["baseline_name"] = other;
       }
       const std::string text = j.dump(2) + "\n";

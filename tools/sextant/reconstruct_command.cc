@@ -32,10 +32,11 @@ void PrintReport(const reconstruct::ReconstructReport& r) {
                r.alignment->method, r.alignment->scale);
   } else if (r.alignment) {
     fmt::print(
-        "frame: aligned by {}: scale {:.6g}, camera centres {:.4f} m RMS ({:.4f} m max) from the "
-        "given ones over {} images\n",
+        "frame: aligned by {}: scale {:.6g}, camera centres {:.4f} m RMS ({:.4f} m max), "
+        "orientations {:.3f} deg RMS ({:.3f} deg max) from the given ones over {} images\n",
         r.alignment->method, r.alignment->scale, r.alignment->rms_residual_m,
-        r.alignment->max_residual_m, r.alignment->matched);
+        r.alignment->max_residual_m, r.alignment->rms_residual_deg, r.alignment->max_residual_deg,
+        r.alignment->matched);
   } else {
     fmt::print(
         "frame: NOTE COLMAP's arbitrary frame (unknown scale and orientation; not metres); "

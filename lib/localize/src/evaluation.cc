@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -183,6 +184,110 @@ Similarity3 AlignCentres(const std::vector<Eigen::Vector3d>& estimated,
   s.rotation = Eigen::Quaterniond(sR / s.scale).normalized();
   s.translation = T.topRightCorner<3, 1>();
   return s;
+}
+
+Similarity3 AlignPoses(const std::vector<Rigid3>& estimated_cam_from_world,
+                       const std::vector<Rigid3>& truth_cam_from_world) {
+  const std::size_t n = estimated_cam_from_world.size();
+  std::vector<Eigen::Vector3d> estimated(n), truth(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    estimated[i] = estimated_cam_from_world[i].Centre();
+    truth[i] = truth_cam_from_world[i].Centre();
+  }
+  Similarity3 sim = AlignCentres(estimated, truth);
+  // The arm: the true centres' RMS spread, so that orientation and position weigh alike.
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& c : truth) mean += c;
+  mean /= static_cast<double>(n);
+  double spread = 0;
+  for (const Eigen::Vector3d& c : truth) spread += (c - mean).squaredNorm();
+  const double arm = std::max(std::sqrt(spread / static_cast<double>(n)), 1e-9);
+  for (int pass = 0; pass < 2; ++pass) {  // the estimate's arm needs the scale: refine it once
+    std::vector<Eigen::Vector3d> from = estimated, to = truth;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Matrix3d world_from_estimated =
+          estimated_cam_from_world[i].rotation.conjugate().toRotationMatrix();
+      const Eigen::Matrix3d world_from_true =
+          truth_cam_from_world[i].rotation.conjugate().toRotationMatrix();
+      for (int axis = 0; axis < 3; ++axis) {
+        from.push_back(estimated[i] + arm / sim.scale * world_from_estimated.col(axis));
+        to.push_back(truth[i] + arm * world_from_true.col(axis));
+      }
+    }
+    sim = AlignCentres(from, to);
+  }
+  return sim;
+}
+
+SensorOffsetAlignment AlignWithSensorOffset(const std::vector<Rigid3>& estimated_cam_from_world,
+                                            const std::vector<Rigid3>& truth_cam_from_world) {
+  const std::size_t n = estimated_cam_from_world.size();
+  if (truth_cam_from_world.size() != n) {
+    throw InputError("sensor offset alignment: as many truths as estimates needed");
+  }
+  std::vector<Eigen::Vector3d> estimated_centres(n), true_centres(n), targets(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    estimated_centres[i] = estimated_cam_from_world[i].Centre();
+    true_centres[i] = truth_cam_from_world[i].Centre();
+  }
+  // With truth = offset * estimate (offset = [R | t]), the estimate's centre is the truth's
+  // moved by the lever arm: c_est = c_true + R_true^T t.
+  SensorOffsetAlignment a;
+  Eigen::Vector3d lever = Eigen::Vector3d::Zero();  // t
+  constexpr int kMaxIterations = 200;
+  for (a.iterations = 1; a.iterations <= kMaxIterations; ++a.iterations) {
+    for (std::size_t i = 0; i < n; ++i) {
+      targets[i] = true_centres[i] + truth_cam_from_world[i].rotation.conjugate() * lever;
+    }
+    a.world = AlignCentres(estimated_centres, targets);
+    // The worlds' translation and the lever arm together (linear least squares), so that the
+    // part of the lever arm that a translation explains is not traded back and forth slowly:
+    // residual s R c_est + t - R_true^T lever - c_true.
+    Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      Eigen::Matrix<double, 3, 6> jacobian;
+      jacobian.leftCols<3>().setIdentity();
+      jacobian.rightCols<3>() = -truth_cam_from_world[i].rotation.conjugate().toRotationMatrix();
+      const Eigen::Vector3d rotated =
+          a.world.scale * (a.world.rotation * estimated_centres[i]) - true_centres[i];
+      normal += jacobian.transpose() * jacobian;
+      rhs -= jacobian.transpose() * rotated;
+    }
+    // The lever arm's information once the translation is free (Schur complement): zero when
+    // the rotations do not vary, and then there is no lever arm to find.
+    const Eigen::Matrix3d lever_information =
+        normal.bottomRightCorner<3, 3>() - normal.bottomLeftCorner<3, 3>() *
+                                               normal.topLeftCorner<3, 3>().inverse() *
+                                               normal.topRightCorner<3, 3>();
+    if (Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(lever_information).eigenvalues()(0) <
+        1e-3 * static_cast<double>(n)) {
+      break;
+    }
+    const Eigen::Matrix<double, 6, 1> solution = normal.ldlt().solve(rhs);
+    const Eigen::Vector3d next = solution.tail<3>();
+    const bool settled = (next - lever).norm() <= 1e-13 * (1 + next.norm());
+    lever = next;
+    if (settled) break;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    targets[i] = true_centres[i] + truth_cam_from_world[i].rotation.conjugate() * lever;
+  }
+  a.world = AlignCentres(estimated_centres, targets);
+  // The mean rotation (quaternions on one hemisphere, averaged and normalised: the offsets
+  // differ by noise only).
+  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Quaterniond estimated_in_truth =
+        a.world.TransformPose(estimated_cam_from_world[i]).rotation;
+    Eigen::Vector4d q =
+        (truth_cam_from_world[i].rotation * estimated_in_truth.conjugate()).normalized().coeffs();
+    if (i > 0 && q.dot(sum) < 0) q = -q;
+    sum += q;
+  }
+  a.truth_from_estimated.rotation = Eigen::Quaterniond(sum).normalized();
+  a.truth_from_estimated.translation = lever;
+  return a;
 }
 
 }  // namespace sextant

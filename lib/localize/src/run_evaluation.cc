@@ -13,8 +13,14 @@
 
 namespace sextant {
 
+Rigid3 PoseListErrors::Aligned(const Rigid3& cam_from_world) const {
+  const Rigid3 in_truth_frame = alignment.TransformPose(cam_from_world);
+  return sensor_offset ? *sensor_offset * in_truth_frame : in_truth_frame;
+}
+
 PoseListErrors EvaluatePoseList(const std::vector<PoseEntry>& poses,
-                                const std::map<std::string, Rigid3>& truth, bool align) {
+                                const std::map<std::string, Rigid3>& truth, bool align,
+                                bool sensor_offset) {
   PoseListErrors result;
   std::vector<Eigen::Vector3d> estimated_centres, true_centres;
   std::vector<std::pair<const PoseEntry*, const Rigid3*>> evaluated;
@@ -28,10 +34,20 @@ PoseListErrors EvaluatePoseList(const std::vector<PoseEntry>& poses,
     estimated_centres.push_back(pose.cam_from_world.Centre());
     true_centres.push_back(it->second.Centre());
   }
-  if (align) result.alignment = AlignCentres(estimated_centres, true_centres);
+  if (align && sensor_offset) {
+    std::vector<Rigid3> estimated, true_poses;
+    for (const auto& [pose, true_pose] : evaluated) {
+      estimated.push_back(pose->cam_from_world);
+      true_poses.push_back(*true_pose);
+    }
+    const SensorOffsetAlignment fit = AlignWithSensorOffset(estimated, true_poses);
+    result.alignment = fit.world;
+    result.sensor_offset = fit.truth_from_estimated;
+  } else if (align) {
+    result.alignment = AlignCentres(estimated_centres, true_centres);
+  }
   for (const auto& [pose, true_pose] : evaluated) {
-    const Rigid3 estimate =
-        align ? result.alignment.TransformPose(pose->cam_from_world) : pose->cam_from_world;
+    const Rigid3 estimate = align ? result.Aligned(pose->cam_from_world) : pose->cam_from_world;
     result.errors.push_back({pose->name, ComparePoses(estimate, *true_pose)});
   }
   return result;

@@ -43,17 +43,20 @@ AlignmentResult AlignToTrajectory(const fs::path& poses, const std::vector<Selec
   }
   const std::vector<int> match = AssociateByTime(estimates, truth, 0.01);
   std::vector<Eigen::Vector3d> estimated, known;
+  std::vector<Rigid3> estimated_poses, known_poses;
   for (std::size_t i = 0; i < match.size(); ++i) {
     if (match[i] < 0) continue;
-    estimated.push_back(estimates[i].cam_from_world.Centre());
-    known.push_back(truth[static_cast<std::size_t>(match[i])].cam_from_world.Centre());
+    estimated_poses.push_back(estimates[i].cam_from_world);
+    known_poses.push_back(truth[static_cast<std::size_t>(match[i])].cam_from_world);
+    estimated.push_back(estimated_poses.back().Centre());
+    known.push_back(known_poses.back().Centre());
   }
   if (estimated.size() < 3) {
     ThrowInputError(poses, fmt::format("only {} registered images have a pose here (by timestamp, "
                                        "within 10 ms); aligning needs 3",
                                        estimated.size()));
   }
-  const Similarity3 sim = AlignCentres(estimated, known);
+  const Similarity3 sim = AlignPoses(estimated_poses, known_poses);
   ApplySimilarity(sim.scale, sim.rotation.toRotationMatrix(), sim.translation, model);
   AlignmentResult result;
   result.method = "poses " + poses.string();
@@ -67,6 +70,14 @@ AlignmentResult AlignToTrajectory(const fs::path& poses, const std::vector<Selec
     result.max_residual_m = std::max(result.max_residual_m, r);
   }
   result.rms_residual_m = std::sqrt(sum / static_cast<double>(estimated.size()));
+  double rotation_sum = 0;
+  for (std::size_t i = 0; i < estimated.size(); ++i) {
+    const double angle =
+        ComparePoses(sim.TransformPose(estimated_poses[i]), known_poses[i]).rotation_deg;
+    rotation_sum += angle * angle;
+    result.max_residual_deg = std::max(result.max_residual_deg, angle);
+  }
+  result.rms_residual_deg = std::sqrt(rotation_sum / static_cast<double>(estimated.size()));
   return result;
 }
 

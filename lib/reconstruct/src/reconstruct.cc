@@ -194,7 +194,9 @@ nlohmann::json ReportJson(const ReconstructReport& r, const ReconstructOptions& 
                   {"matched", r.alignment->matched},
                   {"scale", r.alignment->scale},
                   {"rms_residual_m", r.alignment->rms_residual_m},
-                  {"max_residual_m", r.alignment->max_residual_m}};
+                  {"max_residual_m", r.alignment->max_residual_m},
+                  {"rms_residual_deg", r.alignment->rms_residual_deg},
+                  {"max_residual_deg", r.alignment->max_residual_deg}};
   } else {
     j["frame"] = {{"method", "colmap"},
                   {"note", "COLMAP's arbitrary frame: unknown scale, origin and orientation"}};
@@ -207,10 +209,10 @@ std::string ReadmeText(const ReconstructReport& r) {
       r.alignment
           ? fmt::format(
                 "The model is aligned by {} (scale {:.6g}; camera centres within {:.4f} m RMS,\n"
-                "{:.4f} m at most, of the given ones over {} images): units are those of the\n"
-                "given poses.\n",
+                "{:.4f} m at most, orientations within {:.3f} deg RMS, of the given ones over\n"
+                "{} images): units are those of the given poses.\n",
                 r.alignment->method, r.alignment->scale, r.alignment->rms_residual_m,
-                r.alignment->max_residual_m, r.alignment->matched)
+                r.alignment->max_residual_m, r.alignment->rms_residual_deg, r.alignment->matched)
           : std::string(
                 "NOTE: the model is in COLMAP's arbitrary frame: its scale, origin and\n"
                 "orientation are whatever the first image pair gave. Poses sextant computes in\n"

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,13 +23,20 @@ struct PoseListErrors {
   std::vector<NamedPoseError> errors;      // the poses that have a truth, in the list's order
   std::vector<std::string> without_truth;  // the names of those that have none
   Similarity3 alignment;                   // estimate -> truth; identity unless aligned
+  // With a sensor offset: truth_cam_from_world = sensor_offset * aligned estimate.
+  std::optional<Rigid3> sensor_offset;
+  // An estimate in the truth's frame, as it was compared.
+  Rigid3 Aligned(const Rigid3& cam_from_world) const;
 };
 
 // The error of every pose that has a truth of the same name (cam_from_world), after a Sim(3)
 // alignment of all of them when `align`. Poses without a truth (motion capture has gaps) are
 // listed, not failed. Throws InputError when `align` has fewer than 3 non-collinear centres.
+// `sensor_offset` (with align) also removes a fixed offset between the tracked camera and the
+// truth's sensor (AlignWithSensorOffset).
 PoseListErrors EvaluatePoseList(const std::vector<PoseEntry>& poses,
-                                const std::map<std::string, Rigid3>& truth, bool align);
+                                const std::map<std::string, Rigid3>& truth, bool align,
+                                bool sensor_offset = false);
 
 struct ErrorSummary {
   std::size_t registered = 0;      // poses given, with or without a truth

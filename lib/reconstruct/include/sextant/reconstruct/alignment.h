@@ -20,6 +20,8 @@ struct AlignmentResult {
   double scale = 1;
   double rms_residual_m = 0;  // camera centres after alignment against the given ones
   double max_residual_m = 0;
+  double rms_residual_deg = 0;  // orientations after alignment (poses only)
+  double max_residual_deg = 0;
 };
 
 // Maps every point and camera of `model` by x -> s R x + t.
@@ -27,7 +29,8 @@ void ApplySimilarity(double scale, const Eigen::Matrix3d& rotation,
                      const Eigen::Vector3d& translation, Reconstruction* model);
 
 // `poses`: a TUM trajectory (world_from_cam); images are matched to it by their frame's
-// timestamp (within 10 ms). Needs 3 matched, non-collinear centres; throws InputError.
+// timestamp (within 10 ms), and the similarity fits their centres and orientations
+// (AlignPoses). Needs 3 matched, non-collinear centres; throws InputError.
 AlignmentResult AlignToTrajectory(const std::filesystem::path& poses,
                                   const std::vector<SelectedFrame>& frames, Reconstruction* model);
 
