@@ -93,6 +93,7 @@ near "$cx" 319.5 1.5 && near "$cy" 239.5 1.5 || fail "principal point $cx, $cy: 
 record record-room "$scene/desk/video/rgb.txt" 60 room
 run reconstruct
 grep -E "^model: [0-9]+ of [0-9]+ frames registered" reconstruct.log || fail "no model line"
+grep -E "^time: " reconstruct.log || true
 keypoints=$(awk '$1 == "keypoints" { print $2 }' reconstruct.log)
 [[ ${keypoints:-0} -gt 100 ]] || fail "the map has ${keypoints:-no} keypoints"
 echo "map: $keypoints keypoints"

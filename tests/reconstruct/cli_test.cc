@@ -77,6 +77,8 @@ TEST_F(Work, DeskVideoToAlignedModelAndMap) {
   EXPECT_LT(report["reprojection_mean_px"].get<double>(), 1.0);
   EXPECT_GT(report["points"].get<int>(), 1000);
   EXPECT_LT(report["frame"]["rms_residual_m"].get<double>(), 0.01);
+  // The orientations are aligned too (measured 0.086 deg).
+  EXPECT_LT(report["frame"]["rms_residual_deg"].get<double>(), 0.5);
 
   // Checked here independently of the alignment's own residuals: every registered camera
   // centre within 2 cm of the truth, in the truth's frame (metres).
@@ -87,10 +89,13 @@ TEST_F(Work, DeskVideoToAlignedModelAndMap) {
     EXPECT_LT((image.cam_from_world.Centre() - truth.at(image.name)).norm(), 0.02) << image.name;
   }
 
-  // The same command again resumes: every COLMAP stage is skipped.
-  const CommandResult again = Sextant(reconstruct);
+  // The same command again resumes: every COLMAP stage is skipped. With --map it also builds
+  // the map, as `map build` does with its defaults.
+  const fs::path resumed_map = work_ / "resumed.smap";
+  const CommandResult again = Sextant(reconstruct + " --map " + resumed_map.string());
   ASSERT_EQ(again.exit_code, 0) << again.output;
   EXPECT_THAT(again.output, HasSubstr("mapper: done before"));
+  EXPECT_THAT(again.output, HasSubstr("map: " + resumed_map.string()));
 
   const fs::path map = work_ / "desk.smap";
   const CommandResult build =
@@ -101,6 +106,11 @@ TEST_F(Work, DeskVideoToAlignedModelAndMap) {
   ASSERT_EQ(info.exit_code, 0) << info.output;
   const nlohmann::json map_info = nlohmann::json::parse(info.output.substr(info.output.find('{')));
   EXPECT_GT(map_info["keypoints"].get<int>(), 200) << info.output;
+  const CommandResult resumed_info = Sextant("map info --json " + resumed_map.string());
+  ASSERT_EQ(resumed_info.exit_code, 0) << resumed_info.output;
+  EXPECT_EQ(
+      nlohmann::json::parse(resumed_info.output.substr(resumed_info.output.find('{')))["keypoints"],
+      map_info["keypoints"]);
 }
 
 TEST_F(Work, BadInputExitsOneAndWritesNoModel) {

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "command.h"
+#include "map_build.h"
 #include "sextant/core/error.h"
 #include "sextant/map/map_file.h"
 #include "sextant/map_builder/builder.h"
@@ -51,6 +52,62 @@ Reconstruction ReadModel(const std::filesystem::path& sfm, const std::filesystem
   }
   return ReadColmap(sfm);
 }
+
+}  // namespace
+
+void BuildMapFile(const MapBuildJob& job) {
+  Reconstruction rec = ReadModel(job.sfm, job.images);
+  if (!job.ply.empty()) ReplacePointsWithCloud(ReadPly(job.ply), &rec);
+  if (rec.normals.empty() && job.normals != "none") {
+    NormalEstimationOptions n;
+    n.method = job.normals == "view" ? NormalSource::kViewDirection : NormalSource::kPca;
+    EstimateNormals(n, &rec);
+  }
+  spdlog::info("{}: {} images, {} points, normals: {}", rec.source, rec.images.size(),
+               rec.points.size(), NormalSourceName(rec.normal_source));
+  const MapBuildResult result = BuildKeypointMap(rec, job.images, job.builder, job.extractor);
+  WriteMap(result.map, job.out);
+  const BuildStatistics& s = result.statistics;
+  if (s.model.HasReprojection()) {
+    spdlog::info(
+        "model: reprojection error median {:.2f} px, mean {:.2f}, p90 {:.2f} over {} "
+        "observations; tracks of {:.1f} images on average; th_d {:.2f} px{}",
+        s.model.reprojection_median_px, s.model.reprojection_mean_px, s.model.reprojection_p90_px,
+        s.model.observations, s.model.track_length_mean, s.th_d,
+        job.builder.th_d_from_model ? " (from the model)" : "");
+  }
+  spdlog::info(
+      "{}: {} keypoints from {} points in ({:.1f} %), {} training images; keypoints reproject "
+      "within {:.2f} px RMS of their observations; {:.1f} s wall, {:.2f} s of SIFT CPU time "
+      "per image",
+      job.out.string(), result.map.size(), result.map.points_in,
+      100.0 * static_cast<double>(result.map.size()) /
+          static_cast<double>(std::max<std::uint64_t>(1, result.map.points_in)),
+      s.training_images, result.map.observation_rms_px, s.seconds_total,
+      s.cpu_seconds_extraction / static_cast<double>(s.training_images));
+  for (const std::string& warning : BuildWarnings(s, result.map.size())) {
+    spdlog::warn("{}", warning);
+  }
+  if (!job.report.empty()) {
+    WriteBuildReport(s, job.builder, job.report);
+    spdlog::info("report written to {}", job.report.string());
+  }
+}
+
+MapBuildJob DefaultMapBuildJob(const std::filesystem::path& sfm,
+                               const std::filesystem::path& images,
+                               const std::filesystem::path& out, bool show_progress) {
+  MapBuildJob job;
+  job.sfm = sfm;
+  job.images = images;
+  job.out = out;
+  job.builder.show_progress = show_progress;
+  job.extractor.implementation = kDefaultMapExtractor;
+  job.extractor.contrast_threshold = kSextantSiftMapContrast;
+  return job;
+}
+
+namespace {
 
 struct BuildArguments {
   std::string sfm, images, out, ply, report, exclude, normals = "pca", duplicates, aggregate;
@@ -99,7 +156,7 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
   // The real-time extractor by default, so that a map built with defaults runs at frame rate
   // in sextantd; with contrast 0.02 it matches opencv-sift's accuracy on every shared scene
   // (docs/map-builder.md).
-  extractor->implementation = "sextant-sift";
+  extractor->implementation = kDefaultMapExtractor;
   build
       ->add_option("--extractor", extractor->implementation,
                    "sextant-sift (default: ~8x faster than OpenCV's at 640x480, for real-time "
@@ -154,47 +211,15 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
     ExtractorOptions e = *extractor;
     // sextant-sift at full resolution finds fewer keypoints than OpenCV's (which doubles the
     // image first); a lower contrast threshold restores them at a small cost per frame.
-    if (!contrast->count() && e.implementation == "sextant-sift") e.contrast_threshold = 0.02;
+    if (!contrast->count() && e.implementation == kDefaultMapExtractor) {
+      e.contrast_threshold = kSextantSiftMapContrast;
+    }
     if (args->rootsift) e.normalization = DescriptorNormalization::kRootSift;
     o.Check();
     e.Check();
 
-    Reconstruction rec = ReadModel(args->sfm, args->images);
-    if (!args->ply.empty()) ReplacePointsWithCloud(ReadPly(args->ply), &rec);
-    if (rec.normals.empty() && args->normals != "none") {
-      NormalEstimationOptions n;
-      n.method = args->normals == "view" ? NormalSource::kViewDirection : NormalSource::kPca;
-      EstimateNormals(n, &rec);
-    }
-    spdlog::info("{}: {} images, {} points, normals: {}", rec.source, rec.images.size(),
-                 rec.points.size(), NormalSourceName(rec.normal_source));
-    const MapBuildResult result = BuildKeypointMap(rec, args->images, o, e);
-    WriteMap(result.map, args->out);
-    const BuildStatistics& s = result.statistics;
-    if (s.model.HasReprojection()) {
-      spdlog::info(
-          "model: reprojection error median {:.2f} px, mean {:.2f}, p90 {:.2f} over {} "
-          "observations; tracks of {:.1f} images on average; th_d {:.2f} px{}",
-          s.model.reprojection_median_px, s.model.reprojection_mean_px, s.model.reprojection_p90_px,
-          s.model.observations, s.model.track_length_mean, s.th_d,
-          o.th_d_from_model ? " (from the model)" : "");
-    }
-    spdlog::info(
-        "{}: {} keypoints from {} points in ({:.1f} %), {} training images; keypoints reproject "
-        "within {:.2f} px RMS of their observations; {:.1f} s wall, {:.2f} s of SIFT CPU time "
-        "per image",
-        args->out, result.map.size(), result.map.points_in,
-        100.0 * static_cast<double>(result.map.size()) /
-            static_cast<double>(std::max<std::uint64_t>(1, result.map.points_in)),
-        s.training_images, result.map.observation_rms_px, s.seconds_total,
-        s.cpu_seconds_extraction / static_cast<double>(s.training_images));
-    for (const std::string& warning : BuildWarnings(s, result.map.size())) {
-      spdlog::warn("{}", warning);
-    }
-    if (!args->report.empty()) {
-      WriteBuildReport(s, o, args->report);
-      spdlog::info("report written to {}", args->report);
-    }
+    BuildMapFile(
+        {args->sfm, args->images, args->out, args->ply, args->report, args->normals, o, e});
   });
 }
 

@@ -1,17 +1,18 @@
 // `sextant map reconstruct`: a COLMAP model from a video, list or folder of frames, through
-// Debian's colmap; `sextant map build` then makes the map from it.
+// Debian's colmap; then the map from it, with `--map` or `sextant map build`.
 #include <fmt/format.h>
 
 #include <memory>
 #include <string>
 
 #include "command.h"
+#include "map_build.h"
 #include "sextant/reconstruct/reconstruct.h"
 
 namespace sextant::cli {
 namespace {
 
-void PrintReport(const reconstruct::ReconstructReport& r) {
+void PrintReport(const reconstruct::ReconstructReport& r, const std::string& map) {
   const reconstruct::FrameSelection& f = r.frames;
   fmt::print("frames: {} read, {} unreadable, {} blurred, {} redundant, {} given to COLMAP\n",
              f.read, f.unreadable, f.blurred, f.redundant, r.frames_given);
@@ -43,9 +44,13 @@ void PrintReport(const reconstruct::ReconstructReport& r) {
         "--scale-from fixes it\n");
   }
   const std::filesystem::path work = r.model_dir.parent_path();
+  if (!map.empty()) {
+    fmt::print("wrote {}, {}/report.json; building {}\n", r.model_dir.string(), work.string(), map);
+    return;
+  }
   fmt::print(
-      "wrote {}, {}/report.json; next:\n  sextant map build --sfm {} --images {} --out "
-      "map.smap\n",
+      "wrote {}, {}/report.json; next (or --map):\n  sextant map build --sfm {} --images {} "
+      "--out map.smap\n",
       r.model_dir.string(), work.string(), r.model_dir.string(), r.images_dir.string());
 }
 
@@ -57,6 +62,7 @@ void RegisterReconstructCommand(CLI::App* map, int* exit_code) {
   auto work = std::make_shared<std::string>();
   auto vocab = std::make_shared<std::string>();
   auto no_progress = std::make_shared<bool>(false);
+  auto map_out = std::make_shared<std::string>();
   CLI::App* command = map->add_subcommand(
       "reconstruct",
       "A COLMAP model from a video, rgb.txt list or folder of images (runs Debian's colmap)");
@@ -85,6 +91,9 @@ void RegisterReconstructCommand(CLI::App* map, int* exit_code) {
   command->add_option("--overlap", o->sequential_overlap,
                       "neighbouring frames matched with each frame (default 10)");
   command->add_option("--threads", o->threads, "COLMAP's threads (-1 = all cores, default)");
+  command->add_option("--map", *map_out,
+                      "then build the map here, as `sextant map build` does with its defaults "
+                      "(use map build itself for other options)");
   command->add_flag("--no-progress", *no_progress, "no progress bars");
 
   OnRun(command, exit_code, [=] {
@@ -93,7 +102,14 @@ void RegisterReconstructCommand(CLI::App* map, int* exit_code) {
     options.work = *work;
     options.vocab_tree = *vocab;
     options.show_progress = !*no_progress;
-    PrintReport(reconstruct::Reconstruct(options));
+    const reconstruct::ReconstructReport report = reconstruct::Reconstruct(options);
+    PrintReport(report, *map_out);
+    std::fflush(stdout);
+    if (!map_out->empty()) {
+      BuildMapFile(
+          DefaultMapBuildJob(report.model_dir, report.images_dir, *map_out, options.show_progress));
+      fmt::print("map: {}\n", *map_out);
+    }
   });
 }
 
