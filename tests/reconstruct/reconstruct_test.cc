@@ -370,6 +370,24 @@ TEST_F(FakeColmap, ResumesFromTheFirstChangedStage) {
   ASSERT_TRUE(scaled.alignment);
 }
 
+TEST_F(FakeColmap, MatcherAndLoopClosureChooseColmapsCommands) {
+  options_.matcher = "exhaustive";
+  Reconstruct(options_);
+  EXPECT_EQ(Calls(), "feature_extractor\nexhaustive_matcher\nmapper\n");
+  // Back to sequential, with a tree built from the frames' own features first: extraction is
+  // kept, matching and mapping run again.
+  options_.matcher = "sequential";
+  options_.loop_closure = true;
+  Reconstruct(options_);
+  EXPECT_EQ(Calls(), "vocab_tree_builder\nsequential_matcher\nmapper\n");
+  // Loop detection is sequential matching's.
+  options_.matcher = "exhaustive";
+  EXPECT_THAT(InputErrorOf([&] { Reconstruct(options_); }), HasSubstr("matcher"));
+  options_.loop_closure = false;
+  options_.matcher = "pairs";
+  EXPECT_THAT(InputErrorOf([&] { Reconstruct(options_); }), HasSubstr("matcher: expected"));
+}
+
 TEST_F(FakeColmap, FailedStageShowsItsLogAndLeavesNoOutput) {
   Reconstruct(options_);
   Calls();

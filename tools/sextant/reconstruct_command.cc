@@ -86,8 +86,16 @@ void RegisterReconstructCommand(CLI::App* map, int* exit_code) {
                       "poses.txt (TUM trajectory, world_from_cam, by timestamp) for a Sim(3) "
                       "alignment, or distance:IMAGE_A,IMAGE_B,METRES");
   command->add_option("--colmap", o->colmap, "the COLMAP program (default: colmap in PATH)");
+  command
+      ->add_option("--matcher", o->matcher,
+                   "sequential (a video's neighbours, default) or exhaustive (every pair: "
+                   "up to a few hundred frames, or stills in no order)")
+      ->check(CLI::IsMember({"sequential", "exhaustive"}));
   command->add_option("--vocab-tree", *vocab,
                       "vocabulary tree file: enables loop detection in sequential matching");
+  command->add_flag("--loop-closure", o->loop_closure,
+                    "loop detection in sequential matching with a vocabulary tree built from "
+                    "these frames' own features (WORK/vocab_tree.bin; Debian ships none)");
   command->add_option("--overlap", o->sequential_overlap,
                       "neighbouring frames matched with each frame (default 10)");
   command->add_option("--threads", o->threads, "COLMAP's threads (-1 = all cores, default)");

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -268,6 +269,12 @@ void ReconstructOptions::Check() const {
     throw InputError(fmt::format("sequential_overlap must be >= 1, got {}", sequential_overlap));
   }
   if (min_registered < 3) throw InputError("min_registered must be >= 3");
+  if (matcher != "sequential" && matcher != "exhaustive") {
+    throw InputError("matcher: expected sequential or exhaustive, got '" + matcher + "'");
+  }
+  if (matcher == "exhaustive" && (loop_closure || !vocab_tree.empty())) {
+    throw InputError("matcher: loop detection (loop_closure, vocab_tree) is sequential matching's");
+  }
   std::error_code error;
   if (!vocab_tree.empty() && !fs::is_regular_file(vocab_tree, error)) {
     ThrowInputError(vocab_tree, "vocab_tree: no such file");
@@ -378,21 +385,38 @@ ReconstructReport Reconstruct(const ReconstructOptions& o) {
     pipeline.Colmap("features", command, "Processed file [", report.frames_given);
   });
 
-  std::vector<std::string> match_arguments = {"--SequentialMatching.overlap",
-                                              std::to_string(o.sequential_overlap)};
-  if (!o.vocab_tree.empty()) {
-    match_arguments.insert(match_arguments.end(),
-                           {"--SequentialMatching.loop_detection", "1",
-                            "--SequentialMatching.vocab_tree_path", Absolute(o.vocab_tree)});
+  const bool sequential = o.matcher == "sequential";
+  const fs::path own_vocab_tree = work / "vocab_tree.bin";
+  const bool build_vocab_tree = sequential && o.loop_closure && o.vocab_tree.empty();
+  std::vector<std::string> match_arguments;
+  if (sequential) {
+    match_arguments = {"--SequentialMatching.overlap", std::to_string(o.sequential_overlap)};
+    if (!o.vocab_tree.empty() || build_vocab_tree) {
+      match_arguments.insert(
+          match_arguments.end(),
+          {"--SequentialMatching.loop_detection", "1", "--SequentialMatching.vocab_tree_path",
+           build_vocab_tree ? own_vocab_tree.string() : Absolute(o.vocab_tree)});
+    }
   }
+  arguments += "\n--matcher " + o.matcher;
   for (const std::string& a : match_arguments) arguments += "\n" + a;
   pipeline.Stage("matches", arguments, [&] {
+    if (build_vocab_tree) {
+      // About 40 descriptors per visual word (a 640x480 frame gives a few thousand), a small
+      // branching factor so that small sets still make a tree of some depth.
+      const std::size_t words = std::clamp<std::size_t>(report.frames_given * 40, 1024, 65536);
+      pipeline.Colmap("vocab_tree",
+                      {"vocab_tree_builder", "--database_path", features_db.string(),
+                       "--vocab_tree_path", own_vocab_tree.string(), "--num_visual_words",
+                       std::to_string(words), "--branching", "64"},
+                      "=> ", 2);  // "=> Loaded ... descriptors", "=> Quantized ..."
+    }
     // Matching starts again from the features alone, so that changed options replace, rather
     // than add to, the matches of an earlier run.
     std::error_code error;
     fs::copy_file(features_db, database, fs::copy_options::overwrite_existing, error);
     if (error) throw IoError("cannot copy " + features_db.string() + ": " + error.message());
-    std::vector<std::string> command = {"sequential_matcher",
+    std::vector<std::string> command = {sequential ? "sequential_matcher" : "exhaustive_matcher",
                                         "--database_path",
                                         database.string(),
                                         "--SiftMatching.use_gpu",
@@ -400,7 +424,10 @@ ReconstructReport Reconstruct(const ReconstructOptions& o) {
                                         "--SiftMatching.num_threads",
                                         threads};
     command.insert(command.end(), match_arguments.begin(), match_arguments.end());
-    pipeline.Colmap("matches", command, "Matching image [", report.frames_given);
+    // COLMAP's exhaustive matcher works in blocks of 50 frames: one line per pair of blocks.
+    const std::size_t blocks = (report.frames_given + 49) / 50;
+    pipeline.Colmap("matches", command, sequential ? "Matching image [" : "Matching block [",
+                    sequential ? report.frames_given : blocks * blocks);
   });
 
   std::vector<std::string> mapper_arguments;

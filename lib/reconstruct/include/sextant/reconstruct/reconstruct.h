@@ -25,10 +25,16 @@ struct ReconstructOptions {
   FrameSelectionOptions frames;
   // "fx,fy,cx,cy[,k1,k2,p1,p2]" in OpenCV's pixel convention; empty: COLMAP estimates them.
   std::string intrinsics;
-  bool refine_intrinsics = false;    // given intrinsics are held fixed unless this is set
-  std::string colmap = "colmap";     // the program, looked up in PATH
+  bool refine_intrinsics = false;  // given intrinsics are held fixed unless this is set
+  std::string colmap = "colmap";   // the program, looked up in PATH
+  // "sequential" (each frame with its next `sequential_overlap`; a video's order) or
+  // "exhaustive" (every pair: for up to a few hundred frames, or stills in no order).
+  std::string matcher = "sequential";
   std::filesystem::path vocab_tree;  // enables the sequential matcher's loop detection
-  int sequential_overlap = 10;       // neighbours matched per frame
+  // Loop detection with a vocabulary tree built from these frames' own features (COLMAP's
+  // vocab_tree_builder; Debian ships no tree), when no vocab_tree is given.
+  bool loop_closure = false;
+  int sequential_overlap = 10;  // neighbours matched per frame
   // "": COLMAP's frame; a TUM trajectory file; or "distance:A,B,METRES".
   std::string scale_from;
   int threads = -1;  // COLMAP's threads (-1 = all cores)
