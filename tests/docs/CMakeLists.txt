@@ -8,6 +8,7 @@ if(TARGET sextantd AND NOT SEXTANT_SANITIZE)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/your_camera_test.sh
                    ${PROJECT_SOURCE_DIR}/docs/your-camera.md $<TARGET_FILE:sextant>
                    $<TARGET_FILE:sextantd> ${PROJECT_SOURCE_DIR} ${SEXTANT_TEST_SCENE_DIR} 225)
+  # COST: the longest test starts first, beside the others, rather than last and alone.
   set_tests_properties(docs/your_camera PROPERTIES FIXTURES_REQUIRED daemon_scene LABELS docs
-                                                   TIMEOUT 900)
+                                                   TIMEOUT 900 COST 1000)
 endif()
