@@ -2,7 +2,9 @@
 # mcap C++ library in Debian); zlib for the CRC32 the format asks for.
 find_package(ZLIB REQUIRED)
 
+# FrameRecorder (camera frames into a folder, for `sextant record`) is here rather than in
+# capture, because its PNG writer is imgcodecs, which sextantd must not link (issue 17).
 sextant_add_library(record
-  SOURCES src/mcap_writer.cc src/ros2_recorder.cc src/ros2_schemas.cc
-  DEPS sextant::core
-  PRIVATE_DEPS ZLIB::ZLIB fmt::fmt)
+  SOURCES src/mcap_writer.cc src/ros2_recorder.cc src/ros2_schemas.cc src/frame_recorder.cc
+  DEPS sextant::core sextant::capture opencv_core
+  PRIVATE_DEPS ZLIB::ZLIB fmt::fmt opencv_imgcodecs)

@@ -6,6 +6,11 @@ sextant_add_test(record mcap_writer_test
   SOURCES mcap_writer_test.cc ros2_recorder_test.cc
   DEPS sextant::record sextant_testing ZLIB::ZLIB)
 
+# Frames from the fake camera into a folder, read back by the replay.
+sextant_add_test(record frame_recorder_test
+  SOURCES frame_recorder_test.cc
+  DEPS sextant::record sextant::capture sextant::fake_camera sextant_testing opencv_core)
+
 # Writes <build>/tests/record/recordings/ for record/mcap_read (DDS domain 119).
 sextant_add_test(record echo_mcap_test SERIAL
   SOURCES echo_mcap_test.cc

@@ -11,11 +11,11 @@
 #include <string>
 
 #include "command.h"
-#include "sextant/capture/frame_recorder.h"
 #include "sextant/capture/v4l2.h"
 #include "sextant/core/error.h"
 #include "sextant/core/progress.h"
 #include "sextant/fake_camera/device_string.h"
+#include "sextant/record/frame_recorder.h"
 
 namespace sextant::cli {
 namespace {
@@ -23,7 +23,7 @@ namespace {
 struct RecordArguments {
   V4l2Options v4l2;
   std::string size = "640x480", format = "auto";
-  FrameRecorderOptions recorder;
+  record::FrameRecorderOptions recorder;
   long frames = 0;
   double seconds = 0;
   bool no_progress = false;
@@ -73,7 +73,7 @@ void Record(const RecordArguments& args) {
   if (args.seconds < 0) throw InputError("--seconds must be >= 0");
 
   // The folder first: a name that exists fails before the camera is touched.
-  FrameRecorder recorder(args.recorder);
+  record::FrameRecorder recorder(args.recorder);
   std::unique_ptr<FrameSource> source = OpenV4l2(v4l2, CreateV4l2DeviceFor(v4l2.device));
   spdlog::info("record: {} into {}", source->Describe(), recorder.part_path().string());
   StopOnSignals();

@@ -1,4 +1,4 @@
-#include "sextant/capture/frame_recorder.h"
+#include "sextant/record/frame_recorder.h"
 
 #include <fmt/format.h>
 
@@ -10,7 +10,7 @@
 
 #include "sextant/core/error.h"
 
-namespace sextant {
+namespace sextant::record {
 namespace fs = std::filesystem;
 
 void FrameRecorderOptions::Check() const {
@@ -106,4 +106,4 @@ void FrameRecorder::Finish() {
   if (!old.empty()) fs::remove_all(old, error);
 }
 
-}  // namespace sextant
+}  // namespace sextant::record

@@ -13,7 +13,7 @@
 
 #include "sextant/capture/frame_source.h"
 
-namespace sextant {
+namespace sextant::record {
 
 struct FrameRecorderOptions {
   std::filesystem::path out;  // the folder to create
@@ -54,4 +54,4 @@ class FrameRecorder {
   bool finished_ = false;
 };
 
-}  // namespace sextant
+}  // namespace sextant::record

@@ -1,4 +1,4 @@
-#include "sextant/capture/frame_recorder.h"
+#include "sextant/record/frame_recorder.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -12,7 +12,7 @@
 #include "sextant/fake_camera/fake_v4l2_device.h"
 #include "sextant/testing/data.h"
 
-namespace sextant {
+namespace sextant::record {
 namespace {
 
 namespace fs = std::filesystem;
@@ -142,4 +142,4 @@ TEST(FrameRecorderTest, OptionsNameTheBadField) {
 }
 
 }  // namespace
-}  // namespace sextant
+}  // namespace sextant::record
