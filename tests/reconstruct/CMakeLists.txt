@@ -1,6 +1,7 @@
 sextant_add_test(reconstruct reconstruct_test
   SOURCES reconstruct_test.cc
-  DEPS sextant::reconstruct sextant::sfm opencv_imgcodecs opencv_imgproc opencv_videoio fmt::fmt)
+  DEPS sextant::reconstruct sextant::sfm sextant_testing opencv_imgcodecs opencv_imgproc
+       opencv_videoio fmt::fmt)
 # After tests/daemon, which sets SEXTANT_TEST_SCENE_DIR. Real COLMAP on the daemon tests' desk video (made by the daemon/scene fixture): about a
 # minute on 2 cores.
 sextant_add_test(reconstruct cli_test

@@ -18,29 +18,13 @@
 #include "sextant/reconstruct/stages.h"
 #include "sextant/reconstruct/subprocess.h"
 #include "sextant/sfm/colmap.h"
+#include "sextant/testing/data.h"
 
 namespace sextant::reconstruct {
 namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
-
-fs::path MakeTempDir() {
-  std::string pattern = (fs::temp_directory_path() / "reconstruct_test.XXXXXX").string();
-  const char* dir = mkdtemp(pattern.data());
-  if (dir == nullptr) throw std::runtime_error("mkdtemp failed");
-  return dir;
-}
-
-class TempDir {
- public:
-  TempDir() : path_(MakeTempDir()) {}
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
 
 // Texture that a shift changes everywhere: smoothed noise.
 cv::Mat Texture(int seed) {
@@ -106,7 +90,7 @@ TEST(Options, ParsesIntrinsics) {
 }
 
 TEST(FrameSelection, SkipsBlurredAndRedundantFrames) {
-  TempDir dir;
+  testing::ScratchDir dir;
   const fs::path in = dir.path() / "in";
   fs::create_directories(in);
   const cv::Mat base = Texture(1);
@@ -154,7 +138,7 @@ TEST(FrameSelection, SkipsBlurredAndRedundantFrames) {
 }
 
 TEST(FrameSelection, ListGivesTimestamps) {
-  TempDir dir;
+  testing::ScratchDir dir;
   fs::create_directories(dir.path() / "rgb");
   std::ofstream list(dir.path() / "rgb.txt");
   list << "# timestamp filename\n";
@@ -173,7 +157,7 @@ TEST(FrameSelection, ListGivesTimestamps) {
 // A real video file: MJPEG in AVI (OpenCV's own writer), read through the codecs plugin as
 // `sextant map reconstruct --input room.avi` reads it.
 TEST(FrameSelection, VideoFramesAreSampledTimedAndWrittenAsPng) {
-  TempDir dir;
+  testing::ScratchDir dir;
   const fs::path video = dir.path() / "room.avi";
   {
     cv::VideoWriter writer(video.string(), cv::CAP_OPENCV_MJPEG,
@@ -208,7 +192,7 @@ TEST(FrameSelection, VideoFramesAreSampledTimedAndWrittenAsPng) {
 }
 
 TEST(FrameSelection, BadInputIsAnInputError) {
-  TempDir dir;
+  testing::ScratchDir dir;
   EXPECT_THAT(InputErrorOf([&] { SelectFrames(dir.path() / "none", {}, dir.path() / "i", false); }),
               HasSubstr("no such file"));
   fs::create_directories(dir.path() / "empty");
@@ -227,7 +211,7 @@ TEST(FrameSelection, BadInputIsAnInputError) {
 }
 
 TEST(StageMarkers, DoneOnlyWithTheSameArguments) {
-  TempDir dir;
+  testing::ScratchDir dir;
   const StageMarkers markers(dir.path());
   EXPECT_FALSE(markers.Done("features", "a 1"));
   markers.MarkDone("features", "a 1\nb 2", 12.5);
@@ -239,7 +223,7 @@ TEST(StageMarkers, DoneOnlyWithTheSameArguments) {
 }
 
 TEST(Subprocess, RunsWithoutAShellAndLogs) {
-  TempDir dir;
+  testing::ScratchDir dir;
   const std::optional<fs::path> sh = FindProgram("sh");
   ASSERT_TRUE(sh);
   const fs::path log = dir.path() / "log";
@@ -320,7 +304,7 @@ class FakeColmap : public ::testing::Test {
     return text;
   }
 
-  TempDir dir_;
+  testing::ScratchDir dir_;
   fs::path input_, calls_;
   ReconstructOptions options_;
 };

@@ -234,38 +234,39 @@ SensorOffsetAlignment AlignWithSensorOffset(const std::vector<Rigid3>& estimated
   // moved by the lever arm: c_est = c_true + R_true^T t.
   SensorOffsetAlignment a;
   Eigen::Vector3d lever = Eigen::Vector3d::Zero();  // t
+  // The worlds' translation and the lever arm are solved together (linear least squares), so
+  // that the part of the lever arm a translation explains is not traded back and forth slowly:
+  // residual s R c_est + t - R_true^T lever - c_true. Its normal matrix depends on the true
+  // rotations alone.
+  std::vector<Eigen::Matrix<double, 3, 6>> jacobians(n);
+  Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    jacobians[i].leftCols<3>().setIdentity();
+    jacobians[i].rightCols<3>() = -truth_cam_from_world[i].rotation.conjugate().toRotationMatrix();
+    normal += jacobians[i].transpose() * jacobians[i];
+  }
+  // The lever arm's information once the translation is free (Schur complement): zero when
+  // the rotations do not vary, and then there is no lever arm to find.
+  const Eigen::Matrix3d lever_information =
+      normal.bottomRightCorner<3, 3>() - normal.bottomLeftCorner<3, 3>() *
+                                             normal.topLeftCorner<3, 3>().inverse() *
+                                             normal.topRightCorner<3, 3>();
+  const bool lever_observable =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(lever_information).eigenvalues()(0) >=
+      1e-3 * static_cast<double>(n);
+  const auto solver = normal.ldlt();
   constexpr int kMaxIterations = 200;
-  for (a.iterations = 1; a.iterations <= kMaxIterations; ++a.iterations) {
+  for (a.iterations = 1; lever_observable && a.iterations <= kMaxIterations; ++a.iterations) {
     for (std::size_t i = 0; i < n; ++i) {
       targets[i] = true_centres[i] + truth_cam_from_world[i].rotation.conjugate() * lever;
     }
     a.world = AlignCentres(estimated_centres, targets);
-    // The worlds' translation and the lever arm together (linear least squares), so that the
-    // part of the lever arm that a translation explains is not traded back and forth slowly:
-    // residual s R c_est + t - R_true^T lever - c_true.
-    Eigen::Matrix<double, 6, 6> normal = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
     for (std::size_t i = 0; i < n; ++i) {
-      Eigen::Matrix<double, 3, 6> jacobian;
-      jacobian.leftCols<3>().setIdentity();
-      jacobian.rightCols<3>() = -truth_cam_from_world[i].rotation.conjugate().toRotationMatrix();
-      const Eigen::Vector3d rotated =
-          a.world.scale * (a.world.rotation * estimated_centres[i]) - true_centres[i];
-      normal += jacobian.transpose() * jacobian;
-      rhs -= jacobian.transpose() * rotated;
+      rhs -= jacobians[i].transpose() *
+             (a.world.scale * (a.world.rotation * estimated_centres[i]) - true_centres[i]);
     }
-    // The lever arm's information once the translation is free (Schur complement): zero when
-    // the rotations do not vary, and then there is no lever arm to find.
-    const Eigen::Matrix3d lever_information =
-        normal.bottomRightCorner<3, 3>() - normal.bottomLeftCorner<3, 3>() *
-                                               normal.topLeftCorner<3, 3>().inverse() *
-                                               normal.topRightCorner<3, 3>();
-    if (Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(lever_information).eigenvalues()(0) <
-        1e-3 * static_cast<double>(n)) {
-      break;
-    }
-    const Eigen::Matrix<double, 6, 1> solution = normal.ldlt().solve(rhs);
-    const Eigen::Vector3d next = solution.tail<3>();
+    const Eigen::Vector3d next = solver.solve(rhs).tail<3>();
     const bool settled = (next - lever).norm() <= 1e-13 * (1 + next.norm());
     lever = next;
     if (settled) break;
