@@ -58,7 +58,8 @@ struct RunResult {
   std::size_t frames = 0;     // frames captured
   std::size_t published = 0;  // poses out (tracked or not)
   std::size_t tracked = 0;
-  std::uint64_t dropped = 0;
+  std::uint64_t dropped = 0;          // while running: what newest-wins gave up
+  std::uint64_t dropped_at_stop = 0;  // frames in flight when a timed run was stopped
   double seconds = 0;
   std::vector<double> latency_ms;      // capture to publish
   std::vector<double> position_err_m;  // tracked frames against the ground truth
@@ -142,13 +143,17 @@ RunResult RunPipeline(const std::string& name, const std::filesystem::path& vide
     if (seconds > 0 && Clock::now() - start > std::chrono::duration<double>(seconds)) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
+  // Stop() drops what the stages still hold; those are not frames the running pipeline lost.
+  const PipelineCounters before_stop = pipeline.Counters();
   pipeline.Stop();
   RunResult run;
   run.name = name;
   run.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   const PipelineCounters counters = pipeline.Counters();
   run.frames = counters.stages[0].processed;
-  for (const StageCounters& s : counters.stages) run.dropped += s.dropped;
+  for (const StageCounters& s : before_stop.stages) run.dropped += s.dropped;
+  for (const StageCounters& s : counters.stages) run.dropped_at_stop += s.dropped;
+  run.dropped_at_stop -= run.dropped;
   const auto& records = sink.records();
   if (records.size() > 40) {
     run.allocations_per_frame =
@@ -246,6 +251,7 @@ nlohmann::json Json(const RunResult& r, double baseline_fps) {
           {"published", r.published},
           {"tracked", r.tracked},
           {"dropped", r.dropped},
+          {"dropped_at_stop", r.dropped_at_stop},
           {"seconds", r.seconds},
           {"fps", r.fps()},
           {"fps_ratio_to_opencv", baseline_fps > 0 ? r.fps() / baseline_fps : 0},
@@ -365,7 +371,8 @@ int main(int argc, char** argv) {
   }
 
   fmt::print(
-      "\n| run | frames | poses | tracked | dropped | fps | x OpenCV | latency p50 / p99 / max ms "
+      "\n| run | frames | poses | tracked | dropped (in flight at stop) | fps | x OpenCV | latency "
+      "p50 / p99 / max ms "
       "| median err mm / deg | allocations / frame |\n|---|---|---|---|---|---|---|---|---|---|\n");
   nlohmann::json out = {{"frames", frames.size()},        {"width", camera.width},
                         {"height", camera.height},        {"extractor", extractor},
@@ -374,9 +381,9 @@ int main(int argc, char** argv) {
   for (const RunResult& run : runs) {
     const RunResult* r = &run;
     fmt::print(
-        "| {} | {} | {} | {} | {} | {:.1f} | {:.2f} | {:.1f} / {:.1f} / {:.1f} | {:.2f} / {:.3f} "
-        "| {} |\n",
-        r->name, r->frames, r->published, r->tracked, r->dropped, r->fps(),
+        "| {} | {} | {} | {} | {} ({}) | {:.1f} | {:.2f} | {:.1f} / {:.1f} / {:.1f} | {:.2f} / "
+        "{:.3f} | {} |\n",
+        r->name, r->frames, r->published, r->tracked, r->dropped, r->dropped_at_stop, r->fps(),
         r->fps() / baseline.fps(), Percentile(r->latency_ms, 50), Percentile(r->latency_ms, 99),
         Percentile(r->latency_ms, 100), Percentile(r->position_err_m, 50) * 1000,
         Percentile(r->rotation_err_deg, 50),

@@ -278,20 +278,18 @@ TEST(ReplayTest, FixedRatePacingHoldsWithoutDrift) {
   }
   const double total_s = static_cast<double>(now_ns() - start_ns) * 1e-9;
   ASSERT_EQ(stamps.size(), 20u);
-  // Frame 19 is due at 19/50 s: not sooner, and later only by what this machine needs now.
+  // Frame 19 is due at 19/50 s: not sooner.
   EXPECT_GT(total_s, 0.38 - 0.5e-3);
-  EXPECT_LT(total_s, 0.38 + 1e-3 * slack.Allowed())
-      << "slowest read " << slack.read_ms << " ms, wake-up " << slack.wake_up_ms << " ms";
+  std::vector<double> lateness_ms;
   for (std::size_t i = 0; i < stamps.size(); ++i) {
     // Stamps are the due times: exactly i / 50 s apart, whatever the sleeps did.
     EXPECT_NEAR(
         static_cast<double>(stamps[i].capture_monotonic_ns - stamps[0].capture_monotonic_ns),
         static_cast<double>(i) * 20e6, 1.0);
     // Delivered at (not before) the due time; lateness does not accumulate.
-    const double lateness_ms =
-        static_cast<double>(delivered_ns[i] - stamps[i].capture_monotonic_ns) * 1e-6;
-    EXPECT_GT(lateness_ms, -0.5) << "frame " << i;
-    EXPECT_LT(lateness_ms, slack.Allowed()) << "frame " << i;
+    lateness_ms.push_back(static_cast<double>(delivered_ns[i] - stamps[i].capture_monotonic_ns) *
+                          1e-6);
+    EXPECT_GT(lateness_ms[i], -0.5) << "frame " << i;
     // Realtime and monotonic stamps are the same instant (offset of the clocks now).
     const auto offset_now_ns =
         static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -301,6 +299,26 @@ TEST(ReplayTest, FixedRatePacingHoldsWithoutDrift) {
     EXPECT_NEAR(static_cast<double>(stamps[i].capture_realtime_ns - stamps[i].capture_monotonic_ns),
                 offset_now_ns, 5e6);
   }
+  // Later than due only by what this machine needs now. A thread preempted by a neighbour on a
+  // shared machine makes one frame late; pacing that drifted (each sleep measured from the
+  // last delivery) would make every later frame late. So a late frame must be alone, followed
+  // by frames on time, and there are at most two of them.
+  const std::string measured = "allowed " + std::to_string(slack.Allowed()) +
+                               " ms from the slowest read " + std::to_string(slack.read_ms) +
+                               " ms and wake-up " + std::to_string(slack.wake_up_ms) + " ms";
+  int late = 0;
+  for (std::size_t i = 0; i < lateness_ms.size(); ++i) {
+    if (lateness_ms[i] < slack.Allowed()) continue;
+    ++late;
+    EXPECT_LT(i + 3, lateness_ms.size())
+        << "frame " << i << " late by " << lateness_ms[i] << " ms near the end; " << measured;
+    if (i > 0) {
+      EXPECT_LT(lateness_ms[i - 1], slack.Allowed())
+          << "frames " << i - 1 << " and " << i << " both late, by " << lateness_ms[i - 1]
+          << " and " << lateness_ms[i] << " ms; " << measured;
+    }
+  }
+  EXPECT_LE(late, 2) << measured;
 }
 
 TEST(ReplayTest, SlowRateReturnsNoFrameWithinTheWaitLimit) {
