@@ -106,22 +106,25 @@ struct Candidate {
 };
 
 std::vector<Candidate> Candidates() {
-  auto sextant = [](int first_octave) {
-    return [first_octave] {
+  auto sextant = [](int first_octave, int threads) {
+    return [first_octave, threads] {
       ExtractorOptions o;
       o.implementation = "sextant-sift";
       o.sextant_sift.first_octave = first_octave;
+      o.sextant_sift.threads = threads;
       return CreateFeatureExtractor(o);
     };
   };
   return {
-      {"sextant-sift (first octave 0)", sextant(0)},
-      {"sextant-sift (first octave -1)", sextant(-1)},
+      {"sextant-sift (first octave 0)", sextant(0, 1)},
+      {"sextant-sift (first octave -1)", sextant(-1, 1)},
       {"opencv-sift (OpenCV 4.6, doubled)", [] { return CreateFeatureExtractor({}); }},
       {"vlfeat (first octave 0)",
        [] { return std::unique_ptr<FeatureExtractor>(new VlFeatSift(0)); }},
       {"vlfeat (first octave -1)",
        [] { return std::unique_ptr<FeatureExtractor>(new VlFeatSift(-1)); }},
+      // The daemon's extract_threads: the blurs and descriptors of one image on two threads.
+      {"sextant-sift (first octave 0, 2 threads)", sextant(0, 2)},
   };
 }
 constexpr std::size_t kOpenCv = 2;  // index of the reference in Candidates()
