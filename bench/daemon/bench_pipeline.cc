@@ -10,7 +10,12 @@
 // Each run's poses are compared with the scene's ground truth.
 //
 //   bench_pipeline --scene DIR [--map MAP] [--extract-workers N...] [--extract-threads N...]
-//                  [--paced-seconds S] [--json OUT]
+//                  [--paced-seconds S] [--json OUT] [--plot DIR]
+//
+// --plot writes into DIR (PNG, SVG and JSON each): pipeline_fps (frames per second of each
+// lossless run and the OpenCV loop), pipeline_latency (the paced runs' capture-to-publish
+// latency, sorted: a distribution per design) and pipeline_stages (where the median latency of
+// each run goes, stage by stage).
 //
 // DIR is a folder made by tests/daemon/make_scene.sh (desk/video/ and desk.smap), for example
 // build/release/test-scenes/daemon after ctest, or scripts/bench-scene.
@@ -28,10 +33,12 @@
 
 #include "dds_sink.h"
 #include "sextant/capture/replay.h"
+#include "sextant/core/atomic_file.h"
 #include "sextant/core/statistics.h"
 #include "sextant/localize/evaluation.h"
 #include "sextant/map/map_file.h"
 #include "sextant/pipeline/pipeline.h"
+#include "sextant/plot/chart.h"
 #include "sextant/testing/alloc_counter.h"
 
 namespace sextant {
@@ -241,6 +248,74 @@ RunResult RunOpenCvBaseline(const std::vector<cv::Mat>& frames, const KeypointMa
   return run;
 }
 
+// The charts of --plot: speed, the paced latency distributions, and the stages' shares.
+void WriteCharts(const std::vector<RunResult>& runs, const std::string& scene_label,
+                 const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir);
+  const double baseline_fps = runs.front().fps();
+  plot::Chart fps;
+  fps.title = fmt::format("{}: frames per second, lossless (OpenCV loop {:.1f})", scene_label,
+                          baseline_fps);
+  fps.y_label = "frames per second";
+  std::vector<double> fps_values;
+  for (const RunResult& r : runs) {
+    if (r.name.find("paced") != std::string::npos) continue;
+    fps.categories.push_back(r.name == "opencv loop"
+                                 ? std::string("OpenCV loop")
+                                 : fmt::format("{} ({:.1f}x)", r.name.substr(r.name.find(", ") + 2),
+                                               r.fps() / baseline_fps));
+    fps_values.push_back(r.fps());
+  }
+  fps.series.push_back(plot::BarSeries("", fps_values));
+  plot::WriteChart(fps, dir / "pipeline_fps", plot::ChartFormats::kPngAndSvg);
+
+  // Each paced run's latencies sorted, against their rank: the percentile curve (p99 at 0.99).
+  plot::Chart latency;
+  latency.title = fmt::format("{}: capture to publish, paced at 30 fps", scene_label);
+  latency.x_label = "share of frames";
+  latency.y_label = "latency ms";
+  for (const RunResult& r : runs) {
+    if (r.name.find("paced") == std::string::npos || r.latency_ms.empty()) continue;
+    std::vector<double> sorted = r.latency_ms, share(sorted.size());
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t i = 0; i < sorted.size(); ++i) {
+      share[i] = static_cast<double>(i + 1) / static_cast<double>(sorted.size());
+    }
+    latency.series.push_back(plot::XYLineSeries(r.name.substr(r.name.find(", ") + 2),
+                                                std::move(share), std::move(sorted)));
+  }
+  if (!latency.series.empty()) {
+    plot::WriteChart(latency, dir / "pipeline_latency", plot::ChartFormats::kPngAndSvg);
+  }
+
+  plot::Chart stages;
+  stages.title = fmt::format("{}: where the median latency goes", scene_label);
+  stages.y_label = "ms (p50 of each stage)";
+  std::vector<double> wait_extract, extract, wait_locate, locate, wait_publish;
+  for (const RunResult& r : runs) {
+    if (r.extract_ms.empty()) continue;
+    const bool paced = r.name.find("paced") != std::string::npos;
+    stages.categories.push_back(
+        fmt::format("{} {}", paced ? "paced" : "max", r.name.substr(r.name.find(", ") + 2)));
+    wait_extract.push_back(Percentile(r.wait_extract_ms, 50));
+    extract.push_back(Percentile(r.extract_ms, 50));
+    wait_locate.push_back(Percentile(r.wait_locate_ms, 50));
+    locate.push_back(Percentile(r.locate_ms, 50));
+    wait_publish.push_back(Percentile(r.wait_publish_ms, 50));
+  }
+  if (!stages.categories.empty()) {
+    stages.width = 1000;
+    stages.series = {plot::StackedBarSeries("wait for extract", wait_extract),
+                     plot::StackedBarSeries("extract", extract),
+                     plot::StackedBarSeries("wait for locate", wait_locate),
+                     plot::StackedBarSeries("locate", locate),
+                     plot::StackedBarSeries("wait for publish", wait_publish)};
+    plot::WriteChart(stages, dir / "pipeline_stages", plot::ChartFormats::kPngAndSvg);
+  }
+  fmt::print("charts: {}/pipeline_fps.png, pipeline_latency.png, pipeline_stages.png\n",
+             dir.string());
+}
+
 nlohmann::json Quantiles(const std::vector<double>& values) {
   return {{"p50", Percentile(values, 50)}, {"p99", Percentile(values, 99)}};
 }
@@ -281,7 +356,7 @@ nlohmann::json Json(const RunResult& r, double baseline_fps) {
 int main(int argc, char** argv) {
   using namespace sextant;
   CLI::App app{"bench_pipeline: sextantd's pipeline against a single-threaded OpenCV loop"};
-  std::filesystem::path scene, map_path, json_path, video, truth_path;
+  std::filesystem::path scene, map_path, json_path, plot_dir, video, truth_path;
   std::string extractor = "opencv-sift";
   double paced_seconds = 10;
   int domain = 199;
@@ -307,6 +382,7 @@ int main(int argc, char** argv) {
   app.add_flag("--best-effort", best_effort,
                "BEST_EFFORT pose writers (dds.pose_reliability: best_effort); default RELIABLE");
   app.add_option("--json", json_path, "write the results as JSON");
+  app.add_option("--plot", plot_dir, "write speed and latency charts (PNG, SVG, JSON) here");
   CLI11_PARSE(app, argc, argv);
   if (scene.empty() == video.empty() ||
       (!video.empty() && (truth_path.empty() || map_path.empty()))) {
@@ -407,8 +483,13 @@ int main(int argc, char** argv) {
         Percentile(r.wait_publish_ms, 99), Percentile(r.keypoints, 50), Percentile(r.matches, 50));
   }
   if (!json_path.empty()) {
-    std::ofstream(json_path) << out.dump(2) << "\n";
+    WriteFileAtomically(json_path, [&](std::ostream& o) { o << out.dump(2) << "\n"; });
     fmt::print("\nwrote {}\n", json_path.string());
+  }
+  if (!plot_dir.empty()) {
+    const std::string label =
+        scene.empty() ? video.parent_path().filename().string() : std::string("desk video");
+    WriteCharts(runs, label, plot_dir);
   }
   return 0;
 }
