@@ -11,6 +11,12 @@
   <profiles>
     <participant profile_name="sextant_participant" is_default_profile="true">
       <rtps>
+        <builtin>
+          <!-- As in sextant-loopback.xml: the reply to a first announcement may be lost. -->
+          <discovery_config>
+            <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
         <useBuiltinTransports>true</useBuiltinTransports>
       </rtps>
     </participant>

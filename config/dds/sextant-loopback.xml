@@ -29,6 +29,11 @@
             <locator><udpv4><address>239.255.0.1</address></udpv4></locator>
             <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
           </initialPeersList>
+          <!-- Fast DDS 2.9 may lose the reply to a participant's first announcement; the two
+               then match at the next one, so announce every 0.5 s rather than 3 s. -->
+          <discovery_config>
+            <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
+          </discovery_config>
         </builtin>
         <userTransports>
           <transport_id>sextant_udp_loopback</transport_id>

@@ -22,6 +22,8 @@ namespace fdds = eprosima::fastdds::dds;
 namespace xml = eprosima::fastrtps::xmlparser;
 
 void ExpectLoopbackOnly(const fdds::DomainParticipantQos& qos) {
+  EXPECT_EQ(qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod,
+            internal::kAnnouncementPeriod);
   EXPECT_FALSE(qos.transport().use_builtin_transports);
   ASSERT_EQ(qos.transport().user_transports.size(), 1u);
   const auto* udp = dynamic_cast<const eprosima::fastdds::rtps::UDPv4TransportDescriptor*>(
@@ -131,6 +133,8 @@ TEST(ProfilesTest, LanProfileUsesAllInterfacesWithTheSameWriterQos) {
   EXPECT_TRUE(participant->rtps.useBuiltinTransports);
   EXPECT_TRUE(participant->rtps.userTransports.empty());
   EXPECT_TRUE(participant->rtps.builtin.initialPeersList.empty());
+  EXPECT_EQ(participant->rtps.builtin.discovery_config.leaseDuration_announcementperiod,
+            internal::kAnnouncementPeriod);
   for (const char* name : {internal::kPoseWriterProfile, internal::kStatusWriterProfile}) {
     eprosima::fastrtps::PublisherAttributes loopback;
     ASSERT_EQ(xml::XMLProfileManager::fillPublisherAttributes(name, loopback),

@@ -62,6 +62,13 @@ fdds::DomainParticipantQos ParticipantQos(int domain, const std::filesystem::pat
                                           bool allow_lan, const std::string& name) {
   UseStderrForFastDdsLog();
   fdds::DomainParticipantQos qos;  // the class default, untouched by any default XML profile
+  // Fast DDS 2.9 sends a participant's first announcement before it starts receiving
+  // (RTPSParticipantImpl::enable), so the immediate reply of a participant already running is
+  // sometimes lost, and the two match only at that one's next announcement: 3 s apart by
+  // default (sextantd waited 2.2-3.0 s for a running reader in 8 of 24 starts). Announcing
+  // every 0.5 s bounds that wait for Sextant's own participants, on either side of a restart.
+  qos.wire_protocol().builtin.discovery_config.leaseDuration_announcementperiod =
+      kAnnouncementPeriod;
   if (!profiles.empty()) {
     LoadProfilesOnce(profiles);
     if (fdds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(

@@ -2,6 +2,7 @@
 // same loopback-only settings built in code.
 #pragma once
 
+#include <fastdds/rtps/common/Time_t.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
@@ -20,6 +21,9 @@ namespace sextant::dds::internal {
 inline constexpr const char* kParticipantProfile = "sextant_participant";
 inline constexpr const char* kPoseWriterProfile = "sextant_pose_writer";
 inline constexpr const char* kStatusWriterProfile = "sextant_status_writer";
+
+// How often Sextant's participants announce themselves (SPDP), unless a profiles file says.
+inline const eprosima::fastrtps::Duration_t kAnnouncementPeriod{0, 500'000'000u};
 
 // Loads `profiles` into the factory (once per process and file) and returns the participant
 // profile's QoS; with an empty path, the built-in loopback-only UDPv4 settings (all interfaces

@@ -420,12 +420,13 @@ struct Subscriber::Impl : public fdds::DomainParticipantListener {
       }
       const std::string topic = TopicName(next.kind, next.camera);
       try {
-        MakeReader(next.kind, topic, next.camera);
+        // A camera's latched map points before its poses (as in Create).
         if (next.kind == TopicKind::kCameraPose && on_map_points) MakeMapPointsReader(next.camera);
         if (next.kind == TopicKind::kCameraPose && WantsRosContext()) {
           MakeRawReader<sensor_msgs::msg::dds_::PointCloud2_PubSubType>(MapPointsTopic(next.camera),
                                                                         true);
         }
+        MakeReader(next.kind, topic, next.camera);
         spdlog::debug("DDS: reading '{}'", topic);
       } catch (const std::exception& e) {
         spdlog::error("{}", e.what());
@@ -537,28 +538,31 @@ std::unique_ptr<Subscriber> Subscriber::Create(const SubscriberOptions& options,
   impl->subscriber = impl->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT, nullptr);
   if (impl->subscriber == nullptr) throw IoError("DDS: cannot create a subscriber");
 
-  if (explicit_topic) {
-    impl->MakeReader(explicit_topic->kind, options.topic, explicit_topic->camera);
-  } else if (!options.camera.empty()) {
-    impl->MakeReader(TopicKind::kCameraPose, TopicName(TopicKind::kCameraPose, options.camera),
-                     options.camera);
-    if (impl->on_status) {
-      impl->MakeReader(TopicKind::kStatus, TopicName(TopicKind::kStatus, options.camera),
-                       options.camera);
-    }
-  }
+  // The context readers first: a writer matches readers in the order their announcements
+  // arrive, so the latched map points and tf_static reach a recording before the first pose
+  // does, not after `--count` poses have already ended it.
   if (impl->on_map_points && !options.camera.empty() && options.topic.empty()) {
     impl->MakeMapPointsReader(options.camera);
   }
   if (impl->WantsRosContext()) {
-    impl->MakeRawReader<tf2_msgs::msg::dds_::TFMessage_PubSubType>(kTfTopic, false);
-    impl->MakeRawReader<tf2_msgs::msg::dds_::TFMessage_PubSubType>(kTfStaticTopic, true);
-    impl->MakeRawReader<diagnostic_msgs::msg::dds_::DiagnosticArray_PubSubType>(kDiagnosticsTopic,
-                                                                                false);
     if (!options.camera.empty()) {
       impl->MakeRawReader<sensor_msgs::msg::dds_::PointCloud2_PubSubType>(
           MapPointsTopic(options.camera), true);
     }
+    impl->MakeRawReader<tf2_msgs::msg::dds_::TFMessage_PubSubType>(kTfStaticTopic, true);
+    impl->MakeRawReader<tf2_msgs::msg::dds_::TFMessage_PubSubType>(kTfTopic, false);
+    impl->MakeRawReader<diagnostic_msgs::msg::dds_::DiagnosticArray_PubSubType>(kDiagnosticsTopic,
+                                                                                false);
+  }
+  if (explicit_topic) {
+    impl->MakeReader(explicit_topic->kind, options.topic, explicit_topic->camera);
+  } else if (!options.camera.empty()) {
+    if (impl->on_status) {
+      impl->MakeReader(TopicKind::kStatus, TopicName(TopicKind::kStatus, options.camera),
+                       options.camera);
+    }
+    impl->MakeReader(TopicKind::kCameraPose, TopicName(TopicKind::kCameraPose, options.camera),
+                     options.camera);
   }
   if (impl->WantsAll()) impl->worker = std::thread([p = impl.get()] { p->RunWorker(); });
   return std::unique_ptr<Subscriber>(new Subscriber(std::move(impl)));
