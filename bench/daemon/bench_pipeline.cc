@@ -25,7 +25,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/features2d.hpp>
@@ -34,6 +33,7 @@
 #include "dds_sink.h"
 #include "sextant/capture/replay.h"
 #include "sextant/core/atomic_file.h"
+#include "sextant/core/error.h"
 #include "sextant/core/statistics.h"
 #include "sextant/localize/evaluation.h"
 #include "sextant/map/map_file.h"
@@ -350,11 +350,7 @@ nlohmann::json Json(const RunResult& r, double baseline_fps) {
           {"median_rotation_error_deg", Percentile(r.rotation_err_deg, 50)}};
 }
 
-}  // namespace
-}  // namespace sextant
-
-int main(int argc, char** argv) {
-  using namespace sextant;
+int Run(int argc, char** argv) {
   CLI::App app{"bench_pipeline: sextantd's pipeline against a single-threaded OpenCV loop"};
   std::filesystem::path scene, map_path, json_path, plot_dir, video, truth_path;
   std::string extractor = "opencv-sift";
@@ -394,6 +390,13 @@ int main(int argc, char** argv) {
     video = scene / "desk/video/rgb.txt";
     truth_path = scene / "desk/video/groundtruth.txt";
   }
+  // Before minutes of runs, not after them.
+  if (!json_path.empty() &&
+      !std::filesystem::is_directory(json_path.parent_path().empty() ? std::filesystem::path(".")
+                                                                     : json_path.parent_path())) {
+    throw IoError(fmt::format("{}: its folder does not exist", json_path.string()));
+  }
+  if (!plot_dir.empty()) std::filesystem::create_directories(plot_dir);
   const std::vector<Truth> truth = ReadGroundTruth(truth_path);
   auto map = std::make_shared<const KeypointMap>(ReadMap(map_path));
   const Camera camera = map->images.front().camera;
@@ -492,4 +495,16 @@ int main(int argc, char** argv) {
     WriteCharts(runs, label, plot_dir);
   }
   return 0;
+}
+
+}  // namespace
+}  // namespace sextant
+
+int main(int argc, char** argv) {
+  try {
+    return sextant::Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_pipeline: %s\n", e.what());
+    return 1;
+  }
 }
