@@ -286,7 +286,7 @@ TEST(ReplayTest, FixedRatePacingHoldsWithoutDrift) {
     EXPECT_NEAR(
         static_cast<double>(stamps[i].capture_monotonic_ns - stamps[0].capture_monotonic_ns),
         static_cast<double>(i) * 20e6, 1.0);
-    // Delivered at (not before) the due time; lateness does not accumulate.
+    // Delivered not before the due time (how late: below).
     lateness_ms.push_back(static_cast<double>(delivered_ns[i] - stamps[i].capture_monotonic_ns) *
                           1e-6);
     EXPECT_GT(lateness_ms[i], -0.5) << "frame " << i;
