@@ -9,6 +9,7 @@
 #include <string>
 
 #include "sextant/core/error.h"
+#include "sextant/core/huge_pages.h"
 
 namespace sextant {
 namespace {
@@ -40,6 +41,7 @@ FileBytes FileBytes::Read(const std::filesystem::path& path) {
   FileBytes bytes;
   bytes.size_ = static_cast<std::size_t>(info.st_size);
   bytes.data_.reset(new char[bytes.size_ == 0 ? 1 : bytes.size_]);  // no value-initialisation
+  AdviseHugePages(bytes.data_.get(), bytes.size_);
   std::size_t done = 0;
   while (done < bytes.size_) {
     const ssize_t n = ::read(fd.get(), bytes.data_.get() + done, bytes.size_ - done);

@@ -15,6 +15,7 @@
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
 #include "sextant/core/file_bytes.h"
+#include "sextant/core/huge_pages.h"
 #include "sextant/core/version.h"
 
 namespace sextant {
@@ -215,6 +216,8 @@ class MapParser {
     Read(kDescriptorOffsets, 4, &map.descriptor_offsets);
     const Entry& desc = Find(kDescriptors, kDescriptorSize);
     const auto* first = reinterpret_cast<const std::uint8_t*>(bytes_.data() + desc.offset);
+    map.descriptors.reserve(desc.count * kDescriptorSize);
+    AdviseHugePages(map.descriptors.data(), desc.count * kDescriptorSize);
     map.descriptors.assign(first, first + desc.count * kDescriptorSize);  // no zero-fill first
     Read(kObservationOffsets, 4, &map.observation_offsets);
     Read(kObservations, sizeof(KeypointObservation), &map.observations);
@@ -267,7 +270,7 @@ class MapParser {
     // Eigen's fixed-size vectors are plain arrays of scalars, safe to fill byte-wise.
     static_assert(sizeof(T) == 0 || std::is_trivially_destructible_v<T>);
     const Entry& e = Find(tag, element_size);
-    out->resize(e.count);
+    ResizeWithHugePages(out, e.count);
     if (e.count == 0) return;  // an empty vector's data() may be null, which memcpy must not see
     std::memcpy(static_cast<void*>(out->data()), bytes_.data() + e.offset, e.count * element_size);
   }
