@@ -62,6 +62,8 @@ inline std::vector<Truth> ReadGroundTruth(const std::filesystem::path& file) {
 
 struct RunResult {
   std::string name;
+  std::string design;  // "2 workers x 1 thread"; empty for the OpenCV loop
+  bool paced = false;
   std::size_t frames = 0;     // frames captured
   std::size_t published = 0;  // poses out (tracked or not)
   std::size_t tracked = 0;
@@ -259,11 +261,10 @@ void WriteCharts(const std::vector<RunResult>& runs, const std::string& scene_la
   fps.y_label = "frames per second";
   std::vector<double> fps_values;
   for (const RunResult& r : runs) {
-    if (r.name.find("paced") != std::string::npos) continue;
-    fps.categories.push_back(r.name == "opencv loop"
+    if (r.paced) continue;
+    fps.categories.push_back(r.design.empty()
                                  ? std::string("OpenCV loop")
-                                 : fmt::format("{} ({:.1f}x)", r.name.substr(r.name.find(", ") + 2),
-                                               r.fps() / baseline_fps));
+                                 : fmt::format("{} ({:.1f}x)", r.design, r.fps() / baseline_fps));
     fps_values.push_back(r.fps());
   }
   fps.series.push_back(plot::BarSeries("", fps_values));
@@ -275,14 +276,13 @@ void WriteCharts(const std::vector<RunResult>& runs, const std::string& scene_la
   latency.x_label = "share of frames";
   latency.y_label = "latency ms";
   for (const RunResult& r : runs) {
-    if (r.name.find("paced") == std::string::npos || r.latency_ms.empty()) continue;
+    if (!r.paced || r.latency_ms.empty()) continue;
     std::vector<double> sorted = r.latency_ms, share(sorted.size());
     std::sort(sorted.begin(), sorted.end());
     for (std::size_t i = 0; i < sorted.size(); ++i) {
       share[i] = static_cast<double>(i + 1) / static_cast<double>(sorted.size());
     }
-    latency.series.push_back(plot::XYLineSeries(r.name.substr(r.name.find(", ") + 2),
-                                                std::move(share), std::move(sorted)));
+    latency.series.push_back(plot::XYLineSeries(r.design, std::move(share), std::move(sorted)));
   }
   if (!latency.series.empty()) {
     plot::WriteChart(latency, dir / "pipeline_latency", plot::ChartFormats::kPngAndSvg);
@@ -294,9 +294,7 @@ void WriteCharts(const std::vector<RunResult>& runs, const std::string& scene_la
   std::vector<double> wait_extract, extract, wait_locate, locate, wait_publish;
   for (const RunResult& r : runs) {
     if (r.extract_ms.empty()) continue;
-    const bool paced = r.name.find("paced") != std::string::npos;
-    stages.categories.push_back(
-        fmt::format("{} {}", paced ? "paced" : "max", r.name.substr(r.name.find(", ") + 2)));
+    stages.categories.push_back(fmt::format("{} {}", r.paced ? "paced" : "max", r.design));
     wait_extract.push_back(Percentile(r.wait_extract_ms, 50));
     extract.push_back(Percentile(r.extract_ms, 50));
     wait_locate.push_back(Percentile(r.wait_locate_ms, 50));
@@ -442,10 +440,13 @@ int Run(int argc, char** argv) {
                                  camera, DropPolicy::kLossless, n, t,
                                  ReplayPacing::kAsFastAsPossible, false, 0, publisher.get(),
                                  truth));
+      runs.back().design = design;
       runs.push_back(RunPipeline(fmt::format("paced 30 fps ({} s), {}", paced_seconds, design),
                                  video, map, localizer, camera, DropPolicy::kNewestWins, n, t,
                                  ReplayPacing::kFixedRate, true, paced_seconds, publisher.get(),
                                  truth));
+      runs.back().design = design;
+      runs.back().paced = true;
     }
   }
 

@@ -15,11 +15,8 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-#if defined(__linux__)
-#include <sys/mman.h>
-#endif
-
 #include "sextant/core/error.h"
+#include "sextant/core/huge_pages.h"
 #include "sextant/core/parallel.h"
 #include "sift_kernels.h"
 
@@ -91,9 +88,7 @@ Arena AllocateArena(std::size_t floats) {
       static_cast<std::ptrdiff_t>(floats * sizeof(float)), static_cast<std::ptrdiff_t>(kHugePage)));
   void* p = std::aligned_alloc(kHugePage, bytes);
   if (p == nullptr) throw std::bad_alloc();
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-  madvise(p, bytes, MADV_HUGEPAGE);  // advice only: failure just means 4 KB pages
-#endif
+  AdviseHugePages(p, bytes);
   return Arena(static_cast<float*>(p));
 }
 
