@@ -44,9 +44,15 @@ if(HELP2MAN_PROGRAM AND NOT SEXTANT_INSTRUMENTED)
     if(EXISTS ${debian_dir}/${name}.h2m)
       set(include_file ${debian_dir}/${name}.h2m)
     endif()
+    # A cross build's programs run through its emulator (scripts/cross-run); scripts do not.
+    set(runner "")
+    if(CMAKE_CROSSCOMPILING_EMULATOR AND program MATCHES "^\\$<TARGET_FILE:")
+      list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " emulator)
+      set(runner ${CMAKE_COMMAND} -E env "SEXTANT_MANPAGE_RUNNER=${emulator}")
+    endif()
     add_custom_command(
       OUTPUT ${page}
-      COMMAND ${PROJECT_SOURCE_DIR}/scripts/manpage ${program} ${name} ${section} ${description}
+      COMMAND ${runner} ${PROJECT_SOURCE_DIR}/scripts/manpage ${program} ${name} ${section} ${description}
               ${PROJECT_VERSION} ${page} ${include_file}
       DEPENDS ${ARGN} ${PROJECT_SOURCE_DIR}/scripts/manpage ${include_file}
       COMMENT "Man page ${name}(${section})" VERBATIM)
@@ -94,6 +100,10 @@ set(CPACK_PACKAGE_CONTACT ${SEXTANT_PACKAGE_MAINTAINER})
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_STRIP_FILES ON)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+# A cross build packages for its target (CPack would ask the build machine's dpkg).
+if(CMAKE_CROSSCOMPILING AND CMAKE_SYSTEM_PROCESSOR STREQUAL "aarch64")
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)
+endif()
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)

@@ -5,6 +5,13 @@ add_subdirectory(common)
 add_test(NAME js/npm_ci COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/js/npm_setup.sh ${PROJECT_SOURCE_DIR}
                                 ${PROJECT_BINARY_DIR})
 set_tests_properties(js/npm_ci PROPERTIES LABELS js FIXTURES_SETUP sextant_js)
+# The built-in scene with a short video and its map, made once per build folder by the fixture
+# daemon/scene (tests/daemon) for the daemon and SIMD tests. Sanitizer builds take it from the
+# release build (scripts/test), and a cross build from the native one (scripts/cross-test), so
+# that they need not render it.
+set(SEXTANT_TEST_SCENE_DIR ${PROJECT_BINARY_DIR}/test-scenes/daemon CACHE PATH
+    "where the daemon tests' scene is made")
+set(SEXTANT_SCENE_TOOL "" CACHE FILEPATH "the sextant binary that makes it (default: this build's)")
 foreach(module core image sfm features plot map map_builder synth localize capture calibration fake_camera dds pipeline experiment daemon reconstruct cli record view docs)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})

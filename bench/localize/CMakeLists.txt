@@ -8,3 +8,10 @@ add_executable(bench_ransac_bounds ransac_bounds.cc)
 target_link_libraries(bench_ransac_bounds PRIVATE sextant::localize opencv_calib3d CLI11::CLI11
                       fmt::fmt nlohmann_json::nlohmann_json)
 sextant_set_warnings(bench_ransac_bounds)
+
+# One thread tracking a video, Sextant's or OpenCV's: bench/localize/count_instructions counts
+# what a frame costs on another architecture by running it under qemu.
+add_executable(bench_frame_cost frame_cost.cc)
+target_link_libraries(bench_frame_cost PRIVATE sextant::localize sextant::map sextant::image
+                      opencv_calib3d opencv_features2d CLI11::CLI11 fmt::fmt)
+sextant_set_warnings(bench_frame_cost)

@@ -2,11 +2,8 @@ sextant_add_test(daemon config SOURCES config_test.cc DEPS sextantd_lib sextant_
 # Which source a config opens; a "fake:" device is the fake camera (no hardware needed).
 sextant_add_test(daemon source SOURCES source_test.cc DEPS sextantd_lib sextant_testing)
 
-# The built-in scene with a short video and its map, made once per build folder. Sanitizer
-# builds take it from the release build (scripts/test), so they need not build `sextant`.
-set(SEXTANT_TEST_SCENE_DIR ${PROJECT_BINARY_DIR}/test-scenes/daemon CACHE PATH
-    "where the daemon tests' scene is made")
-set(SEXTANT_SCENE_TOOL "" CACHE FILEPATH "the sextant binary that makes it (default: this build's)")
+# The built-in scene with a short video and its map (SEXTANT_TEST_SCENE_DIR, tests/CMakeLists.txt),
+# made once per build folder.
 set(scene_dir ${SEXTANT_TEST_SCENE_DIR})
 set(scene_tool ${SEXTANT_SCENE_TOOL})
 if(NOT scene_tool)

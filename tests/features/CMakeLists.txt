@@ -1,3 +1,4 @@
+find_package(hwy REQUIRED)
 sextant_add_test(features features_test
   SOURCES extractor_test.cc
   DEPS sextant::features sextant_testing opencv_imgproc opencv_imgcodecs)
@@ -9,3 +10,12 @@ sextant_add_test(features sextant_sift_test
 sextant_add_test(features keypoint_grid_test
   SOURCES keypoint_grid_test.cc
   DEPS sextant::features sextant_testing sextant_alloc_counter)
+# Every SIMD target (and, with a reference from another architecture, every architecture) gives
+# the same features and matches, on a desk frame of the daemon tests' scene and a kitchen frame.
+sextant_add_test(features simd_targets_test
+  SOURCES simd_targets_test.cc
+  DEPS sextant::features sextant::localize sextant::map sextant_testing hwy::hwy
+  PROPERTIES FIXTURES_REQUIRED daemon_scene)
+file(RELATIVE_PATH scene_from_binary ${PROJECT_BINARY_DIR} ${SEXTANT_TEST_SCENE_DIR})
+target_compile_definitions(test_features_simd_targets_test PRIVATE
+                           SEXTANT_TEST_SCENE_FROM_BINARY="${scene_from_binary}")

@@ -23,7 +23,19 @@ debs=("$work"/out/*.deb)
 ((${#debs[@]} == 1)) || { echo "FAIL: expected one .deb, got ${debs[*]}" >&2; exit 1; }
 deb=${debs[0]}
 version=$(dpkg-deb --field "$deb" Version)
-arch=$(dpkg --print-architecture)
+# A cross build's package is for its target: its libraries, packages and dynamic loader cache
+# are the sysroot's (and its programs run under qemu, by binfmt_misc).
+sysroot=$(sed -n 's/^SEXTANT_SYSROOT:PATH=//p' "$build/CMakeCache.txt")
+multiarch=$(sed -n 's/^CMAKE_LIBRARY_ARCHITECTURE:[A-Z]*=//p' "$build/CMakeCache.txt")
+multiarch=${multiarch:-$(gcc -print-multiarch)}
+if [[ -n "$sysroot" ]]; then
+  arch=$(dpkg-architecture -qDEB_HOST_ARCH -t "$multiarch" 2> /dev/null)
+  export QEMU_LD_PREFIX=$sysroot
+  dpkg_root=(--admindir="$sysroot/var/lib/dpkg")
+else
+  arch=$(dpkg --print-architecture)
+  dpkg_root=()
+fi
 [[ "$(basename "$deb")" == "sextant_${version}_${arch}.deb" ]] ||
   fail "file name $(basename "$deb") is not sextant_${version}_${arch}.deb"
 [[ "$(dpkg-deb --field "$deb" Package)" == sextant ]] || fail "Package is not sextant"
@@ -35,18 +47,26 @@ depends=$(dpkg-deb --field "$deb" Depends)
 depends_names=$(tr ',|' '\n\n' <<< "$depends" | awk 'NF {print $1}')
 dpkg -x "$deb" "$work/root"
 root=$work/root
-ldconfig -p > "$work/ldconfig.txt"
+if [[ -n "$sysroot" ]]; then
+  ldconfig -p -C "$sysroot/etc/ld.so.cache" > "$work/ldconfig.txt"
+else
+  ldconfig -p > "$work/ldconfig.txt"
+fi
 # owner_of PATH: the package that ships PATH, under any of its names (merged /usr: dpkg may know
 # /lib/x/libc.so.6 while the link resolves to /usr/lib/x/libc.so.6).
 owner_of() {
   local real candidate
-  real=$(readlink -f "$1")
+  if [[ -n "$sysroot" ]]; then
+    real=/$(realpath --relative-to="$(realpath "$sysroot")" "$(realpath "$sysroot$1")")
+  else
+    real=$(readlink -f "$1")
+  fi
   for candidate in "$1" "$real" "${real#/usr}" "/usr${1#/usr}"; do
-    dpkg -S "$candidate" 2> /dev/null | sed -n '1s/:.*//p' | grep . && return 0
+    dpkg "${dpkg_root[@]}" -S "$candidate" 2> /dev/null | sed -n '1s/:.*//p' | grep . && return 0
   done
   return 1
 }
-plugin=usr/lib/$(gcc -print-multiarch)/sextant/libsextant_opencv_codecs.so
+plugin=usr/lib/$multiarch/sextant/libsextant_opencv_codecs.so
 for program in usr/bin/sextant usr/sbin/sextantd "$plugin"; do
   [[ -f "$root/$program" ]] || { fail "$program is missing"; continue; }
   for soname in $(readelf -d "$root/$program" | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p'); do
@@ -56,7 +76,7 @@ for program in usr/bin/sextant usr/sbin/sextantd "$plugin"; do
     [[ -n "$owner" ]] || { fail "$program loads $path, which no package owns"; continue; }
     # The owner itself, or a virtual package it provides (shlibs may name either).
     names=$(printf '%s\n' "$owner"
-      dpkg-query -W -f='${Provides}' "$owner" | tr ',' '\n' | awk 'NF {print $1}')
+      dpkg-query "${dpkg_root[@]}" -W -f='${Provides}' "$owner" | tr ',' '\n' | awk 'NF {print $1}')
     grep -qxFf <(echo "$names") <<< "$depends_names" ||
       fail "$program loads $soname from package $owner, which Depends does not name: $depends"
   done
