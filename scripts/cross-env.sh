@@ -3,6 +3,7 @@
 #
 #   cross_setup ARCH   sets cross_arch, cross_triple, cross_qemu, cross_sysroot, cross_build,
 #                      or exits 2 naming the architectures there are
+#   cross_qemu_ready   installs qemu-user from bookworm-backports when the one here is too old
 #   cross_binfmt       makes the kernel start the target's programs through qemu (binfmt_misc),
 #                      so that a test's child processes run too; returns 1 when it cannot
 #   cross_sysroot_ready  true when the cached sysroot matches scripts/packages-<arch>.txt
@@ -41,8 +42,13 @@ cross_sysroot_ready() {
      "$(cat "$cross_sysroot/.sextant-sysroot")" == "$(cross_sysroot_key)" ]]
 }
 
+# cross_binfmt [--fresh]: --fresh registers again even when an entry exists (its interpreter is
+# opened at registration, flag F: an upgraded qemu is only used once registered again).
 cross_binfmt() {
   local entry=/proc/sys/fs/binfmt_misc/$cross_binfmt_name
+  if [[ "${1:-}" == --fresh && -f "$entry" && $(id -u) -eq 0 ]]; then
+    echo -1 > "$entry" 2> /dev/null || true
+  fi
   if [[ -f "$entry" ]] && grep -q '^enabled' "$entry"; then return 0; fi
   [[ $(id -u) -eq 0 ]] || return 1
   if [[ ! -f /proc/sys/fs/binfmt_misc/register ]]; then
@@ -56,4 +62,33 @@ cross_binfmt() {
     cat "$conf" > /proc/sys/fs/binfmt_misc/register 2> /dev/null || return 1
   fi
   [[ -f "$entry" ]] && grep -q '^enabled' "$entry"
+}
+
+# qemu-user 8 or later: Debian 12's own 7.2 refuses setsockopt(IP_MULTICAST_IF) with
+# ENOPROTOOPT (qemu issue 1837), so Fast DDS and Cyclone DDS never discover each other under it
+# (docs/arm64.md). bookworm-backports has a newer qemu-user-static, taken from the same Debian
+# archive as the host's sources, through a private apt list (the host's sources stay as they
+# are).
+cross_qemu_ready() {
+  local version
+  version=$("$cross_qemu" --version 2> /dev/null | sed -n '1s/.*version \([0-9]*\)\..*/\1/p')
+  if [[ -n "$version" ]] && ((version >= 8)); then return 0; fi
+  if [[ $(id -u) -ne 0 ]]; then
+    echo "cross: $cross_qemu ${version:-missing} is older than 8; as root, scripts/cross-build" \
+      "installs qemu-user-static from bookworm-backports" >&2
+    return 1
+  fi
+  local uri
+  uri=$(awk '/^URIs:/ {print $2; exit}' /etc/apt/sources.list.d/debian.sources 2> /dev/null)
+  [[ -n "$uri" ]] || uri=$(awk '$1 == "deb" && $3 == "bookworm" {print $2; exit}' /etc/apt/sources.list)
+  [[ -n "$uri" ]] || { echo "cross: no Debian apt source to take bookworm-backports from" >&2; return 1; }
+  local apt_dir=${SEXTANT_CROSS_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/sextant}/apt-backports
+  mkdir -p "$apt_dir/lists/partial"
+  echo "deb [signed-by=/usr/share/keyrings/debian-archive-keyring.gpg] $uri bookworm-backports main" \
+    > "$apt_dir/backports.list"
+  local options=(-o Dir::Etc::sourcelist="$apt_dir/backports.list" -o Dir::State::Lists="$apt_dir/lists")
+  echo "cross: installing qemu-user-static from bookworm-backports (Debian 12's $version is too old)"
+  apt-get "${options[@]}" update -qq &&
+    DEBIAN_FRONTEND=noninteractive apt-get "${options[@]}" install -y -qq --no-install-recommends \
+      qemu-user-static/bookworm-backports > /dev/null
 }

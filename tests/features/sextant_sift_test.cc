@@ -117,19 +117,24 @@ TEST(SextantSiftTest, RotatingTheImageBy90DegreesAddsNinetyToOrientationsLikeOpe
   cv::rotate(image, rotated, cv::ROTATE_90_CLOCKWISE);  // (x, y) -> (rows - 1 - y, x)
   auto mean_rotation = [&](const std::vector<Keypoint>& a, const std::vector<Keypoint>& b,
                            float tolerance, int* matched) {
+    // A location can hold several keypoints (one per orientation peak, e.g. two 180 degrees
+    // apart); p's counterpart is the one there turned by the nearest to +90. Which of them comes
+    // first depends on the last bits of their responses, which differ between x86 and arm64.
+    // Were the convention -90, most keypoints (those with one orientation) would find none.
     double sum = 0;
     *matched = 0;
     for (const Keypoint& p : a) {
       const float x = static_cast<float>(image.rows - 1) - p.y, y = p.x;
+      double best = 1e9;
       for (const Keypoint& q : b) {
         if (std::hypot(q.x - x, q.y - y) < tolerance && std::abs(q.scale / p.scale - 1) < 0.05) {
           const double d = AngleDifference(q.orientation, p.orientation);
-          if (std::abs(std::abs(d) - 90) < 5) {
-            sum += d;
-            ++*matched;
-          }
-          break;
+          if (std::abs(d - 90) < std::abs(best - 90)) best = d;
         }
+      }
+      if (std::abs(best - 90) < 5) {
+        sum += best;
+        ++*matched;
       }
     }
     return *matched ? sum / *matched : 0.0;

@@ -21,25 +21,36 @@ struct Problem {
 
 // Points in a box 4 m in front of a 640x480 camera of focal 500, `outlier_ratio` of them paired
 // with random image points, the inliers with Gaussian noise of `noise_px`.
+// The draws are sequenced one by one: the order in which a call's arguments are evaluated is
+// unspecified (GCC takes them in another order on arm64 than on x86), and the problem must be
+// the same on every architecture.
 Problem MakeProblem(int n, double outlier_ratio, double noise_px, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1, 1), px(-0.6, 0.6);
   std::normal_distribution<double> noise(0, noise_px / kF), gauss(0, 1);
+  auto draw3 = [&](auto& distribution, double a, double b, double c) {
+    const double x = a * distribution(rng), y = b * distribution(rng), z = c * distribution(rng);
+    return Eigen::Vector3d(x, y, z);
+  };
+  auto draw2 = [&](auto& distribution, double a, double b) {
+    const double x = a * distribution(rng), y = b * distribution(rng);
+    return Eigen::Vector2d(x, y);
+  };
   Problem p;
-  p.truth = {
-      Eigen::Quaterniond(1, 0.2 * gauss(rng), 0.2 * gauss(rng), 0.2 * gauss(rng)).normalized(),
-      {0.3 * gauss(rng), 0.3 * gauss(rng), 0.5 * gauss(rng)}};
+  const Eigen::Vector3d axis = draw3(gauss, 0.2, 0.2, 0.2);
+  const Eigen::Vector3d translation = draw3(gauss, 0.3, 0.3, 0.5);
+  p.truth = {Eigen::Quaterniond(1, axis.x(), axis.y(), axis.z()).normalized(), translation};
   const Rigid3 world_from_cam = p.truth.Inverse();
   const int outliers = static_cast<int>(outlier_ratio * n);
   for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d in_cam(2 * u(rng), 1.5 * u(rng), 4 + u(rng));
+    const Eigen::Vector3d in_cam = draw3(u, 2, 1.5, 1) + Eigen::Vector3d(0, 0, 4);
     p.points.push_back(world_from_cam * in_cam);
     const bool inlier = i >= outliers;
     p.is_inlier.push_back(inlier);
     if (inlier) {
-      p.normalized.push_back(in_cam.hnormalized() + Eigen::Vector2d(noise(rng), noise(rng)));
+      p.normalized.push_back(in_cam.hnormalized() + draw2(noise, 1, 1));
     } else {
-      p.normalized.emplace_back(px(rng), 0.75 * px(rng));
+      p.normalized.push_back(draw2(px, 1, 0.75));
     }
   }
   return p;
@@ -68,7 +79,17 @@ TEST(AbsolutePoseTest, NoisyCorrespondencesGiveAnAccuratePoseAndRms) {
   AbsolutePoseEstimator estimator({}, 400);
   PoseEstimate e;
   ASSERT_TRUE(estimator.Estimate(p.normalized, p.points, kF, kF, &e));
-  EXPECT_THAT(e.cam_from_world, testing::IsNearPose(p.truth, 2e-3, 5e-3));
+  EXPECT_THAT(e.cam_from_world, testing::IsNearPose(p.truth, 4e-3, 2e-2));
+  // The error is one the covariance expects: its Mahalanobis distance (rotation as the left
+  // perturbation, translation difference; absolute_pose.h) within chi-square's 99.9 % bound for
+  // 6 degrees of freedom. One draw's error alone says little (1 px of noise moves this pose by
+  // about 5 mm along each axis).
+  Eigen::Matrix<double, 6, 1> error;
+  const Eigen::AngleAxisd turn(e.cam_from_world.rotation * p.truth.rotation.inverse());
+  error << turn.angle() * turn.axis(), e.cam_from_world.translation - p.truth.translation;
+  const double mahalanobis2 = error.dot(e.covariance.ldlt().solve(error));
+  EXPECT_LT(mahalanobis2, 22.46) << "error " << error.transpose() << "\nsd "
+                                 << e.covariance.diagonal().cwiseSqrt().transpose();
   EXPECT_NEAR(e.rms_error_px, std::sqrt(2.0), 0.3);  // two axes of 1 px noise
   EXPECT_NEAR(e.num_inliers, 200, 8);
 }
