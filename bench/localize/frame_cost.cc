@@ -2,12 +2,13 @@
 // bench/localize/count_instructions runs under qemu to count the instructions a frame costs on
 // another architecture. Frames are decoded before the loop, so only tracking is counted.
 //
-//   bench_frame_cost --map desk.smap --frames video/rgb.txt --which sextant|opencv
-//                    [--first K] [--count N]
+//   bench_frame_cost --map desk.smap --frames video/rgb.txt
+//                    --which sextant|sextant-sift|opencv|opencv-sift [--first K] [--count N]
 //
 // sextant: Localizer::Localize (sextant-sift as the map records it, guided matching from the
 // last pose, LO-RANSAC, refinement). opencv: cv::SIFT, FlannBasedMatcher 2-NN with the ratio
-// test against the map's descriptors, solvePnPRansac (AP3P) and solvePnPRefineLM.
+// test against the map's descriptors, solvePnPRansac (AP3P) and solvePnPRefineLM. The -sift
+// variants run the extraction alone, so that matching and pose are the difference.
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
@@ -69,6 +70,33 @@ Result RunSextant(const std::shared_ptr<const KeypointMap>& map, const std::vect
       last = r.pose.cam_from_world;
       ++result.tracked;
     }
+  }
+  return result;
+}
+
+Result RunSextantSift(const KeypointMap& map, const std::vector<cv::Mat>& frames) {
+  const auto extractor = CreateFeatureExtractor(ExtractorOptionsFromInfo(map.extractor));
+  Features features;
+  Result result;
+  for (const cv::Mat& gray : frames) {
+    const auto t0 = Clock::now();
+    extractor->Extract(gray, &features);
+    result.ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    result.tracked += features.size() > 0;
+  }
+  return result;
+}
+
+Result RunOpenCvSift(const std::vector<cv::Mat>& frames) {
+  auto sift = cv::SIFT::create();
+  Result result;
+  for (const cv::Mat& gray : frames) {
+    const auto t0 = Clock::now();
+    std::vector<cv::KeyPoint> keypoints;
+    cv::Mat descriptors;
+    sift->detectAndCompute(gray, cv::noArray(), keypoints, descriptors);
+    result.ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    result.tracked += !keypoints.empty();
   }
   return result;
 }
@@ -142,9 +170,9 @@ int main(int argc, char** argv) {
   int first = 0, count = 10;
   app.add_option("--map", map_path, "the map (.smap)")->required();
   app.add_option("--frames", frame_list, "the video's TUM rgb.txt")->required();
-  app.add_option("--which", which, "sextant or opencv")
+  app.add_option("--which", which, "sextant, sextant-sift, opencv or opencv-sift")
       ->required()
-      ->check(CLI::IsMember({"sextant", "opencv"}));
+      ->check(CLI::IsMember({"sextant", "sextant-sift", "opencv", "opencv-sift"}));
   app.add_option("--first", first, "first frame (default 0)")->check(CLI::NonNegativeNumber);
   app.add_option("--count", count, "frames to track (default 10)")->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
@@ -162,11 +190,14 @@ int main(int argc, char** argv) {
       frames.push_back(ReadGrayImage(list[static_cast<std::size_t>(i)]));
     }
     const Camera& camera = map->images.front().camera;
-    const Result r = which == "sextant" ? RunSextant(map, frames, camera)
-                                        : RunOpenCv(*map, frames, camera);
+    const Result r = which == "sextant"        ? RunSextant(map, frames, camera)
+                     : which == "sextant-sift" ? RunSextantSift(*map, frames)
+                     : which == "opencv-sift"  ? RunOpenCvSift(frames)
+                                               : RunOpenCv(*map, frames, camera);
     std::vector<double> sorted = r.ms;
     std::sort(sorted.begin(), sorted.end());
-    fmt::print("{}: {} frames of {}x{}, {} tracked, median {:.2f} ms per frame\n", which, count,
+    fmt::print("{}: {} frames of {}x{}, {} tracked (or with features), median {:.2f} ms per frame\n",
+               which, count,
                frames.front().cols, frames.front().rows, r.tracked, sorted[sorted.size() / 2]);
   } catch (const std::exception& e) {
     fmt::print(stderr, "error: {}\n", e.what());

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -146,6 +147,41 @@ TEST(GrayDecoderTest, BadBytesAndWrongSizesHaveTheirStatus) {
   cv::Size size;
   EXPECT_EQ(decoder.Decode(junk.data(), junk.size(), 0, 0, &gray, &why, &size),
             DecodeStatus::kCorrupt);
+}
+
+// A camera's decoder lives as long as the stream: one damaged frame must not spoil the frames
+// after it. A Huffman table damaged in transfer left libjpeg-turbo's handle failing every later
+// header ("Bogus Huffman table definition"), which ended an MJPEG camera's stream for good;
+// found by the arm64 run, whose encoder put the fake camera's damage on that table.
+TEST(GrayDecoderTest, AGoodFrameDecodesAfterADamagedOne) {
+  GrayDecoder decoder;
+  const cv::Mat bgr = TestImage(64, 48);
+  const std::vector<std::uint8_t> good = Encode(".jpg", bgr);
+  std::vector<std::vector<std::uint8_t>> damaged;
+  // Every DHT segment (FF C4) with its 16 code counts overstated: more codes than fit.
+  for (std::size_t i = 0; i + 21 < good.size(); ++i) {
+    if (good[i] != 0xFF || good[i + 1] != 0xC4) continue;
+    std::vector<std::uint8_t> bad = good;
+    std::memset(bad.data() + i + 5, 0xFF, 16);
+    damaged.push_back(bad);
+  }
+  ASSERT_FALSE(damaged.empty()) << "no Huffman table in the JPEG";
+  // Cut short, and garbage in the middle of what is left (as a USB transfer error leaves it).
+  std::vector<std::uint8_t> cut(good.begin(), good.begin() + good.size() / 2);
+  std::memset(cut.data() + cut.size() / 2, 0xA5, 32);
+  damaged.push_back(cut);
+  for (std::size_t k = 0; k < damaged.size(); ++k) {
+    SCOPED_TRACE(k);
+    cv::Mat gray;
+    const char* why = "";
+    cv::Size size;
+    EXPECT_EQ(decoder.Decode(damaged[k].data(), damaged[k].size(), 0, 0, &gray, &why, &size),
+              DecodeStatus::kCorrupt);
+    why = "";
+    EXPECT_EQ(decoder.Decode(good.data(), good.size(), 64, 48, &gray, &why, &size),
+              DecodeStatus::kOk)
+        << why;
+  }
 }
 
 TEST(GrayDecoderTest, FilesMissingEmptyOrFineAndTheOutputIsReused) {

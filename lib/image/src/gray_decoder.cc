@@ -89,6 +89,11 @@ GrayDecoder::GrayDecoder() : jpeg_(tjInitDecompress()) {
   if (jpeg_ == nullptr) throw IoError("cannot create a turbojpeg decompressor");
 }
 
+void GrayDecoder::RenewJpegHandle() noexcept {
+  // Out of memory keeps the old handle: a decoder that may fail beats none.
+  if (tjhandle fresh = tjInitDecompress(); fresh != nullptr) jpeg_.reset(fresh);
+}
+
 DecodeStatus GrayDecoder::ReadFile(const std::string& path, int width, int height, cv::Mat* gray,
                                    const char** why, cv::Size* size) noexcept {
   const FileDescriptor file(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
@@ -157,8 +162,15 @@ DecodeStatus GrayDecoder::DecodeJpeg(const std::uint8_t* data, std::size_t size,
   auto* jpeg = static_cast<tjhandle>(jpeg_.get());
   int w = 0, h = 0, subsampling = 0, colorspace = 0;
   if (tjDecompressHeader3(jpeg, data, static_cast<unsigned long>(size), &w, &h, &subsampling,
-                          &colorspace) != 0 ||
-      w <= 0 || h <= 0 || w > kMaxSide || h > kMaxSide) {
+                          &colorspace) != 0) {
+    // libjpeg-turbo 2.1 leaves a handle that failed inside the header (a damaged Huffman
+    // table) failing every later header too: one bad MJPEG frame would end the stream. A
+    // fresh handle, on this error path only.
+    RenewJpegHandle();
+    *why = "corrupt JPEG header";
+    return DecodeStatus::kCorrupt;
+  }
+  if (w <= 0 || h <= 0 || w > kMaxSide || h > kMaxSide) {
     *why = "corrupt JPEG header";
     return DecodeStatus::kCorrupt;
   }
@@ -167,6 +179,7 @@ DecodeStatus GrayDecoder::DecodeJpeg(const std::uint8_t* data, std::size_t size,
   EnsureGray(w, h, gray);
   if (tjDecompress2(jpeg, data, static_cast<unsigned long>(size), gray->data, w,
                     static_cast<int>(gray->step[0]), h, TJPF_GRAY, 0) != 0) {
+    RenewJpegHandle();
     *why = "corrupt JPEG data";
     return DecodeStatus::kCorrupt;
   }

@@ -57,6 +57,8 @@ class GrayDecoder {
   struct JpegHandleDeleter {
     void operator()(void* handle) const noexcept;
   };
+  // A new turbojpeg handle after a failed decode (gray_decoder.cc says why).
+  void RenewJpegHandle() noexcept;
   std::unique_ptr<void, JpegHandleDeleter> jpeg_;  // tjhandle
   Arena png_memory_;
   std::vector<std::uint8_t> bytes_;
