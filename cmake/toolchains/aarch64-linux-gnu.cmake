@@ -5,6 +5,8 @@
 set(CMAKE_SYSTEM_NAME Linux)
 set(CMAKE_SYSTEM_PROCESSOR aarch64)
 set(CMAKE_LIBRARY_ARCHITECTURE aarch64-linux-gnu)
+# Cached, for the scripts that read a build's cache (scripts/package, tests/install).
+set(SEXTANT_TARGET_TRIPLE aarch64-linux-gnu CACHE STRING "the cross build's target (multiarch name)")
 set(CMAKE_C_COMPILER aarch64-linux-gnu-gcc)
 set(CMAKE_CXX_COMPILER aarch64-linux-gnu-g++)
 
@@ -30,3 +32,6 @@ set(ENV{PKG_CONFIG_LIBDIR}
 
 get_filename_component(sextant_source_dir "${CMAKE_CURRENT_LIST_DIR}/../.." ABSOLUTE)
 set(CMAKE_CROSSCOMPILING_EMULATOR ${sextant_source_dir}/scripts/cross-run;arm64)
+
+# Debian's multiarch library folder (GNUInstallDirs picks it only when not cross-compiling).
+set(CMAKE_INSTALL_LIBDIR lib/aarch64-linux-gnu CACHE PATH "object code libraries" FORCE)

@@ -26,7 +26,7 @@ version=$(dpkg-deb --field "$deb" Version)
 # A cross build's package is for its target: its libraries, packages and dynamic loader cache
 # are the sysroot's (and its programs run under qemu, by binfmt_misc).
 sysroot=$(sed -n 's/^SEXTANT_SYSROOT:PATH=//p' "$build/CMakeCache.txt")
-multiarch=$(sed -n 's/^CMAKE_LIBRARY_ARCHITECTURE:[A-Z]*=//p' "$build/CMakeCache.txt")
+multiarch=$(sed -n 's/^SEXTANT_TARGET_TRIPLE:[A-Z]*=//p' "$build/CMakeCache.txt")
 multiarch=${multiarch:-$(gcc -print-multiarch)}
 if [[ -n "$sysroot" ]]; then
   arch=$(dpkg-architecture -qDEB_HOST_ARCH -t "$multiarch" 2> /dev/null)
