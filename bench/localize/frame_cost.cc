@@ -196,9 +196,10 @@ int main(int argc, char** argv) {
                                                : RunOpenCv(*map, frames, camera);
     std::vector<double> sorted = r.ms;
     std::sort(sorted.begin(), sorted.end());
-    fmt::print("{}: {} frames of {}x{}, {} tracked (or with features), median {:.2f} ms per frame\n",
-               which, count,
-               frames.front().cols, frames.front().rows, r.tracked, sorted[sorted.size() / 2]);
+    fmt::print(
+        "{}: {} frames of {}x{}, {} tracked (or with features), median {:.2f} ms per frame\n",
+        which, count, frames.front().cols, frames.front().rows, r.tracked,
+        sorted[sorted.size() / 2]);
   } catch (const std::exception& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return 1;

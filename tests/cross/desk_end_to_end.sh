@@ -28,16 +28,16 @@ side() {
     --images "$dir/desk/train/images" --out "$dir/desk.smap" --extractor sextant-sift --no-progress
   "${sextant[@]}" map info "$dir/desk.smap" --json > "$dir/map.json"
   "${sextant[@]}" locate --map "$dir/desk.smap" --images "$dir/desk/query/images" \
-    --out "$dir/query_poses.txt" --json "$dir/locate.json" --no-progress
+    --out "$dir/query_poses.txt" --json "$dir/locate.json"
   "$echo_bin" eval --poses "$dir/query_poses.txt" --truth "$dir/desk/query/cameras_w2c.txt" \
-    --report "$dir/locate.json" --json "$dir/locate_eval.json"
+    --report "$dir/locate.json" --json "$dir/locate_eval.json" | tail -n 1
   # The video through sextantd, received by the native echo.
   local domain=$((90 + ${#name}))
   "$echo_bin" echo --domain "$domain" --camera desk --reliable --tum "$dir/video_poses.txt" \
     --format none --profiles "$src/config/dds/sextant-loopback.xml" &
   local echo_pid=$!
   "${sextantd[@]}" --config "$src/config/sextant.yaml" --map "$dir/desk.smap" \
-    --replay "$dir/desk/video/rgb.txt" --fps 30 --dds-domain "$domain" --camera-name desk \
+    --replay "$dir/desk/video/rgb.txt" --fps max --dds-domain "$domain" --camera-name desk \
     --wait-for-readers 1 > "$dir/sextantd.log" 2>&1 || { cat "$dir/sextantd.log"; exit 1; }
   sleep 1
   kill -INT "$echo_pid"
@@ -51,13 +51,14 @@ side native
 side "$arch" "$src/scripts/cross-run" "$arch"
 
 python3 - "$out" native "$arch" << 'PY'
-import json, os, sys, filecmp
+import filecmp, json, os, sys
 out, a, b = sys.argv[1:]
 def load(side, name):
     with open(os.path.join(out, side, name)) as f:
         return json.load(f)
 failures = []
-# The scene: every file the same bytes, or say which differ.
+# The scene: the same files; which differ in their bytes is printed (rendering is floating
+# point, and arm64's FMA rounds differently).
 def files(side):
     root = os.path.join(out, side, "desk")
     return sorted(os.path.relpath(os.path.join(d, f), root)
@@ -65,22 +66,28 @@ def files(side):
 names = files(a)
 if names != files(b):
     failures.append("the two scenes hold different files")
-differ = [n for n in names if not filecmp.cmp(os.path.join(out, a, "desk", n),
-                                               os.path.join(out, b, "desk", n), shallow=False)]
-print(f"scene: {len(names)} files, {len(differ)} differ" + (f" ({', '.join(differ[:5])})" if differ else ""))
-ma, mb = load(a, "map.json"), load(b, "map.json")
-ka, kb = ma["keypoints"], mb["keypoints"]
+differ = [n for n in names if n in files(b) and not filecmp.cmp(
+    os.path.join(out, a, "desk", n), os.path.join(out, b, "desk", n), shallow=False)]
+print(f"scene: {len(names)} files, {len(differ)} with other bytes"
+      + (f" (e.g. {', '.join(differ[:4])})" if differ else ""))
+ka, kb = load(a, "map.json")["keypoints"], load(b, "map.json")["keypoints"]
 print(f"map: {ka} keypoints ({a}), {kb} ({b})")
 if abs(ka - kb) > 0.01 * ka:
-    failures.append(f"map keypoints {ka} vs {kb}")
-def summary(side, name):
-    e = load(side, name)
-    return e
-for name in ("locate_eval.json", "video_eval.json"):
+    failures.append(f"map keypoints {ka} ({a}) vs {kb} ({b})")
+for name, what in (("locate_eval.json", "held-out views"), ("video_eval.json", "video, sextantd -> echo")):
     ea, eb = load(a, name), load(b, name)
-    print(f"{name}: {a} {json.dumps(ea.get('summary', ea))[:300]}")
-    print(f"{name}: {b} {json.dumps(eb.get('summary', eb))[:300]}")
+    for side, e in ((a, ea), (b, eb)):
+        print(f"{what} ({side}): registered {e['registered']}/{e['queried']}, median rotation "
+              f"{e['median_rotation_deg']:.4f} deg, centre {1000 * e['median_centre_m']:.2f} mm")
+    if eb["registered"] < ea["registered"] - 1:
+        failures.append(f"{what}: {b} registered {eb['registered']}, {a} {ea['registered']}")
+    # The same accuracy: within 20 % (and 0.01 deg / 0.2 mm) of the native side's medians.
+    if eb["median_rotation_deg"] > 1.2 * ea["median_rotation_deg"] + 0.01:
+        failures.append(f"{what}: median rotation {eb['median_rotation_deg']:.4f} deg on {b}")
+    if eb["median_centre_m"] > 1.2 * ea["median_centre_m"] + 0.0002:
+        failures.append(f"{what}: median centre error {eb['median_centre_m']:.5f} m on {b}")
 if failures:
     print("FAIL: " + "; ".join(failures))
     sys.exit(1)
+print(f"desk end to end: {b} gives the native side's map and accuracy")
 PY

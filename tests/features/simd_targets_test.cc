@@ -13,13 +13,13 @@
 // identical (the distance is integer arithmetic).
 #include <gtest/gtest.h>
 
+#include <hwy/targets.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <hwy/targets.h>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -35,12 +35,16 @@
 namespace sextant {
 namespace {
 
-// How far two targets' (or two machines') features may differ, and still be "the same".
+// How far two targets' (or two machines') features may differ, and still be "the same". Seen on
+// 2026-12-24 (docs/arm64.md): targets with FMA (AVX2, AVX3, NEON, SVE, SVE2 at any vector
+// length) agree to the bit among themselves; arm64 against AVX3 differs by at most 3.1e-5 px,
+// 3.1e-5 deg and one descriptor byte (1 descriptor of 891); x86 targets without FMA (SSE4,
+// SSSE3, SCALAR) by 0.0012 px, 0.037 deg and one byte (20 descriptors of 620).
 struct Tolerance {
-  double unpaired_share = 0.01;  // keypoints of one with no counterpart in the other
-  double position_px = 0.05;     // between paired keypoints
-  double orientation_deg = 0.5;
-  int descriptor_byte = 8;          // largest difference of one descriptor byte
+  double unpaired_share = 0.005;  // keypoints of one with no counterpart in the other
+  double position_px = 0.01;      // between paired keypoints
+  double orientation_deg = 0.1;
+  int descriptor_byte = 2;        // largest difference of one descriptor byte
   double differing_share = 0.05;  // paired keypoints whose descriptors differ at all
 };
 constexpr Tolerance kTolerance;
@@ -98,7 +102,8 @@ Comparison Compare(const Features& a, const Features& b) {
     used[*match] = true;
     ++c.paired;
     const Keypoint& q = b.keypoints[*match];
-    c.max_position = std::max(c.max_position, static_cast<double>(std::hypot(p.x - q.x, p.y - q.y)));
+    c.max_position =
+        std::max(c.max_position, static_cast<double>(std::hypot(p.x - q.x, p.y - q.y)));
     c.max_orientation = std::max(c.max_orientation, AngleDifference(p.orientation, q.orientation));
     int worst = 0;
     for (int k = 0; k < kDescriptorSize; ++k) {
@@ -241,9 +246,9 @@ class SimdTargets : public ::testing::Test {
       WriteFeatures(dir / (name + ".features"), runs[0].features);
       testing::WriteText(dir / (name + ".origin"), Arch() + " " + runs[0].target);
       testing::WriteText(dir / (name + ".exact.matches"),
-                MatchesText(match(runs[0].features, MatcherIndex::kExact)));
+                         MatchesText(match(runs[0].features, MatcherIndex::kExact)));
       testing::WriteText(dir / (name + ".kdtree.matches"),
-                MatchesText(match(runs[0].features, MatcherIndex::kKdTree)));
+                         MatchesText(match(runs[0].features, MatcherIndex::kKdTree)));
     }
     if (const auto dir = EnvDir("SEXTANT_SIMD_COMPARE"); !dir.empty()) {
       const Features reference = ReadFeatures(dir / (name + ".features"));
@@ -261,9 +266,9 @@ class SimdTargets : public ::testing::Test {
         const std::string got = MatchesText(match(reference, index));
         EXPECT_FALSE(expected.empty()) << dir / (name + file);
         EXPECT_EQ(got, expected) << name << file << ": " << Arch() << " differs from " << origin;
-        std::cout << "  " << name << file << ": "
-                  << std::count(got.begin(), got.end(), '\n') << " matches, "
-                  << (got == expected ? "identical to " : "DIFFERENT from ") << origin << '\n';
+        std::cout << "  " << name << file << ": " << std::count(got.begin(), got.end(), '\n')
+                  << " matches, " << (got == expected ? "identical to " : "DIFFERENT from ")
+                  << origin << '\n';
       }
     }
   }
@@ -282,7 +287,8 @@ TEST_F(SimdTargets, DeskFrame) {
 TEST_F(SimdTargets, KitchenFrame) {
   const auto data = testing::DataDir();
   ASSERT_FALSE(data.empty());
-  CheckFrame("kitchen", ReadGrayImage(data / "sevenscenes_redkitchen/frames/frame-000100.color.jpg"));
+  CheckFrame("kitchen",
+             ReadGrayImage(data / "sevenscenes_redkitchen/frames/frame-000100.color.jpg"));
 }
 
 }  // namespace
