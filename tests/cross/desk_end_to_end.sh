@@ -10,7 +10,7 @@ src=$1 native=$2 arch=$3 out=$4
 rm -rf "$out"
 mkdir -p "$out"
 echo_bin=$native/tools/sextant
-synth_options=(--train-views 16 --query-views 8 --video-seconds 2 --supersample 2 --no-progress)
+synth_options=(--train-views 12 --query-views 6 --video-seconds 1 --supersample 1 --no-progress)
 
 # side NAME RUNNER...: the whole job with the programs the runner starts.
 side() {

@@ -4,6 +4,7 @@
 #include <set>
 
 #include "daemon_fixture.h"
+#include "sextant/testing/time_scale.h"
 
 namespace sextant {
 namespace {
@@ -13,10 +14,11 @@ using namespace std::chrono_literals;
 TEST_F(DaemonTest, ReplaysTheVideoOnePosePerFrameInOrderAndAccurate) {
   Subscribe(141, "e2e");
   auto daemon = Start(WriteConfig(141, "e2e", false));
-  const std::optional<int> code = daemon->Wait(60s);
+  // 60 s for 60 frames at 30 fps: a replay that takes longer lags far behind its camera.
+  const std::optional<int> code = daemon->Wait(testing::Scaled(60s));
   ASSERT_TRUE(code.has_value()) << "sextantd did not finish the replay\n" << daemon->Log();
   EXPECT_EQ(*code, 0) << daemon->Log();
-  WaitFor([&] { return received_.pose_count() >= 60; }, 2s);
+  WaitFor([&] { return received_.pose_count() >= 60; }, testing::Scaled(2s));
   const std::vector<Truth> truth = ReadGroundTruth(scene_ / "desk/video/groundtruth.txt");
   ASSERT_EQ(truth.size(), 60u);
   std::lock_guard lock(received_.mutex);

@@ -114,8 +114,9 @@ std::vector<Rigid3> BoardViewPoses(const BoardViewsOptions& options) {
       Rigid3 pose = LookAt(centre, target, rng.Uniform(-30, 30) * kDeg);
       // Turned so that the board's centre shows at a pixel drawn over the whole image: boards
       // reach the edges and corners, where the distortion is strongest.
-      const Eigen::Vector2d pixel(rng.Uniform(0.05, 0.95) * camera.width,
-                                  rng.Uniform(0.05, 0.95) * camera.height);
+      // y first: the order in which x86 built these views (random.h, RandomVector, says why).
+      const double pixel_y = rng.Uniform(0.05, 0.95) * camera.height;
+      const Eigen::Vector2d pixel(rng.Uniform(0.05, 0.95) * camera.width, pixel_y);
       const Eigen::Vector2d ray = camera.NormalizedFromImage(pixel);
       const Eigen::Quaterniond turn = Eigen::Quaterniond::FromTwoVectors(
           Eigen::Vector3d::UnitZ(), Eigen::Vector3d(ray.x(), ray.y(), 1.0));

@@ -39,4 +39,11 @@ double Rng::Normal() {
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
 }
 
+Eigen::Vector3d RandomVector(Rng& rng, Range x, Range y, Range z) {
+  const double vz = rng.Uniform(z.lo, z.hi);
+  const double vy = rng.Uniform(y.lo, y.hi);
+  const double vx = rng.Uniform(x.lo, x.hi);
+  return {vx, vy, vz};
+}
+
 }  // namespace sextant::synth

@@ -114,11 +114,21 @@ cv::Mat MakeTexture(Rng& rng, int cols, int rows, const TextureStyle& style) {
   }
   const double kilotexels = cols * rows / 1000.0;
   const double min_side = std::min(cols, rows);
+  // Several draws that feed one call are made one by one, the last argument's first: the order
+  // of a call's arguments is unspecified (GCC takes them right to left on x86, left to right on
+  // arm64), and a seed must give the same scene on every machine; this is the order in which
+  // the x86 builds made the scenes so far.
   auto random_colour = [&] {
     const double v = rng.Bernoulli(0.5) ? rng.Uniform(0.05, 0.3) : rng.Uniform(0.7, 1.0);
-    return ScalarFromBgr(BgrFromHsv(rng.Uniform(), rng.Uniform(0.0, 0.9), v));
+    const double saturation = rng.Uniform(0.0, 0.9);
+    const double hue = rng.Uniform();
+    return ScalarFromBgr(BgrFromHsv(hue, saturation, v));
   };
-  auto random_point = [&] { return cv::Point(rng.Int(0, cols - 1), rng.Int(0, rows - 1)); };
+  auto random_point = [&] {
+    const int y = rng.Int(0, rows - 1);
+    const int x = rng.Int(0, cols - 1);
+    return cv::Point(x, y);
+  };
   const int shapes = static_cast<int>(style.shapes_per_kilotexel * kilotexels + rng.Uniform());
   for (int i = 0; i < shapes; ++i) {
     // Sizes spread log-uniformly from 2 texels to a fifth of the face.
@@ -130,10 +140,12 @@ cv::Mat MakeTexture(Rng& rng, int cols, int rows, const TextureStyle& style) {
       case 0:
         cv::circle(tex, p, size, colour, rng.Bernoulli(0.7) ? cv::FILLED : 1, cv::LINE_AA);
         break;
-      case 1:
-        cv::rectangle(tex, p, p + cv::Point(size, rng.Int(1, size + 1)), colour,
-                      rng.Bernoulli(0.7) ? cv::FILLED : 1, cv::LINE_AA);
+      case 1: {
+        const int thickness = rng.Bernoulli(0.7) ? cv::FILLED : 1;
+        const int height = rng.Int(1, size + 1);
+        cv::rectangle(tex, p, p + cv::Point(size, height), colour, thickness, cv::LINE_AA);
         break;
+      }
       case 2: {
         const double angle = rng.Uniform(0, 2 * kPi);
         const cv::Point q = p + cv::Point(static_cast<int>(3 * size * std::cos(angle)),
@@ -159,9 +171,12 @@ cv::Mat MakeTexture(Rng& rng, int cols, int rows, const TextureStyle& style) {
         std::max(6.0, std::min(2 * style.max_shape, rng.Uniform(0.06, 0.25) * min_side));
     const double scale = height / 22.0;
     const int thickness = std::max(1, static_cast<int>(scale * rng.Uniform(1.0, 2.5)));
-    const cv::Point p(rng.Int(-cols / 4, cols - 1), rng.Int(0, rows - 1));
-    cv::putText(tex, RandomString(rng), p, kFonts[rng.Int(0, 4)], scale, random_colour(), thickness,
-                cv::LINE_AA);
+    const int y = rng.Int(0, rows - 1);
+    const int x = rng.Int(-cols / 4, cols - 1);
+    const cv::Scalar colour = random_colour();
+    const int font = kFonts[rng.Int(0, 4)];
+    const std::string text = RandomString(rng);
+    cv::putText(tex, text, cv::Point(x, y), font, scale, colour, thickness, cv::LINE_AA);
   }
   return tex;
 }
@@ -406,9 +421,14 @@ Scene BuildScene(const SceneOptions& options) {
   auto block_style = [&] {
     const double hue = rng.Uniform();
     TextureStyle s;
-    s.base = BgrFromHsv(hue, rng.Uniform(0.3, 0.9), rng.Uniform(0.55, 0.95));
-    s.second =
-        BgrFromHsv(hue + rng.Uniform(-0.15, 0.15), rng.Uniform(0.2, 1.0), rng.Uniform(0.25, 0.8));
+    // One by one, the last argument's first (MakeTexture says why).
+    const double base_value = rng.Uniform(0.55, 0.95);
+    const double base_saturation = rng.Uniform(0.3, 0.9);
+    s.base = BgrFromHsv(hue, base_saturation, base_value);
+    const double second_value = rng.Uniform(0.25, 0.8);
+    const double second_saturation = rng.Uniform(0.2, 1.0);
+    const double second_hue = hue + rng.Uniform(-0.15, 0.15);
+    s.second = BgrFromHsv(second_hue, second_saturation, second_value);
     s.shapes_per_kilotexel = rng.Uniform(0.4, 1.2);
     s.texts_per_kilotexel = rng.Uniform(0.05, 0.25);
     s.noise_scale = rng.Uniform(0.6, 1.4);
@@ -416,8 +436,7 @@ Scene BuildScene(const SceneOptions& options) {
   };
   for (int i = 0; i < on_table; ++i) {
     for (int attempt = 0; attempt < 400; ++attempt) {
-      const Eigen::Vector3d half(rng.Uniform(0.015, 0.05), rng.Uniform(0.015, 0.05),
-                                 rng.Uniform(0.01, 0.06));
+      const Eigen::Vector3d half = RandomVector(rng, {0.015, 0.05}, {0.015, 0.05}, {0.01, 0.06});
       const double x = rng.Uniform(-0.42, 0.42), y = rng.Uniform(-0.28, 0.28);
       const double yaw = rng.Uniform(0, kPi / 2);
       const double radius = std::hypot(half.x(), half.y());
@@ -440,8 +459,7 @@ Scene BuildScene(const SceneOptions& options) {
       const Box& base_box = scene.boxes[scene.boxes.size() - placed.size() + base_index];
       const double limit = 0.95 * std::min(base_box.half_size.x(), base_box.half_size.y());
       if (limit < 0.013 || base.top > 0.25) continue;
-      const Eigen::Vector3d half(rng.Uniform(0.012, limit), rng.Uniform(0.012, limit),
-                                 rng.Uniform(0.01, 0.04));
+      const Eigen::Vector3d half = RandomVector(rng, {0.012, limit}, {0.012, limit}, {0.01, 0.04});
       const double radius = std::hypot(half.x(), half.y());
       // Inside the base's bounding circle, so that it cannot touch a neighbour.
       const double reach = std::max(0.0, base.radius - radius);

@@ -74,8 +74,8 @@ std::vector<Rigid3> ViewsAround(int count, Rng rng, const ViewSpread& v) {
         (i + v.azimuth_offset) * step + rng.Uniform(-v.azimuth_jitter, v.azimuth_jitter) * step;
     const double elevation = rng.Uniform(v.min_elevation_deg, v.max_elevation_deg) * kDeg;
     const double distance = rng.Uniform(v.min_distance, v.max_distance);
-    const Eigen::Vector3d target(rng.Uniform(-t.x(), t.x()), rng.Uniform(-t.y(), t.y()),
-                                 rng.Uniform(0.0, t.z()));
+    const Eigen::Vector3d target =
+        RandomVector(rng, {-t.x(), t.x()}, {-t.y(), t.y()}, {0.0, t.z()});
     poses.push_back(LookAt(target + Spherical(azimuth, elevation, distance), target,
                            rng.Uniform(-v.roll, v.roll)));
   }
@@ -102,7 +102,8 @@ HandheldTrajectory::HandheldTrajectory(std::uint64_t seed, double duration) {
   for (double t = rng.Uniform(1.0, 2.5);;) {
     const double d = rng.Uniform(0.4, 0.6);
     if (t + d > duration) break;
-    const double pan = (rng.Bernoulli(0.5) ? 1 : -1) * rng.Uniform(20, 35) * kDeg;
+    const double sign = rng.Bernoulli(0.5) ? 1 : -1;
+    const double pan = sign * rng.Uniform(20, 35) * kDeg;
     turns_.push_back({t, d, pan, rng.Uniform(-8, 8) * kDeg});
     t += d + rng.Uniform(2.0, 4.0);
   }

@@ -3,6 +3,7 @@
 // library: std::uniform_real_distribution and friends are implementation-defined.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 
 namespace sextant::synth {
@@ -23,5 +24,14 @@ class Rng {
  private:
   std::uint64_t state_;
 };
+
+// A vector of uniform draws in [lo, hi) per axis, drawn z first, then y, then x: one by one,
+// because the order of a call's arguments is unspecified (GCC takes them right to left on x86,
+// left to right on arm64) and a seed must give the same scene on every machine; z first is the
+// order in which the x86 builds made the scenes so far.
+struct Range {
+  double lo, hi;
+};
+Eigen::Vector3d RandomVector(Rng& rng, Range x, Range y, Range z);
 
 }  // namespace sextant::synth
