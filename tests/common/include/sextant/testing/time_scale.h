@@ -17,7 +17,8 @@ inline double TimeScale() {
 // duration * TimeScale(), in the duration's own type.
 template <typename Duration>
 Duration Scaled(Duration duration) {
-  return Duration(static_cast<typename Duration::rep>(duration.count() * TimeScale()));
+  return Duration(
+      static_cast<typename Duration::rep>(static_cast<double>(duration.count()) * TimeScale()));
 }
 
 }  // namespace sextant::testing
