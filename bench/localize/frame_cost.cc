@@ -174,7 +174,8 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::IsMember({"sextant", "sextant-sift", "opencv", "opencv-sift"}));
   app.add_option("--first", first, "first frame (default 0)")->check(CLI::NonNegativeNumber);
-  app.add_option("--count", count, "frames to track (default 10)")->check(CLI::PositiveNumber);
+  app.add_option("--count", count, "frames to track (default 10; 0: the set-up alone)")
+      ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
   try {
     cv::setNumThreads(1);  // one core, and one stream of instructions to count
@@ -194,6 +195,10 @@ int main(int argc, char** argv) {
                      : which == "sextant-sift" ? RunSextantSift(*map, frames)
                      : which == "opencv-sift"  ? RunOpenCvSift(frames)
                                                : RunOpenCv(*map, frames, camera);
+    if (count == 0) {
+      fmt::print("{}: set-up only\n", which);
+      return 0;
+    }
     std::vector<double> sorted = r.ms;
     std::sort(sorted.begin(), sorted.end());
     fmt::print(
