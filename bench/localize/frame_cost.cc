@@ -87,21 +87,9 @@ Result RunSextantSift(const KeypointMap& map, const std::vector<cv::Mat>& frames
   return result;
 }
 
-Result RunOpenCvSift(const std::vector<cv::Mat>& frames) {
-  auto sift = cv::SIFT::create();
-  Result result;
-  for (const cv::Mat& gray : frames) {
-    const auto t0 = Clock::now();
-    std::vector<cv::KeyPoint> keypoints;
-    cv::Mat descriptors;
-    sift->detectAndCompute(gray, cv::noArray(), keypoints, descriptors);
-    result.ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-    result.tracked += !keypoints.empty();
-  }
-  return result;
-}
-
-Result RunOpenCv(const KeypointMap& map, const std::vector<cv::Mat>& frames, const Camera& camera) {
+// OpenCV's loop; with sift_only, its extraction alone.
+Result RunOpenCv(const KeypointMap& map, const std::vector<cv::Mat>& frames, const Camera& camera,
+                 bool sift_only) {
   // The map's descriptor rows, each with its keypoint.
   std::vector<std::uint32_t> keypoint_of_row;
   for (std::uint32_t k = 0; k < map.size(); ++k) {
@@ -124,6 +112,11 @@ Result RunOpenCv(const KeypointMap& map, const std::vector<cv::Mat>& frames, con
     std::vector<cv::KeyPoint> keypoints;
     cv::Mat descriptors;
     sift->detectAndCompute(gray, cv::noArray(), keypoints, descriptors);
+    if (sift_only) {
+      result.ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      result.tracked += !keypoints.empty();
+      continue;
+    }
     std::vector<std::vector<cv::DMatch>> knn;
     if (!keypoints.empty()) flann.knnMatch(descriptors, knn, 2);
     std::vector<cv::Point2d> pixels;
@@ -191,10 +184,10 @@ int main(int argc, char** argv) {
       frames.push_back(ReadGrayImage(list[static_cast<std::size_t>(i)]));
     }
     const Camera& camera = map->images.front().camera;
-    const Result r = which == "sextant"        ? RunSextant(map, frames, camera)
-                     : which == "sextant-sift" ? RunSextantSift(*map, frames)
-                     : which == "opencv-sift"  ? RunOpenCvSift(frames)
-                                               : RunOpenCv(*map, frames, camera);
+    const Result r = which == "sextant" ? RunSextant(map, frames, camera)
+                     : which == "sextant-sift"
+                         ? RunSextantSift(*map, frames)
+                         : RunOpenCv(*map, frames, camera, which == "opencv-sift");
     if (count == 0) {
       fmt::print("{}: set-up only\n", which);
       return 0;
