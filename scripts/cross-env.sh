@@ -24,8 +24,8 @@ cross_setup() {
       ;;
   esac
   # The sysroot outlives build folders and clones: it is made once per package list.
-  local cache=${SEXTANT_CROSS_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/sextant}
-  cross_sysroot=$cache/sysroot-$cross_arch
+  cross_cache=${SEXTANT_CROSS_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/sextant}
+  cross_sysroot=$cross_cache/sysroot-$cross_arch
   cross_build=${SEXTANT_CROSS_BUILD:-$cross_root/build/$cross_arch}
   cross_packages=$cross_root/scripts/packages-$cross_arch.txt
 }
@@ -82,7 +82,7 @@ cross_qemu_ready() {
   uri=$(awk '/^URIs:/ {print $2; exit}' /etc/apt/sources.list.d/debian.sources 2> /dev/null)
   [[ -n "$uri" ]] || uri=$(awk '$1 == "deb" && $3 == "bookworm" {print $2; exit}' /etc/apt/sources.list)
   [[ -n "$uri" ]] || { echo "cross: no Debian apt source to take bookworm-backports from" >&2; return 1; }
-  local apt_dir=${SEXTANT_CROSS_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/sextant}/apt-backports
+  local apt_dir=$cross_cache/apt-backports
   mkdir -p "$apt_dir/lists/partial"
   echo "deb [signed-by=/usr/share/keyrings/debian-archive-keyring.gpg] $uri bookworm-backports main" \
     > "$apt_dir/backports.list"

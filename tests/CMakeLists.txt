@@ -12,6 +12,13 @@ set_tests_properties(js/npm_ci PROPERTIES LABELS js FIXTURES_SETUP sextant_js)
 set(SEXTANT_TEST_SCENE_DIR ${PROJECT_BINARY_DIR}/test-scenes/daemon CACHE PATH
     "where the daemon tests' scene is made")
 set(SEXTANT_SCENE_TOOL "" CACHE FILEPATH "the sextant binary that makes it (default: this build's)")
+# sextant_test_reads_scene(TARGET): the test finds the scene at SEXTANT_TEST_SCENE_FROM_BINARY
+# (relative to the build folder, the same in every clone) and runs after the fixture makes it.
+function(sextant_test_reads_scene target)
+  file(RELATIVE_PATH scene_from_binary ${PROJECT_BINARY_DIR} ${SEXTANT_TEST_SCENE_DIR})
+  target_compile_definitions(${target} PRIVATE
+                             SEXTANT_TEST_SCENE_FROM_BINARY="${scene_from_binary}")
+endfunction()
 foreach(module core image sfm features plot map map_builder synth localize capture calibration fake_camera dds pipeline experiment daemon reconstruct cli record view docs)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})

@@ -19,9 +19,7 @@ function(daemon_process_test name source timeout)
     DEPS sextant::dds sextant::localize sextant_testing opencv_imgcodecs
     SERIAL
     PROPERTIES FIXTURES_REQUIRED daemon_scene TIMEOUT ${timeout})
-  file(RELATIVE_PATH scene_from_binary ${PROJECT_BINARY_DIR} ${scene_dir})
-  target_compile_definitions(test_daemon_${name} PRIVATE
-                             SEXTANT_TEST_SCENE_FROM_BINARY="${scene_from_binary}")
+  sextant_test_reads_scene(test_daemon_${name})
   add_dependencies(test_daemon_${name} sextantd ${ARGN})
 endfunction()
 

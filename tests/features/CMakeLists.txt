@@ -16,6 +16,4 @@ sextant_add_test(features simd_targets_test
   SOURCES simd_targets_test.cc
   DEPS sextant::features sextant::localize sextant::map sextant_testing hwy::hwy
   PROPERTIES FIXTURES_REQUIRED daemon_scene)
-file(RELATIVE_PATH scene_from_binary ${PROJECT_BINARY_DIR} ${SEXTANT_TEST_SCENE_DIR})
-target_compile_definitions(test_features_simd_targets_test PRIVATE
-                           SEXTANT_TEST_SCENE_FROM_BINARY="${scene_from_binary}")
+sextant_test_reads_scene(test_features_simd_targets_test)

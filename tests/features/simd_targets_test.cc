@@ -165,13 +165,6 @@ std::string MatchesText(const std::vector<Match2D3D>& matches) {
   return s.str();
 }
 
-std::string ReadText(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 std::filesystem::path EnvDir(const char* name) {
   const char* value = std::getenv(name);
   return value != nullptr ? std::filesystem::path(value) : std::filesystem::path();
@@ -252,7 +245,7 @@ class SimdTargets : public ::testing::Test {
     }
     if (const auto dir = EnvDir("SEXTANT_SIMD_COMPARE"); !dir.empty()) {
       const Features reference = ReadFeatures(dir / (name + ".features"));
-      const std::string origin = ReadText(dir / (name + ".origin"));
+      const std::string origin = testing::ReadText(dir / (name + ".origin"));
       for (const Run& run : runs) {
         const std::string what = name + " " + Arch() + " " + run.target + " vs " + origin;
         const Comparison c = Compare(reference, run.features);
@@ -262,7 +255,7 @@ class SimdTargets : public ::testing::Test {
       // The other machine's descriptors, matched here: the same matches, to the bit.
       for (const auto& [index, file] : {std::pair{MatcherIndex::kExact, ".exact.matches"},
                                         std::pair{MatcherIndex::kKdTree, ".kdtree.matches"}}) {
-        const std::string expected = ReadText(dir / (name + file));
+        const std::string expected = testing::ReadText(dir / (name + file));
         const std::string got = MatchesText(match(reference, index));
         EXPECT_FALSE(expected.empty()) << dir / (name + file);
         EXPECT_EQ(got, expected) << name << file << ": " << Arch() << " differs from " << origin;

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -58,6 +59,14 @@ inline void WriteBytes(const std::filesystem::path& path, const std::vector<std:
 // Writes `text` to `path` (a test's hand-made text file).
 inline void WriteText(const std::filesystem::path& path, const std::string& text) {
   std::ofstream(path) << text;
+}
+
+// A whole text file; empty when it cannot be read.
+inline std::string ReadText(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
 }
 
 }  // namespace sextant::testing
