@@ -5,7 +5,7 @@ pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 sextant_add_library(image
   SOURCES src/gray.cc src/image_files.cc src/gray_decoder.cc src/opencv_codecs.cc
   DEPS sextant::core opencv_core
-  PRIVATE_DEPS opencv_imgproc PkgConfig::LIBPNG PkgConfig::TURBOJPEG ${CMAKE_DL_LIBS})
+  PRIVATE_DEPS opencv_imgproc PkgConfig::LIBPNG PkgConfig::TURBOJPEG fmt::fmt ${CMAKE_DL_LIBS})
 set(SEXTANT_PLUGIN_DIR ${CMAKE_INSTALL_LIBDIR}/sextant)
 set_source_files_properties(src/opencv_codecs.cc PROPERTIES COMPILE_DEFINITIONS
   "SEXTANT_INSTALL_LIBDIR=\"${CMAKE_INSTALL_LIBDIR}\";SEXTANT_PLUGIN_BUILD_DIR=\"${CMAKE_CURRENT_BINARY_DIR}\"")

@@ -15,6 +15,7 @@
 #include "sextant/core/error.h"
 #include "sextant/testing/data.h"
 #include "sextant/testing/frames.h"
+#include "sextant/testing/images.h"
 
 namespace sextant {
 namespace {
@@ -442,6 +443,24 @@ TEST(ReplayTest, BadFramesAreCountedSkippedAndLoggedOnce) {
     EXPECT_EQ(counters.skipped_size, 2u);
     EXPECT_EQ(counters.loops, 1u);
   }
+}
+
+// sextantd's replay said "corrupt PNG data" of a 1.5 MB PNG that claims 40000 x 40000; the
+// frame is skipped as before, and the warning says what is wrong with it. First in the folder,
+// it is passed over when the frame size is probed.
+TEST(ReplayTest, AnOversizedFrameIsSkippedWithItsSize) {
+  ScratchDir dir;
+  testing::WriteBytes(dir / "00.png", testing::PngClaimingSize(40000, 40000));
+  cv::imwrite((dir / "01.png").string(), NumberedFrame(1));
+  testing::WriteBytes(dir / "02.png", testing::PngClaimingSize(40000, 40000));
+  cv::imwrite((dir / "03.png").string(), NumberedFrame(3));
+  const auto folder = Open(dir.path(), ReplayPacing::kAsFastAsPossible, false, false);
+  EXPECT_EQ(folder->width(), testing::kFrameWidth);
+  const Delivery delivery = ReadAll(folder.get());
+  EXPECT_EQ(delivery.numbers, (std::vector<int>{1, 3}));
+  EXPECT_EQ(folder->counters().skipped_corrupt, 2u);
+  EXPECT_THAT(folder->last_error(),
+              HasSubstr("02.png: skipped: 40000 x 40000 is over the limit of 268435456 pixels"));
 }
 
 TEST(ReplayTest, ExpectedSizeSkipsOtherSizes) {

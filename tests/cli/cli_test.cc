@@ -15,6 +15,7 @@
 #include <numbers>
 
 #include "sextant/testing/data.h"
+#include "sextant/testing/images.h"
 #include "sextant/testing/run_command.h"
 
 namespace {
@@ -168,6 +169,8 @@ TEST(CliTest, LocateRefusesBadIntrinsicsAndReportsUnreadableImages) {
   std::filesystem::create_directories(dir / "imgs");
   std::filesystem::copy_file(scene / "images" / "0002.jpg", dir / "imgs" / "0002.jpg");
   std::ofstream(dir / "imgs" / "broken.jpg") << "not a jpeg";
+  sextant::testing::WriteBytes(dir / "imgs" / "huge.png",
+                               sextant::testing::PngClaimingSize(40000, 40000));
   r = Sextant("locate --map " + (dir / "q.smap").string() + " --images " + (dir / "imgs").string() +
               " --intrinsics 689.87,691.04,abc,251.3 --out " + (dir / "p.txt").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
@@ -175,10 +178,22 @@ TEST(CliTest, LocateRefusesBadIntrinsicsAndReportsUnreadableImages) {
   r = Sextant("locate --map " + (dir / "q.smap").string() + " --images " + (dir / "imgs").string() +
               " --out " + (dir / "p.txt").string() + " --json " + (dir / "r.json").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("broken.jpg: cannot read image"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("broken.jpg: skipped: cannot decode the image"), std::string::npos)
+      << r.output;
+  // An image too large to decode is one bad image of the batch, not the batch's end.
+  EXPECT_NE(r.output.find("huge.png: skipped: 40000 x 40000 is over the limit of "),
+            std::string::npos)
+      << r.output;
   // The readable image was still located and reported.
   const nlohmann::json report = nlohmann::json::parse(std::ifstream(dir / "r.json"));
   EXPECT_EQ(report["registered"], 1);
+  ASSERT_EQ(report["images"].size(), 3u);
+  for (const nlohmann::json& image : report["images"]) {
+    if (image["name"] == "huge.png") {
+      EXPECT_EQ(image["status"], "error");
+      EXPECT_EQ(image["reason"], "40000 x 40000 is over the limit of 268435456 pixels");
+    }
+  }
   r = Sextant("eval --poses " + (dir / "missing.txt").string() + " --truth " +
               (scene / "cameras_w2c.txt").string());
   EXPECT_EQ(r.exit_code, 1) << r.output;

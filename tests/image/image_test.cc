@@ -17,6 +17,7 @@
 #include "sextant/image/image_files.h"
 #include "sextant/image/opencv_codecs.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/images.h"
 
 namespace sextant {
 namespace {
@@ -147,6 +148,36 @@ TEST(GrayDecoderTest, BadBytesAndWrongSizesHaveTheirStatus) {
   cv::Size size;
   EXPECT_EQ(decoder.Decode(junk.data(), junk.size(), 0, 0, &gray, &why, &size),
             DecodeStatus::kCorrupt);
+}
+
+// A header that asks for more than the limit is refused before any allocation, and the text
+// says so: 40000 x 40000 is not "corrupt". Just under the limit, the same forged file is what it
+// is: a header without its pixels.
+TEST(GrayDecoderTest, AnOversizedImageIsRefusedWithItsSize) {
+  GrayDecoder decoder;
+  cv::Mat gray;
+  const char* why = "";
+  cv::Size size;
+  const std::vector<std::uint8_t> bomb = testing::PngClaimingSize(40000, 40000);
+  ASSERT_LT(bomb.size(), 100u);
+  EXPECT_EQ(decoder.Decode(bomb.data(), bomb.size(), 0, 0, &gray, &why, &size),
+            DecodeStatus::kTooLarge);
+  EXPECT_EQ(size, cv::Size(40000, 40000));
+  EXPECT_EQ(DecodeFailureText(DecodeStatus::kTooLarge, why, size),
+            "40000 x 40000 is over the limit of 268435456 pixels");
+  EXPECT_TRUE(gray.empty());
+  // Over a million pixels a side (libpng's own default limit) but few pixels in all.
+  const std::vector<std::uint8_t> thin = testing::PngClaimingSize(2'000'000, 1);
+  EXPECT_EQ(decoder.Decode(thin.data(), thin.size(), 0, 0, &gray, &why, &size),
+            DecodeStatus::kCorrupt);
+  EXPECT_EQ(size, cv::Size(2'000'000, 1));
+  EXPECT_THAT(DecodeFailureText(DecodeStatus::kCorrupt, why, size),
+              HasSubstr("cannot decode the image: corrupt PNG data"));
+  // Also when a size is expected (a replay's frames after the first).
+  EXPECT_EQ(decoder.Decode(bomb.data(), bomb.size(), 640, 480, &gray, &why, &size),
+            DecodeStatus::kTooLarge);
+  EXPECT_EQ(DecodeFailureText(DecodeStatus::kSize, why, cv::Size(64, 48), 640, 480),
+            "the image is 64 x 48, expected 640 x 480");
 }
 
 // A camera's decoder lives as long as the stream: one damaged frame must not spoil the frames

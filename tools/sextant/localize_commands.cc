@@ -7,7 +7,6 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <numbers>
-#include <opencv2/imgcodecs.hpp>
 #include <optional>
 #include <sstream>
 
@@ -16,6 +15,7 @@
 #include "sextant/core/error.h"
 #include "sextant/experiment/paper_experiment.h"
 #include "sextant/experiment/run_plots.h"
+#include "sextant/image/gray_decoder.h"
 #include "sextant/image/image_files.h"
 #include "sextant/localize/evaluation.h"
 #include "sextant/localize/frame_camera.h"
@@ -117,17 +117,22 @@ void RegisterLocate(CLI::App& app, int* exit_code) {
     Localizer localizer(map, options);
     const std::vector<std::filesystem::path> images = ListImages(args->images);
 
+    GrayDecoder decoder;  // the same decoding as sextantd's
     std::vector<PoseEntry> poses;
     nlohmann::json report = nlohmann::json::array();
     int unreadable = 0, registered = 0;
     for (std::size_t i = 0; i < images.size(); ++i) {
       const std::string name = images[i].filename().string();
       nlohmann::json entry = {{"name", name}, {"path", images[i].string()}};
-      const cv::Mat gray = cv::imread(images[i].string(), cv::IMREAD_GRAYSCALE);
-      if (gray.empty()) {
-        spdlog::error("{}: cannot read image", images[i].string());
+      cv::Mat gray;
+      const char* why = "";
+      cv::Size size;
+      const DecodeStatus decoded = decoder.ReadFile(images[i].string(), 0, 0, &gray, &why, &size);
+      if (decoded != DecodeStatus::kOk) {
+        const std::string reason = DecodeFailureText(decoded, why, size);
+        spdlog::error("{}: skipped: {}", images[i].string(), reason);
         entry["status"] = "error";
-        entry["reason"] = "cannot read image";
+        entry["reason"] = reason;
         report.push_back(entry);
         ++unreadable;
         continue;

@@ -25,7 +25,7 @@ namespace fs = std::filesystem;
 using internal::MonotonicNs;
 using internal::SourceStatus;
 
-enum class LoadResult : std::uint8_t { kOk, kMissing, kCorrupt, kSize, kEnd };
+enum class LoadResult : std::uint8_t { kOk, kMissing, kCorrupt, kSize, kTooLarge, kEnd };
 
 std::string Lower(std::string text) {
   std::transform(text.begin(), text.end(), text.begin(),
@@ -47,6 +47,8 @@ class ImageLoader {
         return LoadResult::kMissing;
       case DecodeStatus::kSize:
         return LoadResult::kSize;
+      case DecodeStatus::kTooLarge:
+        return LoadResult::kTooLarge;
       case DecodeStatus::kCorrupt:
         break;
     }
@@ -417,6 +419,9 @@ class ReplaySource final : public FrameSource {
       std::string message = result == LoadResult::kSize
                                 ? fmt::format("{}: skipped: {}x{} instead of {}x{}", name,
                                               got.width, got.height, width_, height_)
+                            : result == LoadResult::kTooLarge
+                                ? fmt::format("{}: skipped: {}", name,
+                                              DecodeFailureText(DecodeStatus::kTooLarge, why, got))
                                 : fmt::format("{}: skipped: {}", name, why);
       spdlog::warn("replay: {}", message);
       status_.SetError(std::move(message));

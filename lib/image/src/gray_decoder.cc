@@ -10,6 +10,11 @@
 #include <cstdlib>
 #include <cstring>
 
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <climits>
+
 #include "sextant/core/error.h"
 #include "sextant/image/gray.h"
 #include "sextant/image/opencv_codecs.h"
@@ -17,7 +22,9 @@
 namespace sextant {
 namespace {
 
-constexpr int kMaxSide = 1 << 15;  // larger headers are corrupt, not a 4 GiB allocation
+bool OverPixelLimit(std::int64_t width, std::int64_t height) {
+  return width * height > kMaxImagePixels;
+}
 
 struct PngInput {
   const std::uint8_t* data;
@@ -170,11 +177,15 @@ DecodeStatus GrayDecoder::DecodeJpeg(const std::uint8_t* data, std::size_t size,
     *why = "corrupt JPEG header";
     return DecodeStatus::kCorrupt;
   }
-  if (w <= 0 || h <= 0 || w > kMaxSide || h > kMaxSide) {
+  if (w <= 0 || h <= 0) {
     *why = "corrupt JPEG header";
     return DecodeStatus::kCorrupt;
   }
   *image_size = cv::Size(w, h);
+  if (OverPixelLimit(w, h)) {
+    *why = "over the pixel limit";
+    return DecodeStatus::kTooLarge;
+  }
   if (width > 0 && (w != width || h != height)) return DecodeStatus::kSize;
   EnsureGray(w, h, gray);
   if (tjDecompress2(jpeg, data, static_cast<unsigned long>(size), gray->data, w,
@@ -214,11 +225,21 @@ DecodeStatus GrayDecoder::DecodePng(const std::uint8_t* data, std::size_t size, 
     return DecodeStatus::kCorrupt;
   }
   png_set_read_fn(png, &input, ReadPngBytes);
+  // libpng's own limit (a million pixels a side) would call an image too large corrupt; the
+  // pixel limit below says what is wrong.
+  png_set_user_limits(png, PNG_UINT_31_MAX, PNG_UINT_31_MAX);
   png_read_info(png, info);
   png_uint_32 w = 0, h = 0;
   int bit_depth = 0, colour_type = 0;
   png_get_IHDR(png, info, &w, &h, &bit_depth, &colour_type, nullptr, nullptr, nullptr);
-  if (w == 0 || h == 0 || w > kMaxSide || h > kMaxSide) png_error(png, "size");
+  if (w == 0 || h == 0) png_error(png, "size");
+  if (OverPixelLimit(w, h)) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    *image_size = cv::Size(static_cast<int>(std::min<png_uint_32>(w, INT32_MAX)),
+                           static_cast<int>(std::min<png_uint_32>(h, INT32_MAX)));
+    *why = "over the pixel limit";
+    return DecodeStatus::kTooLarge;
+  }
   *image_size = cv::Size(static_cast<int>(w), static_cast<int>(h));
   if (width > 0 && (image_size->width != width || image_size->height != height)) {
     png_destroy_read_struct(&png, &info, nullptr);
@@ -258,14 +279,34 @@ cv::Mat ReadGrayImage(const std::filesystem::path& path) {
   cv::Mat gray;
   const char* why = "";
   cv::Size size;
-  switch (decoder.ReadFile(path.string(), 0, 0, &gray, &why, &size)) {
+  const DecodeStatus status = decoder.ReadFile(path.string(), 0, 0, &gray, &why, &size);
+  switch (status) {
     case DecodeStatus::kOk:
       return gray;
     case DecodeStatus::kMissing:
       ThrowInputError(path, std::string("image not found (") + why + ")");
     default:
-      ThrowInputError(path, std::string("cannot decode the image: ") + why);
+      ThrowInputError(path, DecodeFailureText(status, why, size));
   }
+}
+
+std::string DecodeFailureText(DecodeStatus status, const char* why, cv::Size size, int width,
+                              int height) {
+  switch (status) {
+    case DecodeStatus::kOk:
+      return "decoded";
+    case DecodeStatus::kMissing:
+      return std::string("image not found (") + why + ")";
+    case DecodeStatus::kSize:
+      return fmt::format("the image is {} x {}, expected {} x {}", size.width, size.height, width,
+                         height);
+    case DecodeStatus::kTooLarge:
+      return fmt::format("{} x {} is over the limit of {} pixels", size.width, size.height,
+                         kMaxImagePixels);
+    case DecodeStatus::kCorrupt:
+      break;
+  }
+  return std::string("cannot decode the image: ") + why;
 }
 
 }  // namespace sextant

@@ -8,16 +8,28 @@
 #include <filesystem>
 #include <memory>
 #include <opencv2/core/mat.hpp>
+#include <string>
 #include <vector>
 
 namespace sextant {
 
 enum class DecodeStatus : std::uint8_t {
   kOk,
-  kMissing,  // no such file, not a regular file, cannot open
-  kCorrupt,  // unreadable or undecodable bytes, an unsupported layout, no plugin
-  kSize,     // decodable, but not the expected size
+  kMissing,   // no such file, not a regular file, cannot open
+  kCorrupt,   // unreadable or undecodable bytes, an unsupported layout, no plugin
+  kSize,      // decodable, but not the expected size
+  kTooLarge,  // the header asks for more than kMaxImagePixels
 };
+
+// The most pixels an image may have: a 256 MiB grey frame. A larger header is refused before
+// anything is allocated (a 1.5 MB PNG can ask for 40000 x 40000).
+inline constexpr std::int64_t kMaxImagePixels = std::int64_t{1} << 28;
+
+// What a failed decode means, for a person: `why` and `size` as ReadFile or Decode left them;
+// width and height the size that was expected (0: any). "40000 x 40000 is over the limit of
+// 268435456 pixels" for kTooLarge.
+std::string DecodeFailureText(DecodeStatus status, const char* why, cv::Size size, int width = 0,
+                              int height = 0);
 
 class GrayDecoder {
  public:
