@@ -52,10 +52,43 @@ await main(async () => {
 
     // Let the trajectory grow a little for the picture.
     await sleep(2000);
-    const screenshot = path.join(args.outDir, "view.png");
     fs.mkdirSync(args.outDir, { recursive: true });
+    const screenshot = path.join(args.outDir, "view.png");
     await page.screenshot({ path: screenshot });
     check(fs.statSync(screenshot).size > 10000, `screenshot saved: ${screenshot}`);
+
+    // The panel fits common windows whole: nothing of it is cut off or covered by the scene,
+    // and nothing inside it is wider than it (a 1400 x 900 window once cut its left edge).
+    for (const [width, height] of [[1280, 720], [1400, 900], [1920, 1080], [1024, 600]]) {
+      await page.setViewportSize({ width, height });
+      await sleep(300);  // the scene's resize handler and a frame
+      const fit = await page.evaluate(() => {
+        const aside = document.querySelector("aside").getBoundingClientRect();
+        const scene = document.querySelector("#scene").getBoundingClientRect();
+        const shown = [...document.querySelectorAll("aside *")]
+            .map((e) => e.getBoundingClientRect()).filter((r) => r.width > 0 && r.height > 0);
+        const widest = Math.max(...shown.map((r) => r.right));
+        const leftmost = Math.min(...shown.map((r) => r.left));
+        const panel = document.querySelector("aside");
+        const padding = parseFloat(getComputedStyle(panel).paddingRight);
+        return { aside: { left: aside.left, right: aside.right, width: aside.width,
+                          contentRight: aside.left + panel.clientLeft + panel.clientWidth - padding },
+                 sceneRight: scene.right, widest, leftmost, innerWidth: window.innerWidth,
+                 overflowX: panel.scrollWidth - panel.clientWidth,
+                 charts: [latencyChart.layout, fpsChart.layout] };
+      });
+      const what = `${width}x${height}: ${JSON.stringify(fit)}`;
+      check(fit.aside.right <= fit.innerWidth + 0.5 && fit.aside.width >= 380,
+            `the panel is inside the window (${what})`);
+      check(fit.sceneRight <= fit.aside.left + 0.5, `the scene ends where the panel begins (${what})`);
+      check(fit.leftmost >= fit.aside.left && fit.widest <= fit.aside.contentRight + 0.5 &&
+                fit.overflowX <= 0, `nothing in the panel is cut off (${what})`);
+      check(fit.charts.every((c) => c.legendLeft >= (c.legendRow ? 0 : c.titleRight)),
+            `the charts' legends clear their titles (${what})`);
+      const shot = path.join(args.outDir, `view-${width}x${height}.png`);
+      await page.screenshot({ path: shot });
+      check(fs.statSync(shot).size > 10000, `screenshot saved: ${shot}`);
+    }
   } finally {
     await browser.close();
   }

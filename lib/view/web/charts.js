@@ -10,6 +10,12 @@ class LineChart {
     this.series = series.map((s) => ({ ...s, values: [] }));
     this.capacity = capacity;
     this.dirty = true;
+    // The canvas is as wide as the panel gives it (CSS), its height the markup's; the pixels
+    // follow both and the screen's density, so a narrow panel never cuts the chart off.
+    this.cssHeight = canvas.height;
+    canvas.style.height = `${this.cssHeight}px`;
+    window.addEventListener("resize", () => (this.dirty = true));
+    this.layout = { titleRight: 0, legendLeft: 0, legendRow: 0 };  // for the page's tests
   }
 
   push(seriesIndex, value) {
@@ -24,13 +30,29 @@ class LineChart {
     if (!this.dirty) return;
     this.dirty = false;
     const { context: g, canvas } = this;
-    const width = canvas.width, height = canvas.height;
-    const left = 40, right = 8, top = 20, bottom = 14;
+    const width = canvas.clientWidth || canvas.width, height = this.cssHeight;
+    const density = window.devicePixelRatio || 1;
+    if (canvas.width !== Math.round(width * density)) {
+      canvas.width = Math.round(width * density);
+      canvas.height = Math.round(height * density);
+    }
+    g.setTransform(density, 0, 0, density, 0, 0);
     g.clearRect(0, 0, width, height);
+    const left = 40, right = 8, bottom = 14;
+    g.font = "11px sans-serif";
+    // The legend goes right of the title when it fits there, else on a row of its own.
+    const legends = this.series.map((s) => {
+      const last = s.values.length ? s.values[s.values.length - 1] : NaN;
+      const text = `${s.name} ${Number.isFinite(last) ? last.toFixed(1) : "-"}`;
+      return { s, text, width: g.measureText(text).width + 14 };
+    });
+    const titleRight = left + g.measureText(this.title).width + 8;
+    const legendWidth = legends.reduce((sum, l) => sum + l.width, 0);
+    const legendRow = width - right - legendWidth >= titleRight ? 0 : 1;
+    const top = 20 + 14 * legendRow;
     const all = this.series.flatMap((s) => s.values);
     // The scale starts at zero and ends a little above the largest value shown.
     const max = Math.max(1e-9, ...all) * 1.15;
-    g.font = "11px sans-serif";
     g.fillStyle = "#8c96a3";
     g.fillText(this.title, left, 13);
     g.strokeStyle = "#2c333d";
@@ -45,14 +67,14 @@ class LineChart {
     }
     g.fillText(this.unit, 4, height - 2);
     let legendX = width - right;
-    for (const s of [...this.series].reverse()) {
-      const last = s.values.length ? s.values[s.values.length - 1] : NaN;
-      const text = `${s.name} ${Number.isFinite(last) ? last.toFixed(1) : "-"}`;
-      legendX -= g.measureText(text).width + 14;
+    const legendY = 14 + 14 * legendRow;
+    for (const { s, text, width: w } of [...legends].reverse()) {
+      legendX -= w;
       g.fillStyle = s.color;
-      g.fillRect(legendX, 6, 8, 8);
-      g.fillText(text, legendX + 11, 14);
+      g.fillRect(legendX, legendY - 8, 8, 8);
+      g.fillText(text, legendX + 11, legendY);
     }
+    this.layout = { titleRight, legendLeft: legendX, legendRow, width };
     for (const s of this.series) {
       if (s.values.length < 2) continue;
       g.strokeStyle = s.color;
