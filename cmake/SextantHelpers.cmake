@@ -26,8 +26,11 @@ endfunction()
 # <module>/<name>/<Suite.Case> (listed when ctest runs), labelled with the module. SERIAL: the
 # cases never run at the same time as each other (they share DDS domains or processes); other
 # suites still run beside them. PROPERTIES: more CTest properties for every case.
+# NEEDS_DATA filter...: the cases that read the shared scenes (SEXTANT_DATA), as GoogleTest
+# filter patterns ("*" for all, "Suite.*", "Suite.Case"); they also carry the label needs-data,
+# which scripts/test leaves out, and names, when the data is not there.
 function(sextant_add_test module name)
-  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;DEPS;PROPERTIES" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;DEPS;PROPERTIES;NEEDS_DATA" ${ARGN})
   set(target test_${module}_${name})
   add_executable(${target} ${ARG_SOURCES})
   target_link_libraries(${target} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
@@ -43,16 +46,47 @@ function(sextant_add_test module name)
     set(lock RESOURCE_LOCK ${target})
   endif()
   # The list is read when ctest runs (PRE_TEST), so that building runs no test binary; sanitizer
-  # builds start slowly, hence the long discovery timeout.
-  gtest_discover_tests(${target}
-    TEST_PREFIX "${module}/${name}/"
-    DISCOVERY_MODE PRE_TEST
-    DISCOVERY_TIMEOUT 60
-    NO_PRETTY_VALUES
-    PROPERTIES
-      LABELS "${module}"
-      ${lock}
-      ${ARG_PROPERTIES})
+  # builds start slowly, hence the long discovery timeout. With NEEDS_DATA, one discovery for
+  # the cases that read the data and one for the others.
+  set(filters "")
+  if(ARG_NEEDS_DATA)
+    list(JOIN ARG_NEEDS_DATA ":" data_cases)
+    set(filters "${data_cases}")
+    if(NOT data_cases STREQUAL "*")
+      list(APPEND filters "-${data_cases}")
+    endif()
+  endif()
+  if(NOT filters)
+    set(filters "*")
+    set(data_cases "")
+  endif()
+  foreach(filter ${filters})
+    set(list_name ${target}_TESTS)
+    if(filter STREQUAL data_cases)
+      set(list_name ${target}_DATA_TESTS)
+    endif()
+    gtest_discover_tests(${target}
+      TEST_PREFIX "${module}/${name}/"
+      TEST_FILTER "${filter}"
+      TEST_LIST ${list_name}
+      DISCOVERY_MODE PRE_TEST
+      DISCOVERY_TIMEOUT 60
+      NO_PRETTY_VALUES
+      PROPERTIES
+        LABELS "${module}"
+        ${lock}
+        ${ARG_PROPERTIES})
+  endforeach()
+  if(data_cases)
+    # The second label goes on after discovery, by name: gtest_discover_tests (CMake 3.25)
+    # splits a list-valued property.
+    set(label_file ${CMAKE_CURRENT_BINARY_DIR}/${target}_needs_data.cmake)
+    file(WRITE ${label_file}
+         "foreach(test IN LISTS ${target}_DATA_TESTS)\n"
+         "  set_tests_properties(\"\${test}\" PROPERTIES LABELS \"${module};needs-data\")\n"
+         "endforeach()\n")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${label_file})
+  endif()
 endfunction()
 
 # sextant_add_node_test(MODULE NAME SCRIPT file.mjs [FILES ...] [ARGS ...] [SERIAL]

@@ -1,6 +1,8 @@
 sextant_add_test(daemon config SOURCES config_test.cc DEPS sextantd_lib sextant_testing)
 # Which source a config opens; a "fake:" device is the fake camera (no hardware needed).
 sextant_add_test(daemon source SOURCES source_test.cc DEPS sextantd_lib sextant_testing)
+# The readiness, reload and watchdog messages (a fake notifier), the status and diagnostics.
+sextant_add_test(daemon service SOURCES service_test.cc DEPS sextantd_lib)
 
 # The built-in scene with a short video and its map (SEXTANT_TEST_SCENE_DIR, tests/CMakeLists.txt),
 # made once per build folder.
@@ -12,15 +14,18 @@ endif()
 add_test(NAME daemon/scene COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/make_scene.sh ${scene_tool} ${scene_dir})
 set_tests_properties(daemon/scene PROPERTIES FIXTURES_SETUP daemon_scene TIMEOUT 600)
 
-# daemon_process_test(NAME SOURCE TIMEOUT DEPENDS...): tests that run the real sextantd on the
-# scene made by daemon/scene, one case at a time (TIMEOUT seconds each).
+# daemon_process_test(NAME SOURCE TIMEOUT DEPENDS... [NEEDS_DATA filter...]): tests that run
+# the real sextantd on the scene made by daemon/scene, one case at a time (TIMEOUT seconds
+# each).
 function(daemon_process_test name source timeout)
+  cmake_parse_arguments(ARG "" "" "NEEDS_DATA" ${ARGN})
   sextant_add_test(daemon ${name} SOURCES ${source}
     DEPS sextant::dds sextant::localize sextant_testing opencv_imgcodecs
     SERIAL
+    NEEDS_DATA ${ARG_NEEDS_DATA}
     PROPERTIES FIXTURES_REQUIRED daemon_scene TIMEOUT ${timeout})
   sextant_test_reads_scene(test_daemon_${name})
-  add_dependencies(test_daemon_${name} sextantd ${ARGN})
+  add_dependencies(test_daemon_${name} sextantd ${ARG_UNPARSED_ARGUMENTS})
 endfunction()
 
 daemon_process_test(end_to_end daemon_test.cc 300 cyclone_ros_peer sextant)
@@ -49,7 +54,7 @@ target_compile_definitions(test_daemon_ros PRIVATE CYCLONE_ROS_PEER="$<TARGET_FI
 daemon_process_test(signals signals_test.cc 1200)
 
 # Real hand-held video from the shared data (SEXTANT_DATA): map, replay, accuracy.
-daemon_process_test(real_video real_video_test.cc 600 sextant)
+daemon_process_test(real_video real_video_test.cc 600 sextant NEEDS_DATA *)
 if(SEXTANT_SANITIZE OR SEXTANT_TSAN)
   # Sanitized builds are slower; the wall-clock bounds of a clean stop are the release suite's.
   target_compile_definitions(test_daemon_end_to_end PRIVATE SEXTANT_SANITIZED)

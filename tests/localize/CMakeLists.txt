@@ -4,4 +4,7 @@ sextant_add_test(localize localize_test
   DEPS sextant::localize sextant_alloc_counter sextant_testing)
 sextant_add_test(localize localizer_test
   SOURCES localizer_test.cc
-  DEPS sextant::localize sextant::map_builder sextant::sfm sextant_testing)
+  DEPS sextant::localize sextant::map_builder sextant::sfm sextant_testing
+  NEEDS_DATA LocalizerTest.HeldOutQueriesOfTheQuarterFountainWithinTheIssueThresholds
+             LocalizerTest.GuidedMatchingFindsTheInliersGlobalMatchingFinds
+             LocalizerTest.AWrongPredictionFallsBackToGlobalMatching)

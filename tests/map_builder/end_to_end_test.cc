@@ -18,7 +18,7 @@ namespace {
 class FountainQuarter : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    const std::filesystem::path data = testing::DataDir();
+    const std::filesystem::path data = testing::FindDataDir();
     if (data.empty()) return;
     scene_ = data / "strecha_fountain_P11_quarter";
     rec_ = new Reconstruction(ReadColmap(scene_ / "colmap" / "train_split" / "sparse_bin"));
@@ -31,7 +31,10 @@ class FountainQuarter : public ::testing::Test {
     delete result_;
     delete rec_;
   }
-  void SetUp() override { ASSERT_NE(result_, nullptr) << "shared data missing"; }
+  void SetUp() override {
+    ASSERT_FALSE(testing::DataDir().empty());
+    ASSERT_NE(result_, nullptr);
+  }
 
   static inline std::filesystem::path scene_;
   static inline Reconstruction* rec_ = nullptr;

@@ -27,7 +27,7 @@ struct StageLatencies {
 
 // The wire values are fixed (CameraPose_.state): 0 tracking, 1 weak, 2 lost.
 enum class TrackingState : std::uint8_t { kTracking = 0, kWeak = 1, kLost = 2 };
-std::string_view TrackingStateName(TrackingState state);  // "tracking", "weak", "lost"
+std::string_view TrackingStateName(TrackingState state);  // "ok", "weak", "lost"
 
 struct PoseSample {
   std::uint64_t frame = 0;

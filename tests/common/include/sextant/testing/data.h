@@ -14,8 +14,18 @@
 
 namespace sextant::testing {
 
+// The folder named by SEXTANT_DATA, or empty when it is unset or missing; says nothing. For a
+// suite's SetUpTestSuite, whose failure GoogleTest reports as skipped cases: the cases
+// themselves then call DataDir.
+inline std::filesystem::path FindDataDir() {
+  const char* env = std::getenv("SEXTANT_DATA");
+  if (env == nullptr || !std::filesystem::is_directory(env)) return {};
+  return env;
+}
+
 // The folder named by SEXTANT_DATA. A test that needs it fails (never skips) when it is unset
-// or missing, with a message that says how to provide it.
+// or missing, with a message that says how to provide it. Such a test is listed in its
+// CMakeLists.txt with NEEDS_DATA (the label needs-data).
 inline std::filesystem::path DataDir() {
   const char* env = std::getenv("SEXTANT_DATA");
   if (env == nullptr || !std::filesystem::is_directory(env)) {

@@ -1,0 +1,68 @@
+#include "map_swapper.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+namespace sextant::daemon {
+namespace {
+
+bool SameCamera(const Camera& a, const Camera& b) {
+  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy &&
+         a.cx == b.cx && a.cy == b.cy && a.k1 == b.k1 && a.k2 == b.k2 && a.p1 == b.p1 &&
+         a.p2 == b.p2;
+}
+
+}  // namespace
+
+MapSwapper::MapSwapper(const MapLoader::Result& first, LocateStage* locate)
+    : locate_(locate),
+      extractor_(first.loaded.map->extractor),
+      camera_(first.camera),
+      map_id_(first.loaded.id) {}
+
+std::string MapSwapper::Offer(MapLoader::Result result) {
+  std::string refusal = result.error;
+  if (refusal.empty() && !(result.loaded.map->extractor == extractor_)) {
+    // The extract stage keeps its extractor: descriptors of another one do not compare.
+    refusal = fmt::format("the map was built with {} but sextantd extracts {}; restart it",
+                          result.loaded.map->extractor.ToString(), extractor_.ToString());
+  }
+  if (refusal.empty() && !SameCamera(result.camera, camera_)) {
+    refusal = "the map's training camera differs from the one in use; restart sextantd";
+  }
+  if (!refusal.empty()) {
+    std::string message = "map reload refused, the old map is kept: " + refusal;
+    spdlog::error("{}", message);
+    return message;
+  }
+  auto swap = std::make_unique<LocateStage::LocalizerSwap>();
+  swap->localizer = std::move(result.localizer);
+  swap->generation = result.generation;
+  // A pending map that no frame took yet is replaced, and freed here, on the main thread.
+  if (std::unique_ptr<LocateStage::LocalizerSwap> replaced =
+          locate_->OfferLocalizer(std::move(swap))) {
+    spdlog::info("map {} replaced by a newer load before any frame used it", pending_id_);
+  }
+  pending_id_ = result.loaded.id;
+  pending_map_ = result.loaded.map;
+  pending_generation_ = result.generation;
+  spdlog::info("map {} loaded in {:.2f} s: {} keypoints; swapped in before the next frame",
+               pending_id_, result.seconds, pending_map_->size());
+  return fmt::format("map loaded ({} keypoints, {:.2f} s), waiting for a frame",
+                     pending_map_->size(), result.seconds);
+}
+
+std::shared_ptr<const KeypointMap> MapSwapper::Follow(std::string* message) {
+  locate_->TakeRetired();
+  if (pending_generation_ == 0 || locate_->active_generation() != pending_generation_) {
+    return nullptr;
+  }
+  map_id_ = pending_id_;
+  pending_id_.clear();
+  pending_generation_ = 0;
+  *message = fmt::format("map reloaded ({} keypoints)", pending_map_->size());
+  spdlog::info("{}, id {}", *message, map_id_);
+  return std::move(pending_map_);
+}
+
+}  // namespace sextant::daemon
