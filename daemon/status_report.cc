@@ -75,7 +75,7 @@ dds::StatusSample StatusReporter::Status(const std::string& state, const StatusI
 dds::DiagnosticsSample StatusReporter::Diagnostics(const std::string& state,
                                                    const StatusInputs& in) const {
   dds::DiagnosticsSample d;
-  d.stamp_ns = ClockNs(CLOCK_REALTIME);
+  d.stamp_ns = RealtimeNs();
   d.name = "sextant: " + config_.camera_name;
   d.hardware_id = in.source;
   // The states are the status's: the last verdict (ok, weak, lost) or the daemon's own.

@@ -16,27 +16,28 @@
 // ctest). The daemon is this build's daemon/sextantd.
 #include <fmt/format.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <fstream>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "sextant/core/child_process.h"
 #include "sextant/core/statistics.h"
 #include "sextant/dds/subscriber.h"
 #include "sextant/plot/chart.h"
 
-extern char** environ;
-
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using sextant::ExitCodeOf;
 using sextant::Percentile;
+using sextant::SpawnChild;
 
 long ResidentKiB(pid_t pid) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/status");
@@ -141,21 +142,19 @@ int main(int argc, char** argv) {
         last_status = s;
       });
 
-  std::vector<std::string> args = {sextantd.string(), "--config", config.string(), "--log-level",
-                                   "warn"};
-  std::vector<char*> argv_c;
-  for (auto& a : args) argv_c.push_back(a.data());
-  argv_c.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, argv_c[0], nullptr, nullptr, argv_c.data(), environ) != 0) {
-    fmt::print(stderr, "cannot start {}\n", sextantd.string());
+  int error = 0;
+  const std::optional<pid_t> child = SpawnChild(
+      {sextantd.string(), "--config", config.string(), "--log-level", "warn"}, {}, &error);
+  if (!child) {
+    fmt::print(stderr, "cannot start {}: {}\n", sextantd.string(), std::strerror(error));
     return 1;
   }
+  const pid_t pid = *child;
   std::this_thread::sleep_for(std::chrono::seconds(3));  // map load, index, first frames
   int early = 0;
   if (waitpid(pid, &early, WNOHANG) == pid) {
     fmt::print(stderr, "sextantd exited at start (code {}); see its log above\n",
-               WIFEXITED(early) ? WEXITSTATUS(early) : -1);
+               ExitCodeOf(early));
     return 1;
   }
   start = Clock::now();
@@ -214,7 +213,7 @@ int main(int argc, char** argv) {
                         {"fps", fps},
                         {"rss_start_kib", rss_start},
                         {"rss_end_kib", rss_end},
-                        {"exit_code", WIFEXITED(status) ? WEXITSTATUS(status) : -1},
+                        {"exit_code", ExitCodeOf(status)},
                         {"frames_captured", last_status.frames_captured},
                         {"poses_published", last_status.poses_published},
                         {"drops", last_status.drops},
@@ -247,7 +246,7 @@ int main(int argc, char** argv) {
       "message: {}\n",
       rss_start, rss_end, last_status.frames_captured, last_status.poses_published,
       last_status.drops[0], last_status.drops[1], last_status.drops[2], last_status.drops[3],
-      WIFEXITED(status) ? WEXITSTATUS(status) : -1, last_status.message);
+      ExitCodeOf(status), last_status.message);
   if (!json_path.empty()) std::ofstream(json_path) << out.dump(2) << "\n";
   if (!plot_dir.empty()) {
     sextant::plot::Chart latency, memory;

@@ -12,12 +12,13 @@
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
+#include <unistd.h>
 #include <CLI/CLI.hpp>
 
 #include <atomic>
 #include <chrono>
+#include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/features2d.hpp>
@@ -25,14 +26,16 @@
 #include <thread>
 
 #include "sextant/core/atomic_file.h"
+#include "sextant/core/child_process.h"
 #include "sextant/dds/subscriber.h"
 #include "sextant/map/map_file.h"
-
-extern char** environ;
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using sextant::ChildOptions;
+using sextant::ExitCodeOf;
+using sextant::SpawnChild;
 
 struct Run {
   double first_pose_s = -1;  // spawn to the first pose received
@@ -126,22 +129,20 @@ int main(int argc, char** argv) {
   std::vector<Run> results;
   for (int r = 0; r < runs; ++r) {
     received = false;
-    std::vector<std::string> args = {sextantd.string(), "--config", config.string()};
-    std::vector<char*> argv_c;
-    for (auto& a : args) argv_c.push_back(a.data());
-    argv_c.push_back(nullptr);
-    posix_spawn_file_actions_t files;
-    posix_spawn_file_actions_init(&files);
-    posix_spawn_file_actions_addopen(&files, STDERR_FILENO, log.c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    pid_t pid = 0;
+    // The log takes stderr, where sextantd logs; its stdout stays this terminal's.
+    const int log_fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    ChildOptions child_options;
+    child_options.errors_fd = log_fd;
+    int error = 0;
     const auto spawned = Clock::now();
-    const int spawn_error = posix_spawn(&pid, argv_c[0], &files, nullptr, argv_c.data(), environ);
-    posix_spawn_file_actions_destroy(&files);
-    if (spawn_error != 0) {
-      fmt::print(stderr, "cannot start {}\n", sextantd.string());
+    const std::optional<pid_t> child =
+        SpawnChild({sextantd.string(), "--config", config.string()}, child_options, &error);
+    if (log_fd >= 0) ::close(log_fd);
+    if (!child) {
+      fmt::print(stderr, "cannot start {}: {}\n", sextantd.string(), std::strerror(error));
       return 1;
     }
+    const pid_t pid = *child;
     const auto deadline = spawned + std::chrono::seconds(120);
     int status = 0;
     bool exited = false;

@@ -17,6 +17,7 @@
 #include "sextant/synth/board.h"
 #include "sextant/synth/random.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/errors.h"
 
 namespace sextant::calibration {
 namespace {
@@ -39,14 +40,7 @@ Camera TrueCamera() {
   return c;
 }
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no InputError)";
-}
+using testing::InputErrorOf;
 
 // Views of the board whose corners are the exact projections through `camera` (plus 0.05 px
 // of noise), from the synthetic board's poses: no rendering, no detector.
@@ -109,7 +103,7 @@ TEST(BoardSpecTest, BadSpecsNameTheBoardAndTheProblem) {
         {"charuco:7x5:0.04:0.05", "marker side"},
         {"charuco:7x5:0.04:0.03:DICT_9X9_1", "unknown dictionary"},
         {"charuco:20x20:0.04:0.03:DICT_4X4_50", "fewer than the 200 markers"}}) {
-    const std::string message = ErrorOf([&] { ParseBoardSpec(text); });
+    const std::string message = InputErrorOf([&] { ParseBoardSpec(text); });
     EXPECT_THAT(message, HasSubstr(fmt::format("board '{}'", text))) << text;
     EXPECT_THAT(message, HasSubstr(problem)) << text;
   }
@@ -119,13 +113,13 @@ TEST(OptionsTest, CheckNamesTheField) {
   CalibrationOptions o;
   EXPECT_NO_THROW(o.Check());
   o.step = 0;
-  EXPECT_THAT(ErrorOf([&] { o.Check(); }), HasSubstr("step"));
+  EXPECT_THAT(InputErrorOf([&] { o.Check(); }), HasSubstr("step"));
   o = {};
   o.min_views = 50;  // above max_frames
-  EXPECT_THAT(ErrorOf([&] { o.Check(); }), HasSubstr("max_frames"));
+  EXPECT_THAT(InputErrorOf([&] { o.Check(); }), HasSubstr("max_frames"));
   o = {};
   o.min_relative_sharpness = 2;
-  EXPECT_THAT(ErrorOf([&] { o.Check(); }), HasSubstr("min_relative_sharpness"));
+  EXPECT_THAT(InputErrorOf([&] { o.Check(); }), HasSubstr("min_relative_sharpness"));
 }
 
 // The sheet itself, flat and undistorted: its corners are found where the squares meet, in
@@ -252,16 +246,16 @@ TEST(WritersTest, TheFormsSextantTakes) {
 
 TEST(FrameReaderTest, BadInputsNameThePath) {
   testing::ScratchDir dir;
-  EXPECT_THAT(ErrorOf([&] { FrameReader::Open(dir / "missing", 1); }),
+  EXPECT_THAT(InputErrorOf([&] { FrameReader::Open(dir / "missing", 1); }),
               HasSubstr("missing: no such file or folder"));
   std::filesystem::create_directories(dir / "empty");
-  EXPECT_THAT(ErrorOf([&] { FrameReader::Open(dir / "empty", 1); }),
+  EXPECT_THAT(InputErrorOf([&] { FrameReader::Open(dir / "empty", 1); }),
               HasSubstr("the folder has no images"));
   testing::WriteText(dir / "video.mp4", "not a video at all");
-  EXPECT_THAT(ErrorOf([&] { FrameReader::Open(dir / "video.mp4", 1); }),
+  EXPECT_THAT(InputErrorOf([&] { FrameReader::Open(dir / "video.mp4", 1); }),
               HasSubstr("video.mp4: cannot open as a video"));
   cv::imwrite((dir / "one.png").string(), cv::Mat(8, 8, CV_8UC1, cv::Scalar(0)));
-  EXPECT_THAT(ErrorOf([&] { FrameReader::Open(dir / "one.png", 1); }),
+  EXPECT_THAT(InputErrorOf([&] { FrameReader::Open(dir / "one.png", 1); }),
               HasSubstr("one image cannot calibrate"));
 }
 

@@ -82,9 +82,8 @@ TEST(CalibrateCliTest, RecoversTheRenderedCamera) {
   std::getline(txt, argument);
   EXPECT_EQ(argument, report["intrinsics_argument"]);
   EXPECT_THAT(run.output, HasSubstr("--intrinsics " + argument));
-  std::stringstream yaml;
-  yaml << std::ifstream(dir / "out/intrinsics.yaml").rdbuf();
-  EXPECT_THAT(yaml.str(), HasSubstr("\nintrinsics:\n  fx: "));
+  EXPECT_THAT(sextant::testing::ReadFile(dir / "out/intrinsics.yaml"),
+              HasSubstr("\nintrinsics:\n  fx: "));
 
   // The same frames with a cap and a step: fewer views, the camera still close.
   const CommandResult capped =

@@ -14,6 +14,7 @@
 
 #include "sextant/core/error.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/errors.h"
 #include "sextant/testing/frames.h"
 #include "sextant/testing/images.h"
 
@@ -96,14 +97,7 @@ Delivery ReadAll(FrameSource* source, int max_reads = 1000) {
   return delivery;
 }
 
-std::string ErrorOf(const std::function<void()>& open) {
-  try {
-    open();
-  } catch (const InputError& error) {
-    return error.what();
-  }
-  return "(no InputError)";
-}
+using testing::InputErrorOf;
 
 TEST(ReplayTest, FolderIsReadInNameOrder) {
   ScratchDir dir;
@@ -213,39 +207,39 @@ TEST(ReplayTest, MalformedListLinesNameFileAndLine) {
     return dir / "rgb.txt";
   };
   const std::string list = (dir / "rgb.txt").string();
-  EXPECT_THAT(ErrorOf([&] { Open(write_list("# header\n1.0 a.png\nabc b.png\n")); }),
+  EXPECT_THAT(InputErrorOf([&] { Open(write_list("# header\n1.0 a.png\nabc b.png\n")); }),
               HasSubstr(list + ":3: expected a timestamp"));
-  EXPECT_THAT(ErrorOf([&] { Open(write_list("1.0 a.png\n2.0\n")); }),
+  EXPECT_THAT(InputErrorOf([&] { Open(write_list("1.0 a.png\n2.0\n")); }),
               HasSubstr(list + ":2: expected an image file name"));
-  EXPECT_THAT(ErrorOf([&] { Open(write_list("1.0 a.png extra\n")); }),
+  EXPECT_THAT(InputErrorOf([&] { Open(write_list("1.0 a.png extra\n")); }),
               HasSubstr(list + ":1: unexpected 'extra'"));
-  EXPECT_THAT(ErrorOf([&] { Open(write_list("2.0 a.png\n1.0 b.png\n")); }),
+  EXPECT_THAT(InputErrorOf([&] { Open(write_list("2.0 a.png\n1.0 b.png\n")); }),
               HasSubstr(list + ":2: timestamp 1 is before"));
-  EXPECT_THAT(ErrorOf([&] { Open(write_list("# only comments\n")); }),
+  EXPECT_THAT(InputErrorOf([&] { Open(write_list("# only comments\n")); }),
               HasSubstr(list + ": the list has no frames"));
   // Well-formed, but no entry can be read: refused at open, not later.
-  EXPECT_THAT(ErrorOf([&] { Open(write_list("1.0 missing.png\n")); }),
+  EXPECT_THAT(InputErrorOf([&] { Open(write_list("1.0 missing.png\n")); }),
               HasSubstr("none of the 1 images"));
 }
 
 TEST(ReplayTest, BadPathsAreRefusedAtOpen) {
   ScratchDir dir;
-  EXPECT_THAT(ErrorOf([&] { Open(dir / "nowhere"); }),
+  EXPECT_THAT(InputErrorOf([&] { Open(dir / "nowhere"); }),
               HasSubstr((dir / "nowhere").string() + ": replay path not found"));
   std::filesystem::create_directory(dir / "empty");
   testing::WriteBytes(dir / "empty" / "readme.md", {'x'});
-  EXPECT_THAT(ErrorOf([&] { Open(dir / "empty"); }), HasSubstr("the folder has no images"));
+  EXPECT_THAT(InputErrorOf([&] { Open(dir / "empty"); }), HasSubstr("the folder has no images"));
   testing::WriteBytes(dir / "junk.avi", std::vector<std::uint8_t>(1000, 7));
-  EXPECT_THAT(ErrorOf([&] { Open(dir / "junk.avi"); }),
+  EXPECT_THAT(InputErrorOf([&] { Open(dir / "junk.avi"); }),
               HasSubstr((dir / "junk.avi").string() + ": cannot open as a video"));
   ReplayOptions options;
-  EXPECT_THAT(ErrorOf([&] { OpenReplay(options); }), HasSubstr("path is empty"));
+  EXPECT_THAT(InputErrorOf([&] { OpenReplay(options); }), HasSubstr("path is empty"));
   options.path = dir.path();
   options.fps = 0;
-  EXPECT_THAT(ErrorOf([&] { OpenReplay(options); }), HasSubstr("fps must be in"));
+  EXPECT_THAT(InputErrorOf([&] { OpenReplay(options); }), HasSubstr("fps must be in"));
   options.fps = 30;
   options.width = 64;
-  EXPECT_THAT(ErrorOf([&] { OpenReplay(options); }), HasSubstr("width and height must"));
+  EXPECT_THAT(InputErrorOf([&] { OpenReplay(options); }), HasSubstr("width and height must"));
 }
 
 TEST(ReplayTest, FixedRatePacingHoldsWithoutDrift) {

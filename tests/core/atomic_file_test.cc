@@ -12,13 +12,6 @@
 namespace sextant {
 namespace {
 
-std::string Slurp(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 int CountEntries(const std::filesystem::path& dir) {
   int n = 0;
   for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator(dir)) ++n;
@@ -28,7 +21,7 @@ int CountEntries(const std::filesystem::path& dir) {
 TEST(AtomicFileTest, WritesTheWholeFile) {
   testing::ScratchDir dir;
   WriteFileAtomically(dir / "out.bin", [](std::ostream& out) { out << "hello"; });
-  EXPECT_EQ(Slurp(dir / "out.bin"), "hello");
+  EXPECT_EQ(testing::ReadFile(dir / "out.bin"), "hello");
   EXPECT_EQ(CountEntries(dir.path()), 1);
 }
 
@@ -41,7 +34,7 @@ TEST(AtomicFileTest, AFailingWriterLeavesTheOldFileAndNoTemporary) {
                                      throw std::runtime_error("boom");
                                    }),
                std::runtime_error);
-  EXPECT_EQ(Slurp(dir / "out.bin"), "old");
+  EXPECT_EQ(testing::ReadFile(dir / "out.bin"), "old");
   EXPECT_EQ(CountEntries(dir.path()), 1);
 }
 

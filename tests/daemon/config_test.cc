@@ -7,6 +7,7 @@
 #include "sextant/core/error.h"
 #include "sextant/testing/build_paths.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/errors.h"
 
 namespace sextant::daemon {
 namespace {
@@ -21,14 +22,11 @@ class ConfigTest : public ::testing::Test {
   // The message of the InputError that loading `text` throws.
   std::string ErrorOf(const std::string& text) {
     const std::filesystem::path path = Write(text);
-    try {
-      LoadConfig(path);
-    } catch (const InputError& e) {
-      return e.what();
-    }
-    ADD_FAILURE() << "no error for:\n" << text;
-    return "";
+    const std::string error = testing::InputErrorOf([&] { LoadConfig(path); });
+    if (error.empty()) ADD_FAILURE() << "no error for:\n" << text;
+    return error;
   }
+
   sextant::testing::ScratchDir scratch_;
 };
 

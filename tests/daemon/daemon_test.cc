@@ -4,6 +4,7 @@
 #include <set>
 
 #include "daemon_fixture.h"
+#include "sextant/testing/data.h"
 #include "sextant/testing/time_scale.h"
 
 namespace sextant {
@@ -140,10 +141,7 @@ TEST_F(DaemonTest, SighupReloadsTheMapWithoutLosingFrames) {
   daemon->Signal(SIGHUP);  // the same map again: accepted
   ASSERT_TRUE(WaitFor([&] { return received_.HasStatus("ok", "map reloaded"); }, 5s))
       << daemon->Log();
-  const std::string good = [&] {
-    std::ifstream in(map_, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-  }();
+  const std::string good = testing::ReadFile(map_);
   std::ofstream(map_, std::ios::binary | std::ios::trunc) << good.substr(0, good.size() / 2);
   daemon->Signal(SIGHUP);
   ASSERT_TRUE(WaitFor([&] { return received_.HasStatus("ok", "refused"); }, 5s)) << daemon->Log();

@@ -2,9 +2,7 @@
 // waited for with a timeout.
 #pragma once
 
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -18,30 +16,19 @@
 #include <thread>
 #include <vector>
 
-extern char** environ;
+#include "sextant/core/child_process.h"
+#include "sextant/testing/data.h"
 
 namespace sextant::testing {
 
 class Process {
  public:
   Process(const std::vector<std::string>& args, const std::filesystem::path& log) : log_(log) {
-    std::vector<char*> argv;
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&actions, 1, 2);
-    // The child must not inherit the test's blocked signals.
-    posix_spawnattr_t attributes;
-    posix_spawnattr_init(&attributes);
-    sigset_t none;
-    sigemptyset(&none);
-    posix_spawnattr_setsigmask(&attributes, &none);
-    posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETSIGMASK);
-    if (posix_spawn(&pid_, argv[0], &actions, &attributes, argv.data(), environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&actions);
-    posix_spawnattr_destroy(&attributes);
+    ChildOptions options;
+    options.output_file = log;
+    options.errors_with_output = true;
+    int error = 0;
+    pid_ = SpawnChild(args, options, &error).value_or(-1);
   }
   ~Process() {
     if (running()) {
@@ -65,7 +52,7 @@ class Process {
       int status = 0;
       const pid_t done = waitpid(pid_, &status, WNOHANG);
       if (done == pid_) {
-        status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        status_ = ExitCodeOf(status);
         break;
       }
       if (std::chrono::steady_clock::now() > deadline) {
@@ -76,12 +63,7 @@ class Process {
     }
     return status_;
   }
-  std::string Log() const {
-    std::ifstream in(log_);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str() + hang_report_;
-  }
+  std::string Log() const { return sextant::testing::ReadFile(log_) + hang_report_; }
 
  private:
   // Every thread's stack of a child that did not exit in time, so that a hang in CI says where

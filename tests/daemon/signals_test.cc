@@ -13,6 +13,7 @@
 #include "daemon_fixture.h"
 #include "notify_socket.h"
 #include "sextant/map/map_file.h"
+#include "sextant/testing/data.h"
 
 namespace sextant {
 namespace {
@@ -162,7 +163,7 @@ class SignalsTest : public DaemonTest, public ::testing::WithParamInterface<Stat
       // The same bytes written again and again in place, in small pieces: a reload reads a
       // file that is being written (refused) or complete (the same map).
       rewriter = std::thread([this, &rewriting] {
-        const std::string bytes = ReadFile(scene_ / "desk.smap");
+        const std::string bytes = testing::ReadFile(scene_ / "desk.smap");
         while (rewriting.load()) {
           std::ofstream out(map_, std::ios::binary | std::ios::in | std::ios::out);
           for (std::size_t at = 0; at < bytes.size() && rewriting.load(); at += 16384) {
@@ -277,7 +278,7 @@ class SignalsTest : public DaemonTest, public ::testing::WithParamInterface<Stat
     const std::filesystem::path config = WriteConfig(domain, camera, true, "", source);
     if (state == State::kStarting) {
       // Two readers wanted, one present: the daemon waits.
-      std::string text = ReadFile(config);
+      std::string text = testing::ReadFile(config);
       const std::string from = "wait_for_readers: 1\n";
       text.replace(text.find(from), from.size(),
                    "wait_for_readers: 2\n  wait_for_readers_s: 600\n");
@@ -310,11 +311,6 @@ class SignalsTest : public DaemonTest, public ::testing::WithParamInterface<Stat
     return received_.statuses.empty() ? dds::StatusSample{} : received_.statuses.back();
   }
 
-  static std::string ReadFile(const std::filesystem::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-  }
-
   void RestoreMap() {
     std::filesystem::copy_file(scene_ / "desk.smap", map_,
                                std::filesystem::copy_options::overwrite_existing);
@@ -344,7 +340,7 @@ class SignalsTest : public DaemonTest, public ::testing::WithParamInterface<Stat
   // load, with the scene's camera and extractor so that it would be usable. Without its KD-trees
   // (they would not fit the new rows): the load builds them, the slow part.
   void WriteBigMap(std::size_t count) {
-    KeypointMap map = DeserializeMap(ReadFile(scene_ / "desk.smap"), "desk.smap");
+    KeypointMap map = DeserializeMap(testing::ReadFile(scene_ / "desk.smap"), "desk.smap");
     map.forest = {};
     std::mt19937 random(7);
     std::uniform_real_distribution<double> position(-5, 5);

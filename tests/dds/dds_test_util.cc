@@ -3,7 +3,6 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -15,18 +14,13 @@
 #include <sstream>
 #include <thread>
 
-extern char** environ;
+#include "sextant/core/child_process.h"
+#include "sextant/core/clock.h"
 
 namespace sextant::dds::testing {
 
 std::filesystem::path ConfigFile(const std::string& name) {
   return std::filesystem::path(SEXTANT_DDS_CONFIG_DIR) / name;
-}
-
-std::int64_t RealtimeNs() {
-  timespec t{};
-  clock_gettime(CLOCK_REALTIME, &t);
-  return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
 }
 
 PoseSample MakePose(std::uint64_t frame) {
@@ -130,24 +124,15 @@ Child::Child(const std::vector<std::string>& argv, const std::vector<std::string
   stderr_fd_ = mkstemp(stderr_path);
   unlink(stderr_path);  // the descriptor keeps it readable
 
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
-  posix_spawn_file_actions_adddup2(&actions, stderr_fd_, STDERR_FILENO);
-  std::vector<std::string> environment;
-  for (char** e = environ; *e != nullptr; ++e) environment.emplace_back(*e);
-  environment.insert(environment.end(), env.begin(), env.end());
-  std::vector<char*> args, envp;
-  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  for (const std::string& e : environment) envp.push_back(const_cast<char*>(e.c_str()));
-  envp.push_back(nullptr);
-  const int error =
-      posix_spawn(&pid_, argv[0].c_str(), &actions, nullptr, args.data(), envp.data());
-  posix_spawn_file_actions_destroy(&actions);
+  ChildOptions options;
+  options.extra_env = env;
+  options.output_fd = out[1];
+  options.errors_fd = stderr_fd_;
+  int error = 0;
+  pid_ = SpawnChild(argv, options, &error).value_or(-1);
   close(out[1]);
   stdout_fd_ = out[0];
-  if (error != 0) {
+  if (pid_ < 0) {
     ADD_FAILURE() << "cannot start " << argv[0] << ": " << std::strerror(error);
     pid_ = -1;
   }
@@ -195,9 +180,7 @@ int Child::Wait(std::chrono::milliseconds timeout) {
     if (std::chrono::steady_clock::now() > end) return -1;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  if (WIFEXITED(status_)) return WEXITSTATUS(status_);
-  if (WIFSIGNALED(status_)) return 128 + WTERMSIG(status_);
-  return -1;
+  return ExitCodeOf(status_);
 }
 
 void Child::Signal(int signal) {

@@ -25,7 +25,6 @@ inline std::filesystem::path LoopbackProfile() { return ConfigFile("sextant-loop
 
 // A pose sample whose every field depends on `frame`, so a mix-up shows.
 PoseSample MakePose(std::uint64_t frame);
-std::int64_t RealtimeNs();
 
 // Polls `done` every 2 ms until it holds or `timeout` passes; returns its last value.
 bool WaitFor(const std::function<bool()>& done, std::chrono::milliseconds timeout);

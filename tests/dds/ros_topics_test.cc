@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "dds_test_util.h"
+#include "sextant/core/clock.h"
 #include "sextant/dds/publisher.h"
 #include "sextant/dds/subscriber.h"
 #include "sextant/dds/topics.h"
@@ -79,7 +80,7 @@ std::vector<PoseSample> PublishUntil(Publisher* publisher, const std::atomic<boo
   const auto end = std::chrono::steady_clock::now() + 8s;
   for (std::uint64_t frame = 1; !done && std::chrono::steady_clock::now() < end; ++frame) {
     PoseSample pose = testing::MakePose(frame);
-    pose.stamp_ns = testing::RealtimeNs();
+    pose.stamp_ns = RealtimeNs();
     pose.state = TrackingState::kTracking;
     sent.push_back(pose);
     EXPECT_TRUE(publisher->PublishPose(pose));
@@ -205,7 +206,7 @@ TEST(RosTopicsTest, StaleOdometryPublishesNoMapToOdom) {
   EXPECT_EQ(odometry->Wait(10s), 0);
   PoseSample pose = testing::MakePose(1);
   pose.state = TrackingState::kTracking;
-  pose.stamp_ns = testing::RealtimeNs() + 1'000'000'000;  // 1 s after the last odometry
+  pose.stamp_ns = RealtimeNs() + 1'000'000'000;  // 1 s after the last odometry
   EXPECT_TRUE(publisher->PublishPose(pose));
   EXPECT_EQ(publisher->tf_skipped(), 1u);
 }

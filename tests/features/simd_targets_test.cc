@@ -245,7 +245,7 @@ class SimdTargets : public ::testing::Test {
     }
     if (const auto dir = EnvDir("SEXTANT_SIMD_COMPARE"); !dir.empty()) {
       const Features reference = ReadFeatures(dir / (name + ".features"));
-      const std::string origin = testing::ReadText(dir / (name + ".origin"));
+      const std::string origin = testing::ReadFile(dir / (name + ".origin"));
       for (const Run& run : runs) {
         const std::string what = name + " " + Arch() + " " + run.target + " vs " + origin;
         const Comparison c = Compare(reference, run.features);
@@ -255,7 +255,7 @@ class SimdTargets : public ::testing::Test {
       // The other machine's descriptors, matched here: the same matches, to the bit.
       for (const auto& [index, file] : {std::pair{MatcherIndex::kExact, ".exact.matches"},
                                         std::pair{MatcherIndex::kKdTree, ".kdtree.matches"}}) {
-        const std::string expected = testing::ReadText(dir / (name + file));
+        const std::string expected = testing::ReadFile(dir / (name + file));
         const std::string got = MatchesText(match(reference, index));
         EXPECT_FALSE(expected.empty()) << dir / (name + file);
         EXPECT_EQ(got, expected) << name << file << ": " << Arch() << " differs from " << origin;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "sextant/core/error.h"
+#include "sextant/testing/errors.h"
 
 namespace sextant {
 namespace {
@@ -12,12 +13,7 @@ namespace {
 using ::testing::HasSubstr;
 
 std::string ErrorOf(const KeypointMap& map, const Camera* given, int width, int height) {
-  try {
-    FrameCamera(map, given, width, height);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::InputErrorOf([&] { FrameCamera(map, given, width, height); });
 }
 
 TEST(FrameCameraTest, GivenIntrinsicsWinAndTakeTheFramesSize) {

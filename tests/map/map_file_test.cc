@@ -8,6 +8,7 @@
 
 #include "sextant/core/error.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/errors.h"
 
 namespace sextant {
 namespace {
@@ -64,12 +65,7 @@ void ExpectSameMap(const KeypointMap& a, const KeypointMap& b) {
 }
 
 std::string ErrorOf(const std::string& bytes) {
-  try {
-    DeserializeMap(bytes, "test.smap");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::InputErrorOf([&] { DeserializeMap(bytes, "test.smap"); });
 }
 
 TEST(MapFileTest, RoundTripsThroughAFile) {

@@ -81,11 +81,7 @@ TEST_F(FountainQuarter, FileRoundTripsAndADamagedCopyIsRefused) {
   EXPECT_EQ(loaded.num_detected, result_->map.num_detected);
   EXPECT_EQ(loaded.extractor, result_->map.extractor);
 
-  std::string bytes;
-  {
-    std::ifstream in(dir / "fountain.smap", std::ios::binary);
-    bytes.assign(std::istreambuf_iterator<char>(in), {});
-  }
+  std::string bytes = testing::ReadFile(dir / "fountain.smap");
   bytes[bytes.size() / 2] = static_cast<char>(bytes[bytes.size() / 2] ^ 1);
   {
     std::ofstream out(dir / "flipped.smap", std::ios::binary);

@@ -21,13 +21,6 @@ namespace {
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-std::string ReadAll(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
 Chart TwoBarChart() {
   Chart chart;
   chart.title = "Tall and zero";
@@ -64,7 +57,7 @@ TEST(WriteChart, BarChartWritesPngSvgAndJson) {
   EXPECT_EQ(image.cols, 800);
   EXPECT_EQ(image.rows, 500);
 
-  const std::string svg = ReadAll(scratch / "bars.svg");
+  const std::string svg = testing::ReadFile(scratch / "bars.svg");
   EXPECT_THAT(svg, HasSubstr("<svg"));
   EXPECT_THAT(svg, HasSubstr("</svg>"));
   EXPECT_THAT(svg, HasSubstr("800px"));
@@ -110,7 +103,7 @@ TEST(WriteChart, JsonHoldsTheInputNumbersExactly) {
   chart.series.push_back(StackedBarSeries("stack", {2, 4e-17, 5}));
   WriteChart(chart, scratch / "exact", ChartFormats::kSvg);
 
-  const nlohmann::json json = nlohmann::json::parse(ReadAll(scratch / "exact.json"));
+  const nlohmann::json json = nlohmann::json::parse(testing::ReadFile(scratch / "exact.json"));
   EXPECT_EQ(json.at("title"), "Exact");
   EXPECT_EQ(json.at("x_label"), "x");
   EXPECT_EQ(json.at("y_label"), "y");
@@ -148,7 +141,7 @@ TEST(WriteChart, LineChartWithErrorBarsRenders) {
   EXPECT_EQ(image.cols, 800);
   EXPECT_EQ(image.rows, 500);
   EXPECT_GT(CountColouredPixels(image, 0, image.cols, image.rows / 5, image.rows), 1000);
-  const nlohmann::json json = nlohmann::json::parse(ReadAll(scratch / "lines.json"));
+  const nlohmann::json json = nlohmann::json::parse(testing::ReadFile(scratch / "lines.json"));
   EXPECT_EQ(json.at("x").get<std::vector<double>>(), chart.x);
   EXPECT_EQ(json.at("series")[1].at("kind"), "line");
 }
@@ -190,7 +183,7 @@ TEST(WriteChart, XYLinesWithGapsRender) {
   const int y0 = image.rows / 5, y1 = image.rows * 9 / 10;
   EXPECT_GT(CountColouredPixels(image, image.cols / 8, image.cols * 3 / 8, y0, y1), 200);
   EXPECT_EQ(CountColouredPixels(image, image.cols * 5 / 8, image.cols * 7 / 8, y0, y1), 0);
-  const nlohmann::json json = nlohmann::json::parse(ReadAll(scratch / "xy.json"));
+  const nlohmann::json json = nlohmann::json::parse(testing::ReadFile(scratch / "xy.json"));
   EXPECT_TRUE(json["series"][0]["values"][5].is_null());
   EXPECT_EQ(json["series"][1]["x"].size(), 2u);
 }

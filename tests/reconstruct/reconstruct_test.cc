@@ -19,6 +19,7 @@
 #include "sextant/reconstruct/subprocess.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/errors.h"
 
 namespace sextant::reconstruct {
 namespace {
@@ -43,15 +44,7 @@ cv::Mat Shifted(const cv::Mat& image, int dx) {
   return out;
 }
 
-template <typename F>
-std::string InputErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no InputError)";
-}
+using testing::InputErrorOf;
 
 TEST(Options, CheckNamesTheField) {
   ReconstructOptions o;
@@ -298,8 +291,7 @@ class FakeColmap : public ::testing::Test {
     ::setenv("FAKE_MODEL", model.c_str(), 1);
   }
   std::string Calls() {
-    std::ifstream in(calls_);
-    std::string text((std::istreambuf_iterator<char>(in)), {});
+    std::string text = testing::ReadFile(calls_);
     fs::remove(calls_);
     return text;
   }
@@ -335,12 +327,8 @@ TEST_F(FakeColmap, ResumesFromTheFirstChangedStage) {
   options_.intrinsics = "300,300,159.5,119.5";
   Reconstruct(options_);
   EXPECT_EQ(Calls(), "feature_extractor\nsequential_matcher\nmapper\n");
-  EXPECT_THAT(
-      [&] {
-        std::ifstream in(options_.work / "stages" / "features.done");
-        return std::string((std::istreambuf_iterator<char>(in)), {});
-      }(),
-      HasSubstr("300,300,160,120"));  // COLMAP's corner-origin principal point
+  EXPECT_THAT(testing::ReadFile(options_.work / "stages" / "features.done"),
+              HasSubstr("300,300,160,120"));  // COLMAP's corner-origin principal point
 
   // A distance scale: the two centres end up that far apart.
   options_.scale_from = "distance:00.png,02.png,2.5";

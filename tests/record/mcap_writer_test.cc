@@ -22,11 +22,6 @@ namespace {
 
 const std::string kMagic("\x89MCAP0\r\n", 8);
 
-std::string ReadFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
 std::uint64_t Le(const std::string& b, std::size_t at, int n) {
   EXPECT_LE(at + n, b.size());
   std::uint64_t v = 0;
@@ -79,7 +74,7 @@ struct Layout {
 
 Layout Parse(const std::filesystem::path& path) {
   Layout l;
-  l.bytes = ReadFile(path);
+  l.bytes = testing::ReadFile(path);
   const std::string& b = l.bytes;
   EXPECT_GE(b.size(), 8u + 9 + 8 + 9 + 20 + 8);
   if (b.size() < 8u + 9 + 8 + 9 + 20 + 8) return l;
@@ -280,7 +275,7 @@ TEST(McapWriterTest, AbandonedRecordingLeavesNothingAndKeepsTheOldTarget) {
     writer.WriteMessage(channel, 0, 1, 1, Payload("abc"));
   }  // never closed: an error or a signal on the way
   EXPECT_FALSE(std::filesystem::exists(dir / "run.mcap.part"));
-  EXPECT_EQ(ReadFile(dir / "run.mcap"), "an older recording");
+  EXPECT_EQ(testing::ReadFile(dir / "run.mcap"), "an older recording");
 }
 
 TEST(McapWriterTest, UnknownIdsAreInputErrors) {

@@ -35,8 +35,7 @@ TEST(Ros2RecorderTest, OneSchemaPerTypeAndOneChannelPerTopic) {
     EXPECT_EQ(recorder.topic_count(), 2u);
     recorder.Close();
   }
-  std::ifstream in(dir / "run.mcap", std::ios::binary);
-  const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const std::string bytes = testing::ReadFile(dir / "run.mcap");
   const std::string definition = *Ros2MessageDefinition("geometry_msgs/msg/PoseStamped");
   // Once in the data section and once in the summary.
   EXPECT_EQ(Count(bytes, definition), 2u);

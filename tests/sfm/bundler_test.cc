@@ -14,6 +14,7 @@
 #include "sextant/core/error.h"
 #include "sextant/sfm/bundler.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/errors.h"
 
 namespace sextant {
 namespace {
@@ -52,16 +53,7 @@ std::string CameraText(double f, double k1, double k2, const Eigen::Matrix3d& R,
   return s.str();
 }
 
-template <typename F>
-std::string InputErrorOf(F f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected InputError";
-  return {};
-}
+using testing::InputErrorOf;
 
 class BundlerTest : public ::testing::Test {
  protected:

@@ -14,6 +14,7 @@
 #include "sextant/core/error.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/errors.h"
 
 namespace sextant {
 namespace {
@@ -33,31 +34,11 @@ constexpr const char* kImages =
     "\n";
 constexpr const char* kPoints = "1 0 0 5 255 0 0 0.5 1 0\n";
 
-// The message of the InputError thrown by `f`, or a failure when none is thrown.
-template <typename F>
-std::string InputErrorOf(F f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected InputError, got " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "expected InputError, nothing thrown";
-  return {};
-}
+using testing::InputErrorOf;
 
 void WriteFile(const fs::path& path, const std::string& bytes) {
   std::ofstream out(path, std::ios::binary);
   out << bytes;
-}
-
-std::string ReadFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 fs::path WriteTextModel(const ScratchDir& scratch, const std::string& cameras,
@@ -251,9 +232,9 @@ class ColmapBinaryErrors : public ::testing::Test {
     const ScratchDir scratch;
     Reconstruction rec = ReadColmap(WriteTextModel(scratch, kCameras, kImages, kPoints));
     WriteColmapBinary(rec, scratch / "bin");
-    cameras_ = ReadFile(scratch / "bin" / "cameras.bin");
-    images_ = ReadFile(scratch / "bin" / "images.bin");
-    points_ = ReadFile(scratch / "bin" / "points3D.bin");
+    cameras_ = testing::ReadFile(scratch / "bin" / "cameras.bin");
+    images_ = testing::ReadFile(scratch / "bin" / "images.bin");
+    points_ = testing::ReadFile(scratch / "bin" / "points3D.bin");
   }
   std::string cameras_, images_, points_;
 };

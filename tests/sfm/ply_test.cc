@@ -10,6 +10,7 @@
 #include "sextant/core/error.h"
 #include "sextant/sfm/ply.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/errors.h"
 
 namespace sextant {
 namespace {
@@ -26,16 +27,7 @@ void Append(std::string* bytes, T value) {
   bytes->append(buffer, sizeof(T));
 }
 
-template <typename F>
-std::string InputErrorOf(F f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected InputError";
-  return {};
-}
+using testing::InputErrorOf;
 
 PointCloud Parse(const std::string& bytes, const std::string& name = "cloud.ply") {
   std::istringstream in(bytes);

@@ -7,6 +7,7 @@
 #include "sextant/core/error.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/errors.h"
 #include "sextant/testing/pose_matchers.h"
 
 namespace sextant {
@@ -14,12 +15,7 @@ namespace {
 
 std::string ErrorOf(const std::string& text) {
   std::istringstream in(text);
-  try {
-    ReadPosedCameras(in, "cams.txt");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::InputErrorOf([&] { ReadPosedCameras(in, "cams.txt"); });
 }
 
 TEST(PosedCamerasTest, SharedListAgreesWithTheColmapModel) {

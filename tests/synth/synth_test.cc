@@ -20,13 +20,6 @@
 namespace sextant::synth {
 namespace {
 
-std::string ReadBytes(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // Coarse textures keep scene building quick in Debug and sanitizer builds; the geometry is the
 // default scene's (textures draw from their own random stream).
 SceneOptions QuickScene() {
@@ -267,7 +260,7 @@ TEST(Capture, SameOptionsSameBytesAnotherSeedAnotherScene) {
     if (!entry.is_regular_file()) continue;
     const auto relative = std::filesystem::relative(entry.path(), a.path());
     ASSERT_TRUE(std::filesystem::exists(b.path() / relative)) << relative;
-    ASSERT_EQ(ReadBytes(entry.path()), ReadBytes(b.path() / relative)) << relative;
+    ASSERT_EQ(testing::ReadFile(entry.path()), testing::ReadFile(b.path() / relative)) << relative;
     ++files;
   }
   // train: 4 images, list, 3 model files, cloud; query: image, list; video: 4 frames, 3 lists.
@@ -276,7 +269,7 @@ TEST(Capture, SameOptionsSameBytesAnotherSeedAnotherScene) {
   WriteCapture(o, c.path());
   for (const char* file :
        {"train/images/train_000.png", "train/cloud.ply", "video/frames/000002.png"}) {
-    EXPECT_NE(ReadBytes(a / file), ReadBytes(c / file)) << file;
+    EXPECT_NE(testing::ReadFile(a / file), testing::ReadFile(c / file)) << file;
   }
 }
 

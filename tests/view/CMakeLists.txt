@@ -3,7 +3,7 @@
 # tests/js): Foxglove's own FoxgloveClient and headless Chromium on the page, while sextantd
 # replays the daemon tests' desk scene. Each Node test has its own DDS domain (210..219).
 sextant_add_test(view protocol SOURCES protocol_test.cc DEPS sextant::view nlohmann_json::nlohmann_json)
-sextant_add_test(view server SOURCES server_test.cc DEPS sextant::view)
+sextant_add_test(view server SOURCES server_test.cc DEPS sextant::view sextant_testing)
 
 # The daemon only feeds the view here. A sanitizer build's own sextantd locates a frame in
 # seconds (its locate stage "stalls" every few frames), too slow to feed a page, so those builds

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "sextant/core/error.h"
+#include "sextant/testing/errors.h"
 #include "sextant/view/view_server.h"
 
 namespace sextant::view {
@@ -59,12 +60,7 @@ std::string StatusLine(const std::string& response) {
 }
 
 std::string ErrorOf(const ViewServerOptions& options) {
-  try {
-    options.Check();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::InputErrorOf([&] { options.Check(); });
 }
 
 TEST(ViewServerOptions, RefusesPortsOutsideTcpsRange) {

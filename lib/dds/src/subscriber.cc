@@ -1,4 +1,5 @@
 #include "sextant/dds/subscriber.h"
+#include "sextant/core/clock.h"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -56,12 +57,6 @@ void SubscriberOptions::Check() const {
 }
 
 namespace {
-
-std::int64_t RealtimeNs() {
-  timespec t{};
-  clock_gettime(CLOCK_REALTIME, &t);
-  return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
-}
 
 // The registered (DDS) type name each topic kind carries.
 std::string TypeName(TopicKind kind) {

@@ -1,8 +1,5 @@
 #include "sextant/reconstruct/subprocess.h"
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -12,9 +9,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "sextant/core/child_process.h"
 #include "sextant/core/error.h"
-
-extern char** environ;
 
 namespace sextant::reconstruct {
 
@@ -44,34 +40,21 @@ std::optional<fs::path> FindProgram(const std::string& name) {
 int RunProcess(const std::vector<std::string>& argv, const fs::path& log,
                const std::vector<std::string>& extra_env) {
   if (argv.empty()) throw InputError("RunProcess: no program");
-  std::vector<char*> args;
-  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  std::vector<std::string> env_strings(extra_env);
-  for (char** e = environ; *e != nullptr; ++e) env_strings.emplace_back(*e);
-  std::vector<char*> env;
-  for (const std::string& e : env_strings) env.push_back(const_cast<char*>(e.c_str()));
-  env.push_back(nullptr);
-
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(),
-                                   O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  pid_t pid = 0;
-  const int error = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), env.data());
-  posix_spawn_file_actions_destroy(&actions);
-  if (error != 0) {
+  ChildOptions options;
+  options.extra_env = extra_env;
+  options.output_file = log;
+  options.append_output = true;
+  options.errors_with_output = true;
+  options.stdin_from_null = true;
+  int error = 0;
+  const std::optional<pid_t> pid = SpawnChild(argv, options, &error);
+  if (!pid) {
     errno = error;
     ThrowIoError("cannot start " + argv[0], log);
   }
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) ThrowIoError("cannot wait for " + argv[0], log);
-  }
-  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-  return WEXITSTATUS(status);
+  const std::optional<int> code = WaitForChild(*pid);
+  if (!code) ThrowIoError("cannot wait for " + argv[0], log);
+  return *code;
 }
 
 std::string TailOfFile(const fs::path& path, int lines) {

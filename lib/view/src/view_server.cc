@@ -1,4 +1,5 @@
 #include "sextant/view/view_server.h"
+#include "sextant/core/clock.h"
 
 #include <arpa/inet.h>
 #include <fmt/format.h>
@@ -22,12 +23,6 @@ namespace {
 // The trajectory goes out whole, so at most this often (the page takes it once, then follows
 // the poses; Foxglove redraws it each time).
 constexpr std::chrono::milliseconds kTrajectoryPeriod{1000};
-
-std::int64_t RealtimeNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 bool IsIpAddress(const std::string& text) {
   unsigned char buffer[sizeof(in6_addr)];

@@ -18,6 +18,9 @@ inline std::int64_t ClockNs(clockid_t clock) {
 // CLOCK_MONOTONIC (what std::chrono::steady_clock reads on Linux, and V4L2 buffer stamps use).
 inline std::int64_t MonotonicNs() { return ClockNs(CLOCK_MONOTONIC); }
 
+// CLOCK_REALTIME: the stamps of messages (ROS header stamps, MCAP log times).
+inline std::int64_t RealtimeNs() { return ClockNs(CLOCK_REALTIME); }
+
 // The same instant on CLOCK_REALTIME, through the clocks' current offset.
 inline std::int64_t RealtimeFromMonotonic(std::int64_t monotonic_ns) {
   const std::int64_t realtime = ClockNs(CLOCK_REALTIME);

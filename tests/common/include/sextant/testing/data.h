@@ -71,9 +71,9 @@ inline void WriteText(const std::filesystem::path& path, const std::string& text
   std::ofstream(path) << text;
 }
 
-// A whole text file; empty when it cannot be read.
-inline std::string ReadText(const std::filesystem::path& path) {
-  std::ifstream in(path);
+// A whole file, its bytes as they are; empty when it cannot be read.
+inline std::string ReadFile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
   std::ostringstream text;
   text << in.rdbuf();
   return text.str();
