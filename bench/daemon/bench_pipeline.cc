@@ -31,6 +31,7 @@
 #include <thread>
 
 #include "dds_sink.h"
+#include "opencv_baseline.h"
 #include "sextant/capture/replay.h"
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
@@ -194,57 +195,22 @@ RunResult RunPipeline(const std::string& name, const std::filesystem::path& vide
 // The single-threaded OpenCV loop on the same frames.
 RunResult RunOpenCvBaseline(const std::vector<cv::Mat>& frames, const KeypointMap& map,
                             const Camera& camera, const std::vector<Truth>& truth) {
-  cv::Mat train(static_cast<int>(map.size()), kDescriptorSize, CV_32F);
-  for (std::size_t i = 0; i < map.size(); ++i) {
-    const std::uint8_t* d = map.descriptors.data() + map.descriptor_offsets[i] * kDescriptorSize;
-    for (int j = 0; j < kDescriptorSize; ++j) train.at<float>(static_cast<int>(i), j) = d[j];
-  }
-  cv::FlannBasedMatcher flann;
-  flann.add(train);
-  flann.train();
-  auto sift = cv::SIFT::create();
-  const cv::Matx33d K(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
+  bench::OpenCvBaseline baseline(map, camera, /*every_descriptor=*/false);
   RunResult run;
   run.name = "opencv loop";
   const auto start = Clock::now();
   for (std::size_t f = 0; f < frames.size(); ++f) {
     const auto frame_start = Clock::now();
-    std::vector<cv::KeyPoint> keypoints;
-    cv::Mat descriptors;
-    sift->detectAndCompute(frames[f], cv::noArray(), keypoints, descriptors);
-    std::vector<std::vector<cv::DMatch>> knn;
-    if (!keypoints.empty()) flann.knnMatch(descriptors, knn, 2);
-    std::vector<cv::Point3d> objects;
-    std::vector<cv::Point2d> pixels;
-    for (const auto& m : knn) {
-      if (m.size() == 2 && m[0].distance < 0.8f * m[1].distance) {
-        const Eigen::Vector3d& p = map.positions[static_cast<std::size_t>(m[0].trainIdx)];
-        objects.emplace_back(p.x(), p.y(), p.z());
-        const cv::KeyPoint& k = keypoints[static_cast<std::size_t>(m[0].queryIdx)];
-        pixels.emplace_back(k.pt.x, k.pt.y);  // OpenCV's pixel centres, as Sextant's
-      }
-    }
-    cv::Mat rvec, tvec;
-    std::vector<int> inliers;
-    bool ok = objects.size() >= 6 &&
-              cv::solvePnPRansac(objects, pixels, K, cv::noArray(), rvec, tvec, false, 10000, 4.0f,
-                                 0.9999, inliers, cv::SOLVEPNP_AP3P) &&
-              inliers.size() >= 12;
+    bench::OpenCvBaseline::Frame frame;
+    baseline.Extract(frames[f], &frame);
+    baseline.MatchAndSolve(&frame);
     ++run.frames;
     ++run.published;
     run.latency_ms.push_back(
         std::chrono::duration<double, std::milli>(Clock::now() - frame_start).count());
-    if (!ok) continue;
+    if (!frame.tracked) continue;
     ++run.tracked;
-    cv::Matx33d R;
-    cv::Rodrigues(rvec, R);
-    Eigen::Matrix3d r;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) r(i, j) = R(i, j);
-    const Rigid3 cam_from_world{
-        Eigen::Quaterniond(r),
-        Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2))};
-    Score(cam_from_world.Inverse(), f, truth, &run);
+    Score(bench::OpenCvBaseline::CamFromWorld(frame).Inverse(), f, truth, &run);
   }
   run.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return run;

@@ -353,7 +353,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000000));
   app.add_option("--json", json_out, "write the results as JSON");
   CLI11_PARSE(app, argc, argv);
-  try {
+  return bench::RunOrReport([&] {
     cv::setNumThreads(1);
     fmt::print("sextant-sift {} vectorised for {}\n", kSextantSiftVersion,
                SextantSiftInstructionSet());
@@ -384,15 +384,8 @@ int main(int argc, char** argv) {
     }
     nlohmann::json all = nlohmann::json::array();
     for (const FrameSet& set : sets) all.push_back(RunFrameSet(set, repeats, true));
-    if (!json_out.empty()) {
-      const nlohmann::json doc = {{"instruction_set", SextantSiftInstructionSet()},
-                                  {"sextant_sift_version", kSextantSiftVersion},
-                                  {"frame_sets", all}};
-      WriteFileAtomically(json_out, [&](std::ostream& out) { out << doc.dump(2) << "\n"; });
-    }
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return 1;
-  }
-  return 0;
+    bench::WriteJsonReport(json_out, {{"instruction_set", SextantSiftInstructionSet()},
+                                      {"sextant_sift_version", kSextantSiftVersion},
+                                      {"frame_sets", all}});
+  });
 }

@@ -197,18 +197,12 @@ int main(int argc, char** argv) {
   if (scenes.empty()) {
     scenes = {"strecha_fountain_P11_quarter", "strecha_fountain_P11", "strecha_herzjesu_P25"};
   }
-  try {
+  return sextant::bench::RunOrReport([&] {
     cv::setNumThreads(1);  // one core per extraction (ParallelFor gives --threads of them)
     nlohmann::json all = nlohmann::json::array();
-    for (const std::string& s : scenes)
+    for (const std::string& s : scenes) {
       all.push_back(sextant::RunScene(data / s, threads, sweep, exact));
-    if (!json_out.empty()) {
-      const std::string text = all.dump(2);
-      sextant::WriteFileAtomically(json_out, [&](std::ostream& out) { out << text << "\n"; });
     }
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return 1;
-  }
-  return 0;
+    sextant::bench::WriteJsonReport(json_out, all);
+  });
 }

@@ -13,5 +13,5 @@ sextant_set_warnings(bench_ransac_bounds)
 # what a frame costs on another architecture by running it under qemu.
 add_executable(bench_frame_cost frame_cost.cc)
 target_link_libraries(bench_frame_cost PRIVATE sextant::localize sextant::map sextant::image
-                      opencv_calib3d opencv_features2d CLI11::CLI11 fmt::fmt)
+                      sextant_bench_common opencv_calib3d opencv_features2d CLI11::CLI11 fmt::fmt)
 sextant_set_warnings(bench_frame_cost)

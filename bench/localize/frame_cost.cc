@@ -23,6 +23,8 @@
 #include <string>
 #include <vector>
 
+#include "bench_data.h"
+#include "opencv_baseline.h"
 #include "sextant/image/gray_decoder.h"
 #include "sextant/localize/localizer.h"
 #include "sextant/map/map_file.h"
@@ -90,64 +92,19 @@ Result RunSextantSift(const KeypointMap& map, const std::vector<cv::Mat>& frames
 // OpenCV's loop; with sift_only, its extraction alone.
 Result RunOpenCv(const KeypointMap& map, const std::vector<cv::Mat>& frames, const Camera& camera,
                  bool sift_only) {
-  // The map's descriptor rows, each with its keypoint.
-  std::vector<std::uint32_t> keypoint_of_row;
-  for (std::uint32_t k = 0; k < map.size(); ++k) {
-    for (std::uint32_t r = map.descriptor_offsets[k]; r < map.descriptor_offsets[k + 1]; ++r) {
-      keypoint_of_row.push_back(k);
-    }
-  }
-  cv::Mat train(static_cast<int>(map.num_descriptors()), kDescriptorSize, CV_8U,
-                const_cast<std::uint8_t*>(map.descriptors.data()));
-  cv::Mat train_f;
-  train.convertTo(train_f, CV_32F);
-  cv::FlannBasedMatcher flann;
-  flann.add(train_f);
-  flann.train();
-  auto sift = cv::SIFT::create();
-  const cv::Matx33d K(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
+  bench::OpenCvBaseline baseline(map, camera, /*every_descriptor=*/true);
   Result result;
   for (const cv::Mat& gray : frames) {
     const auto t0 = Clock::now();
-    std::vector<cv::KeyPoint> keypoints;
-    cv::Mat descriptors;
-    sift->detectAndCompute(gray, cv::noArray(), keypoints, descriptors);
+    bench::OpenCvBaseline::Frame frame;
+    baseline.Extract(gray, &frame);
     if (sift_only) {
-      result.ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-      result.tracked += !keypoints.empty();
-      continue;
-    }
-    std::vector<std::vector<cv::DMatch>> knn;
-    if (!keypoints.empty()) flann.knnMatch(descriptors, knn, 2);
-    std::vector<cv::Point2d> pixels;
-    std::vector<cv::Point3d> objects;
-    for (const auto& m : knn) {
-      if (m.size() < 2 || m[0].distance >= 0.8f * m[1].distance) continue;
-      const cv::KeyPoint& k = keypoints[static_cast<std::size_t>(m[0].queryIdx)];
-      const Eigen::Vector3d& X =
-          map.positions[keypoint_of_row[static_cast<std::size_t>(m[0].trainIdx)]];
-      pixels.emplace_back(k.pt.x, k.pt.y);
-      objects.emplace_back(X.x(), X.y(), X.z());
-    }
-    bool tracked = false;
-    if (objects.size() >= 6) {
-      cv::Mat rvec, tvec;
-      std::vector<int> inliers;
-      tracked = cv::solvePnPRansac(objects, pixels, K, cv::noArray(), rvec, tvec, false, 10000,
-                                   4.0f, 0.9999, inliers, cv::SOLVEPNP_AP3P) &&
-                inliers.size() >= 12;
-      if (tracked) {
-        std::vector<cv::Point3d> in_obj;
-        std::vector<cv::Point2d> in_px;
-        for (int i : inliers) {
-          in_obj.push_back(objects[static_cast<std::size_t>(i)]);
-          in_px.push_back(pixels[static_cast<std::size_t>(i)]);
-        }
-        cv::solvePnPRefineLM(in_obj, in_px, K, cv::noArray(), rvec, tvec);
-      }
+      result.tracked += !frame.keypoints.empty();
+    } else {
+      baseline.MatchAndSolve(&frame, /*refine=*/true);
+      result.tracked += frame.tracked;
     }
     result.ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-    result.tracked += tracked;
   }
   return result;
 }
@@ -170,7 +127,7 @@ int main(int argc, char** argv) {
   app.add_option("--count", count, "frames to track (default 10; 0: the set-up alone)")
       ->check(CLI::NonNegativeNumber);
   CLI11_PARSE(app, argc, argv);
-  try {
+  return bench::RunOrReport([&] {
     cv::setNumThreads(1);  // one core, and one stream of instructions to count
     auto map = std::make_shared<const KeypointMap>(ReadMap(map_path));
     if (map->images.empty()) throw std::runtime_error("the map has no training camera");
@@ -190,7 +147,7 @@ int main(int argc, char** argv) {
                          : RunOpenCv(*map, frames, camera, which == "opencv-sift");
     if (count == 0) {
       fmt::print("{}: set-up only\n", which);
-      return 0;
+      return;
     }
     std::vector<double> sorted = r.ms;
     std::sort(sorted.begin(), sorted.end());
@@ -198,9 +155,5 @@ int main(int argc, char** argv) {
         "{}: {} frames of {}x{}, {} tracked (or with features), median {:.2f} ms per frame\n",
         which, count, frames.front().cols, frames.front().rows, r.tracked,
         sorted[sorted.size() / 2]);
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return 1;
-  }
-  return 0;
+  });
 }

@@ -230,7 +230,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000000));
   app.add_option("--json", json_out, "write the results as JSON");
   CLI11_PARSE(app, argc, argv);
-  try {
+  return bench::RunOrReport([&] {
     cv::setNumThreads(1);  // one core each, as in shared/notes/sift-baseline.md
     nlohmann::json all = nlohmann::json::array();
     const auto quarter = data / "strecha_fountain_P11_quarter";
@@ -247,13 +247,6 @@ int main(int argc, char** argv) {
       const Frame frame = MakeFrame(full / "images" / f_cams[6].name, f_cams[6], 1280, 720);
       all.push_back(RunFrame("1280x720 (fountain 0006, full map)", *map, map, frame, repeats));
     }
-    if (!json_out.empty()) {
-      const std::string text = all.dump(2);
-      WriteFileAtomically(json_out, [&](std::ostream& out) { out << text << "\n"; });
-    }
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return 1;
-  }
-  return 0;
+    bench::WriteJsonReport(json_out, all);
+  });
 }

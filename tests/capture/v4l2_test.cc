@@ -194,13 +194,18 @@ TEST(V4l2StreamTest, DequeueRequeueCycle) {
               static_cast<double>(offset_ns), 5e6);
 }
 
-TEST(V4l2StreamTest, PacedAtTheNegotiatedRate) {
-  FakeV4l2Options fake = FakeOptions({V4L2_PIX_FMT_YUYV});
+// A fake camera that can run at up to 200 fps in real time, opened at `fps`.
+Camera OpenPacedFake(std::uint32_t fourcc, double fps) {
+  FakeV4l2Options fake = FakeOptions({fourcc});
   fake.paced = true;
   fake.max_fps = 200;
   V4l2Options options = CameraOptions();
-  options.fps = 100;
-  const Camera camera = OpenFake(fake, options);
+  options.fps = fps;
+  return OpenFake(fake, options);
+}
+
+TEST(V4l2StreamTest, PacedAtTheNegotiatedRate) {
+  const Camera camera = OpenPacedFake(V4L2_PIX_FMT_YUYV, 100);
   EXPECT_DOUBLE_EQ(camera.source->nominal_fps(), 100);
   cv::Mat gray;
   FrameStamp stamp, first;
@@ -220,12 +225,7 @@ TEST(V4l2StreamTest, PacedAtTheNegotiatedRate) {
 }
 
 TEST(V4l2StreamTest, ALateReaderLosesFramesLikeARealCamera) {
-  FakeV4l2Options fake = FakeOptions({V4L2_PIX_FMT_GREY});
-  fake.paced = true;
-  fake.max_fps = 200;
-  V4l2Options options = CameraOptions();
-  options.fps = 200;
-  const Camera camera = OpenFake(fake, options);
+  const Camera camera = OpenPacedFake(V4L2_PIX_FMT_GREY, 200);
   cv::Mat gray;
   FrameStamp stamp;
   ASSERT_EQ(ReadFrame(camera.source.get(), &gray, &stamp), ReadStatus::kFrame);

@@ -3,8 +3,7 @@ sextant_add_test(cli cli_test
   DEPS sextant::map sextant_testing nlohmann_json::nlohmann_json
   NEEDS_DATA CliTest.BuildInfoAndExportOnTheQuarterFountain
              CliTest.BadInputExitsOneWithAMessageAndWritesNothing
-             CliTest.LocateAndEvalTheQuarterFountainQueries
-             CliTest.LocateRefusesBadIntrinsicsAndReportsUnreadableImages
+             CliOnQuarterMap.*
              CliTest.EvalPaperRunsThePaperExperiment)
 target_compile_definitions(test_cli_cli_test PRIVATE SEXTANT_CLI="$<TARGET_FILE:sextant>")
 add_dependencies(test_cli_cli_test sextant)

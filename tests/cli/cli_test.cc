@@ -40,6 +40,18 @@ std::filesystem::path Quarter() {
   return ::testing::AssertionFailure() << r.output;
 }
 
+// The cases that locate against the quarter fountain's map, built anew for each in `dir`.
+class CliOnQuarterMap : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    scene = Quarter();
+    ASSERT_FALSE(scene.empty());
+    ASSERT_TRUE(BuildQuarterMap(dir / "q.smap"));
+  }
+  sextant::testing::ScratchDir dir;
+  std::filesystem::path scene;
+};
+
 TEST(CliTest, HelpAndVersionExitZero) {
   EXPECT_EQ(Sextant("--help").exit_code, 0);
   EXPECT_EQ(Sextant("map build --help").exit_code, 0);
@@ -124,11 +136,7 @@ TEST(CliTest, BadInputExitsOneWithAMessageAndWritesNothing) {
   EXPECT_EQ(entries, 1);
 }
 
-TEST(CliTest, LocateAndEvalTheQuarterFountainQueries) {
-  sextant::testing::ScratchDir dir;
-  const std::filesystem::path scene = Quarter();
-  ASSERT_FALSE(scene.empty());
-  ASSERT_TRUE(BuildQuarterMap(dir / "q.smap"));
+TEST_F(CliOnQuarterMap, LocateAndEvalTheQuarterFountainQueries) {
   CommandResult r;
   {
     std::ofstream list(dir / "queries.txt");
@@ -160,11 +168,7 @@ TEST(CliTest, LocateAndEvalTheQuarterFountainQueries) {
   EXPECT_NEAR(std::stod(r.output.substr(at + 6)), 1.0, 1e-3) << r.output;
 }
 
-TEST(CliTest, LocateRefusesBadIntrinsicsAndReportsUnreadableImages) {
-  sextant::testing::ScratchDir dir;
-  const std::filesystem::path scene = Quarter();
-  ASSERT_FALSE(scene.empty());
-  ASSERT_TRUE(BuildQuarterMap(dir / "q.smap"));
+TEST_F(CliOnQuarterMap, LocateRefusesBadIntrinsicsAndReportsUnreadableImages) {
   CommandResult r;
   std::filesystem::create_directories(dir / "imgs");
   std::filesystem::copy_file(scene / "images" / "0002.jpg", dir / "imgs" / "0002.jpg");

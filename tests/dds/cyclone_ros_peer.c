@@ -74,6 +74,19 @@ static dds_entity_t Reader(dds_entity_t participant, const dds_topic_descriptor_
   return reader;
 }
 
+/* A reliable writer, as robot_state_publisher, most odometry nodes and RViz publish. */
+static dds_entity_t ReliableWriter(dds_entity_t participant, const dds_topic_descriptor_t* type,
+                                   const char* topic_name) {
+  const dds_entity_t topic =
+      Check(dds_create_topic(participant, type, topic_name, NULL, NULL), "dds_create_topic");
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  const dds_entity_t writer =
+      Check(dds_create_writer(participant, topic, qos, NULL), "dds_create_writer");
+  dds_delete_qos(qos);
+  return writer;
+}
+
 /* Calls print(sample) for each valid sample until `count` or the deadline; returns how many. */
 static long Take(dds_entity_t participant, dds_entity_t reader, long count, double timeout_s,
                  long (*print)(const void* sample)) {
@@ -173,15 +186,8 @@ static void StampNow(builtin_interfaces_msg_dds__Time_* stamp) {
 static int PublishOdometry(dds_entity_t participant, char** argv) {
   const double rate_hz = strtod(argv[5], NULL), seconds = strtod(argv[6], NULL);
   if (!(rate_hz > 0)) return 2;
-  const dds_entity_t topic =
-      Check(dds_create_topic(participant, &tf2_msgs_msg_dds__TFMessage__desc, "rt/tf", NULL, NULL),
-            "dds_create_topic");
-  /* Reliable, as robot_state_publisher and most odometry nodes publish tf. */
-  dds_qos_t* qos = dds_create_qos();
-  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
   const dds_entity_t writer =
-      Check(dds_create_writer(participant, topic, qos, NULL), "dds_create_writer");
-  dds_delete_qos(qos);
+      ReliableWriter(participant, &tf2_msgs_msg_dds__TFMessage__desc, "rt/tf");
   geometry_msgs_msg_dds__TransformStamped_ t;
   memset(&t, 0, sizeof t);
   t.header.frame_id = argv[3];
@@ -209,15 +215,8 @@ static int PublishOdometry(dds_entity_t participant, char** argv) {
 
 static int PublishInitialPose(dds_entity_t participant, char** argv) {
   const double timeout_s = strtod(argv[4], NULL);
-  const dds_entity_t topic =
-      Check(dds_create_topic(participant, &geometry_msgs_msg_dds__PoseWithCovarianceStamped__desc,
-                             "rt/initialpose", NULL, NULL),
-            "dds_create_topic");
-  dds_qos_t* qos = dds_create_qos();
-  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
-  const dds_entity_t writer =
-      Check(dds_create_writer(participant, topic, qos, NULL), "dds_create_writer");
-  dds_delete_qos(qos);
+  const dds_entity_t writer = ReliableWriter(
+      participant, &geometry_msgs_msg_dds__PoseWithCovarianceStamped__desc, "rt/initialpose");
   Ready();
   const dds_time_t deadline = dds_time() + (dds_duration_t)(timeout_s * 1e9);
   dds_publication_matched_status_t matched;

@@ -269,18 +269,8 @@ TEST(RoundTripTest, ReliableAndBestEffortReadersBothMatch) {
 
 TEST(StatusTest, LateJoinerGetsTheLastStatus) {
   const auto publisher = Publisher::Create(PublisherOn(104, "cam_d", false));
-  StatusSample status;
-  status.state = "tracking";
-  status.map_path = "/maps/fountain.smap";
-  status.map_id = "abc123";
-  status.source = "v4l2:/dev/video0 640x480 MJPG";
-  status.message = "all good";
-  status.fps = 29.5;
-  status.uptime_s = 12.5;
-  status.frames_captured = 370;
-  status.poses_published = 360;
-  status.skipped_frames = 4;
-  status.drops = {1, 2, 3, 0};
+  StatusSample status = testing::MakeStatus();
+  status.stalled_stage.clear();
   StatusSample older = status;
   older.state = "starting";
   ASSERT_TRUE(publisher->PublishStatus(older));

@@ -23,6 +23,25 @@ std::filesystem::path ConfigFile(const std::string& name) {
   return std::filesystem::path(SEXTANT_DDS_CONFIG_DIR) / name;
 }
 
+StatusSample MakeStatus() {
+  StatusSample s;
+  s.state = "tracking";
+  s.stalled_stage = "locate";
+  s.map_path = "/maps/rec.smap";
+  s.map_id = "0123456789abcdef";
+  s.pending_map_id = "fedcba9876543210";
+  s.map_loading = true;
+  s.source = "v4l2:/dev/video0 640x480 MJPG";
+  s.message = "recorded";
+  s.fps = 29.5;
+  s.uptime_s = 12.25;
+  s.frames_captured = 1234;
+  s.poses_published = 1200;
+  s.skipped_frames = 7;
+  s.drops = {1, 2, 3, 4};
+  return s;
+}
+
 PoseSample MakePose(std::uint64_t frame) {
   const double f = static_cast<double>(frame);
   PoseSample s;

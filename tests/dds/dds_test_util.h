@@ -25,6 +25,8 @@ inline std::filesystem::path LoopbackProfile() { return ConfigFile("sextant-loop
 
 // A pose sample whose every field depends on `frame`, so a mix-up shows.
 PoseSample MakePose(std::uint64_t frame);
+// A status sample with every field set, none to its default.
+StatusSample MakeStatus();
 
 // Polls `done` every 2 ms until it holds or `timeout` passes; returns its last value.
 bool WaitFor(const std::function<bool()>& done, std::chrono::milliseconds timeout);

@@ -19,6 +19,7 @@
 #include "sextant/image/gray_decoder.h"
 #include "sextant/testing/alloc_counter.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/textured_image.h"
 
 namespace sextant {
 namespace {
@@ -50,18 +51,7 @@ cv::Mat BlobImage(int width, int height, const std::vector<Blob>& blobs) {
   return image;
 }
 
-// A textured test image: random blobs and rectangles, rich enough for SIFT.
-cv::Mat TexturedImage(int width, int height, unsigned seed) {
-  cv::Mat image(height, width, CV_8UC1, cv::Scalar(128));
-  std::mt19937 rng(seed);
-  std::uniform_int_distribution<int> x(0, width - 1), y(0, height - 1), r(3, 25), g(0, 255);
-  for (int i = 0; i < 300; ++i) {
-    cv::circle(image, {x(rng), y(rng)}, r(rng), cv::Scalar(g(rng)), cv::FILLED, cv::LINE_AA);
-    cv::rectangle(image, cv::Rect(x(rng), y(rng), r(rng), r(rng)), cv::Scalar(g(rng)), cv::FILLED);
-  }
-  cv::GaussianBlur(image, image, {0, 0}, 1.0);
-  return image;
-}
+using testing::TexturedImage;
 
 // A real photograph (the quarter-resolution fountain), 768x512.
 cv::Mat RealImage() {

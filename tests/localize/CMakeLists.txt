@@ -5,6 +5,4 @@ sextant_add_test(localize localize_test
 sextant_add_test(localize localizer_test
   SOURCES localizer_test.cc
   DEPS sextant::localize sextant::map_builder sextant::sfm sextant_testing
-  NEEDS_DATA LocalizerTest.HeldOutQueriesOfTheQuarterFountainWithinTheIssueThresholds
-             LocalizerTest.GuidedMatchingFindsTheInliersGlobalMatchingFinds
-             LocalizerTest.AWrongPredictionFallsBackToGlobalMatching)
+  NEEDS_DATA LocalizerOnQuarter.*)

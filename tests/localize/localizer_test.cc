@@ -32,11 +32,20 @@ std::shared_ptr<const KeypointMap> BuildQuarterMap(const std::filesystem::path& 
   return cached;
 }
 
-TEST(LocalizerTest, HeldOutQueriesOfTheQuarterFountainWithinTheIssueThresholds) {
-  const std::filesystem::path data = testing::DataDir();
-  ASSERT_FALSE(data.empty());
-  const std::filesystem::path scene = data / "strecha_fountain_P11_quarter";
-  const auto map = BuildQuarterMap(scene);
+// The quarter fountain (scene) and its map.
+class LocalizerOnQuarter : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::filesystem::path data = testing::DataDir();
+    ASSERT_FALSE(data.empty());
+    scene = data / "strecha_fountain_P11_quarter";
+    map = BuildQuarterMap(scene);
+  }
+  std::filesystem::path scene;
+  std::shared_ptr<const KeypointMap> map;
+};
+
+TEST_F(LocalizerOnQuarter, HeldOutQueriesOfTheQuarterFountainWithinTheIssueThresholds) {
   Localizer localizer(map, {});
   const std::vector<PosedCamera> cameras = ReadPosedCameras(scene / "cameras_w2c.txt");
   std::vector<double> rotation, translation;
@@ -56,11 +65,7 @@ TEST(LocalizerTest, HeldOutQueriesOfTheQuarterFountainWithinTheIssueThresholds) 
   EXPECT_LE(translation[1], 0.1) << "median eq. (3) error, percent";
 }
 
-TEST(LocalizerTest, GuidedMatchingFindsTheInliersGlobalMatchingFinds) {
-  const std::filesystem::path data = testing::DataDir();
-  ASSERT_FALSE(data.empty());
-  const std::filesystem::path scene = data / "strecha_fountain_P11_quarter";
-  const auto map = BuildQuarterMap(scene);
+TEST_F(LocalizerOnQuarter, GuidedMatchingFindsTheInliersGlobalMatchingFinds) {
   const PosedCamera query = ReadPosedCameras(scene / "cameras_w2c.txt")[6];
   Features features;
   CreateFeatureExtractor({})->Extract(ReadGrayImage(scene / "images" / query.name), &features);
@@ -95,11 +100,7 @@ TEST(LocalizerTest, GuidedMatchingFindsTheInliersGlobalMatchingFinds) {
   EXPECT_LT(ComparePoses(r.pose.cam_from_world, query.cam_from_world).rotation_deg, 0.05);
 }
 
-TEST(LocalizerTest, AWrongPredictionFallsBackToGlobalMatching) {
-  const std::filesystem::path data = testing::DataDir();
-  ASSERT_FALSE(data.empty());
-  const std::filesystem::path scene = data / "strecha_fountain_P11_quarter";
-  const auto map = BuildQuarterMap(scene);
+TEST_F(LocalizerOnQuarter, AWrongPredictionFallsBackToGlobalMatching) {
   const PosedCamera query = ReadPosedCameras(scene / "cameras_w2c.txt")[2];
   Localizer localizer(map, {});
   // A prediction looking the other way: nothing projects near the right keypoints.

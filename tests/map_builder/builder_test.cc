@@ -75,12 +75,19 @@ MapBuilderOptions Options(int th_v, double th_d = 5) {
   return o;
 }
 
-TEST(BuilderTest, SeenWithOneKeypointInEightImagesIsKeptAtThV7) {
+// One point that ten views see, with one keypoint at its projection in the first `detected`,
+// mapped at th_v 7.
+MapBuildResult OnePointDetectedIn(int detected) {
   const Reconstruction rec = Scene(10, {{0, 0, 5}});
   FakeFeatures f;
-  for (int j = 0; j < 8; ++j)
+  for (int j = 0; j < detected; ++j) {
     f.Add("view" + std::to_string(j) + ".png", 100.0f, 50.0f, Descriptor(10));
-  const MapBuildResult r = BuildKeypointMap(rec, f.Source(), kInfo, Options(7));
+  }
+  return BuildKeypointMap(rec, f.Source(), kInfo, Options(7));
+}
+
+TEST(BuilderTest, SeenWithOneKeypointInEightImagesIsKeptAtThV7) {
+  const MapBuildResult r = OnePointDetectedIn(8);
   ASSERT_EQ(r.map.size(), 1u);
   EXPECT_EQ(r.map.num_visible[0], 10);  // n_i1: all ten views see it
   EXPECT_EQ(r.map.num_detected[0], 8);  // n_i2
@@ -89,11 +96,7 @@ TEST(BuilderTest, SeenWithOneKeypointInEightImagesIsKeptAtThV7) {
 }
 
 TEST(BuilderTest, SeenWithOneKeypointInSevenImagesIsNotKeptAtThV7) {
-  const Reconstruction rec = Scene(10, {{0, 0, 5}});
-  FakeFeatures f;
-  for (int j = 0; j < 7; ++j)
-    f.Add("view" + std::to_string(j) + ".png", 100.0f, 50.0f, Descriptor(10));
-  const MapBuildResult r = BuildKeypointMap(rec, f.Source(), kInfo, Options(7));
+  const MapBuildResult r = OnePointDetectedIn(7);
   EXPECT_EQ(r.map.size(), 0u);
   EXPECT_EQ(r.map.points_in, 1u);
   EXPECT_EQ(r.statistics.num_visible, std::vector<std::uint16_t>{10});

@@ -89,6 +89,14 @@ void RunToEnd(Pipeline& pipeline) {
   pipeline.Stop();
 }
 
+// Every frame tracked, none dropped: the options of replays paced "max".
+PipelineOptions Lossless(int extract_workers = 1) {
+  PipelineOptions options;
+  options.policy = DropPolicy::kLossless;
+  options.extract_workers = extract_workers;
+  return options;
+}
+
 class LosslessWorkers : public ::testing::TestWithParam<int> {};
 
 TEST_P(LosslessWorkers, DeliverEveryFrameInOrderAndTrackIt) {
@@ -96,12 +104,9 @@ TEST_P(LosslessWorkers, DeliverEveryFrameInOrderAndTrackIt) {
   constexpr int kFrames = 120;
   WorldSource source(kFrames, kFps);
   RecordingSink sink(kFrames);
-  PipelineOptions options;
-  options.policy = DropPolicy::kLossless;
-  options.extract_workers = GetParam();
   std::vector<WorldExtractor*> extractors;
   // Slower than the source: back-pressure must hold it.
-  auto pipeline = world.MakePipeline(options, &source, &sink, 1ms, &extractors);
+  auto pipeline = world.MakePipeline(Lossless(GetParam()), &source, &sink, 1ms, &extractors);
   RunToEnd(*pipeline);
   ASSERT_EQ(sink.records().size(), static_cast<std::size_t>(kFrames));
   int guided = 0;
@@ -443,9 +448,7 @@ TEST(Pipeline, SteadyStateAllocatesNothing) {
   constexpr int kFrames = 160;
   WorldSource source(kFrames, kFps);
   RecordingSink sink(kFrames);
-  PipelineOptions options;
-  options.policy = DropPolicy::kLossless;
-  auto pipeline = world.MakePipeline(options, &source, &sink);
+  auto pipeline = world.MakePipeline(Lossless(), &source, &sink);
   RunToEnd(*pipeline);
   ASSERT_EQ(sink.records().size(), static_cast<std::size_t>(kFrames));
   const std::uint64_t at40 = sink.records()[40].allocations;

@@ -21,11 +21,16 @@ namespace {
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-Chart TwoBarChart() {
+Chart Labelled(const std::string& title, const std::string& x_label, const std::string& y_label) {
   Chart chart;
-  chart.title = "Tall and zero";
-  chart.x_label = "bin";
-  chart.y_label = "count";
+  chart.title = title;
+  chart.x_label = x_label;
+  chart.y_label = y_label;
+  return chart;
+}
+
+Chart TwoBarChart() {
+  Chart chart = Labelled("Tall and zero", "bin", "count");
   chart.categories = {"tall", "zero"};
   chart.series.push_back(BarSeries("counts", {10, 0}));
   return chart;
@@ -93,10 +98,7 @@ TEST(WriteChart, TallBarIsColouredAndZeroBarIsNot) {
 
 TEST(WriteChart, JsonHoldsTheInputNumbersExactly) {
   const sextant::testing::ScratchDir scratch;
-  Chart chart;
-  chart.title = "Exact";
-  chart.x_label = "x";
-  chart.y_label = "y";
+  Chart chart = Labelled("Exact", "x", "y");
   chart.categories = {"a", "b", "c"};
   chart.series.push_back(
       BarSeries("thirds", {1.0 / 3, 0.1, 123456789.123456789}, {0.2, 1e-300, 7}));
@@ -126,10 +128,7 @@ TEST(WriteChart, JsonHoldsTheInputNumbersExactly) {
 
 TEST(WriteChart, LineChartWithErrorBarsRenders) {
   const sextant::testing::ScratchDir scratch;
-  Chart chart;
-  chart.title = "Localisation error";
-  chart.x_label = "query noise (px)";
-  chart.y_label = "median error (m)";
+  Chart chart = Labelled("Localisation error", "query noise (px)", "median error (m)");
   chart.x = {0, 0.5, 1, 2, 4};
   chart.series.push_back(
       LineSeries("ours", {0.11, 0.13, 0.18, 0.29, 0.52}, {0.02, 0.03, 0.03, 0.05, 0.09}));

@@ -18,6 +18,7 @@
 #include "sextant/dds/publisher.h"
 #include "sextant/record/ros2_schemas.h"
 #include "sextant/testing/build_paths.h"
+#include "sextant/testing/disk_full.h"
 
 namespace sextant::dds {
 namespace {
@@ -65,23 +66,6 @@ nlohmann::json PoseJson(const PoseSample& s) {
             s.latency.total_ms}}};
 }
 
-StatusSample MakeStatus() {
-  StatusSample s;
-  s.state = "tracking";
-  s.map_path = "/maps/rec.smap";
-  s.map_id = "0123456789abcdef";
-  s.source = "fake camera";
-  s.message = "recorded";
-  s.fps = 29.5;
-  s.uptime_s = 12.25;
-  s.frames_captured = 1234;
-  s.poses_published = 1200;
-  s.skipped_frames = 7;
-  s.drops = {1, 2, 3, 4};
-  s.map_loading = true;
-  return s;
-}
-
 // Exact in float32, as PointCloud2 carries them.
 std::vector<Eigen::Vector3d> MapPoints() { return {{1.5, -2.25, 3.0}, {0, 0.125, -8}, {4, 5, 6}}; }
 
@@ -94,7 +78,7 @@ class RecordingPublisher {
     options.camera = kCamera;
     options.profiles = testing::LoopbackProfile();
     publisher_ = Publisher::Create(options);
-    publisher_->PublishStatus(MakeStatus());
+    publisher_->PublishStatus(testing::MakeStatus());
     publisher_->PublishMapPoints(MapPoints());  // latched: echo, started later, still gets it
     thread_ = std::thread([this] {
       for (std::uint64_t frame = 1; !stop_; ++frame) {
@@ -120,11 +104,13 @@ class RecordingPublisher {
       std::lock_guard lock(mutex_);
       for (const auto& [frame, sample] : sent_) frames[std::to_string(frame)] = PoseJson(sample);
     }
-    const StatusSample s = MakeStatus();
+    const StatusSample s = testing::MakeStatus();
     const nlohmann::json status = {{"camera", kCamera},
                                    {"state", s.state},
+                                   {"stalled_stage", s.stalled_stage},
                                    {"map_path", s.map_path},
                                    {"map_id", s.map_id},
+                                   {"pending_map_id", s.pending_map_id},
                                    {"source", s.source},
                                    {"message", s.message},
                                    {"fps", s.fps},
@@ -223,17 +209,11 @@ TEST_F(EchoMcapTest, RosPoseCovUntilTimeout) {
 // ignored SIGXFSZ): echo stops, exits 1 naming the file, and leaves nothing.
 TEST_F(EchoMcapTest, DiskErrorMidRecordingLeavesNothing) {
   const std::filesystem::path path = FreshOutput(Name() + ".mcap");
-  rlimit old_limit{};
-  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &old_limit), 0);
-  const auto old_handler = signal(SIGXFSZ, SIG_IGN);
-  rlimit limit = old_limit;
-  limit.rlim_cur = 4096;
-  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &limit), 0);
+  sextant::testing::FileSizeLimit disk_full(4096);
   testing::Child echo({SextantBinary(), "echo", "--domain", std::to_string(kDomain), "--topic",
                        std::string("rt/") + kCamera + "/pose_cov", "--timeout", "10", "--format",
                        "none", "--mcap", path.string(), "--mcap-chunk-kib", "1"});
-  setrlimit(RLIMIT_FSIZE, &old_limit);
-  signal(SIGXFSZ, old_handler);
+  disk_full.Lift();
   const auto start = std::chrono::steady_clock::now();
   const int exit_code = echo.Wait(15s);
   const std::string err = echo.ReadAllStderr();

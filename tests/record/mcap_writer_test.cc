@@ -16,6 +16,7 @@
 
 #include "sextant/core/error.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/disk_full.h"
 
 namespace sextant::record {
 namespace {
@@ -290,12 +291,7 @@ TEST(McapWriterTest, UnknownIdsAreInputErrors) {
 TEST(McapWriterTest, DiskErrorIsAnIoErrorAndLeavesNothing) {
   testing::ScratchDir dir;
   const std::filesystem::path path = dir / "full.mcap";
-  rlimit old_limit{};
-  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &old_limit), 0);
-  const auto old_handler = signal(SIGXFSZ, SIG_IGN);
-  rlimit limit = old_limit;
-  limit.rlim_cur = 4096;
-  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &limit), 0);
+  testing::FileSizeLimit disk_full(4096);
   std::string error;
   try {
     McapWriterOptions options;
@@ -308,8 +304,7 @@ TEST(McapWriterTest, DiskErrorIsAnIoErrorAndLeavesNothing) {
   } catch (const IoError& e) {
     error = e.what();
   }
-  setrlimit(RLIMIT_FSIZE, &old_limit);
-  signal(SIGXFSZ, old_handler);
+  disk_full.Lift();
   EXPECT_NE(error.find(path.string()), std::string::npos) << error;
   EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
 }

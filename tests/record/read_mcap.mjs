@@ -83,7 +83,7 @@ function checkMessage(topic, message, expected, byStamp, what) {
         drops: Array.from(message.drops, Number), map_loading: message.map_loading,
         stalled_stage: message.stalled_stage, pending_map_id: message.pending_map_id,
       },
-      { ...s, stalled_stage: "", pending_map_id: "" },
+      s,
       `${what} status`,
     );
     return undefined;

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <string>
 
+#include "model_compare.h"
 #include "sextant/core/error.h"
 #include "sextant/sfm/bundler.h"
 #include "sextant/testing/data.h"
@@ -129,20 +130,13 @@ TEST_F(BundlerTest, EveryObservationIsTheProjection) {
   EXPECT_EQ(rec.source, "bundler " + (scratch_ / "bundle.out").string());
   ASSERT_EQ(rec.points.size(), 2u);
   std::size_t checked = 0;
-  for (const Point3D& point : rec.points) {
-    for (const TrackElement& element : point.track) {
-      const Image& image = rec.images.at(element.image_id);
-      const Camera& camera = rec.cameras.at(image.camera_id);
-      const Eigen::Vector3d in_cam = image.cam_from_world * point.xyz;
-      EXPECT_GT(in_cam.z(), 0);
-      const Eigen::Vector2d& observed = image.points2d.at(element.point2d_idx).xy;
-      EXPECT_NEAR((camera.ImageFromCam(in_cam) - observed).norm(), 0, 1e-9)
-          << "point " << point.id << " image " << image.id;
-      EXPECT_EQ(image.points2d.at(element.point2d_idx).point3d_id,
-                static_cast<std::int64_t>(point.id));
-      ++checked;
-    }
-  }
+  ForEachObservation(rec, [&](const Observation& o) {
+    EXPECT_GT(o.in_cam.z(), 0);
+    EXPECT_NEAR((o.projected - o.point2d.xy).norm(), 0, 1e-9)
+        << "point " << o.point.id << " image " << o.image.id;
+    EXPECT_EQ(o.point2d.point3d_id, static_cast<std::int64_t>(o.point.id));
+    ++checked;
+  });
   EXPECT_EQ(checked, 4u);  // the view on the unregistered camera is gone
   // Camera 3: f 80, t (0, 0, -5), X1 = (0.5, -0.5, -5): p = (0.05, -0.05), pixel (4, -4) from
   // the centre (19.5, 9.5) of the 40x20 image.

@@ -43,18 +43,13 @@ TEST_P(SceneTest, ReadColmapOnTheParentPrefersBinary) {
 TEST_P(SceneTest, ProjectingPointsReproducesTheirObservations) {
   const Reconstruction rec = ReadColmap(Colmap());
   double sum = 0;
-  std::size_t count = 0;
-  for (const Point3D& point : rec.points) {
-    for (const TrackElement& element : point.track) {
-      const Image& image = rec.images.at(element.image_id);
-      const Camera& camera = rec.cameras.at(image.camera_id);
-      const Eigen::Vector3d in_cam = image.cam_from_world * point.xyz;
-      ASSERT_GT(in_cam.z(), 0) << "point " << point.id << " behind image " << image.id;
-      const Eigen::Vector2d observed = image.points2d.at(element.point2d_idx).xy;
-      sum += (camera.ImageFromCam(in_cam) - observed).norm();
-      ++count;
-    }
-  }
+  std::size_t count = 0, behind = 0;
+  ForEachObservation(rec, [&](const Observation& o) {
+    behind += o.in_cam.z() <= 0;
+    sum += (o.projected - o.point2d.xy).norm();
+    ++count;
+  });
+  EXPECT_EQ(behind, 0u) << "observations of points behind their camera";
   ASSERT_GT(count, 1000u);
   const double mean = sum / static_cast<double>(count);
   EXPECT_LT(mean, 1.0);

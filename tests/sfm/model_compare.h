@@ -1,4 +1,5 @@
-// Compares two reconstructions: points by id in any order, tracks as sets.
+// Compares two reconstructions (points by id in any order, tracks as sets), and walks a
+// model's observations.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -11,6 +12,28 @@
 #include "sextant/sfm/reconstruction.h"
 
 namespace sextant {
+
+// One observation of a model's point, with where the model projects it.
+struct Observation {
+  const Point3D& point;
+  const Image& image;
+  const Point2D& point2d;     // the observed keypoint
+  Eigen::Vector3d in_cam;     // the point in the image's camera frame
+  Eigen::Vector2d projected;  // its projection through the image's camera
+};
+
+// Calls f(observation) for every element of every point's track.
+template <typename F>
+void ForEachObservation(const Reconstruction& rec, F&& f) {
+  for (const Point3D& point : rec.points) {
+    for (const TrackElement& element : point.track) {
+      const Image& image = rec.images.at(element.image_id);
+      const Eigen::Vector3d in_cam = image.cam_from_world * point.xyz;
+      f(Observation{point, image, image.points2d.at(element.point2d_idx), in_cam,
+                    rec.cameras.at(image.camera_id).ImageFromCam(in_cam)});
+    }
+  }
+}
 
 // `tolerance` applies to poses and 3D positions; pixel values pass through the +-0.5 shift of
 // the COLMAP convention, which may round, so they are compared to 1e-9 px.
