@@ -25,19 +25,17 @@ namespace {
 using ::testing::HasSubstr;
 
 Camera TrueCamera() {
-  Camera c;
-  c.model = CameraModel::kOpenCV;
-  c.width = 640;
-  c.height = 480;
-  c.fx = 520;
-  c.fy = 522;
-  c.cx = 327.5;
-  c.cy = 236;
-  c.k1 = -0.12;
-  c.k2 = 0.05;
-  c.p1 = 0.001;
-  c.p2 = -0.0008;
-  return c;
+  return {.model = CameraModel::kOpenCV,
+          .width = 640,
+          .height = 480,
+          .fx = 520,
+          .fy = 522,
+          .cx = 327.5,
+          .cy = 236,
+          .k1 = -0.12,
+          .k2 = 0.05,
+          .p1 = 0.001,
+          .p2 = -0.0008};
 }
 
 using testing::InputErrorOf;

@@ -306,15 +306,21 @@ TEST(V4l2StreamTest, CorruptFramesAreCountedSkippedAndRequeued) {
 }
 
 // unplug_every (the soak's camera): unplugged at frame 5, then every 10 frames, back each time.
-TEST(V4l2ReopenTest, UnplugsAgainEveryNFrames) {
+// A YUYV fake camera unplugged at frame `at` for `ms` (again every `every` frames, if not 0),
+// opened with reopen gaps from reopen_min_ms to reopen_max_ms.
+Camera OpenUnplugging(int at, int ms, int every, int reopen_min_ms, int reopen_max_ms) {
   FakeV4l2Options fake = FakeOptions({V4L2_PIX_FMT_YUYV});
-  fake.unplug_at_frame = 5;
-  fake.unplug_ms = 30;
-  fake.unplug_every = 10;
+  fake.unplug_at_frame = at;
+  fake.unplug_ms = ms;
+  fake.unplug_every = every;
   V4l2Options options = CameraOptions();
-  options.reopen_min_ms = 5;
-  options.reopen_max_ms = 20;
-  const Camera camera = OpenFake(fake, options);
+  options.reopen_min_ms = reopen_min_ms;
+  options.reopen_max_ms = reopen_max_ms;
+  return OpenFake(fake, options);
+}
+
+TEST(V4l2ReopenTest, UnplugsAgainEveryNFrames) {
+  const Camera camera = OpenUnplugging(5, 30, 10, 5, 20);
   cv::Mat gray;
   FrameStamp stamp;
   int frames = 0;
@@ -331,13 +337,7 @@ TEST(V4l2ReopenTest, UnplugsAgainEveryNFrames) {
 
 // Unplugged at frame 10 for 400 ms: lost once, reopened with growing gaps, then frames again.
 TEST(V4l2ReopenTest, UnplugMidStreamThenReturn) {
-  FakeV4l2Options fake = FakeOptions({V4L2_PIX_FMT_YUYV});
-  fake.unplug_at_frame = 10;
-  fake.unplug_ms = 400;
-  V4l2Options options = CameraOptions();
-  options.reopen_min_ms = 20;
-  options.reopen_max_ms = 80;
-  const Camera camera = OpenFake(fake, options);
+  const Camera camera = OpenUnplugging(10, 400, 0, 20, 80);
   FrameSource& source = *camera.source;
   cv::Mat gray;
   FrameStamp stamp;
