@@ -36,7 +36,7 @@
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
 #include "sextant/core/statistics.h"
-#include "sextant/localize/evaluation.h"
+#include "sextant/evaluation/tum_trajectory.h"
 #include "sextant/map/map_file.h"
 #include "sextant/pipeline/pipeline.h"
 #include "sextant/plot/chart.h"

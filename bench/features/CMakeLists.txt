@@ -8,6 +8,6 @@ target_link_libraries(bench_sift PRIVATE sextant_bench_common sextant::features 
 sextant_set_warnings(bench_sift)
 
 add_executable(bench_sift_localize sift_localize.cc)
-target_link_libraries(bench_sift_localize PRIVATE sextant_bench_common sextant::localize sextant::map_builder sextant::sfm
+target_link_libraries(bench_sift_localize PRIVATE sextant_bench_common sextant::localize sextant::evaluation sextant::map_builder sextant::sfm
                       sextant::features nlohmann_json::nlohmann_json fmt::fmt)
 sextant_set_warnings(bench_sift_localize)

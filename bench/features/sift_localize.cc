@@ -24,14 +24,14 @@
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/parallel.h"
 #include "sextant/core/statistics.h"
+#include "sextant/evaluation/pose_error.h"
+#include "sextant/evaluation/pose_list.h"
 #include "sextant/features/extractor.h"
 #include "sextant/image/gray_decoder.h"
-#include "sextant/localize/evaluation.h"
 #include "sextant/localize/localizer.h"
 #include "sextant/map_builder/builder.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/sfm/normals.h"
-#include "sextant/sfm/posed_cameras.h"
 
 namespace sextant {
 namespace {

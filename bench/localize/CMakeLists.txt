@@ -1,5 +1,5 @@
 add_executable(bench_localize_steps localize_steps.cc)
-target_link_libraries(bench_localize_steps PRIVATE sextant_bench_common sextant::localize sextant::map_builder sextant::sfm
+target_link_libraries(bench_localize_steps PRIVATE sextant_bench_common sextant::localize sextant::evaluation sextant::map_builder sextant::sfm
                       sextant::features opencv_calib3d opencv_features2d opencv_imgproc
                       nlohmann_json::nlohmann_json)
 sextant_set_warnings(bench_localize_steps)

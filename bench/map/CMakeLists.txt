@@ -1,5 +1,5 @@
 add_executable(bench_map_rules map_rules.cc)
-target_link_libraries(bench_map_rules PRIVATE sextant_bench_common sextant::map_builder sextant::sfm sextant::features
+target_link_libraries(bench_map_rules PRIVATE sextant_bench_common sextant::evaluation sextant::map_builder sextant::sfm sextant::features
                       opencv_calib3d opencv_features2d nlohmann_json::nlohmann_json)
 sextant_set_warnings(bench_map_rules)
 

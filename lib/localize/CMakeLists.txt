@@ -1,7 +1,6 @@
 sextant_add_library(localize
   SOURCES src/p3p.cc src/absolute_pose.cc src/matcher.cc src/forest_search.cc src/local_map.cc
-          src/localizer.cc src/evaluation.cc src/run_evaluation.cc
-          src/world_pose.cc src/frame_camera.cc
+          src/localizer.cc src/world_pose.cc src/frame_camera.cc
   DEPS sextant::core sextant::features sextant::map opencv_core
   PRIVATE_DEPS sextant::core_internal)
 # The matchers' inner loop is a byte-wise squared distance that GCC vectorises at -O3 (measured

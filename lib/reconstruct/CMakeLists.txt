@@ -5,5 +5,5 @@ sextant_add_library(reconstruct
   SOURCES src/frame_selection.cc src/subprocess.cc src/stages.cc src/alignment.cc
           src/reconstruct.cc
   DEPS sextant::core sextant::sfm
-  PRIVATE_DEPS sextant::image sextant::capture sextant::localize opencv_imgproc opencv_imgcodecs
+  PRIVATE_DEPS sextant::image sextant::capture sextant::evaluation opencv_imgproc opencv_imgcodecs
                fmt::fmt nlohmann_json::nlohmann_json)

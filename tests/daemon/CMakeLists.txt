@@ -20,7 +20,7 @@ set_tests_properties(daemon/scene PROPERTIES FIXTURES_SETUP daemon_scene TIMEOUT
 function(daemon_process_test name source timeout)
   cmake_parse_arguments(ARG "" "" "NEEDS_DATA" ${ARGN})
   sextant_add_test(daemon ${name} SOURCES ${source}
-    DEPS sextant::dds sextant::localize sextant_testing opencv_imgcodecs
+    DEPS sextant::dds sextant::localize sextant::evaluation sextant_testing opencv_imgcodecs
     SERIAL
     NEEDS_DATA ${ARG_NEEDS_DATA}
     PROPERTIES FIXTURES_REQUIRED daemon_scene TIMEOUT ${timeout})

@@ -11,7 +11,7 @@
 
 #include "process.h"
 #include "sextant/dds/subscriber.h"
-#include "sextant/localize/evaluation.h"
+#include "sextant/evaluation/tum_trajectory.h"
 #include "sextant/testing/build_paths.h"
 #include "sextant/testing/data.h"
 #include "sextant/testing/dev_shm.h"

@@ -20,7 +20,7 @@ target_compile_definitions(fuzz_colmap_binary PRIVATE SEXTANT_FUZZ_BINARY)
 sextant_fuzz_target(bundler fuzz_bundler.cc sextant::sfm)
 sextant_fuzz_target(ply fuzz_ply.cc sextant::sfm)
 sextant_fuzz_target(map_file fuzz_map_file.cc sextant::map)
-sextant_fuzz_target(text_lists fuzz_text_lists.cc sextant::sfm sextant::localize sextant::capture)
+sextant_fuzz_target(text_lists fuzz_text_lists.cc sextant::evaluation sextant::capture)
 sextant_fuzz_target(config fuzz_config.cc sextantd_lib)  # the daemon's YAML config
 
 # In the ordinary suite each target replays its committed seeds and the inputs that once broke

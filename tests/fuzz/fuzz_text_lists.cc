@@ -7,8 +7,8 @@
 
 #include "sextant/capture/replay.h"
 #include "sextant/core/error.h"
-#include "sextant/localize/evaluation.h"
-#include "sextant/sfm/posed_cameras.h"
+#include "sextant/evaluation/pose_list.h"
+#include "sextant/evaluation/tum_trajectory.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 1) return 0;

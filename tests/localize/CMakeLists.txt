@@ -1,8 +1,8 @@
 sextant_add_test(localize localize_test
-  SOURCES p3p_test.cc absolute_pose_test.cc matcher_test.cc world_pose_test.cc tum_test.cc
-          frame_camera_test.cc run_evaluation_test.cc
+  SOURCES p3p_test.cc absolute_pose_test.cc matcher_test.cc world_pose_test.cc
+          frame_camera_test.cc
   DEPS sextant::localize sextant_alloc_counter sextant_testing)
 sextant_add_test(localize localizer_test
   SOURCES localizer_test.cc
-  DEPS sextant::localize sextant::map_builder sextant::sfm sextant_testing
+  DEPS sextant::localize sextant::evaluation sextant::map_builder sextant::sfm sextant_testing
   NEEDS_DATA LocalizerOnQuarter.*)

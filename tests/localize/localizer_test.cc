@@ -8,12 +8,12 @@
 #include <set>
 
 #include "sextant/core/error.h"
+#include "sextant/evaluation/pose_error.h"
+#include "sextant/evaluation/pose_list.h"
 #include "sextant/image/gray_decoder.h"
-#include "sextant/localize/evaluation.h"
 #include "sextant/map_builder/builder.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/sfm/normals.h"
-#include "sextant/sfm/posed_cameras.h"
 #include "sextant/testing/data.h"
 
 namespace sextant {

@@ -9,10 +9,10 @@
 
 #include "sextant/core/error.h"
 #include "sextant/core/pixel_convention.h"
+#include "sextant/evaluation/pose_list.h"
 #include "sextant/map_builder/builder.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/sfm/ply.h"
-#include "sextant/sfm/posed_cameras.h"
 #include "sextant/synth/dataset.h"
 #include "sextant/synth/random.h"
 #include "sextant/testing/data.h"

@@ -20,7 +20,7 @@
 #include "sextant/dds/publisher.h"
 #include "sextant/dds/subscriber.h"
 #include "sextant/dds/topics.h"
-#include "sextant/localize/evaluation.h"
+#include "sextant/evaluation/tum_trajectory.h"
 #include "sextant/record/ros2_recorder.h"
 
 namespace sextant::cli {

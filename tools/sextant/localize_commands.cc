@@ -13,16 +13,14 @@
 #include "command.h"
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
+#include "sextant/evaluation/run_evaluation.h"
 #include "sextant/experiment/paper_experiment.h"
 #include "sextant/experiment/run_plots.h"
 #include "sextant/image/gray_decoder.h"
 #include "sextant/image/image_files.h"
-#include "sextant/localize/evaluation.h"
 #include "sextant/localize/frame_camera.h"
 #include "sextant/localize/localizer.h"
-#include "sextant/localize/run_evaluation.h"
 #include "sextant/map/map_file.h"
-#include "sextant/sfm/posed_cameras.h"
 
 namespace sextant::cli {
 namespace {

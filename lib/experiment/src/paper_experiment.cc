@@ -13,15 +13,15 @@
 #include "sextant/core/error.h"
 #include "sextant/core/parallel.h"
 #include "sextant/core/progress.h"
+#include "sextant/evaluation/pose_error.h"
+#include "sextant/evaluation/pose_list.h"
 #include "sextant/image/gray_decoder.h"
 #include "sextant/localize/absolute_pose.h"
-#include "sextant/localize/evaluation.h"
 #include "sextant/localize/matcher.h"
 #include "sextant/map_builder/builder.h"
 #include "sextant/plot/chart.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/sfm/normals.h"
-#include "sextant/sfm/posed_cameras.h"
 
 namespace sextant {
 

@@ -5,8 +5,10 @@
 #include <cmath>
 #include <map>
 
+#include "sextant/core/alignment.h"
 #include "sextant/core/error.h"
-#include "sextant/localize/evaluation.h"
+#include "sextant/evaluation/pose_error.h"
+#include "sextant/evaluation/tum_trajectory.h"
 
 namespace sextant::reconstruct {
 

@@ -9,8 +9,8 @@
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
 #include "sextant/core/parallel.h"
+#include "sextant/evaluation/pose_list.h"
 #include "sextant/sfm/colmap.h"
-#include "sextant/sfm/posed_cameras.h"
 #include "sextant/synth/dataset.h"
 #include "sextant/synth/random.h"
 

@@ -1,4 +1,4 @@
-#include "sextant/localize/run_evaluation.h"
+#include "sextant/evaluation/run_evaluation.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -108,26 +108,6 @@ TEST(EvaluatePoseListTest, SensorOffsetRemovesAFixedPoseBetweenCameraAndTruthSen
   for (const PoseEntry& p : still) still_truth[p.name] = p.cam_from_world;
   const PoseListErrors s = EvaluatePoseList(still, still_truth, true, true);
   EXPECT_LT(s.sensor_offset->translation.norm(), 1e-9);
-}
-
-// A straight path: the centres alone say nothing of the rotation about it; the orientations do.
-TEST(AlignPosesTest, RecoversTheSimilarityOnAStraightPath) {
-  Similarity3 truth_from_estimate;
-  truth_from_estimate.scale = 3;
-  truth_from_estimate.rotation = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, -1, 2).normalized());
-  truth_from_estimate.translation = {0.5, 2, -1};
-  std::vector<Rigid3> estimated, truth;
-  for (int i = 0; i < 8; ++i) {
-    Rigid3 world_from_cam;
-    world_from_cam.rotation = Eigen::AngleAxisd(0.1 * i, Eigen::Vector3d::UnitY());
-    world_from_cam.translation = {0.2 * i, 0, 0};
-    estimated.push_back(world_from_cam.Inverse());
-    truth.push_back(truth_from_estimate.TransformPose(estimated.back()));
-  }
-  const Similarity3 sim = AlignPoses(estimated, truth);
-  EXPECT_NEAR(sim.scale, 3, 1e-9);
-  EXPECT_LT(sim.rotation.angularDistance(truth_from_estimate.rotation), 1e-9);
-  EXPECT_LT((sim.translation - truth_from_estimate.translation).norm(), 1e-9);
 }
 
 TEST(SummarizeErrorsTest, MediansAndTheShareRegistered) {

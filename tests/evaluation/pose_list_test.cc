@@ -1,5 +1,6 @@
-#include "sextant/sfm/posed_cameras.h"
+#include "sextant/evaluation/pose_list.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <sstream>
@@ -66,6 +67,48 @@ TEST(PosedCamerasTest, MalformedLinesNameFileLineAndWhat) {
   EXPECT_NE(ErrorOf("a.png 640 480 -5 500 320 240 0 1 0 0 0 0 0 0\n").find("focal"),
             std::string::npos);
   EXPECT_THROW(ReadPosedCameras("/nonexistent/cams.txt"), InputError);
+}
+
+TEST(PoseListTest, RoundTripsInColmapOrder) {
+  testing::ScratchDir dir;
+  const std::vector<PoseEntry> poses = {
+      {3, {Eigen::Quaterniond(0.9, 0.1, -0.3, 0.2).normalized(), {0.1, -2, 3}}, 2, "q 1.png"}};
+  WritePoseList(poses, dir / "poses.txt");
+  EXPECT_FALSE(HasNoDataLines(dir / "poses.txt"));
+  const std::vector<PoseEntry> back = ReadPoseList(dir / "poses.txt");
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0].id, 3u);
+  EXPECT_EQ(back[0].camera_id, 2u);
+  EXPECT_EQ(back[0].name, "q 1.png");  // the rest of the line, spaces and all
+  EXPECT_THAT(back[0].cam_from_world, testing::IsNearPose(poses[0].cam_from_world, 1e-15, 1e-15));
+  // QW first on the line, as COLMAP writes it.
+  std::istringstream line("7 0 1 0 0 1 2 3 1 a.png\n");
+  const std::vector<PoseEntry> turned = ReadPoseList(line, "poses.txt");
+  ASSERT_EQ(turned.size(), 1u);
+  EXPECT_DOUBLE_EQ(turned[0].cam_from_world.rotation.x(), 1);
+}
+
+TEST(PoseListTest, MalformedLinesNameFileLineAndWhat) {
+  auto error_of = [](const std::string& text) {
+    std::istringstream in(text);
+    try {
+      ReadPoseList(in, "poses.txt");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_THAT(error_of("# poses\n1 1 0 0 0 0 0 0 1\n"), ::testing::HasSubstr("poses.txt:2:"));
+  EXPECT_THAT(error_of("1 1 0 0 0 x 0 0 1 a.png\n"), ::testing::HasSubstr("poses.txt:1:"));
+  EXPECT_THAT(error_of("1 0 0 0 0 0 0 0 1 a.png\n"), ::testing::HasSubstr("zero norm"));
+  EXPECT_THROW(ReadPoseList("/nonexistent/poses.txt"), InputError);
+}
+
+TEST(PoseListTest, OnlyCommentsIsNoDataAndAMissingFileIsNotEmpty) {
+  testing::ScratchDir dir;
+  testing::WriteText(dir / "empty.txt", "# ID QW QX QY QZ TX TY TZ CAMERA_ID NAME\n\n");
+  EXPECT_TRUE(HasNoDataLines(dir / "empty.txt"));
+  EXPECT_FALSE(HasNoDataLines(dir / "missing.txt"));
 }
 
 }  // namespace

@@ -3,7 +3,7 @@
 #include <sstream>
 
 #include "sextant/core/error.h"
-#include "sextant/localize/evaluation.h"
+#include "sextant/evaluation/tum_trajectory.h"
 #include "sextant/testing/data.h"
 
 namespace sextant {

@@ -1,4 +1,4 @@
-#include "sextant/localize/run_evaluation.h"
+#include "sextant/evaluation/run_evaluation.h"
 
 #include <fmt/format.h>
 
@@ -8,6 +8,7 @@
 #include <sstream>
 #include <utility>
 
+#include "sextant/core/alignment.h"
 #include "sextant/core/error.h"
 #include "sextant/core/statistics.h"
 

@@ -10,7 +10,10 @@
 #include <vector>
 
 #include "sextant/core/rigid3.h"
-#include "sextant/localize/evaluation.h"
+#include "sextant/core/sim3.h"
+#include "sextant/evaluation/pose_error.h"
+#include "sextant/evaluation/pose_list.h"
+#include "sextant/evaluation/tum_trajectory.h"
 
 namespace sextant {
 
