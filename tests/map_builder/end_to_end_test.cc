@@ -8,6 +8,7 @@
 #include "sextant/core/error.h"
 #include "sextant/map/map_file.h"
 #include "sextant/map_builder/builder.h"
+#include "sextant/map_builder/map_build.h"
 #include "sextant/sfm/colmap.h"
 #include "sextant/sfm/normals.h"
 #include "sextant/testing/data.h"
@@ -113,6 +114,23 @@ TEST_F(FountainQuarter, MissingImageIsReportedBeforeWork) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("missing"), std::string::npos) << e.what();
   }
+}
+
+// `sextant map build`'s path with every default: the map records the default extractor.
+TEST_F(FountainQuarter, BuildMapFileWritesAMapWithTheDefaults) {
+  testing::ScratchDir dir;
+  MapBuildJob job;
+  job.sfm = scene_ / "colmap" / "train_split" / "sparse_bin";
+  job.images = scene_ / "images";
+  job.out = dir / "fountain.smap";
+  job.builder.show_progress = false;
+  BuildMapFile(job);
+  const KeypointMap map = ReadMap(job.out);
+  EXPECT_EQ(map.Validate(), "");
+  EXPECT_EQ(map.extractor.name, kDefaultMapExtractor);
+  EXPECT_GT(map.size(), 100u);
+  EXPECT_EQ(ExtractorOptionsFromInfo(map.extractor).contrast_threshold,
+            kDefaultMapSextantSiftContrast);
 }
 
 }  // namespace

@@ -9,16 +9,13 @@
 #include <sstream>
 
 #include "command.h"
-#include "map_build.h"
 #include "sextant/core/error.h"
 #include "sextant/map/map_file.h"
 #include "sextant/map_builder/builder.h"
 #include "sextant/map_builder/export.h"
+#include "sextant/map_builder/map_build.h"
 #include "sextant/map_builder/report.h"
-#include "sextant/sfm/bundler.h"
 #include "sextant/sfm/colmap.h"
-#include "sextant/sfm/normals.h"
-#include "sextant/sfm/ply.h"
 
 namespace sextant::cli {
 namespace {
@@ -45,92 +42,31 @@ std::vector<std::string> ParseNameList(const std::string& value) {
   return names;
 }
 
-// A COLMAP model folder, or a Bundler bundle.out (with list.txt beside it).
-Reconstruction ReadModel(const std::filesystem::path& sfm, const std::filesystem::path& images) {
-  if (sfm.extension() == ".out") {
-    return ReadBundler(sfm, sfm.parent_path() / "list.txt", images);
-  }
-  return ReadColmap(sfm);
-}
-
-}  // namespace
-
-void BuildMapFile(const MapBuildJob& job) {
-  Reconstruction rec = ReadModel(job.sfm, job.images);
-  if (!job.ply.empty()) ReplacePointsWithCloud(ReadPly(job.ply), &rec);
-  if (rec.normals.empty() && job.normals != "none") {
-    NormalEstimationOptions n;
-    n.method = job.normals == "view" ? NormalSource::kViewDirection : NormalSource::kPca;
-    EstimateNormals(n, &rec);
-  }
-  spdlog::info("{}: {} images, {} points, normals: {}", rec.source, rec.images.size(),
-               rec.points.size(), NormalSourceName(rec.normal_source));
-  const MapBuildResult result = BuildKeypointMap(rec, job.images, job.builder, job.extractor);
-  WriteMap(result.map, job.out);
-  const BuildStatistics& s = result.statistics;
-  if (s.model.HasReprojection()) {
-    spdlog::info(
-        "model: reprojection error median {:.2f} px, mean {:.2f}, p90 {:.2f} over {} "
-        "observations; tracks of {:.1f} images on average; th_d {:.2f} px{}",
-        s.model.reprojection_median_px, s.model.reprojection_mean_px, s.model.reprojection_p90_px,
-        s.model.observations, s.model.track_length_mean, s.th_d,
-        job.builder.th_d_from_model ? " (from the model)" : "");
-  }
-  spdlog::info(
-      "{}: {} keypoints from {} points in ({:.1f} %), {} training images; keypoints reproject "
-      "within {:.2f} px RMS of their observations; {:.1f} s wall, {:.2f} s of SIFT CPU time "
-      "per image",
-      job.out.string(), result.map.size(), result.map.points_in,
-      100.0 * static_cast<double>(result.map.size()) /
-          static_cast<double>(std::max<std::uint64_t>(1, result.map.points_in)),
-      s.training_images, result.map.observation_rms_px, s.seconds_total,
-      s.cpu_seconds_extraction / static_cast<double>(s.training_images));
-  for (const std::string& warning : BuildWarnings(s, result.map.size())) {
-    spdlog::warn("{}", warning);
-  }
-  if (!job.report.empty()) {
-    WriteBuildReport(s, job.builder, job.report);
-    spdlog::info("report written to {}", job.report.string());
-  }
-}
-
-MapBuildJob DefaultMapBuildJob(const std::filesystem::path& sfm,
-                               const std::filesystem::path& images,
-                               const std::filesystem::path& out, bool show_progress) {
-  MapBuildJob job;
-  job.sfm = sfm;
-  job.images = images;
-  job.out = out;
-  job.builder.show_progress = show_progress;
-  job.extractor.implementation = kDefaultMapExtractor;
-  job.extractor.contrast_threshold = kSextantSiftMapContrast;
-  return job;
-}
-
-namespace {
-
 struct BuildArguments {
   std::string sfm, images, out, ply, report, exclude, normals = "pca", duplicates, aggregate;
   bool paper = false, rootsift = false, no_culling = false, no_progress = false;
+  MapBuilderOptions builder;
+  ExtractorOptions extractor = DefaultMapExtractorOptions();
+  // The options whose presence matters: given ones win over --paper's values and the defaults.
+  CLI::Option *th_v = nullptr, *th_d = nullptr, *ratio = nullptr, *duplicates_option = nullptr,
+              *contrast = nullptr;
 };
 
-void RegisterBuild(CLI::App* map, int* exit_code) {
-  auto args = std::make_shared<BuildArguments>();
-  auto options = std::make_shared<MapBuilderOptions>();
-  auto extractor = std::make_shared<ExtractorOptions>();
-  CLI::App* build = map->add_subcommand("build", "Build a 3D keypoint map from an SfM model");
+void AddBuildOptions(CLI::App* build, BuildArguments* args) {
+  MapBuilderOptions* options = &args->builder;
+  ExtractorOptions* extractor = &args->extractor;
   build
       ->add_option("--sfm", args->sfm, "COLMAP model folder (text or binary) or Bundler bundle.out")
       ->required();
   build->add_option("--images", args->images, "folder of the training images")->required();
   build->add_option("--out", args->out, "map file to write")->required();
   build->add_option("--ply", args->ply, "dense cloud (PLY) that replaces the SfM points");
-  auto* th_v =
+  args->th_v =
       build->add_option("--th-v", options->th_v, "keep a point when n_i2 > th_v (default 1)");
-  auto* th_d = build->add_option("--th-d", options->th_d,
+  args->th_d = build->add_option("--th-d", options->th_d,
                                  "pixels: a projection matches a unique keypoint this close "
                                  "(default: 3x the model's median reprojection error, 1.5 to 6)");
-  auto* ratio = build->add_option("--min-ratio", options->min_detection_ratio,
+  args->ratio = build->add_option("--min-ratio", options->min_detection_ratio,
                                   "also require n_i2 >= ratio * n_i1 (default 0.3; 0 disables)");
   build->add_flag("--paper", args->paper,
                   "the paper's exact rule: literal count, th_d 5, th_v 7 (other flags win)");
@@ -141,11 +77,11 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
   build->add_option("--max-view-angle", options->max_view_angle_deg,
                     "eq. (1) threshold in degrees (default 60)");
   build->add_flag("--no-culling", args->no_culling, "skip eq. (1) back-face culling");
-  auto* duplicates = build
-                         ->add_option("--duplicates", args->duplicates,
-                                      "SIFT keypoints at one position: merge (default) or "
-                                      "literal")
-                         ->check(CLI::IsMember({"merge", "literal"}));
+  args->duplicates_option = build
+                                ->add_option("--duplicates", args->duplicates,
+                                             "SIFT keypoints at one position: merge (default) or "
+                                             "literal")
+                                ->check(CLI::IsMember({"merge", "literal"}));
   build->add_flag("--occlusion", options->occlusion_test, "depth test against the cloud");
   build
       ->add_option("--aggregate", args->aggregate,
@@ -153,10 +89,6 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
                    "renormalized-mean, medoid")
       ->check(CLI::IsMember({"mean", "renormalized-mean", "medoid", "all"}));
   build->add_flag("--rootsift", args->rootsift, "RootSIFT descriptors");
-  // The real-time extractor by default, so that a map built with defaults runs at frame rate
-  // in sextantd; with contrast 0.02 it matches opencv-sift's accuracy on every shared scene
-  // (docs/map-builder.md).
-  extractor->implementation = kDefaultMapExtractor;
   build
       ->add_option("--extractor", extractor->implementation,
                    "sextant-sift (default: ~8x faster than OpenCV's at 640x480, for real-time "
@@ -166,7 +98,7 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
       ->add_option("--first-octave", extractor->sextant_sift.first_octave,
                    "sextant-sift: 0 starts at full resolution (default), -1 doubles the image")
       ->check(CLI::Range(-1, 0));
-  auto* contrast =
+  args->contrast =
       build
           ->add_option("--contrast-threshold", extractor->contrast_threshold,
                        "SIFT's DoG contrast threshold (default 0.02 for sextant-sift, 0.04 for "
@@ -177,49 +109,53 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
   build->add_option("--threads", options->num_threads, "worker threads (0 = one per core)");
   build->add_option("--report", args->report, "folder for the report (Figs. 3, 4, 6 and JSON)");
   build->add_flag("--no-progress", args->no_progress, "no progress bar");
+}
 
-  OnRun(build, exit_code, [=] {
-    MapBuilderOptions o = *options;
-    if (args->paper) {
-      o = MapBuilderOptions::Paper();
-      // Flags given explicitly win over --paper's values.
-      if (th_v->count()) o.th_v = options->th_v;
-      if (ratio->count()) o.min_detection_ratio = options->min_detection_ratio;
-      o.max_view_angle_deg = options->max_view_angle_deg;
-      o.occlusion_test = options->occlusion_test;
-      o.num_threads = options->num_threads;
+MapBuilderOptions BuilderOptionsFrom(const BuildArguments& args) {
+  const MapBuilderOptions& given = args.builder;
+  MapBuilderOptions o = given;
+  if (args.paper) {
+    o = MapBuilderOptions::Paper();
+    // Flags given explicitly win over --paper's values.
+    if (args.th_v->count()) o.th_v = given.th_v;
+    if (args.ratio->count()) o.min_detection_ratio = given.min_detection_ratio;
+    o.max_view_angle_deg = given.max_view_angle_deg;
+    o.occlusion_test = given.occlusion_test;
+    o.num_threads = given.num_threads;
+  }
+  // A radius given on the command line is used as is; otherwise it follows the model.
+  if (args.th_d->count()) {
+    o.th_d = given.th_d;
+    o.th_d_from_model = false;
+  }
+  if (args.duplicates_option->count()) {
+    o.duplicates =
+        args.duplicates == "literal" ? DuplicateRule::kLiteral : DuplicateRule::kMergeSamePosition;
+  }
+  if (!args.aggregate.empty()) {
+    for (auto a : {DescriptorAggregation::kMean, DescriptorAggregation::kRenormalizedMean,
+                   DescriptorAggregation::kMedoid, DescriptorAggregation::kAll}) {
+      if (DescriptorAggregationName(a) == args.aggregate) o.aggregation = a;
     }
-    // A radius given on the command line is used as is; otherwise it follows the model.
-    if (th_d->count()) {
-      o.th_d = options->th_d;
-      o.th_d_from_model = false;
-    }
-    if (duplicates->count()) {
-      o.duplicates = args->duplicates == "literal" ? DuplicateRule::kLiteral
-                                                   : DuplicateRule::kMergeSamePosition;
-    }
-    if (!args->aggregate.empty()) {
-      for (auto a : {DescriptorAggregation::kMean, DescriptorAggregation::kRenormalizedMean,
-                     DescriptorAggregation::kMedoid, DescriptorAggregation::kAll}) {
-        if (DescriptorAggregationName(a) == args->aggregate) o.aggregation = a;
-      }
-    }
-    o.back_face_culling = !args->no_culling;
-    o.show_progress = !args->no_progress;
-    o.collect_report = !args->report.empty();
-    if (!args->exclude.empty()) o.exclude_images = ParseNameList(args->exclude);
-    ExtractorOptions e = *extractor;
-    // sextant-sift at full resolution finds fewer keypoints than OpenCV's (which doubles the
-    // image first); a lower contrast threshold restores them at a small cost per frame.
-    if (!contrast->count() && e.implementation == kDefaultMapExtractor) {
-      e.contrast_threshold = kSextantSiftMapContrast;
-    }
+  }
+  o.back_face_culling = !args.no_culling;
+  o.show_progress = !args.no_progress;
+  o.collect_report = !args.report.empty();
+  if (!args.exclude.empty()) o.exclude_images = ParseNameList(args.exclude);
+  return o;
+}
+
+void RegisterBuild(CLI::App* map, int* exit_code) {
+  auto args = std::make_shared<BuildArguments>();
+  CLI::App* build = map->add_subcommand("build", "Build a 3D keypoint map from an SfM model");
+  AddBuildOptions(build, args.get());
+  OnRun(build, exit_code, [args] {
+    ExtractorOptions e = args->extractor;
+    if (!args->contrast->count())
+      e.contrast_threshold = DefaultMapContrastThreshold(e.implementation);
     if (args->rootsift) e.normalization = DescriptorNormalization::kRootSift;
-    o.Check();
-    e.Check();
-
-    BuildMapFile(
-        {args->sfm, args->images, args->out, args->ply, args->report, args->normals, o, e});
+    BuildMapFile({args->sfm, args->images, args->out, args->ply, args->report, args->normals,
+                  BuilderOptionsFrom(*args), e});
   });
 }
 

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "command.h"
-#include "map_build.h"
+#include "sextant/map_builder/map_build.h"
 #include "sextant/reconstruct/reconstruct.h"
 
 namespace sextant::cli {
@@ -114,8 +114,12 @@ void RegisterReconstructCommand(CLI::App* map, int* exit_code) {
     PrintReport(report, *map_out);
     std::fflush(stdout);
     if (!map_out->empty()) {
-      BuildMapFile(
-          DefaultMapBuildJob(report.model_dir, report.images_dir, *map_out, options.show_progress));
+      MapBuildJob job;  // `sextant map build`'s defaults
+      job.sfm = report.model_dir;
+      job.images = report.images_dir;
+      job.out = *map_out;
+      job.builder.show_progress = options.show_progress;
+      BuildMapFile(job);
       fmt::print("map: {}\n", *map_out);
     }
   });
