@@ -13,6 +13,7 @@
 #include "command.h"
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
+#include "sextant/evaluation/evaluate_run.h"
 #include "sextant/evaluation/run_evaluation.h"
 #include "sextant/experiment/paper_experiment.h"
 #include "sextant/experiment/run_plots.h"
@@ -92,9 +93,7 @@ struct LocateArguments {
   bool rootsift = false, no_rematch = false;
 };
 
-void RegisterLocate(CLI::App& app, int* exit_code) {
-  auto args = std::make_shared<LocateArguments>();
-  CLI::App* locate = app.add_subcommand("locate", "Localize images against a map");
+void AddLocateOptions(CLI::App* locate, LocateArguments* args) {
   locate->add_option("--map", args->map, "map file")->required();
   locate->add_option("--images", args->images, "a folder of images or a file listing them")
       ->required();
@@ -105,14 +104,46 @@ void RegisterLocate(CLI::App& app, int* exit_code) {
   locate->add_flag("--rootsift", args->rootsift, "the map holds RootSIFT descriptors");
   locate->add_flag("--no-rematch", args->no_rematch,
                    "no re-matching with the found pose (to measure what it brings)");
+}
+
+LocalizerOptions LocateOptions(const KeypointMap& map, const LocateArguments& args) {
+  LocalizerOptions options;
+  options.extractor = ExtractorOptionsFromInfo(map.extractor);  // what the map was built with
+  if (args.rootsift) options.extractor.normalization = DescriptorNormalization::kRootSift;
+  options.rematch = !args.no_rematch;
+  return options;
+}
+
+// The --json report and the closing line, from the per-image entries.
+void ReportLocate(const LocateArguments& args, const KeypointMap& map, const Localizer& localizer,
+                  const nlohmann::json& report, int registered, std::size_t total) {
+  if (!args.json.empty()) {
+    const nlohmann::json j = {{"map", args.map},
+                              {"map_error_rms_px", map.observation_rms_px},
+                              {"max_rms_ok_px", localizer.pose_options().max_rms_ok_px},
+                              {"images", report},
+                              {"registered", registered},
+                              {"total", total}};
+    const std::string text = j.dump(2) + "\n";
+    WriteFileAtomically(args.json, [&](std::ostream& out) { out << text; });
+  }
+  int ok = 0;
+  for (const nlohmann::json& e : report) ok += e.value("status", "") == "ok";
+  spdlog::info(
+      "{} of {} images registered ({} ok, {} weak; ok needs an RMS error of at most "
+      "{:.2f} px, the map's error level being {:.2f} px), poses in {}",
+      registered, total, ok, registered - ok, localizer.pose_options().max_rms_ok_px,
+      map.observation_rms_px, args.out);
+}
+
+void RegisterLocate(CLI::App& app, int* exit_code) {
+  auto args = std::make_shared<LocateArguments>();
+  CLI::App* locate = app.add_subcommand("locate", "Localize images against a map");
+  AddLocateOptions(locate, args.get());
   OnRun(locate, exit_code, [args] {
     auto map = std::make_shared<const KeypointMap>(ReadMap(args->map));
     if (map->images.empty()) ThrowInputError(args->map, "the map records no training camera");
-    LocalizerOptions options;
-    options.extractor = ExtractorOptionsFromInfo(map->extractor);  // what the map was built with
-    if (args->rootsift) options.extractor.normalization = DescriptorNormalization::kRootSift;
-    options.rematch = !args->no_rematch;
-    Localizer localizer(map, options);
+    Localizer localizer(map, LocateOptions(*map, *args));
     const std::vector<std::filesystem::path> images = ListImages(args->images);
 
     GrayDecoder decoder;  // the same decoding as sextantd's
@@ -172,23 +203,7 @@ void RegisterLocate(CLI::App& app, int* exit_code) {
       report.push_back(entry);
     }
     WritePoseList(poses, args->out);
-    if (!args->json.empty()) {
-      const nlohmann::json j = {{"map", args->map},
-                                {"map_error_rms_px", map->observation_rms_px},
-                                {"max_rms_ok_px", localizer.pose_options().max_rms_ok_px},
-                                {"images", report},
-                                {"registered", registered},
-                                {"total", images.size()}};
-      const std::string text = j.dump(2) + "\n";
-      WriteFileAtomically(args->json, [&](std::ostream& out) { out << text; });
-    }
-    int ok = 0;
-    for (const nlohmann::json& e : report) ok += e.value("status", "") == "ok";
-    spdlog::info(
-        "{} of {} images registered ({} ok, {} weak; ok needs an RMS error of at most "
-        "{:.2f} px, the map's error level being {:.2f} px), poses in {}",
-        registered, images.size(), ok, registered - ok, localizer.pose_options().max_rms_ok_px,
-        map->observation_rms_px, args->out);
+    ReportLocate(*args, *map, localizer, report, registered, images.size());
     if (unreadable > 0) {
       throw InputError(fmt::format("{} image(s) could not be read (listed above)", unreadable));
     }
@@ -242,9 +257,13 @@ nlohmann::json SummaryJson(const ErrorSummary& s, const std::vector<NamedPoseErr
           {"images", rows}};
 }
 
-void RegisterEval(CLI::App& app, int* exit_code) {
-  auto args = std::make_shared<EvalArguments>();
-  CLI::App* eval = app.add_subcommand("eval", "Compare estimated poses with ground truth");
+// The options of `sextant eval`; `paper` and `poses` tell its two forms apart.
+struct EvalOptions {
+  CLI::Option* paper = nullptr;
+  CLI::Option* poses = nullptr;
+};
+
+EvalOptions AddEvalOptions(CLI::App* eval, EvalArguments* args) {
   auto* poses = eval->add_option("--poses", args->poses,
                                  "poses from `sextant locate --out`, or a TUM trajectory");
   auto* truth_option = eval->add_option("--truth", args->truth,
@@ -283,217 +302,128 @@ void RegisterEval(CLI::App& app, int* exit_code) {
   eval->add_option("--plot", args->plot,
                    "folder for the run's picture: trajectories seen from above, rotation and "
                    "centre error over time with the lost frames (PNG, SVG, JSON)");
-  OnRun(eval, exit_code, [args, paper, poses] {
-    if (paper->count() > 0) {
-      PaperExperimentOptions o;
-      o.repeats = args->repeats;
-      o.show_progress = !args->no_progress;
-      const std::filesystem::path out =
-          args->out.empty() ? std::filesystem::path(
-                                  std::filesystem::path(args->paper).filename().string() + "_paper")
-                            : std::filesystem::path(args->out);
-      fmt::print("{}", RunPaperExperiment(args->paper, out, o));
-      spdlog::info("table, plots (Fig. 8) and overlays (Fig. 9) in {}", out.string());
-      return;
-    }
-    if (poses->count() == 0) throw CLI::RequiredError("--poses and --truth, or --paper");
-    // Truth and poses either by image name (cameras_w2c.txt, images.txt lines) or by time
-    // (TUM trajectories: groundtruth.txt, `sextant echo --tum`); timed ones become named ones.
-    const bool timed = LooksLikeTumTrajectory(args->truth);
-    std::vector<PosedCamera> truth;
-    std::vector<PoseEntry> our_poses, baseline_poses;
-    std::vector<double> our_times;       // timed: each pose's timestamp
-    std::vector<TimedPose> truth_timed;  // timed: the truth, in the order of `truth`
-    if (timed) {
-      truth_timed = ReadTumTrajectory(args->truth);
-      for (const TimedPose& t : truth_timed) {
-        truth.push_back({fmt::format("{:.6f}", t.timestamp), Camera{}, t.cam_from_world});
-      }
-      std::vector<std::string> truth_names;
-      for (const PosedCamera& c : truth) truth_names.push_back(c.name);
-      auto named = [&](const std::string& path, std::vector<double>* times) {
-        if (HasNoDataLines(path)) return std::vector<PoseEntry>{};  // nothing tracked
-        if (!LooksLikeTumTrajectory(path)) {
-          ThrowInputError(path,
-                          "the truth is a TUM trajectory, so the poses must be one too "
-                          "(timestamp tx ty tz qx qy qz qw)");
-        }
-        const std::vector<TimedPose> estimates = ReadTumTrajectory(path);
-        for (const TimedPose& e : estimates) times->push_back(e.timestamp);
-        return NamePosesByTime(estimates, truth_timed, truth_names, 0.02);
-      };
-      our_poses = named(args->poses, &our_times);
-      std::vector<double> baseline_times;
-      if (!args->baseline.empty()) baseline_poses = named(args->baseline, &baseline_times);
-    } else {
-      truth = ReadPosedCameras(args->truth);
-      auto read = [](const std::string& path) {
-        return HasNoDataLines(path) ? std::vector<PoseEntry>{} : ReadPoseList(path);
-      };
-      our_poses = read(args->poses);
-      if (!args->baseline.empty()) baseline_poses = read(args->baseline);
-    }
-    std::map<std::string, Rigid3> truth_by_name;
-    for (const PosedCamera& c : truth) truth_by_name[c.name] = c.cam_from_world;
-    // What registration is counted against: the frames given, the locate report's images, or
-    // else the truth's entries when they name images (a timed truth is sampled at its own rate,
-    // so then only the poses themselves are counted).
-    std::size_t queried = timed ? our_poses.size() : truth.size();
-    bool frames_known = !timed;
-    std::vector<FrameEntry> frame_list;
-    if (!args->frames.empty()) {
-      frame_list = ReadFrameList(args->frames);
-      queried = frame_list.size();
-      frames_known = true;
-    } else if (!args->report.empty()) {
-      frames_known = true;
-      std::ifstream in(args->report);
-      if (!in) ThrowInputError(args->report, "cannot open report");
-      try {
-        queried = nlohmann::json::parse(in).at("images").size();
-      } catch (const nlohmann::json::exception& e) {
-        ThrowInputError(args->report, fmt::format("not a locate report: {}", e.what()));
-      }
-    }
-    const PoseListErrors ours =
-        EvaluatePoseList(our_poses, truth_by_name, args->align, args->sensor_offset);
-    PoseListErrors theirs;
-    std::map<std::string, const NamedPoseError*> theirs_by_name;
-    if (!args->baseline.empty()) {
-      theirs = EvaluatePoseList(baseline_poses, truth_by_name, args->align, args->sensor_offset);
-      for (const NamedPoseError& e : theirs.errors) theirs_by_name[e.name] = &e;
-    }
-    const bool compare = !args->baseline.empty();
-    const std::string& other = args->baseline_name;
-    fmt::print("| image | rotation (deg) | eq. 3 (%) | centre (m) |{}\n",
-               compare ? fmt::format(" {0} rotation | {0} eq. 3 | {0} centre |", other) : "");
-    fmt::print("|---|---|---|---|{}\n", compare ? "---|---|---|" : "");
-    for (const NamedPoseError& e : ours.errors) {
-      std::string extra;
-      if (compare) {
-        const auto it = theirs_by_name.find(e.name);
-        extra = it == theirs_by_name.end()
-                    ? " not registered | | |"
-                    : fmt::format(" {:.4f} | {:.4f} | {:.4f} |", it->second->error.rotation_deg,
-                                  100 * it->second->error.translation_relative,
-                                  it->second->error.centre_m);
-      }
-      fmt::print("| {} | {:.4f} | {:.4f} | {:.4f} |{}\n", e.name, e.error.rotation_deg,
-                 100 * e.error.translation_relative, e.error.centre_m, extra);
-    }
-    auto print_summary = [&](const std::string& who, const ErrorSummary& s,
-                             const PoseListErrors& errors_of) {
-      const std::vector<std::string>& missing = errors_of.without_truth;
-      const std::string count =
-          frames_known ? fmt::format("registered {}/{} ({:.0f}%)", s.registered, queried,
-                                     100 * s.registration_rate)
-                       : fmt::format("{} poses (give --frames for the share of frames tracked)",
-                                     s.registered);
-      const std::string errors =
-          s.registered == missing.size()
-              ? "no pose to compare with the truth"
-              : fmt::format(
-                    "median rotation {:.4f} deg, median eq. 3 {:.4f} %, median centre error "
-                    "{:.4f} m{}",
-                    s.median_rotation_deg, s.median_translation_percent, s.median_centre_m,
-                    args->align ? fmt::format(" (after Sim(3) alignment, scale {:.6f}{})",
-                                              errors_of.alignment.scale,
-                                              errors_of.sensor_offset
-                                                  ? ", and the sensor offset: " +
-                                                        DescribeOffset(*errors_of.sensor_offset)
-                                                  : "")
-                                : "");
-      fmt::print("{}: {}; {}{}\n", who, count, errors,
-                 missing.empty() ? ""
-                                 : fmt::format("; {} pose(s) without ground truth (not in the "
-                                               "errors), first: {}",
-                                               missing.size(), missing.front()));
-    };
-    const ErrorSummary our_summary = SummarizeErrors(ours.errors, our_poses.size(), queried);
-    fmt::print("\n");
-    print_summary("sextant", our_summary, ours);
-    ErrorSummary their_summary;
+  return {paper, poses};
+}
+
+void RunPaper(const EvalArguments& args) {
+  PaperExperimentOptions o;
+  o.repeats = args.repeats;
+  o.show_progress = !args.no_progress;
+  const std::filesystem::path out =
+      args.out.empty()
+          ? std::filesystem::path(std::filesystem::path(args.paper).filename().string() + "_paper")
+          : std::filesystem::path(args.out);
+  fmt::print("{}", RunPaperExperiment(args.paper, out, o));
+  spdlog::info("table, plots (Fig. 8) and overlays (Fig. 9) in {}", out.string());
+}
+
+// One row per pose with a truth, the baseline's errors beside ours.
+void PrintErrorTable(const RunEvaluation& run, const std::string& other) {
+  std::map<std::string, const NamedPoseError*> theirs_by_name;
+  if (run.baseline) {
+    for (const NamedPoseError& e : run.baseline->errors.errors) theirs_by_name[e.name] = &e;
+  }
+  const bool compare = run.baseline.has_value();
+  fmt::print("| image | rotation (deg) | eq. 3 (%) | centre (m) |{}\n",
+             compare ? fmt::format(" {0} rotation | {0} eq. 3 | {0} centre |", other) : "");
+  fmt::print("|---|---|---|---|{}\n", compare ? "---|---|---|" : "");
+  for (const NamedPoseError& e : run.ours.errors.errors) {
+    std::string extra;
     if (compare) {
-      their_summary = SummarizeErrors(theirs.errors, baseline_poses.size(), queried);
-      print_summary(other, their_summary, theirs);
+      const auto it = theirs_by_name.find(e.name);
+      extra = it == theirs_by_name.end()
+                  ? " not registered | | |"
+                  : fmt::format(" {:.4f} | {:.4f} | {:.4f} |", it->second->error.rotation_deg,
+                                100 * it->second->error.translation_relative,
+                                it->second->error.centre_m);
     }
-    if (!args->plot.empty()) {
-      std::map<std::string, const NamedPoseError*> errors_by_name;
-      for (const NamedPoseError& e : ours.errors) errors_by_name[e.name] = &e;
-      // The frames in time order: the list given, else the poses themselves.
-      if (frame_list.empty()) {
-        for (std::size_t i = 0; i < our_poses.size(); ++i) {
-          frame_list.push_back(
-              {timed ? our_times[i] : static_cast<double>(i), our_poses[i].name, timed});
-        }
-      }
-      std::map<std::string, const PoseEntry*> pose_by_name;
-      for (const PoseEntry& p : our_poses) pose_by_name[p.name] = &p;
-      std::vector<TimedPose> estimates, frame_times;
-      for (std::size_t i = 0; i < our_poses.size() && timed; ++i) {
-        estimates.push_back({our_times[i], our_poses[i].cam_from_world});
-      }
-      for (const FrameEntry& f : frame_list) frame_times.push_back({f.time, Rigid3{}});
-      // Timed: a frame's pose is the one within 5 ms of its time (echo --tum keeps the frame's
-      // own stamp); by name otherwise.
-      const std::vector<int> pose_of =
-          timed ? AssociateByTime(frame_times, estimates, 0.005) : std::vector<int>{};
-      const std::vector<int> truth_of_frame =
-          timed ? AssociateByTime(frame_times, truth_timed, 0.02) : std::vector<int>{};
-      std::vector<RunFrame> rows;
-      for (std::size_t i = 0; i < frame_list.size(); ++i) {
-        RunFrame row;
-        row.time = frame_list[i].time;
-        const PoseEntry* pose = nullptr;
-        if (timed) {
-          if (pose_of[i] >= 0) pose = &our_poses[static_cast<std::size_t>(pose_of[i])];
-        } else if (const auto it = pose_by_name.find(frame_list[i].name);
-                   it != pose_by_name.end()) {
-          pose = it->second;
-        }
-        const Rigid3* truth_of = nullptr;
-        if (timed) {
-          if (truth_of_frame[i] >= 0)
-            truth_of = &truth[static_cast<std::size_t>(truth_of_frame[i])].cam_from_world;
-        } else if (const auto it = truth_by_name.find(frame_list[i].name);
-                   it != truth_by_name.end()) {
-          truth_of = &it->second;
-        }
-        if (pose != nullptr) {
-          row.posed = true;
-          row.estimated_centre =
-              (args->align ? ours.Aligned(pose->cam_from_world) : pose->cam_from_world).Centre();
-          if (const auto e = errors_by_name.find(pose->name); e != errors_by_name.end()) {
-            row.rotation_error_deg = e->second->error.rotation_deg;
-            row.centre_error_m = e->second->error.centre_m;
-          }
-        }
-        if (truth_of != nullptr) {
-          row.has_truth = true;
-          row.true_centre = truth_of->Centre();
-        }
-        rows.push_back(row);
-      }
-      WriteRunPlots(rows, std::filesystem::path(args->poses).filename().string(),
-                    frame_list.front().has_time ? "time (s)" : "image (in list order)", args->plot);
-      spdlog::info("plots (trajectory, rotation_error, centre_error) in {}", args->plot);
+    fmt::print("| {} | {:.4f} | {:.4f} | {:.4f} |{}\n", e.name, e.error.rotation_deg,
+               100 * e.error.translation_relative, e.error.centre_m, extra);
+  }
+}
+
+void PrintSummary(const std::string& who, const EvaluatedRun& r, const RunEvaluation& run) {
+  const ErrorSummary& s = r.summary;
+  const std::vector<std::string>& missing = r.errors.without_truth;
+  const std::string count =
+      run.frames_known
+          ? fmt::format("registered {}/{} ({:.0f}%)", s.registered, run.queried,
+                        100 * s.registration_rate)
+          : fmt::format("{} poses (give --frames for the share of frames tracked)", s.registered);
+  const std::string alignment =
+      run.aligned
+          ? fmt::format(" (after Sim(3) alignment, scale {:.6f}{})", r.errors.alignment.scale,
+                        r.errors.sensor_offset
+                            ? ", and the sensor offset: " + DescribeOffset(*r.errors.sensor_offset)
+                            : "")
+          : "";
+  const std::string errors =
+      s.registered == missing.size()
+          ? "no pose to compare with the truth"
+          : fmt::format(
+                "median rotation {:.4f} deg, median eq. 3 {:.4f} %, median centre error "
+                "{:.4f} m{}",
+                s.median_rotation_deg, s.median_translation_percent, s.median_centre_m, alignment);
+  fmt::print("{}: {}; {}{}\n", who, count, errors,
+             missing.empty() ? ""
+                             : fmt::format("; {} pose(s) without ground truth (not in the "
+                                           "errors), first: {}",
+                                           missing.size(), missing.front()));
+}
+
+nlohmann::json EvalJson(const RunEvaluation& run, const std::string& other) {
+  nlohmann::json j = SummaryJson(run.ours.summary, run.ours.errors.errors);
+  j["queried"] = run.queried;
+  j["frames_known"] = run.frames_known;
+  j["without_truth"] = run.ours.errors.without_truth;
+  j["aligned"] = run.aligned;
+  if (run.ours.errors.sensor_offset)
+    j["sensor_offset"] = OffsetJson(*run.ours.errors.sensor_offset);
+  if (run.baseline) {
+    j["baseline"] = SummaryJson(run.baseline->summary, run.baseline->errors.errors);
+    if (run.baseline->errors.sensor_offset) {
+      j["baseline"]["sensor_offset"] = OffsetJson(*run.baseline->errors.sensor_offset);
     }
-    if (!args->json.empty()) {
-      nlohmann::json j = SummaryJson(our_summary, ours.errors);
-      j["queried"] = queried;
-      j["frames_known"] = frames_known;
-      j["without_truth"] = ours.without_truth;
-      j["aligned"] = args->align;
-      if (ours.sensor_offset) j["sensor_offset"] = OffsetJson(*ours.sensor_offset);
-      if (compare) {
-        j["baseline"] = SummaryJson(their_summary, theirs.errors);
-        if (theirs.sensor_offset)
-          j["baseline"]["sensor_offset"] = OffsetJson(*theirs.sensor_offset);
-        j["baseline_name"] = other;
-      }
-      const std::string text = j.dump(2) + "\n";
-      WriteFileAtomically(args->json, [&](std::ostream& out) { out << text; });
-    }
+    j["baseline_name"] = other;
+  }
+  return j;
+}
+
+void RunEval(const EvalArguments& args) {
+  RunEvaluationOptions o;
+  o.poses = args.poses;
+  o.truth = args.truth;
+  o.baseline = args.baseline;
+  o.frames = args.frames;
+  o.report = args.report;
+  o.align = args.align;
+  o.sensor_offset = args.sensor_offset;
+  const RunEvaluation run = EvaluateRun(o);
+  PrintErrorTable(run, args.baseline_name);
+  fmt::print("\n");
+  PrintSummary("sextant", run.ours, run);
+  if (run.baseline) PrintSummary(args.baseline_name, *run.baseline, run);
+  if (!args.plot.empty()) {
+    const std::vector<FrameEntry> frames = RunFrameList(run);
+    const bool has_time = !frames.empty() && frames.front().has_time;
+    WriteRunPlots(RunFramesOf(run), std::filesystem::path(args.poses).filename().string(),
+                  has_time ? "time (s)" : "image (in list order)", args.plot);
+    spdlog::info("plots (trajectory, rotation_error, centre_error) in {}", args.plot);
+  }
+  if (!args.json.empty()) {
+    const std::string text = EvalJson(run, args.baseline_name).dump(2) + "\n";
+    WriteFileAtomically(args.json, [&](std::ostream& out) { out << text; });
+  }
+}
+
+void RegisterEval(CLI::App& app, int* exit_code) {
+  auto args = std::make_shared<EvalArguments>();
+  CLI::App* eval = app.add_subcommand("eval", "Compare estimated poses with ground truth");
+  const EvalOptions options = AddEvalOptions(eval, args.get());
+  OnRun(eval, exit_code, [args, options] {
+    if (options.paper->count() > 0) return RunPaper(*args);
+    if (options.poses->count() == 0) throw CLI::RequiredError("--poses and --truth, or --paper");
+    RunEval(*args);
   });
 }
 

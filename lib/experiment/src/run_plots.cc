@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <limits>
+#include <map>
 
 #include "sextant/core/error.h"
 #include "sextant/plot/chart.h"
@@ -14,7 +15,68 @@ namespace {
 
 constexpr double kGap = std::numeric_limits<double>::quiet_NaN();
 
+// For each frame, the index of its entry in `poses` by time within `window` seconds, or -1.
+std::vector<int> ByTime(const std::vector<FrameEntry>& frames, const std::vector<TimedPose>& poses,
+                        double window) {
+  std::vector<TimedPose> frame_times;
+  for (const FrameEntry& f : frames) frame_times.push_back({f.time, Rigid3{}});
+  return AssociateByTime(frame_times, poses, window);
+}
+
 }  // namespace
+
+std::vector<RunFrame> RunFramesOf(const RunEvaluation& run) {
+  const std::vector<FrameEntry> frames = RunFrameList(run);
+  const std::vector<PoseEntry>& poses = run.ours.poses;
+  std::map<std::string, const NamedPoseError*> errors_by_name;
+  for (const NamedPoseError& e : run.ours.errors.errors) errors_by_name[e.name] = &e;
+  std::map<std::string, const PoseEntry*> pose_by_name;
+  for (const PoseEntry& p : poses) pose_by_name[p.name] = &p;
+  std::vector<TimedPose> estimates;
+  for (std::size_t i = 0; i < poses.size() && run.timed; ++i) {
+    estimates.push_back({run.ours.times[i], poses[i].cam_from_world});
+  }
+  const std::vector<int> pose_of =
+      run.timed ? ByTime(frames, estimates, 0.005) : std::vector<int>{};
+  const std::vector<int> truth_of_frame =
+      run.timed ? ByTime(frames, run.truth_timed, 0.02) : std::vector<int>{};
+  std::vector<RunFrame> rows;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    RunFrame row;
+    row.time = frames[i].time;
+    const PoseEntry* pose = nullptr;
+    const Rigid3* truth = nullptr;
+    if (run.timed) {
+      if (pose_of[i] >= 0) pose = &poses[static_cast<std::size_t>(pose_of[i])];
+      if (truth_of_frame[i] >= 0) {
+        truth = &run.truth_timed[static_cast<std::size_t>(truth_of_frame[i])].cam_from_world;
+      }
+    } else {
+      if (const auto it = pose_by_name.find(frames[i].name); it != pose_by_name.end()) {
+        pose = it->second;
+      }
+      if (const auto it = run.truth_by_name.find(frames[i].name); it != run.truth_by_name.end()) {
+        truth = &it->second;
+      }
+    }
+    if (pose != nullptr) {
+      row.posed = true;
+      row.estimated_centre =
+          (run.aligned ? run.ours.errors.Aligned(pose->cam_from_world) : pose->cam_from_world)
+              .Centre();
+      if (const auto e = errors_by_name.find(pose->name); e != errors_by_name.end()) {
+        row.rotation_error_deg = e->second->error.rotation_deg;
+        row.centre_error_m = e->second->error.centre_m;
+      }
+    }
+    if (truth != nullptr) {
+      row.has_truth = true;
+      row.true_centre = truth->Centre();
+    }
+    rows.push_back(row);
+  }
+  return rows;
+}
 
 void WriteRunPlots(const std::vector<RunFrame>& frames, const std::string& title,
                    const std::string& time_label, const std::filesystem::path& dir) {

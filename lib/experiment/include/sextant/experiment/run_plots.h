@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "sextant/evaluation/evaluate_run.h"
+
 namespace sextant {
 
 // One frame of a run, in time order.
@@ -20,6 +22,11 @@ struct RunFrame {
   double rotation_error_deg = 0;                               // when posed and has_truth
   double centre_error_m = 0;
 };
+
+// The frames of an evaluated run (RunFrameList) with their poses, truths and errors. By time, a
+// frame's pose is the one within 5 ms of its time (echo --tum keeps the frame's own stamp) and
+// its truth the one within 20 ms; by name otherwise. Centres are aligned when the run was.
+std::vector<RunFrame> RunFramesOf(const RunEvaluation& run);
 
 // Writes trajectory, rotation_error and centre_error as PNG, SVG and JSON into `dir` (made if
 // missing). "Above" is the plane of the truth's two main directions (PCA of its centres), since
