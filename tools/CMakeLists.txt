@@ -1,7 +1,8 @@
 add_executable(sextant
   sextant/main.cc sextant/command.cc sextant/map_commands.cc sextant/localize_commands.cc
   sextant/synth_command.cc sextant/echo_command.cc sextant/view_command.cc
-  sextant/calibrate_command.cc sextant/reconstruct_command.cc sextant/record_command.cc)
+  sextant/calibrate_command.cc sextant/reconstruct_command.cc sextant/record_command.cc
+  sextant/dds_options.cc)
 target_link_libraries(sextant PRIVATE sextant::experiment sextant::evaluation sextant::localize sextant::synth
                                       sextant::map_builder sextant::sfm sextant::features sextant::core
                                       sextant::dds sextant::record sextant::view sextant::map

@@ -124,6 +124,43 @@ TEST(EchoTest, TimeoutWithNothingPublishedFails) {
   }
 }
 
+// A status topic as JSON lines: the keys of the view's status channel (one status JSON).
+TEST(EchoTest, StatusAsJsonLinesHasTheViewsKeys) {
+  PublisherOptions options;
+  options.domain = 128;
+  options.camera = "status_cam";
+  options.profiles = testing::LoopbackProfile();
+  auto publisher = Publisher::Create(options);
+  std::atomic<bool> stop{false};
+  std::thread thread([&] {
+    StatusSample s;
+    s.state = "tracking";
+    s.fps = 29.5;
+    s.drops[kDropLocate] = 3;
+    while (!stop) {
+      publisher->PublishStatus(s);
+      std::this_thread::sleep_for(20ms);
+    }
+  });
+  testing::Child echo({SextantBinary(), "echo", "--domain", "128", "--topic", "status_cam/status",
+                       "--count", "2", "--timeout", "10", "--format", "jsonl", "--profiles",
+                       testing::LoopbackProfile().string()});
+  std::vector<nlohmann::json> lines;
+  std::string line;
+  while (echo.ReadLine(&line, 10s)) lines.push_back(nlohmann::json::parse(line));
+  const int exit_code = echo.Wait(5s);
+  stop = true;
+  thread.join();
+  EXPECT_EQ(exit_code, 0) << echo.ReadAllStderr();
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_EQ(lines[0]["camera"], "status_cam");
+  EXPECT_EQ(lines[0]["state"], "tracking");
+  EXPECT_EQ(lines[0]["fps"].get<double>(), 29.5);
+  EXPECT_EQ(lines[0]["drops"]["locate"], 3);
+  EXPECT_TRUE(lines[0]["timestamp"]["sec"].is_number_integer());
+  EXPECT_FALSE(lines[0].contains("status"));
+}
+
 TEST(EchoTest, BadArgumentsAreUsageErrors) {
   testing::Child bad_format({SextantBinary(), "echo", "--format", "xml"});
   EXPECT_EQ(bad_format.Wait(5s), 2);

@@ -15,6 +15,8 @@
 #include <vector>
 
 #include "command.h"
+#include "dds_options.h"
+#include "sextant/core/clock.h"
 #include "sextant/core/error.h"
 #include "sextant/core/statistics.h"
 #include "sextant/dds/publisher.h"
@@ -22,18 +24,17 @@
 #include "sextant/dds/topics.h"
 #include "sextant/evaluation/tum_trajectory.h"
 #include "sextant/record/ros2_recorder.h"
+#include "sextant/view/messages.h"
 
 namespace sextant::cli {
 namespace {
 
 struct EchoArguments {
-  int domain = 0;
-  std::string camera = "all";
+  DdsReaderArguments dds;
   std::string topic;
   std::string format = "text";
   int count = 0;         // 0: no limit
   double timeout_s = 0;  // 0: none
-  std::string profiles;
   bool reliable = false;
   std::string tum;   // write the tracked poses as a TUM trajectory here
   std::string mcap;  // record every sample received to this MCAP file
@@ -85,26 +86,8 @@ class Printer {
     ++received_;
     if (format_ == "none") {
     } else if (format_ == "jsonl") {
-      const nlohmann::json j = {{"camera", camera},
-                                {"status", s.state},
-                                {"stalled_stage", s.stalled_stage},
-                                {"map_path", s.map_path},
-                                {"map_id", s.map_id},
-                                {"pending_map_id", s.pending_map_id},
-                                {"map_loading", s.map_loading},
-                                {"source", s.source},
-                                {"fps", s.fps},
-                                {"frames_captured", s.frames_captured},
-                                {"poses_published", s.poses_published},
-                                {"drops",
-                                 {{"capture", s.drops[dds::kDropCapture]},
-                                  {"extract", s.drops[dds::kDropExtract]},
-                                  {"locate", s.drops[dds::kDropLocate]},
-                                  {"publish", s.drops[dds::kDropPublish]}}},
-                                {"skipped_frames", s.skipped_frames},
-                                {"uptime_s", s.uptime_s},
-                                {"message", s.message}};
-      std::fputs((j.dump() + "\n").c_str(), stdout);
+      // Stamped with the receive time, as the view's status channel is.
+      std::fputs((view::StatusJson(camera, ClockNs(CLOCK_REALTIME), s) + "\n").c_str(), stdout);
     } else {
       fmt::print(
           stdout,
@@ -209,6 +192,13 @@ class Printer {
     return line;
   }
 
+  static std::vector<double> RowMajor(const Eigen::Matrix<double, 6, 6>& m) {
+    std::vector<double> row_major;
+    for (int i = 0; i < 6; ++i)
+      for (int k = 0; k < 6; ++k) row_major.push_back(m(i, k));
+    return row_major;
+  }
+
   static std::string Json(const dds::ReceivedPose& r, double latency_ms) {
     const Rigid3& p = r.pose.world_from_cam;
     nlohmann::json j = {
@@ -223,12 +213,7 @@ class Printer {
     };
     if (!r.rich) {
       // From pose_cov the covariance is there; from pose it is zero, so left out.
-      if (!r.pose.covariance.isZero()) {
-        std::vector<double> row_major;
-        for (int i = 0; i < 6; ++i)
-          for (int k = 0; k < 6; ++k) row_major.push_back(r.pose.covariance(i, k));
-        j["covariance"] = row_major;
-      }
+      if (!r.pose.covariance.isZero()) j["covariance"] = RowMajor(r.pose.covariance);
       return j.dump();
     }
     const dds::StageLatencies& l = r.pose.latency;
@@ -245,10 +230,7 @@ class Printer {
                      {"match", l.match_ms},
                      {"pose", l.pose_ms},
                      {"total", l.total_ms}};
-    std::vector<double> row_major;
-    for (int i = 0; i < 6; ++i)
-      for (int k = 0; k < 6; ++k) row_major.push_back(r.pose.covariance(i, k));
-    j["covariance"] = row_major;
+    j["covariance"] = RowMajor(r.pose.covariance);
     return j.dump();
   }
 
@@ -263,18 +245,8 @@ class Printer {
   std::vector<double> publisher_total_ms_;
 };
 
-}  // namespace
-
-void RegisterEchoCommand(CLI::App& app, int* exit_code) {
-  auto args = std::make_shared<EchoArguments>();
-  CLI::App* echo = app.add_subcommand(
-      "echo",
-      "Print the poses Sextant publishes over DDS (one line each), then rate and latency "
-      "(on stderr)");
-  echo->add_option("--domain", args->domain, "DDS domain id")
-      ->check(CLI::Range(0, dds::kMaxDomainId));
-  echo->add_option("--camera", args->camera,
-                   "camera name, or all: every <camera>/camera_pose found by discovery");
+void AddEchoOptions(CLI::App* echo, EchoArguments* args) {
+  AddDdsReaderOptions(echo, &args->dds);
   echo->add_option("--topic", args->topic,
                    "explicit DDS topic, type from its suffix: rt/<camera>/pose, "
                    "rt/<camera>/pose_cov, <camera>/camera_pose, <camera>/status");
@@ -286,8 +258,6 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code) {
                    "seconds; with --count, exit 1 if they have not all arrived by then; without, "
                    "stop then (exit 1 if nothing arrived). 0: none")
       ->check(CLI::NonNegativeNumber);
-  echo->add_option("--profiles", args->profiles,
-                   "Fast DDS XML profiles file (config/dds/); default: loopback only");
   echo->add_flag("--reliable", args->reliable, "RELIABLE readers instead of BEST_EFFORT");
   echo->add_option("--tum", args->tum,
                    "also write the tracked poses as a TUM trajectory (source time, world_from_cam) "
@@ -301,112 +271,142 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code) {
                    "MCAP chunk size: smaller chunks let readers seek finer, larger ones index "
                    "less")
       ->check(CLI::Range(1, 1 << 20));
-  OnRun(echo, exit_code, [args] {
-    dds::SubscriberOptions options;
-    options.domain = args->domain;
-    options.camera = args->camera == "all" ? "" : args->camera;
-    options.topic = args->topic;
-    options.profiles = args->profiles;
-    options.reliable = args->reliable;
-    options.ros_context = !args->mcap.empty();
-    options.Check();
-    const std::optional<dds::ParsedTopic> topic =
-        args->topic.empty() ? std::nullopt : dds::ParseTopicName(args->topic);
-    const bool status_topic = topic && topic->kind == dds::TopicKind::kStatus;
+}
 
-    // Before subscribing: a path that cannot be written fails here, with its name.
-    std::optional<record::Ros2Recorder> recorder;
-    if (!args->mcap.empty()) {
-      record::McapWriterOptions mcap_options;
-      mcap_options.chunk_size = static_cast<std::size_t>(args->mcap_chunk_kib) * 1024;
-      recorder.emplace(args->mcap, mcap_options);
-    }
-    std::mutex recording_mutex;
-    std::string recording_error;  // the first one; the recording is then abandoned
+// The --mcap recording: samples from Fast DDS's threads, the first failure kept (the recording
+// is then abandoned and echo stops).
+class Recording {
+ public:
+  // Before subscribing: a path that cannot be written fails here, with its name.
+  explicit Recording(const EchoArguments& args) : path_(args.mcap) {
+    if (args.mcap.empty()) return;
+    record::McapWriterOptions mcap_options;
+    mcap_options.chunk_size = static_cast<std::size_t>(args.mcap_chunk_kib) * 1024;
+    recorder_.emplace(args.mcap, mcap_options);
+  }
+  bool active() const { return recorder_.has_value(); }
 
-    Printer printer(args->format, args->count);
-    std::optional<std::chrono::steady_clock::time_point> deadline;
-    if (args->timeout_s > 0) {
-      deadline = std::chrono::steady_clock::now() +
-                 std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                     std::chrono::duration<double>(args->timeout_s));
+  void Write(const dds::SerializedSample& s, Printer* printer) {
+    if (printer->done()) return;  // the --count-th sample was the last
+    try {
+      recorder_->Write(s.ros_topic, s.ros_type, s.cdr, s.receive_realtime_ns, s.source_realtime_ns);
+    } catch (const std::exception& e) {
+      std::lock_guard lock(mutex_);
+      if (error_.empty()) error_ = e.what();
+      printer->Stop();
     }
-    StopOnSignals();
+  }
 
-    dds::StatusCallback on_status;
-    if (status_topic) {
-      on_status = [&printer](const std::string& camera, const dds::StatusSample& s) {
-        printer.OnStatus(camera, s);
-      };
-    } else if (recorder && !topic) {
-      // Recording by camera: the status too, recorded but neither printed nor counted.
-      on_status = [](const std::string&, const dds::StatusSample&) {};
+  // After the subscriber is gone: closes the file, or throws the failure.
+  void Finish() {
+    if (!recorder_) return;
+    if (!error_.empty()) {
+      throw IoError(fmt::format("echo: recording to {} failed, nothing kept: {}", path_, error_));
     }
-    dds::SerializedCallback on_serialized;
-    if (recorder) {
-      on_serialized = [&](const dds::SerializedSample& s) {
-        if (printer.done()) return;  // the --count-th sample was the last
-        try {
-          recorder->Write(s.ros_topic, s.ros_type, s.cdr, s.receive_realtime_ns,
-                          s.source_realtime_ns);
-        } catch (const std::exception& e) {
-          std::lock_guard lock(recording_mutex);
-          if (recording_error.empty()) recording_error = e.what();
-          printer.Stop();
-        }
-      };
-    }
+    recorder_->Close();
+    spdlog::info("echo: {} message(s) on {} topic(s) recorded to {} ({} bytes)",
+                 recorder_->message_count(), recorder_->topic_count(), path_,
+                 recorder_->bytes_written());
+  }
 
-    bool complete = false;
-    std::mutex trajectory_mutex;
-    std::vector<TimedPose> trajectory;
-    {
-      auto subscriber = dds::Subscriber::Create(
-          options,
-          [&](const dds::ReceivedPose& r) {
-            printer.OnPose(r);
-            if (!args->tum.empty() && r.rich && r.pose.state != dds::TrackingState::kLost) {
-              std::lock_guard lock(trajectory_mutex);
-              trajectory.push_back({r.pose.source_time_s, r.pose.world_from_cam.Inverse()});
-            }
-          },
-          on_status, on_serialized);
-      spdlog::debug("echo: listening on domain {}", args->domain);
-      complete = printer.Wait(deadline);
-    }  // no callback runs after the subscriber is gone
-    printer.PrintSummary();
-    if (recorder) {
-      if (!recording_error.empty()) {
-        throw IoError(fmt::format("echo: recording to {} failed, nothing kept: {}", args->mcap,
-                                  recording_error));
-      }
-      recorder->Close();
-      spdlog::info("echo: {} message(s) on {} topic(s) recorded to {} ({} bytes)",
-                   recorder->message_count(), recorder->topic_count(), args->mcap,
-                   recorder->bytes_written());
-    }
-    if (!args->tum.empty()) {
-      // Sorted by time, one pose per instant (several cameras would collide: use --camera).
-      std::sort(trajectory.begin(), trajectory.end(),
-                [](const TimedPose& a, const TimedPose& b) { return a.timestamp < b.timestamp; });
-      trajectory.erase(std::unique(trajectory.begin(), trajectory.end(),
-                                   [](const TimedPose& a, const TimedPose& b) {
-                                     return a.timestamp == b.timestamp;
-                                   }),
-                       trajectory.end());
-      WriteTumTrajectory(trajectory, args->tum);
-      spdlog::info("echo: {} tracked poses written to {}", trajectory.size(), args->tum);
-    }
-    if (StopRequested()) return;
-    if (args->count > 0 && !complete) {
-      throw IoError(fmt::format("echo: {} of {} samples arrived within {} s", printer.received(),
-                                args->count, args->timeout_s));
-    }
-    if (args->count == 0 && printer.received() == 0) {
-      throw IoError(fmt::format("echo: nothing arrived within {} s on domain {}", args->timeout_s,
-                                args->domain));
-    }
-  });
+ private:
+  std::string path_;
+  std::optional<record::Ros2Recorder> recorder_;
+  std::mutex mutex_;
+  std::string error_;
+};
+
+// Sorted by time, one pose per instant (several cameras would collide: use --camera).
+void WriteTrajectory(std::vector<TimedPose> trajectory, const std::string& path) {
+  std::sort(trajectory.begin(), trajectory.end(),
+            [](const TimedPose& a, const TimedPose& b) { return a.timestamp < b.timestamp; });
+  trajectory.erase(std::unique(trajectory.begin(), trajectory.end(),
+                               [](const TimedPose& a, const TimedPose& b) {
+                                 return a.timestamp == b.timestamp;
+                               }),
+                   trajectory.end());
+  WriteTumTrajectory(trajectory, path);
+  spdlog::info("echo: {} tracked poses written to {}", trajectory.size(), path);
+}
+
+// Exit 1 when --count samples did not all arrive, or nothing did without --count.
+void CheckArrivals(const EchoArguments& args, bool complete, int received) {
+  if (StopRequested()) return;
+  if (args.count > 0 && !complete) {
+    throw IoError(fmt::format("echo: {} of {} samples arrived within {} s", received, args.count,
+                              args.timeout_s));
+  }
+  if (args.count == 0 && received == 0) {
+    throw IoError(fmt::format("echo: nothing arrived within {} s on domain {}", args.timeout_s,
+                              args.dds.domain));
+  }
+}
+
+void RunEcho(const EchoArguments& args) {
+  dds::SubscriberOptions options = SubscriberOptionsFrom(args.dds);
+  options.topic = args.topic;
+  options.reliable = args.reliable;
+  options.ros_context = !args.mcap.empty();
+  options.Check();
+  const std::optional<dds::ParsedTopic> topic =
+      args.topic.empty() ? std::nullopt : dds::ParseTopicName(args.topic);
+  const bool status_topic = topic && topic->kind == dds::TopicKind::kStatus;
+  Recording recording(args);
+  Printer printer(args.format, args.count);
+  std::optional<std::chrono::steady_clock::time_point> deadline;
+  if (args.timeout_s > 0) {
+    deadline = std::chrono::steady_clock::now() +
+               std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                   std::chrono::duration<double>(args.timeout_s));
+  }
+  StopOnSignals();
+
+  dds::StatusCallback on_status;
+  if (status_topic) {
+    on_status = [&printer](const std::string& camera, const dds::StatusSample& s) {
+      printer.OnStatus(camera, s);
+    };
+  } else if (recording.active() && !topic) {
+    // Recording by camera: the status too, recorded but neither printed nor counted.
+    on_status = [](const std::string&, const dds::StatusSample&) {};
+  }
+  dds::SerializedCallback on_serialized;
+  if (recording.active()) {
+    on_serialized = [&](const dds::SerializedSample& s) { recording.Write(s, &printer); };
+  }
+  bool complete = false;
+  std::mutex trajectory_mutex;
+  std::vector<TimedPose> trajectory;
+  {
+    auto subscriber = dds::Subscriber::Create(
+        options,
+        [&](const dds::ReceivedPose& r) {
+          printer.OnPose(r);
+          if (!args.tum.empty() && r.rich && r.pose.state != dds::TrackingState::kLost) {
+            std::lock_guard lock(trajectory_mutex);
+            trajectory.push_back({r.pose.source_time_s, r.pose.world_from_cam.Inverse()});
+          }
+        },
+        on_status, on_serialized);
+    spdlog::debug("echo: listening on domain {}", args.dds.domain);
+    complete = printer.Wait(deadline);
+  }  // no callback runs after the subscriber is gone
+  printer.PrintSummary();
+  recording.Finish();
+  if (!args.tum.empty()) WriteTrajectory(std::move(trajectory), args.tum);
+  CheckArrivals(args, complete, printer.received());
+}
+
+}  // namespace
+
+void RegisterEchoCommand(CLI::App& app, int* exit_code) {
+  auto args = std::make_shared<EchoArguments>();
+  CLI::App* echo = app.add_subcommand(
+      "echo",
+      "Print the poses Sextant publishes over DDS (one line each), then rate and latency "
+      "(on stderr)");
+  AddEchoOptions(echo, args.get());
+  OnRun(echo, exit_code, [args] { RunEcho(*args); });
 }
 
 }  // namespace sextant::cli

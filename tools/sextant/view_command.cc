@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "command.h"
+#include "dds_options.h"
 #include "sextant/core/error.h"
-#include "sextant/dds/publisher.h"
 #include "sextant/dds/subscriber.h"
 #include "sextant/map/map_file.h"
 #include "sextant/view/view_server.h"
@@ -19,9 +19,7 @@ namespace sextant::cli {
 namespace {
 
 struct ViewArguments {
-  int domain = 0;
-  std::string camera = "all";
-  std::string profiles;
+  DdsReaderArguments dds;
   std::string map;
   std::string map_frame = "map";
   view::ViewServerOptions server;
@@ -35,12 +33,7 @@ void RegisterViewCommand(CLI::App& app, int* exit_code) {
       "view",
       "Serve a live web page of the map, the camera's trajectory, its state and latency, fed "
       "from DDS; Foxglove can connect to the same port (Foxglove WebSocket protocol)");
-  command->add_option("--domain", args->domain, "DDS domain id")
-      ->check(CLI::Range(0, dds::kMaxDomainId));
-  command
-      ->add_option("--camera", args->camera,
-                   "camera name, or all: every <camera>/camera_pose found by discovery")
-      ->capture_default_str();
+  AddDdsReaderOptions(command, &args->dds);
   command->add_option("--port", args->server.port, "TCP port of the page and the WebSocket")
       ->capture_default_str();
   command
@@ -51,14 +44,9 @@ void RegisterViewCommand(CLI::App& app, int* exit_code) {
                       "also show this map file's points (until the daemon publishes its own)");
   command->add_option("--map-frame", args->map_frame, "frame_id of --map's points")
       ->capture_default_str();
-  command->add_option("--profiles", args->profiles,
-                      "Fast DDS XML profiles file (config/dds/); default: loopback only");
   OnRun(command, exit_code, [args] {
     args->server.Check();
-    dds::SubscriberOptions options;
-    options.domain = args->domain;
-    options.camera = args->camera == "all" ? "" : args->camera;
-    options.profiles = args->profiles;
+    const dds::SubscriberOptions options = SubscriberOptionsFrom(args->dds);
     options.Check();
 
     std::vector<float> map_xyz;
@@ -93,7 +81,7 @@ void RegisterViewCommand(CLI::App& app, int* exit_code) {
       const std::string host = args->server.bind == "0.0.0.0" ? "localhost" : args->server.bind;
       // Printed on stdout, so that scripts and tests learn when the page is up.
       fmt::print("sextant view: http://{}:{}/ (Foxglove: ws://{}:{}), DDS domain {}, camera {}\n",
-                 host, server->port(), host, server->port(), args->domain, args->camera);
+                 host, server->port(), host, server->port(), args->dds.domain, args->dds.camera);
       std::fflush(stdout);
       // Signal handlers cannot notify anyone, so poll the flag.
       while (!StopRequested()) std::this_thread::sleep_for(std::chrono::milliseconds(100));

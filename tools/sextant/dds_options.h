@@ -1,0 +1,24 @@
+// The DDS reader options that `sextant echo` and `sextant view` share, and the subscriber they
+// give.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <string>
+
+#include "sextant/dds/subscriber.h"
+
+namespace sextant::cli {
+
+struct DdsReaderArguments {
+  int domain = 0;
+  std::string camera = "all";  // or one camera's name
+  std::string profiles;        // Fast DDS XML profiles; empty: loopback only
+};
+
+// --domain, --camera and --profiles.
+void AddDdsReaderOptions(CLI::App* command, DdsReaderArguments* args);
+// Unchecked: the caller adds what else it reads, then calls Check().
+dds::SubscriberOptions SubscriberOptionsFrom(const DdsReaderArguments& args);
+
+}  // namespace sextant::cli
