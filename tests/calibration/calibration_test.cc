@@ -14,6 +14,7 @@
 #include "sextant/calibration/frames.h"
 #include "sextant/calibration/writers.h"
 #include "sextant/core/error.h"
+#include "sextant/core/intrinsics.h"
 #include "sextant/synth/board.h"
 #include "sextant/synth/random.h"
 #include "sextant/testing/data.h"
@@ -226,7 +227,7 @@ TEST(WritersTest, TheFormsSextantTakes) {
   report.camera = TrueCamera();
   report.rms_px = 0.12;
   report.views.push_back({"a.png", 0.1, 50, 54});
-  EXPECT_EQ(IntrinsicsArgument(report.camera), "520,522,327.5,236,-0.12,0.05,0.001,-0.0008");
+  EXPECT_EQ(FormatIntrinsics(report.camera), "520,522,327.5,236,-0.12,0.05,0.001,-0.0008");
   const std::string yaml = IntrinsicsYaml(report);
   EXPECT_THAT(yaml, HasSubstr("\nintrinsics:\n  fx: 520\n  fy: 522\n  cx: 327.5\n  cy: 236\n"
                               "  k1: -0.12\n  k2: 0.05\n  p1: 0.001\n  p2: -0.0008\n"));

@@ -71,17 +71,6 @@ TEST(Options, CheckNamesTheField) {
   EXPECT_THAT(bad([](auto& c) { c.work.clear(); }), HasSubstr("work"));
 }
 
-TEST(Options, ParsesIntrinsics) {
-  const Camera pinhole = ParseIntrinsics("525,526,319.5,239.5");
-  EXPECT_EQ(pinhole.model, CameraModel::kPinhole);
-  EXPECT_DOUBLE_EQ(pinhole.fy, 526);
-  EXPECT_DOUBLE_EQ(pinhole.cx, 319.5);
-  const Camera opencv = ParseIntrinsics("500,500,320,240,0.1,-0.2,0.001,0.002");
-  EXPECT_EQ(opencv.model, CameraModel::kOpenCV);
-  EXPECT_DOUBLE_EQ(opencv.k2, -0.2);
-  EXPECT_DOUBLE_EQ(opencv.p2, 0.002);
-}
-
 TEST(FrameSelection, SkipsBlurredAndRedundantFrames) {
   testing::ScratchDir dir;
   const fs::path in = dir.path() / "in";

@@ -9,6 +9,7 @@
 #include "command.h"
 #include "sextant/calibration/calibrate.h"
 #include "sextant/calibration/writers.h"
+#include "sextant/core/intrinsics.h"
 
 namespace sextant::cli {
 namespace {
@@ -43,7 +44,7 @@ void PrintReport(const calibration::CalibrationReport& r, const std::string& out
     fmt::print("{}{} {:.3f}", i % 4 == 0 ? "\n  " : "   ",
                std::filesystem::path(r.views[i].name).filename().string(), r.views[i].rms_px);
   }
-  fmt::print("\n--intrinsics {}\n", calibration::IntrinsicsArgument(c));
+  fmt::print("\n--intrinsics {}\n", FormatIntrinsics(c));
   fmt::print(
       "wrote {0}/intrinsics.yaml (sextantd's intrinsics: section), {0}/intrinsics.txt, "
       "{0}/calibration.json\n",

@@ -13,6 +13,7 @@
 #include "command.h"
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
+#include "sextant/core/intrinsics.h"
 #include "sextant/evaluation/evaluate_run.h"
 #include "sextant/evaluation/run_evaluation.h"
 #include "sextant/experiment/paper_experiment.h"
@@ -53,33 +54,10 @@ std::vector<std::filesystem::path> ListImages(const std::filesystem::path& sourc
   return images;
 }
 
-// "fx,fy,cx,cy[,k1,k2,p1,p2]" in Sextant's (OpenCV's) pixel convention.
+// --intrinsics (core's one parser) as the frames' camera: PINHOLE unless a distortion term is set.
 Camera ParseIntrinsics(const std::string& text, int width, int height) {
-  std::vector<double> values;
-  std::stringstream s(text);
-  std::string item;
-  while (std::getline(s, item, ',')) {
-    std::size_t used = 0;
-    double v = 0;
-    try {
-      v = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != item.size() || !std::isfinite(v)) {
-      throw InputError(fmt::format("--intrinsics: '{}' is not a number", item));
-    }
-    values.push_back(v);
-  }
-  if (values.size() != 4 && values.size() != 8) {
-    throw InputError(
-        fmt::format("--intrinsics: expected fx,fy,cx,cy or fx,fy,cx,cy,k1,k2,p1,p2, "
-                    "got {} values",
-                    values.size()));
-  }
-  if (values.size() == 4) values.resize(8, 0.0);
-  return CameraFromIntrinsics(values[0], values[1], values[2], values[3], values[4], values[5],
-                              values[6], values[7], width, height);
+  const Camera c = sextant::ParseIntrinsics(text);
+  return CameraFromIntrinsics(c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2, width, height);
 }
 
 nlohmann::json PoseJson(const Rigid3& pose) {

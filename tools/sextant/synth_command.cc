@@ -10,9 +10,9 @@
 
 #include "command.h"
 #include "sextant/calibration/board.h"
-#include "sextant/calibration/writers.h"
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
+#include "sextant/core/intrinsics.h"
 #include "sextant/synth/board.h"
 #include "sextant/synth/dataset.h"
 
@@ -50,16 +50,8 @@ void WriteBoardViews(const std::string& board_text, synth::BoardViewsOptions opt
   const Camera& c = options.camera;
   const nlohmann::json truth = {{"board", board.ToString()},
                                 {"image_size", {{"width", c.width}, {"height", c.height}}},
-                                {"intrinsics",
-                                 {{"fx", c.fx},
-                                  {"fy", c.fy},
-                                  {"cx", c.cx},
-                                  {"cy", c.cy},
-                                  {"k1", c.k1},
-                                  {"k2", c.k2},
-                                  {"p1", c.p1},
-                                  {"p2", c.p2}}},
-                                {"intrinsics_argument", calibration::IntrinsicsArgument(c)},
+                                {"intrinsics", IntrinsicsFields(c)},
+                                {"intrinsics_argument", FormatIntrinsics(c)},
                                 {"views", views}};
   WriteFileAtomically(out / "truth.json", [&](std::ostream& o) { o << truth.dump(2) << "\n"; });
   spdlog::info("{}: {} board views in images/, the true intrinsics in truth.json", out.string(),

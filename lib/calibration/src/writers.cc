@@ -6,13 +6,9 @@
 
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
+#include "sextant/core/intrinsics.h"
 
 namespace sextant::calibration {
-
-std::string IntrinsicsArgument(const Camera& c) {
-  return fmt::format("{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g}", c.fx, c.fy,
-                     c.cx, c.cy, c.k1, c.k2, c.p1, c.p2);
-}
 
 std::string IntrinsicsYaml(const CalibrationReport& report) {
   const Camera& c = report.camera;
@@ -41,15 +37,7 @@ std::string ReportJson(const CalibrationReport& report) {
       {"board", report.board.ToString()},
       {"image_size", {{"width", c.width}, {"height", c.height}}},
       {"model", "OPENCV"},
-      {"intrinsics",
-       {{"fx", c.fx},
-        {"fy", c.fy},
-        {"cx", c.cx},
-        {"cy", c.cy},
-        {"k1", c.k1},
-        {"k2", c.k2},
-        {"p1", c.p1},
-        {"p2", c.p2}}},
+      {"intrinsics", IntrinsicsFields(c)},
       {"std_dev",
        {{"fx", u.fx},
         {"fy", u.fy},
@@ -59,7 +47,7 @@ std::string ReportJson(const CalibrationReport& report) {
         {"k2", u.k2},
         {"p1", u.p1},
         {"p2", u.p2}}},
-      {"intrinsics_argument", IntrinsicsArgument(c)},
+      {"intrinsics_argument", FormatIntrinsics(c)},
       {"pixel_convention", "opencv: the centre of the top-left pixel is (0, 0)"},
       {"rms_px", report.rms_px},
       {"frames",
@@ -83,7 +71,7 @@ void WriteCalibration(const CalibrationReport& report, const std::filesystem::pa
     WriteFileAtomically(folder / name, [&](std::ostream& out) { out << text; });
   };
   write("intrinsics.yaml", IntrinsicsYaml(report));
-  write("intrinsics.txt", IntrinsicsArgument(report.camera) + "\n");
+  write("intrinsics.txt", FormatIntrinsics(report.camera) + "\n");
   write("calibration.json", ReportJson(report));
 }
 

@@ -14,6 +14,7 @@
 
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
+#include "sextant/core/intrinsics.h"
 #include "sextant/core/progress.h"
 #include "sextant/reconstruct/stages.h"
 #include "sextant/reconstruct/subprocess.h"
@@ -229,35 +230,6 @@ std::string ReadmeText(const ReconstructReport& r) {
 }
 
 }  // namespace
-
-Camera ParseIntrinsics(const std::string& text) {
-  std::vector<double> values;
-  std::stringstream s(text);
-  std::string item;
-  while (std::getline(s, item, ',')) {
-    try {
-      std::size_t used = 0;
-      values.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw InputError("intrinsics: '" + item + "' is not a number (expected " +
-                       "fx,fy,cx,cy[,k1,k2,p1,p2])");
-    }
-    if (!std::isfinite(values.back())) throw InputError("intrinsics: " + item + " is not finite");
-  }
-  if (values.size() != 4 && values.size() != 8) {
-    throw InputError(fmt::format(
-        "intrinsics: expected 4 values (fx,fy,cx,cy) or 8 (fx,fy,cx,cy,k1,k2,p1,p2), got {}",
-        values.size()));
-  }
-  Camera c;
-  c.model = values.size() == 4 ? CameraModel::kPinhole : CameraModel::kOpenCV;
-  c.fx = values[0], c.fy = values[1], c.cx = values[2], c.cy = values[3];
-  if (values.size() == 8) c.k1 = values[4], c.k2 = values[5], c.p1 = values[6], c.p2 = values[7];
-  if (!(c.fx > 0 && c.fy > 0)) throw InputError("intrinsics: fx and fy must be positive");
-  if (!(c.cx >= 0 && c.cy >= 0)) throw InputError("intrinsics: cx and cy must be >= 0");
-  return c;
-}
 
 void ReconstructOptions::Check() const {
   if (input.empty()) throw InputError("input: no video, list or folder given");

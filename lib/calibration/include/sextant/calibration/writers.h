@@ -1,6 +1,8 @@
 // The calibration's outputs, in the forms Sextant's programs take:
 //   intrinsics.yaml   sextantd's `intrinsics:` section (config/sextant.yaml), to paste in
 //   intrinsics.txt    the `--intrinsics fx,fy,cx,cy,k1,k2,p1,p2` value of `sextant locate`
+//                     (core's FormatIntrinsics, each value exact enough to reproduce the camera
+//                     to 1e-9)
 //   calibration.json  everything: board, image size, frame counts, intrinsics, uncertainties,
 //                     coverage, per-view errors
 #pragma once
@@ -12,8 +14,6 @@
 
 namespace sextant::calibration {
 
-// "fx,fy,cx,cy,k1,k2,p1,p2", each value exact enough to reproduce the camera to 1e-9.
-std::string IntrinsicsArgument(const Camera& camera);
 std::string IntrinsicsYaml(const CalibrationReport& report);
 std::string ReportJson(const CalibrationReport& report);
 

@@ -45,9 +45,6 @@ struct ReconstructOptions {
   void Check() const;
 };
 
-// Parses --intrinsics (4 values: PINHOLE, 8: OPENCV); width and height are left 0.
-Camera ParseIntrinsics(const std::string& text);
-
 struct StageTime {
   std::string stage;
   double seconds = 0;
