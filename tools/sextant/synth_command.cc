@@ -58,39 +58,41 @@ void WriteBoardViews(const std::string& board_text, synth::BoardViewsOptions opt
                images.size());
 }
 
-}  // namespace
+struct SynthArguments {
+  synth::CaptureOptions capture;
+  std::string out;
+  bool no_progress = false;
+  int width = 640, height = 480;
+  double fx = 0, fy = 0, cx = 0, cy = 0, p1 = 0, p2 = 0;
+  std::string board;
+  int board_views = 24;
+  // Given or not: the defaults of fx, fy, cx and cy follow the image size.
+  CLI::Option *fx_option = nullptr, *fy_option = nullptr, *cx_option = nullptr,
+              *cy_option = nullptr;
+};
 
-void RegisterSynthCommands(CLI::App& app, int* exit_code) {
-  auto options = std::make_shared<synth::CaptureOptions>();
-  auto out = std::make_shared<std::string>();
-  auto no_progress = std::make_shared<bool>(false);
-  auto width = std::make_shared<int>(640);
-  auto height = std::make_shared<int>(480);
-  auto fx = std::make_shared<double>(0), fy = std::make_shared<double>(0);
-  auto cx = std::make_shared<double>(0), cy = std::make_shared<double>(0);
-  auto p1 = std::make_shared<double>(0), p2 = std::make_shared<double>(0);
-  auto board = std::make_shared<std::string>();
-  auto board_views = std::make_shared<int>(24);
-  CLI::App* synth = app.add_subcommand(
-      "synth", "Render the built-in desk scene: training and query views, SfM model, video");
-  synth->add_option("--out", *out, "folder to write (must be empty unless --force)")->required();
+void AddSynthOptions(CLI::App* synth, SynthArguments* args) {
+  synth::CaptureOptions* options = &args->capture;
+  synth->add_option("--out", args->out, "folder to write (must be empty unless --force)")
+      ->required();
   synth->add_option("--seed", options->scene.seed, "scene and trajectory seed (default 1)");
   synth->add_flag("--force", options->force,
                   "write into a non-empty folder (its train/, query/, video/ are replaced)");
-  synth->add_option("--width", *width, "image width (default 640)");
-  synth->add_option("--height", *height, "image height (default 480)");
-  auto* fx_option = synth->add_option("--fx", *fx, "focal length in pixels (default 525 at 640)");
-  auto* fy_option = synth->add_option("--fy", *fy, "focal length in pixels (default fx)");
-  auto* cx_option = synth->add_option("--cx", *cx, "principal point (default (width-1)/2)");
-  auto* cy_option = synth->add_option("--cy", *cy, "principal point (default (height-1)/2)");
+  synth->add_option("--width", args->width, "image width (default 640)");
+  synth->add_option("--height", args->height, "image height (default 480)");
+  args->fx_option =
+      synth->add_option("--fx", args->fx, "focal length in pixels (default 525 at 640)");
+  args->fy_option = synth->add_option("--fy", args->fy, "focal length in pixels (default fx)");
+  args->cx_option = synth->add_option("--cx", args->cx, "principal point (default (width-1)/2)");
+  args->cy_option = synth->add_option("--cy", args->cy, "principal point (default (height-1)/2)");
   synth->add_option("--k1", options->camera.k1, "radial distortion (OpenCV k1, default 0)");
   synth->add_option("--k2", options->camera.k2, "radial distortion (OpenCV k2, default 0)");
-  synth->add_option("--p1", *p1, "tangential distortion (OpenCV p1, --board only; default 0)");
-  synth->add_option("--p2", *p2, "tangential distortion (OpenCV p2, --board only; default 0)");
-  synth->add_option("--board", *board,
+  synth->add_option("--p1", args->p1, "tangential distortion (OpenCV p1, --board only; default 0)");
+  synth->add_option("--p2", args->p2, "tangential distortion (OpenCV p2, --board only; default 0)");
+  synth->add_option("--board", args->board,
                     "instead of the desk capture, views of a printed board (calibrate's spec, "
                     "e.g. chessboard:9x6:0.025) into images/ with truth.json");
-  synth->add_option("--board-views", *board_views, "views of the board (default 24)");
+  synth->add_option("--board-views", args->board_views, "views of the board (default 24)");
   synth->add_option("--train-views", options->train_views, "training views (default 25)");
   synth->add_option("--query-views", options->query_views, "held-out views (default 8)");
   synth->add_option("--video-seconds", options->video_seconds,
@@ -102,58 +104,76 @@ void RegisterSynthCommands(CLI::App& app, int* exit_code) {
   synth->add_option("--blocks", options->scene.num_blocks, "blocks on the table (default 36)");
   synth->add_option("--supersample", options->supersample, "n x n samples per pixel (default 3)");
   synth->add_option("--threads", options->num_threads, "worker threads (0 = one per core)");
-  synth->add_flag("--no-progress", *no_progress, "no progress bar");
+  synth->add_flag("--no-progress", args->no_progress, "no progress bar");
+}
 
-  OnRun(synth, exit_code, [=] {
-    synth::CaptureOptions o = *options;
-    const double k1 = o.camera.k1, k2 = o.camera.k2;
-    o.camera = synth::DefaultCamera(*width, *height);
-    o.camera.k1 = k1;
-    o.camera.k2 = k2;
-    if (fx_option->count()) o.camera.fx = o.camera.fy = *fx;
-    if (fy_option->count()) o.camera.fy = *fy;
-    if (cx_option->count()) o.camera.cx = *cx;
-    if (cy_option->count()) o.camera.cy = *cy;
-    o.show_progress = !*no_progress;
-    if (!board->empty()) {
-      synth::BoardViewsOptions b;
-      b.camera = o.camera;
-      b.camera.model = CameraModel::kOpenCV;
-      b.camera.p1 = *p1;
-      b.camera.p2 = *p2;
-      b.views = *board_views;
-      b.seed = o.scene.seed;
-      b.supersample = o.supersample;
-      b.num_threads = o.num_threads;
-      b.show_progress = o.show_progress;
-      WriteBoardViews(*board, b, *out, o.force);
-      return;
-    }
-    if (*p1 != 0 || *p2 != 0) throw InputError("--p1 and --p2 need --board");
-    if (o.camera.HasDistortion()) {
-      spdlog::info(
-          "distortion: cameras_w2c.txt holds the pinhole part only; the COLMAP model "
-          "has the OPENCV camera");
-    }
-    synth::CaptureSummary s;
-    try {
-      s = synth::WriteCapture(o, *out);
-    } catch (const InputError& e) {
-      std::error_code error;
-      if (o.force || !std::filesystem::is_directory(*out, error) ||
-          std::filesystem::is_empty(*out, error)) {
-        throw;
-      }
-      throw InputError(std::string(e.what()) + "; pass --force to write over it");
-    }
+// The capture's options with the camera the flags give.
+synth::CaptureOptions CaptureOptionsFrom(const SynthArguments& args) {
+  synth::CaptureOptions o = args.capture;
+  o.camera = synth::DefaultCamera(args.width, args.height);
+  o.camera.k1 = args.capture.camera.k1;
+  o.camera.k2 = args.capture.camera.k2;
+  if (args.fx_option->count()) o.camera.fx = o.camera.fy = args.fx;
+  if (args.fy_option->count()) o.camera.fy = args.fy;
+  if (args.cx_option->count()) o.camera.cx = args.cx;
+  if (args.cy_option->count()) o.camera.cy = args.cy;
+  o.show_progress = !args.no_progress;
+  return o;
+}
+
+void RunBoardViews(const SynthArguments& args, const synth::CaptureOptions& o) {
+  synth::BoardViewsOptions b;
+  b.camera = o.camera;
+  b.camera.model = CameraModel::kOpenCV;
+  b.camera.p1 = args.p1;
+  b.camera.p2 = args.p2;
+  b.views = args.board_views;
+  b.seed = o.scene.seed;
+  b.supersample = o.supersample;
+  b.num_threads = o.num_threads;
+  b.show_progress = o.show_progress;
+  WriteBoardViews(args.board, b, args.out, o.force);
+}
+
+void RunCapture(const SynthArguments& args, const synth::CaptureOptions& o) {
+  if (args.p1 != 0 || args.p2 != 0) throw InputError("--p1 and --p2 need --board");
+  if (o.camera.HasDistortion()) {
     spdlog::info(
-        "{}: {} training views, {} query views, {} video frames; {} points3D ({} "
-        "observations), {} cloud points",
-        *out, s.train_images, s.query_images, s.video_frames, s.points3d, s.observations,
-        s.cloud_points);
-    spdlog::info("{:.2f} s per {}x{} frame ({}x{} samples per pixel), {:.1f} s in all",
-                 s.seconds_per_frame, o.camera.width, o.camera.height, o.supersample, o.supersample,
-                 s.seconds_total);
+        "distortion: cameras_w2c.txt holds the pinhole part only; the COLMAP model "
+        "has the OPENCV camera");
+  }
+  synth::CaptureSummary s;
+  try {
+    s = synth::WriteCapture(o, args.out);
+  } catch (const InputError& e) {
+    std::error_code error;
+    if (o.force || !std::filesystem::is_directory(args.out, error) ||
+        std::filesystem::is_empty(args.out, error)) {
+      throw;
+    }
+    throw InputError(std::string(e.what()) + "; pass --force to write over it");
+  }
+  spdlog::info(
+      "{}: {} training views, {} query views, {} video frames; {} points3D ({} "
+      "observations), {} cloud points",
+      args.out, s.train_images, s.query_images, s.video_frames, s.points3d, s.observations,
+      s.cloud_points);
+  spdlog::info("{:.2f} s per {}x{} frame ({}x{} samples per pixel), {:.1f} s in all",
+               s.seconds_per_frame, o.camera.width, o.camera.height, o.supersample, o.supersample,
+               s.seconds_total);
+}
+
+}  // namespace
+
+void RegisterSynthCommands(CLI::App& app, int* exit_code) {
+  auto args = std::make_shared<SynthArguments>();
+  CLI::App* synth = app.add_subcommand(
+      "synth", "Render the built-in desk scene: training and query views, SfM model, video");
+  AddSynthOptions(synth, args.get());
+  OnRun(synth, exit_code, [args] {
+    const synth::CaptureOptions o = CaptureOptionsFrom(*args);
+    if (!args->board.empty()) return RunBoardViews(*args, o);
+    RunCapture(*args, o);
   });
 }
 
