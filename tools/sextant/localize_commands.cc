@@ -260,14 +260,11 @@ EvalOptions AddEvalOptions(CLI::App* eval, EvalArguments* args) {
   poses->excludes(paper);
   truth_option->excludes(paper);
   eval->add_option("--frames", args->frames,
-                   "the frames the run was given (rgb.txt or a list of images): registration is "
-                   "counted against them");
+                   "the run's frames (rgb.txt or an image list): registration counts against them");
   eval->add_option("--report", args->report,
-                   "the locate JSON report: which images were queried (for the registration "
-                   "rate)");
+                   "the locate JSON report: the images queried, for the registration rate");
   eval->add_option("--baseline", args->baseline,
-                   "poses of another tool in the same form (tools/colmap_register_queries), "
-                   "printed side by side");
+                   "another tool's poses, same form (tools/colmap_register_queries), side by side");
   eval->add_option("--baseline-name", args->baseline_name, "the other tool's name in the table");
   auto* align =
       eval->add_flag("--align", args->align, "Sim(3)-align the estimates to the truth first");

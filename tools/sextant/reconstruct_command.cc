@@ -91,13 +91,13 @@ void RegisterReconstructCommand(CLI::App* map, int* exit_code) {
                    "sequential (a video's neighbours, default) or exhaustive (every pair: "
                    "up to a few hundred frames, or stills in no order)")
       ->check(CLI::IsMember({"sequential", "exhaustive"}));
+  command->add_option("--overlap", o->sequential_overlap,
+                      "neighbouring frames matched with each frame (default 10)");
   command->add_option("--vocab-tree", *vocab,
                       "vocabulary tree file: enables loop detection in sequential matching");
   command->add_flag("--loop-closure", o->loop_closure,
                     "loop detection in sequential matching with a vocabulary tree built from "
                     "these frames' own features (WORK/vocab_tree.bin; Debian ships none)");
-  command->add_option("--overlap", o->sequential_overlap,
-                      "neighbouring frames matched with each frame (default 10)");
   command->add_option("--threads", o->threads, "COLMAP's threads (-1 = all cores, default)");
   command->add_option("--map", *map_out,
                       "then build the map here, as `sextant map build` does with its defaults "
