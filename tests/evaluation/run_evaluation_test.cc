@@ -140,17 +140,20 @@ TEST(NamePosesByTimeTest, TheNearestTruthWithinTheWindowElseTheOwnTime) {
 
 TEST(ReadFrameListTest, TumListsAndPlainImageLists) {
   testing::ScratchDir dir;
-  testing::WriteText(dir / "rgb.txt", "# color images\n1.5 rgb/1.5.png\n\n1.6 rgb/1.6.png\n");
-  const std::vector<FrameEntry> timed = ReadFrameList(dir / "rgb.txt");
+  auto read = [&](const std::string& name, const std::string& text) {
+    testing::WriteText(dir / name, text);
+    return ReadFrameList(dir / name);
+  };
+  const std::vector<FrameEntry> timed =
+      read("rgb.txt", "# color images\n1.5 rgb/1.5.png\n\n1.6 rgb/1.6.png\n");
+  const std::vector<FrameEntry> plain = read("list.txt", "images/a.png\nimages/b.png\n");
   ASSERT_EQ(timed.size(), 2u);
-  EXPECT_TRUE(timed[0].has_time);
-  EXPECT_DOUBLE_EQ(timed[1].time, 1.6);
-  EXPECT_EQ(timed[1].name, "1.6.png");
-  testing::WriteText(dir / "list.txt", "images/a.png\nimages/b.png\n");
-  const std::vector<FrameEntry> plain = ReadFrameList(dir / "list.txt");
   ASSERT_EQ(plain.size(), 2u);
+  EXPECT_TRUE(timed[0].has_time);
   EXPECT_FALSE(plain[0].has_time);
-  EXPECT_DOUBLE_EQ(plain[1].time, 1);
+  EXPECT_DOUBLE_EQ(timed[1].time, 1.6);
+  EXPECT_DOUBLE_EQ(plain[1].time, 1);  // the line's index
+  EXPECT_EQ(timed[1].name, "1.6.png");
   EXPECT_EQ(plain[1].name, "b.png");
 }
 
