@@ -8,7 +8,6 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <optional>
-#include <sstream>
 
 #include "command.h"
 #include "sextant/core/atomic_file.h"

@@ -42,7 +42,8 @@ struct RunEvaluation {
   bool frames_known = false;           // `queried` counts frames (else only the poses themselves)
   std::vector<FrameEntry> frames;      // the frames given, else empty
   std::vector<TimedPose> truth_timed;  // by time: the truth
-  std::map<std::string, Rigid3> truth_by_name;  // by time: named by the timestamp ("%.6f")
+  // The truth by image name; by time, named by its timestamp ("%.6f").
+  std::map<std::string, Rigid3> truth_by_name;
   EvaluatedRun ours;
   std::optional<EvaluatedRun> baseline;
 };
