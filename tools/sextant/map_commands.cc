@@ -93,7 +93,7 @@ void AddBuildOptions(CLI::App* build, BuildArguments* args) {
       ->add_option("--extractor", extractor->implementation,
                    "sextant-sift (default: ~8x faster than OpenCV's at 640x480, for real-time "
                    "tracking; docs/features.md) or opencv-sift")
-      ->check(CLI::IsMember({"opencv-sift", "sextant-sift"}));
+      ->check(CLI::IsMember(std::vector<std::string>{kOpenCvSiftName, kSextantSiftName}));
   build
       ->add_option("--first-octave", extractor->sextant_sift.first_octave,
                    "sextant-sift: 0 starts at full resolution (default), -1 doubles the image")

@@ -27,7 +27,7 @@ class OpenCvSiftExtractor final : public FeatureExtractor {
 
   ExtractorInfo Info() const override {
     // max_features changes which keypoints exist, not what a descriptor means: not recorded.
-    return {"opencv-sift", CV_VERSION,
+    return {kOpenCvSiftName, CV_VERSION,
             fmt::format("layers={};contrast={};edge={};sigma={};descriptor={}",
                         options_.num_octave_layers, options_.contrast_threshold,
                         options_.edge_threshold, options_.sigma,
@@ -65,13 +65,11 @@ class OpenCvSiftExtractor final : public FeatureExtractor {
 }  // namespace
 
 void ExtractorOptions::Check() const {
-  if (implementation != "opencv-sift" && implementation != "sextant-sift") {
-    throw InputError(
-        fmt::format("implementation: unknown extractor '{}' (known: "
-                    "opencv-sift, sextant-sift)",
-                    implementation));
+  if (implementation != kOpenCvSiftName && implementation != kSextantSiftName) {
+    throw InputError(fmt::format("implementation: unknown extractor '{}' (known: {}, {})",
+                                 implementation, kOpenCvSiftName, kSextantSiftName));
   }
-  if (implementation == "sextant-sift") sextant_sift.Check();
+  if (implementation == kSextantSiftName) sextant_sift.Check();
   if (max_features < 0) throw InputError("max_features must be >= 0");
   if (num_octave_layers < 1 || num_octave_layers > 10) {
     throw InputError("num_octave_layers must be in [1, 10]");
@@ -129,7 +127,7 @@ ExtractorOptions ExtractorOptionsFromInfo(const ExtractorInfo& info) {
 
 std::unique_ptr<FeatureExtractor> CreateFeatureExtractor(const ExtractorOptions& options) {
   options.Check();
-  if (options.implementation == "sextant-sift") {
+  if (options.implementation == kSextantSiftName) {
     return std::make_unique<SextantSiftExtractor>(options);
   }
   return std::make_unique<OpenCvSiftExtractor>(options);

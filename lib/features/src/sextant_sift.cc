@@ -559,10 +559,9 @@ void SextantSiftExtractor::State::Describe(const Detection& d, const sift::Keypo
 
 SextantSiftExtractor::SextantSiftExtractor(const ExtractorOptions& options) {
   options.Check();
-  if (options.implementation != "sextant-sift") {
-    throw InputError(
-        fmt::format("implementation: SextantSiftExtractor made for '{}' (expected sextant-sift)",
-                    options.implementation));
+  if (options.implementation != kSextantSiftName) {
+    throw InputError(fmt::format("implementation: SextantSiftExtractor made for '{}' (expected {})",
+                                 options.implementation, kSextantSiftName));
   }
   state_ = std::make_unique<State>(options);
 }
@@ -572,7 +571,7 @@ SextantSiftExtractor::~SextantSiftExtractor() = default;
 ExtractorInfo SextantSiftExtractor::Info() const {
   const ExtractorOptions& o = state_->options;
   // max_features changes which keypoints exist, not what a descriptor means: not recorded.
-  return {"sextant-sift", kSextantSiftVersion,
+  return {kSextantSiftName, kSextantSiftVersion,
           fmt::format("first_octave={};layers={};contrast={};edge={};sigma={};descriptor={}",
                       o.sextant_sift.first_octave, o.num_octave_layers, o.contrast_threshold,
                       o.edge_threshold, o.sigma, NormalizationName(o.normalization))};

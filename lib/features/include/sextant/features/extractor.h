@@ -16,15 +16,20 @@ enum class DescriptorNormalization {
   kRootSift,  // Arandjelovic & Zisserman 2012: L1-normalise, square root (Hellinger kernel)
 };
 
+// The extractors by name (ExtractorOptions::implementation, ExtractorInfo::name): the one place
+// that spells them.
+inline constexpr const char* kOpenCvSiftName = "opencv-sift";
+inline constexpr const char* kSextantSiftName = "sextant-sift";  // docs/features.md
+
 struct ExtractorOptions {
-  std::string implementation = "opencv-sift";  // or "sextant-sift" (docs/features.md)
-  int max_features = 0;                        // keep the strongest N, 0 = all
-  int num_octave_layers = 3;                   // scales per octave (Lowe's s)
+  std::string implementation = kOpenCvSiftName;  // or kSextantSiftName
+  int max_features = 0;                          // keep the strongest N, 0 = all
+  int num_octave_layers = 3;                     // scales per octave (Lowe's s)
   double contrast_threshold = 0.04;  // DoG contrast, OpenCV's units (divided by s internally)
   double edge_threshold = 10;        // ratio of principal curvatures
   double sigma = 1.6;                // blur of the first octave's base image
   DescriptorNormalization normalization = DescriptorNormalization::kSift;
-  SextantSiftOptions sextant_sift;  // read by "sextant-sift" only
+  SextantSiftOptions sextant_sift;  // read by sextant-sift only
 
   void Check() const;  // throws InputError naming the bad field
 };

@@ -15,7 +15,7 @@ namespace sextant {
 // sextantd; at full resolution sextant-sift finds fewer keypoints than OpenCV's (which doubles
 // the image first), and a contrast threshold of 0.02 restores them and opencv-sift's accuracy on
 // every shared scene (docs/map-builder.md).
-inline constexpr const char* kDefaultMapExtractor = "sextant-sift";
+inline constexpr const char* kDefaultMapExtractor = kSextantSiftName;
 inline constexpr double kDefaultMapSextantSiftContrast = 0.02;
 
 // The contrast threshold a map build uses with `implementation` when none is given: the one
