@@ -6,6 +6,7 @@
 #include <string>
 
 #include "sextant/core/error.h"
+#include "sextant/testing/errors.h"
 
 namespace sextant {
 namespace {
@@ -51,12 +52,7 @@ TEST(AlignCentresTest, TooFewOrDegenerateCentresAreAnInputError) {
   const std::vector<Eigen::Vector3d> three{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
   const std::vector<Eigen::Vector3d> same(4, Eigen::Vector3d(1, 2, 3));
   auto message = [](const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
-    try {
-      AlignCentres(a, b);
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
+    return testing::InputErrorOf([&] { AlignCentres(a, b); });
   };
   EXPECT_THAT(message(two, two), ::testing::HasSubstr("needs 3 or more"));
   EXPECT_THAT(message(three, two), ::testing::HasSubstr("needs 3 or more"));

@@ -7,17 +7,13 @@
 #include <string>
 
 #include "sextant/core/error.h"
+#include "sextant/testing/errors.h"
 
 namespace sextant {
 namespace {
 
 std::string ErrorOf(const std::string& text) {
-  try {
-    ParseIntrinsics(text);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "no error";
+  return testing::InputErrorOf([&] { ParseIntrinsics(text); });
 }
 
 TEST(IntrinsicsTest, FourValuesArePinholeEightOpenCV) {

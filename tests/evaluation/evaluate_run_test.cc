@@ -7,6 +7,7 @@
 
 #include "sextant/core/error.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/errors.h"
 
 namespace sextant {
 namespace {
@@ -18,12 +19,7 @@ Rigid3 CameraAt(double x) {
 }
 
 std::string ErrorOfRun(const RunEvaluationOptions& o) {
-  try {
-    EvaluateRun(o);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "no error";
+  return testing::InputErrorOf([&] { EvaluateRun(o); });
 }
 
 class EvaluateRunTest : public ::testing::Test {

@@ -91,12 +91,7 @@ TEST(PoseListTest, RoundTripsInColmapOrder) {
 TEST(PoseListTest, MalformedLinesNameFileLineAndWhat) {
   auto error_of = [](const std::string& text) {
     std::istringstream in(text);
-    try {
-      ReadPoseList(in, "poses.txt");
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string();
+    return testing::InputErrorOf([&] { ReadPoseList(in, "poses.txt"); });
   };
   EXPECT_THAT(error_of("# poses\n1 1 0 0 0 0 0 0 1\n"), ::testing::HasSubstr("poses.txt:2:"));
   EXPECT_THAT(error_of("1 1 0 0 0 x 0 0 1 a.png\n"), ::testing::HasSubstr("poses.txt:1:"));

@@ -8,17 +8,13 @@
 
 #include "sextant/core/error.h"
 #include "sextant/testing/data.h"
+#include "sextant/testing/errors.h"
 
 namespace sextant {
 namespace {
 
 std::string ErrorOfBuild(const MapBuildJob& job) {
-  try {
-    BuildMapFile(job);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "no error";
+  return testing::InputErrorOf([&] { BuildMapFile(job); });
 }
 
 TEST(MapBuildDefaults, TheRealTimeExtractorWithItsOwnContrast) {

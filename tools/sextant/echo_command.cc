@@ -87,7 +87,7 @@ class Printer {
     if (format_ == "none") {
     } else if (format_ == "jsonl") {
       // Stamped with the receive time, as the view's status channel is.
-      std::fputs((view::StatusJson(camera, ClockNs(CLOCK_REALTIME), s) + "\n").c_str(), stdout);
+      std::fputs((view::StatusJson(camera, RealtimeNs(), s) + "\n").c_str(), stdout);
     } else {
       fmt::print(
           stdout,
