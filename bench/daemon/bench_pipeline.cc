@@ -47,20 +47,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-struct Truth {
-  Eigen::Vector3d centre;
-  Eigen::Quaterniond rotation;
-};
-
-// The TUM ground truth of the scene's video, as camera centres and world_from_cam rotations.
-inline std::vector<Truth> ReadGroundTruth(const std::filesystem::path& file) {
-  std::vector<Truth> truth;
-  for (const TimedPose& p : ReadTumTrajectory(file)) {
-    truth.push_back({p.cam_from_world.Centre(), p.cam_from_world.rotation.conjugate()});
-  }
-  return truth;
-}
-
 struct RunResult {
   std::string name;
   std::string design;  // "2 workers x 1 thread"; empty for the OpenCV loop
@@ -82,10 +68,10 @@ struct RunResult {
   double fps() const { return seconds > 0 ? static_cast<double>(published) / seconds : 0; }
 };
 
-void Score(const Rigid3& world_from_cam, std::size_t frame, const std::vector<Truth>& truth,
+void Score(const Rigid3& world_from_cam, std::size_t frame, const std::vector<Rigid3>& truth,
            RunResult* run) {
-  const Truth& t = truth[frame % truth.size()];
-  run->position_err_m.push_back((world_from_cam.translation - t.centre).norm());
+  const Rigid3& t = truth[frame % truth.size()];
+  run->position_err_m.push_back((world_from_cam.translation - t.translation).norm());
   run->rotation_err_deg.push_back(world_from_cam.rotation.angularDistance(t.rotation) * 180 / M_PI);
 }
 
@@ -128,7 +114,7 @@ RunResult RunPipeline(const std::string& name, const std::filesystem::path& vide
                       std::shared_ptr<const KeypointMap> map, const LocalizerOptions& localizer,
                       const Camera& camera, DropPolicy policy, int extract_workers,
                       int extract_threads, ReplayPacing pacing, bool loop, double seconds,
-                      dds::Publisher* publisher, const std::vector<Truth>& truth) {
+                      dds::Publisher* publisher, const std::vector<Rigid3>& truth) {
   ReplayOptions replay;
   replay.path = video;
   replay.pacing = pacing;
@@ -194,7 +180,7 @@ RunResult RunPipeline(const std::string& name, const std::filesystem::path& vide
 
 // The single-threaded OpenCV loop on the same frames.
 RunResult RunOpenCvBaseline(const std::vector<cv::Mat>& frames, const KeypointMap& map,
-                            const Camera& camera, const std::vector<Truth>& truth) {
+                            const Camera& camera, const std::vector<Rigid3>& truth) {
   bench::OpenCvBaseline baseline(map, camera, /*every_descriptor=*/false);
   RunResult run;
   run.name = "opencv loop";
@@ -361,7 +347,7 @@ int Run(int argc, char** argv) {
     throw IoError(fmt::format("{}: its folder does not exist", json_path.string()));
   }
   if (!plot_dir.empty()) std::filesystem::create_directories(plot_dir);
-  const std::vector<Truth> truth = ReadGroundTruth(truth_path);
+  const std::vector<Rigid3> truth = ReadWorldFromCam(truth_path);
   auto map = std::make_shared<const KeypointMap>(ReadMap(map_path));
   const Camera camera = map->images.front().camera;
   LocalizerOptions localizer;

@@ -20,20 +20,6 @@ namespace sextant {
 
 using namespace std::chrono_literals;
 
-struct Truth {
-  Eigen::Vector3d centre;
-  Eigen::Quaterniond rotation;  // world_from_cam
-};
-
-// The TUM ground truth of the scene's video, as camera centres and world_from_cam rotations.
-inline std::vector<Truth> ReadGroundTruth(const std::filesystem::path& file) {
-  std::vector<Truth> truth;
-  for (const TimedPose& p : ReadTumTrajectory(file)) {
-    truth.push_back({p.cam_from_world.Centre(), p.cam_from_world.rotation.conjugate()});
-  }
-  return truth;
-}
-
 // Collects what the subscribers receive.
 struct Received {
   std::mutex mutex;

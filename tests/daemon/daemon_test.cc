@@ -20,7 +20,7 @@ TEST_F(DaemonTest, ReplaysTheVideoOnePosePerFrameInOrderAndAccurate) {
   ASSERT_TRUE(code.has_value()) << "sextantd did not finish the replay\n" << daemon->Log();
   EXPECT_EQ(*code, 0) << daemon->Log();
   WaitFor([&] { return received_.pose_count() >= 60; }, testing::Scaled(2s));
-  const std::vector<Truth> truth = ReadGroundTruth(scene_ / "desk/video/groundtruth.txt");
+  const std::vector<Rigid3> truth = ReadWorldFromCam(scene_ / "desk/video/groundtruth.txt");
   ASSERT_EQ(truth.size(), 60u);
   std::lock_guard lock(received_.mutex);
   ASSERT_EQ(received_.poses.size(), truth.size()) << daemon->Log();
@@ -33,7 +33,7 @@ TEST_F(DaemonTest, ReplaysTheVideoOnePosePerFrameInOrderAndAccurate) {
     EXPECT_TRUE(p.rich);
     if (p.pose.state == dds::TrackingState::kLost) continue;
     ++tracked;
-    position_errors.push_back((p.pose.world_from_cam.translation - truth[i].centre).norm());
+    position_errors.push_back((p.pose.world_from_cam.translation - truth[i].translation).norm());
     rotation_errors.push_back(p.pose.world_from_cam.rotation.angularDistance(truth[i].rotation) *
                               180 / M_PI);
     EXPECT_GT(p.pose.latency.total_ms, 0);
@@ -73,7 +73,7 @@ class CycloneDaemonTest : public DaemonTest {
     EXPECT_EQ(*listened, 0) << listener.Log() << daemon->Log();
     daemon->Signal(SIGTERM);
     EXPECT_TRUE(daemon->Wait(5s).has_value());
-    const std::vector<Truth> truth = ReadGroundTruth(scene_ / "desk/video/groundtruth.txt");
+    const std::vector<Rigid3> truth = ReadWorldFromCam(scene_ / "desk/video/groundtruth.txt");
     std::istringstream lines(listener.Log());
     std::string line;
     int poses = 0, close = 0;
@@ -87,8 +87,9 @@ class CycloneDaemonTest : public DaemonTest {
       EXPECT_EQ(frame_id, "map");
       EXPECT_GT(sec, 1'600'000'000) << "header.stamp is the capture time (realtime clock)";
       // Poses of tracked frames only: each is within 1 cm of one of the video's true centres.
-      const bool near = std::any_of(truth.begin(), truth.end(),
-                                    [&](const Truth& t) { return (t.centre - p).norm() < 0.01; });
+      const bool near = std::any_of(truth.begin(), truth.end(), [&](const Rigid3& t) {
+        return (t.translation - p).norm() < 0.01;
+      });
       close += near;
     }
     EXPECT_EQ(poses, kCount);

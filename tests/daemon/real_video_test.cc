@@ -47,7 +47,7 @@ TEST_F(DaemonTest, TracksRealHandHeldVideoWithTheDefaults) {
   EXPECT_EQ(*code, 0) << daemon->Log();
   WaitFor([&] { return received_.pose_count() >= kFrames; }, 5s);
 
-  const std::vector<Truth> truth = ReadGroundTruth(kitchen / "groundtruth.txt");
+  const std::vector<Rigid3> truth = ReadWorldFromCam(kitchen / "groundtruth.txt");
   std::lock_guard lock(received_.mutex);
   ASSERT_EQ(received_.poses.size(), static_cast<std::size_t>(kFrames)) << daemon->Log();
   std::vector<double> centre_errors, rotation_errors;
@@ -58,8 +58,8 @@ TEST_F(DaemonTest, TracksRealHandHeldVideoWithTheDefaults) {
       continue;
     }
     lost_run = 0;
-    const Truth& t = truth.at(static_cast<std::size_t>(kFirstFrame) + p.pose.frame);
-    centre_errors.push_back((p.pose.world_from_cam.translation - t.centre).norm());
+    const Rigid3& t = truth.at(static_cast<std::size_t>(kFirstFrame) + p.pose.frame);
+    centre_errors.push_back((p.pose.world_from_cam.translation - t.translation).norm());
     rotation_errors.push_back(p.pose.world_from_cam.rotation.angularDistance(t.rotation) * 180 /
                               M_PI);
   }

@@ -61,7 +61,7 @@ TEST_F(RosDaemonTest, TfDiagnosticsAndTheMapReachRosTools) {
   EXPECT_EQ(daemon->Wait(10s).value_or(-1), 0) << daemon->Log();
 
   // Each transform is map -> camera at a true camera pose of the video.
-  const std::vector<Truth> truth = ReadGroundTruth(scene_ / "desk/video/groundtruth.txt");
+  const std::vector<Rigid3> truth = ReadWorldFromCam(scene_ / "desk/video/groundtruth.txt");
   int transforms = 0;
   for (const std::string& line : Lines(tf->Log())) {
     std::istringstream in(line);
@@ -77,8 +77,8 @@ TEST_F(RosDaemonTest, TfDiagnosticsAndTheMapReachRosTools) {
     EXPECT_EQ(child, "ros_optical_frame");
     EXPECT_GT(sec, 1'600'000'000) << "stamped with the capture time";
     const Eigen::Quaterniond rotation(q[3], q[0], q[1], q[2]);
-    const bool near = std::any_of(truth.begin(), truth.end(), [&](const Truth& p) {
-      return (p.centre - t).norm() < 0.01 && p.rotation.angularDistance(rotation) < 0.01;
+    const bool near = std::any_of(truth.begin(), truth.end(), [&](const Rigid3& p) {
+      return (p.translation - t).norm() < 0.01 && p.rotation.angularDistance(rotation) < 0.01;
     });
     EXPECT_TRUE(near) << "a transform far from every true pose: " << line;
   }
@@ -175,12 +175,12 @@ TEST_F(RosDaemonTest, AnInitialPoseLocalizesOnARepeatedMap) {
     }
   }
 
-  const Truth truth = ReadGroundTruth(scene_ / "desk/video/groundtruth.txt").front();
+  const Rigid3 truth = ReadWorldFromCam(scene_ / "desk/video/groundtruth.txt").front();
   // 3 cm and about a degree off.
   const Eigen::Quaterniond rotation =
       (truth.rotation * Eigen::Quaterniond(Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitX())))
           .normalized();
-  const Eigen::Vector3d centre = truth.centre + Eigen::Vector3d(0.03, 0, 0);
+  const Eigen::Vector3d centre = truth.translation + Eigen::Vector3d(0.03, 0, 0);
   auto rviz = StartPeer(
       "rviz.log",
       {std::to_string(kDomain), "initialpose", "map", "10", std::to_string(centre.x()),
@@ -208,7 +208,7 @@ TEST_F(RosDaemonTest, AnInitialPoseLocalizesOnARepeatedMap) {
     const dds::ReceivedPose& p = received_.poses[i];
     if (p.pose.state != dds::TrackingState::kTracking) continue;
     ++tracked;
-    EXPECT_LT((p.pose.world_from_cam.translation - truth.centre).norm(), 0.005)
+    EXPECT_LT((p.pose.world_from_cam.translation - truth.translation).norm(), 0.005)
         << "frame " << p.pose.frame << ": on the wrong copy, or off";
     EXPECT_LT(p.pose.world_from_cam.rotation.angularDistance(truth.rotation), 0.005);
   }

@@ -46,6 +46,12 @@ std::vector<TimedPose> ReadTumTrajectory(const std::filesystem::path& path) {
   return ReadTumTrajectory(in, path.string());
 }
 
+std::vector<Rigid3> ReadWorldFromCam(const std::filesystem::path& path) {
+  std::vector<Rigid3> poses;
+  for (const TimedPose& p : ReadTumTrajectory(path)) poses.push_back(p.cam_from_world.Inverse());
+  return poses;
+}
+
 void WriteTumTrajectory(const std::vector<TimedPose>& poses, const std::filesystem::path& path) {
   WriteFileAtomically(path, [&](std::ostream& out) {
     out << "# timestamp tx ty tz qx qy qz qw (world_from_cam, TUM RGB-D format)\n";

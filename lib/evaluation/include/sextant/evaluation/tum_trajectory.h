@@ -20,6 +20,9 @@ struct TimedPose {
 // Throws InputError "file:line: what" for a malformed line or timestamps that do not increase.
 std::vector<TimedPose> ReadTumTrajectory(const std::filesystem::path& path);
 std::vector<TimedPose> ReadTumTrajectory(std::istream& in, const std::string& name);
+// The file's poses as it holds them, world_from_cam (the camera's centre is the translation):
+// what a test or bench compares a published pose with.
+std::vector<Rigid3> ReadWorldFromCam(const std::filesystem::path& path);
 void WriteTumTrajectory(const std::vector<TimedPose>& poses, const std::filesystem::path& path);
 // True when the file's first data line has the 8 numbers of a TUM trajectory line.
 bool LooksLikeTumTrajectory(const std::filesystem::path& path);
