@@ -32,9 +32,12 @@ data_report() {
     echo "$count tests that read it ran and failed:"
   else
     echo "scripts/test: NOT RUN: $count tests of $1 read the shared scenes, and there are"
-    echo "none here (SEXTANT_DATA is '${SEXTANT_DATA:-}', and ../shared/data beside the checkout"
-    echo "is missing). Everything else ran. README.md, \"The shared data\", says what the data is"
-    echo "and where it comes from; then SEXTANT_DATA=/path/to/data scripts/test. Not run:"
+    local where="unset"
+    [[ -n "${SEXTANT_DATA:-}" ]] && where="'$SEXTANT_DATA', not a folder"
+    echo "none here (SEXTANT_DATA is $where, and"
+    echo "../shared/data beside the checkout is missing). Everything else ran. README.md, \"The"
+    echo "shared data\", says what the data is and where it comes from; then"
+    echo "SEXTANT_DATA=/path/to/data scripts/test. Not run:"
   fi
   echo "$names"
 }
