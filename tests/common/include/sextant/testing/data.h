@@ -27,14 +27,14 @@ inline std::filesystem::path FindDataDir() {
 // or missing, with a message that says how to provide it. Such a test is listed in its
 // CMakeLists.txt with NEEDS_DATA (the label needs-data).
 inline std::filesystem::path DataDir() {
-  const char* env = std::getenv("SEXTANT_DATA");
-  if (env == nullptr || !std::filesystem::is_directory(env)) {
+  std::filesystem::path data = FindDataDir();
+  if (data.empty()) {
+    const char* env = std::getenv("SEXTANT_DATA");
     ADD_FAILURE() << "this test needs the shared data: set SEXTANT_DATA to the folder holding "
                      "strecha_fountain_P11_quarter/ (CI uses ../shared/data); got "
                   << (env ? env : "(unset)");
-    return {};
   }
-  return env;
+  return data;
 }
 
 // A fresh empty folder under the system temp dir, removed when the object dies.
