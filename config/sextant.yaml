@@ -39,7 +39,10 @@ source:
 
 # The camera's intrinsics in OpenCV's pixel convention (centre of the top-left pixel = (0,0)),
 # for the source's image size. fx: 0 uses the camera the map was trained with, which must then
-# have the source's size.
+# have the source's size. Without `model:` the terms choose PINHOLE, OPENCV (k1 k2 p1 p2) or
+# FULL_OPENCV (k3-k6 too); a fisheye lens names its model, e.g. `model: OPENCV_FISHEYE` with
+# k1-k4 of cv::fisheye (docs/calibration.md lists every model). The one line that
+# `sextant calibrate` prints works too: intrinsics: "OPENCV_FISHEYE:fx,fy,cx,cy,k1,k2,k3,k4".
 intrinsics:
   fx: 0
   fy: 0

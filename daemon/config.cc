@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "sextant/core/error.h"
+#include "sextant/core/intrinsics.h"
 #include "sextant/dds/topics.h"
 #include "sextant/image/image_files.h"
 #include "sextant/image/opencv_codecs.h"
@@ -257,6 +258,52 @@ const std::regex& RosName() {
   return name;
 }
 
+// Core's intrinsics errors begin "intrinsics: ", which is the field's own name here.
+template <typename Build>
+void Checked(const Reader& r, const YAML::Node& n, Build build) {
+  try {
+    build();
+  } catch (const InputError& e) {
+    std::string message = e.what();
+    if (message.rfind("intrinsics: ", 0) == 0) message.erase(0, 12);
+    r.Fail(n, "intrinsics", message);
+  }
+}
+
+// intrinsics: either `sextant calibrate`'s one-line text ("fisheye:fx,fy,...") or a mapping of
+// named fields with an optional model; fx 0 (or no section) means the map's camera.
+void ReadIntrinsics(const Reader& r, const YAML::Node& n, std::optional<Camera>* out) {
+  if (!n || n.IsNull()) return;
+  if (n.IsScalar()) {
+    Checked(r, n, [&] { *out = ParseIntrinsics(n.Scalar()); });
+    return;
+  }
+  static const std::vector<std::string> kFields = {"fx", "fy", "cx", "cy", "k1", "k2",  "p1",
+                                                   "p2", "k3", "k4", "k5", "k6", "sx1", "sy1"};
+  r.Keys(n, "intrinsics",
+         {"model", "fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6", "sx1",
+          "sy1"});
+  std::optional<CameraModel> model;
+  if (const YAML::Node m = n["model"]; m) {
+    std::string name;
+    r.Get(n, "model", "intrinsics", &name);
+    model = CameraModelFromName(name);
+    if (!model) r.Fail(m, "intrinsics.model", UnsupportedCameraModelText(name));
+  }
+  std::map<std::string, double> fields;
+  for (const std::string& key : kFields) {
+    if (!n[key]) continue;
+    double value = 0;
+    r.Get(n, key.c_str(), "intrinsics", &value);
+    fields[key] = value;
+  }
+  const double fx = fields.count("fx") ? fields["fx"] : 0;
+  if (fx < 0 || (fields.count("fy") && fields["fy"] < 0)) {
+    r.Fail(n, "intrinsics", "fx and fy must be >= 0 (0: the map's)");
+  }
+  if (fx > 0) Checked(r, n, [&] { *out = CameraFromFields(model, fields); });
+}
+
 // Runs a component's Check(); its message names the component's own field, this adds the
 // config section it is in ("pipeline." + "queue_capacity ...").
 template <typename Check>
@@ -400,22 +447,7 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
       }
       if (const YAML::Node p = r.Section(s, "replay", "source"); p) ReadReplay(r, p, &c);
     }
-    if (const YAML::Node n = r.Section(root, "intrinsics", ""); n) {
-      r.Keys(n, "intrinsics", {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"});
-      double fx = 0, fy = 0, cx = 0, cy = 0, k1 = 0, k2 = 0, p1 = 0, p2 = 0;
-      for (auto [key, value] : {std::pair{"fx", &fx},
-                                {"fy", &fy},
-                                {"cx", &cx},
-                                {"cy", &cy},
-                                {"k1", &k1},
-                                {"k2", &k2},
-                                {"p1", &p1},
-                                {"p2", &p2}}) {
-        r.Get(n, key, "intrinsics", value);
-      }
-      if (fx < 0 || fy < 0) r.Fail(n, "intrinsics", "fx and fy must be >= 0 (0: the map's)");
-      if (fx > 0) c.intrinsics = CameraFromIntrinsics(fx, fy, cx, cy, k1, k2, p1, p2, 0, 0);
-    }
+    ReadIntrinsics(r, root["intrinsics"], &c.intrinsics);
     ReadLocalizer(r, root, &c.localizer, &c.extractor_from_map);
     if (const YAML::Node t = r.Section(root, "tracking", ""); t) {
       r.Keys(t, "tracking",

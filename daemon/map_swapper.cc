@@ -4,16 +4,6 @@
 #include <spdlog/spdlog.h>
 
 namespace sextant::daemon {
-namespace {
-
-bool SameCamera(const Camera& a, const Camera& b) {
-  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy &&
-         a.cx == b.cx && a.cy == b.cy && a.k1 == b.k1 && a.k2 == b.k2 && a.p1 == b.p1 &&
-         a.p2 == b.p2;
-}
-
-}  // namespace
-
 MapSwapper::MapSwapper(const MapLoader::Result& first, LocateStage* locate)
     : locate_(locate),
       extractor_(first.loaded.map->extractor),
@@ -27,7 +17,7 @@ std::string MapSwapper::Offer(MapLoader::Result result) {
     refusal = fmt::format("the map was built with {} but sextantd extracts {}; restart it",
                           result.loaded.map->extractor.ToString(), extractor_.ToString());
   }
-  if (refusal.empty() && !SameCamera(result.camera, camera_)) {
+  if (refusal.empty() && !(result.camera == camera_)) {
     refusal = "the map's training camera differs from the one in use; restart sextantd";
   }
   if (!refusal.empty()) {

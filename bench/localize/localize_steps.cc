@@ -129,23 +129,25 @@ nlohmann::json RunFrame(const std::string& label, const KeypointMap& map_ref,
   });
 
   // Pose on the same correspondences (Sextant's matches).
-  std::vector<Eigen::Vector2d> normalized;
+  std::vector<BearingObservation> observations;
   std::vector<Eigen::Vector3d> points;
   std::vector<cv::Point2d> pixels;
   std::vector<cv::Point3d> objects;
+  const CameraDomain domain = frame.camera.Domain();
   for (const Match2D3D& m : matches) {
     const Keypoint& k = features.keypoints[m.query];
-    normalized.push_back(frame.camera.NormalizedFromImage({k.x, k.y}));
+    BearingObservation o;
+    if (!ObservePixel(frame.camera, domain, {k.x, k.y}, &o)) continue;
+    observations.push_back(o);
     const Eigen::Vector3d& X = map_ref.positions[m.keypoint];
     points.push_back(X);
     pixels.emplace_back(k.x, k.y);
     objects.emplace_back(X.x(), X.y(), X.z());
   }
-  AbsolutePoseEstimator estimator({}, normalized.size());
+  AbsolutePoseEstimator estimator({}, observations.size());
   PoseEstimate estimate;
-  const double sextant_pose = MedianMs(repeats, [&] {
-    estimator.Estimate(normalized, points, frame.camera.fx, frame.camera.fy, &estimate);
-  });
+  const double sextant_pose =
+      MedianMs(repeats, [&] { estimator.Estimate(observations, points, &estimate); });
   const cv::Matx33d K(frame.camera.fx, 0, frame.camera.cx, 0, frame.camera.fy, frame.camera.cy, 0,
                       0, 1);
   cv::Mat rvec, tvec;

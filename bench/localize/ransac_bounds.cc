@@ -60,11 +60,15 @@ int main(int argc, char** argv) {
       pixels[i] = cv::Point2f(static_cast<float>(kFocal * normalized[i].x() + 320),
                               static_cast<float>(kFocal * normalized[i].y() + 240));
     }
+    std::vector<sextant::BearingObservation> observations;
+    for (const Eigen::Vector2d& n : normalized) {
+      observations.push_back(sextant::PinholeObservation(n, kFocal, kFocal));
+    }
     sextant::AbsolutePoseEstimator estimator(sextant::PoseEstimationOptions{}, kCount);
     sextant::PoseEstimate estimate;
     const double ours_ms = MeanMs(repeats, [&](int r) {
       estimator.Reseed(static_cast<std::uint64_t>(r) + 1);
-      estimator.Estimate(normalized, points, kFocal, kFocal, &estimate);
+      estimator.Estimate(observations, points, &estimate);
     });
     const cv::Mat K = (cv::Mat_<double>(3, 3) << kFocal, 0, 320, 0, kFocal, 240, 0, 0, 1);
     cv::Mat rvec, tvec, inliers;

@@ -68,13 +68,55 @@ TEST(CameraTest, BadParametersAreRefused) {
 }
 
 TEST(CameraTest, ModelNamesRoundTrip) {
-  for (CameraModel m : {CameraModel::kSimplePinhole, CameraModel::kPinhole,
-                        CameraModel::kSimpleRadial, CameraModel::kRadial, CameraModel::kOpenCV}) {
+  for (CameraModel m :
+       {CameraModel::kSimplePinhole, CameraModel::kPinhole, CameraModel::kSimpleRadial,
+        CameraModel::kRadial, CameraModel::kOpenCV, CameraModel::kOpenCVFisheye,
+        CameraModel::kFullOpenCV, CameraModel::kSimpleRadialFisheye, CameraModel::kRadialFisheye,
+        CameraModel::kThinPrismFisheye}) {
     EXPECT_EQ(CameraModelFromName(CameraModelName(m)), m);
     EXPECT_EQ(CameraModelFromColmapId(CameraModelColmapId(m)), m);
+    // Every parameter list reads back.
+    std::vector<double> params(static_cast<std::size_t>(CameraModelNumParams(m)), 0.125);
+    params[0] = params[1] = 300;
+    if (params.size() > 3) params[2] = params[3] = 300;
+    const Camera c = Camera::FromColmap(m, 640, 480, params);
+    EXPECT_EQ(c.ToColmapParams(), params) << CameraModelName(m);
   }
-  EXPECT_FALSE(CameraModelFromName("FISHEYE").has_value());
+  EXPECT_EQ(CameraModelColmapId(CameraModel::kOpenCVFisheye), 5);
+  EXPECT_EQ(CameraModelColmapId(CameraModel::kFullOpenCV), 6);
+  EXPECT_EQ(CameraModelColmapId(CameraModel::kThinPrismFisheye), 10);
+  EXPECT_FALSE(CameraModelFromName("FOV").has_value());  // COLMAP's id 7: not read
+  EXPECT_FALSE(CameraModelFromColmapId(7).has_value());
   EXPECT_FALSE(CameraModelFromColmapId(42).has_value());
+  EXPECT_NE(UnsupportedCameraModelText("FOV").find("OPENCV_FISHEYE"), std::string::npos);
+}
+
+TEST(CameraTest, ModelsParametersAreMappedToOpenCvsNames) {
+  const Camera full = Camera::FromColmap(CameraModel::kFullOpenCV, 10, 10,
+                                         {5, 6, 5, 5, 0.1, 0.2, 0.01, 0.02, 0.3, 0.4, 0.5, 0.6});
+  EXPECT_EQ(full.p2, 0.02);
+  EXPECT_EQ(full.k3, 0.3);
+  EXPECT_EQ(full.k6, 0.6);
+  const Camera fisheye =
+      Camera::FromColmap(CameraModel::kOpenCVFisheye, 10, 10, {5, 6, 5, 5, 0.1, 0.2, 0.3, 0.4});
+  EXPECT_TRUE(fisheye.IsFisheye());
+  EXPECT_EQ(fisheye.k3, 0.3);
+  EXPECT_EQ(fisheye.k4, 0.4);
+  const Camera prism = Camera::FromColmap(CameraModel::kThinPrismFisheye, 10, 10,
+                                          {5, 6, 5, 5, 0.1, 0.2, 0.01, 0.02, 0.3, 0.4, 7, 8});
+  EXPECT_EQ(prism.p1, 0.01);
+  EXPECT_EQ(prism.k4, 0.4);
+  EXPECT_EQ(prism.sx1, 7);
+  EXPECT_EQ(prism.sy1, 8);
+}
+
+TEST(CameraTest, ACoefficientTheModelDoesNotHaveIsRefused) {
+  Camera c = Camera::FromColmap(CameraModel::kOpenCV, 640, 480, {5, 6, 5, 5, 0.1, 0.2, 0, 0});
+  c.k3 = 0.1;
+  EXPECT_NE(c.Validate().find("OPENCV has no k3"), std::string::npos) << c.Validate();
+  c = Camera::FromColmap(CameraModel::kSimpleRadial, 640, 480, {5, 5, 5, 0.1});
+  c.fy = 6;
+  EXPECT_NE(c.Validate().find("one focal length"), std::string::npos) << c.Validate();
 }
 
 TEST(PixelConventionTest, ImageBoundsFollowPixelCentres) {

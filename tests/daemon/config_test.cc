@@ -1,5 +1,6 @@
 #include "config.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -165,6 +166,35 @@ TEST_F(ConfigTest, ErrorsNameFileLineAndField) {
   EXPECT_NE(boolean.find(":3: tracking.constant_velocity: expected true or false"),
             std::string::npos)
       << boolean;
+}
+
+TEST_F(ConfigTest, IntrinsicsOfEveryModelAsFieldsOrCalibratesText) {
+  // The shipped config's intrinsics are 0: the map's camera.
+  EXPECT_FALSE(LoadConfig(testing::SourceDir() / "config/sextant.yaml").intrinsics.has_value());
+  const DaemonConfig fields = LoadConfig(
+      Write("map: m.smap\nintrinsics:\n  model: OPENCV_FISHEYE\n  fx: 270\n  fy: 271\n"
+            "  cx: 423.5\n  cy: 399.5\n  k1: -0.008\n  k2: 0.043\n  k3: -0.041\n  k4: 0.008\n"
+            "  p1: 0\n  p2: 0\n"));
+  ASSERT_TRUE(fields.intrinsics.has_value());
+  EXPECT_EQ(fields.intrinsics->model, CameraModel::kOpenCVFisheye);
+  EXPECT_DOUBLE_EQ(fields.intrinsics->k4, 0.008);
+  const DaemonConfig text = LoadConfig(Write(
+      "map: m.smap\nintrinsics: OPENCV_FISHEYE:270,271,423.5,399.5,-0.008,0.043,-0.041,0.008\n"));
+  EXPECT_EQ(*text.intrinsics, *fields.intrinsics);
+  const DaemonConfig kinect = LoadConfig(
+      Write("map: m.smap\nintrinsics: {fx: 517.3, fy: 516.5, cx: 318.6, cy: 255.3, k1: 0.2624, "
+            "k2: -0.9531, p1: -0.0054, p2: 0.0026, k3: 1.1633}\n"));
+  EXPECT_EQ(kinect.intrinsics->model, CameraModel::kFullOpenCV);
+  EXPECT_DOUBLE_EQ(kinect.intrinsics->k3, 1.1633);
+  using ::testing::HasSubstr;
+  EXPECT_THAT(ErrorOf("map: m.smap\nintrinsics:\n  model: FOV\n  fx: 300\n"),
+              AllOf(HasSubstr("sextant.yaml:3: intrinsics.model: camera model FOV is not one "
+                              "Sextant reads")));
+  EXPECT_THAT(ErrorOf("map: m.smap\nintrinsics:\n  model: OPENCV_FISHEYE\n  fx: 300\n"
+                      "  fy: 300\n  cx: 3\n  cy: 3\n  p1: 0.01\n"),
+              HasSubstr("sextant.yaml:3: intrinsics: OPENCV_FISHEYE has no field p1"));
+  EXPECT_THAT(ErrorOf("map: m.smap\nintrinsics: fisheye:300,300\n"),
+              HasSubstr("sextant.yaml:2: intrinsics: OPENCV_FISHEYE takes 8 values"));
 }
 
 TEST_F(ConfigTest, MissingFileIsAnError) {

@@ -14,7 +14,7 @@ constexpr double kF = 500;
 
 struct Problem {
   Rigid3 truth;
-  std::vector<Eigen::Vector2d> normalized;
+  std::vector<BearingObservation> observations;
   std::vector<Eigen::Vector3d> points;
   std::vector<bool> is_inlier;
 };
@@ -47,11 +47,9 @@ Problem MakeProblem(int n, double outlier_ratio, double noise_px, unsigned seed)
     p.points.push_back(world_from_cam * in_cam);
     const bool inlier = i >= outliers;
     p.is_inlier.push_back(inlier);
-    if (inlier) {
-      p.normalized.push_back(in_cam.hnormalized() + draw2(noise, 1, 1));
-    } else {
-      p.normalized.push_back(draw2(px, 1, 0.75));
-    }
+    const Eigen::Vector2d normalized =
+        inlier ? Eigen::Vector2d(in_cam.hnormalized() + draw2(noise, 1, 1)) : draw2(px, 1, 0.75);
+    p.observations.push_back(PinholeObservation(normalized, kF, kF));
   }
   return p;
 }
@@ -63,7 +61,7 @@ TEST_P(OutlierRatio, NoiseFreeRecoversThePoseTo1e6) {
   AbsolutePoseEstimator estimator({}, 500);
   PoseEstimate e;
   std::vector<std::uint8_t> inliers;
-  ASSERT_TRUE(estimator.Estimate(p.normalized, p.points, kF, kF, &e, &inliers));
+  ASSERT_TRUE(estimator.Estimate(p.observations, p.points, &e, &inliers));
   EXPECT_THAT(e.cam_from_world, testing::IsNearPose(p.truth, 1e-6, 1e-6));
   int correct = 0;
   for (std::size_t i = 0; i < inliers.size(); ++i) correct += (inliers[i] != 0) == p.is_inlier[i];
@@ -78,7 +76,7 @@ TEST(AbsolutePoseTest, NoisyCorrespondencesGiveAnAccuratePoseAndRms) {
   const Problem p = MakeProblem(400, 0.5, 1.0, 5);
   AbsolutePoseEstimator estimator({}, 400);
   PoseEstimate e;
-  ASSERT_TRUE(estimator.Estimate(p.normalized, p.points, kF, kF, &e));
+  ASSERT_TRUE(estimator.Estimate(p.observations, p.points, &e));
   EXPECT_THAT(e.cam_from_world, testing::IsNearPose(p.truth, 4e-3, 2e-2));
   // The error is one the covariance expects: its Mahalanobis distance (rotation as the left
   // perturbation, translation difference; absolute_pose.h) within chi-square's 99.9 % bound for
@@ -99,7 +97,7 @@ TEST(AbsolutePoseTest, CovarianceShrinksWithMoreInliersAndCoversTheError) {
     const Problem p = MakeProblem(n, 0.2, 1.0, 3);
     AbsolutePoseEstimator estimator({}, static_cast<std::size_t>(n));
     PoseEstimate e;
-    EXPECT_TRUE(estimator.Estimate(p.normalized, p.points, kF, kF, &e));
+    EXPECT_TRUE(estimator.Estimate(p.observations, p.points, &e));
     return e.covariance.trace();
   };
   const double few = trace_for(60), many = trace_for(600);
@@ -115,7 +113,7 @@ TEST(AbsolutePoseTest, CovarianceMatchesTheSpreadOverRepeatedNoise) {
     Problem p = MakeProblem(200, 0.0, 1.0, 100 + seed);
     AbsolutePoseEstimator estimator({}, 200);
     PoseEstimate e;
-    ASSERT_TRUE(estimator.Estimate(p.normalized, p.points, kF, kF, &e));
+    ASSERT_TRUE(estimator.Estimate(p.observations, p.points, &e));
     z_errors.push_back(e.cam_from_world.translation.z() - p.truth.translation.z());
     predicted += std::sqrt(e.covariance(5, 5)) / 40;
   }
@@ -130,7 +128,7 @@ TEST(AbsolutePoseTest, AllOutliersIsLost) {
   const Problem p = MakeProblem(200, 1.0, 0, 9);
   AbsolutePoseEstimator estimator({}, 200);
   PoseEstimate e;
-  EXPECT_FALSE(estimator.Estimate(p.normalized, p.points, kF, kF, &e));
+  EXPECT_FALSE(estimator.Estimate(p.observations, p.points, &e));
   EXPECT_EQ(e.verdict, PoseVerdict::kLost);
 }
 
@@ -138,7 +136,7 @@ TEST(AbsolutePoseTest, TooFewCorrespondencesIsLostNotAnError) {
   const Problem p = MakeProblem(3, 0, 0, 1);
   AbsolutePoseEstimator estimator({}, 3);
   PoseEstimate e;
-  EXPECT_FALSE(estimator.Estimate(p.normalized, p.points, kF, kF, &e));
+  EXPECT_FALSE(estimator.Estimate(p.observations, p.points, &e));
 }
 
 TEST(AbsolutePoseTest, RefineConvergesFromAPerturbedPose) {
@@ -149,8 +147,54 @@ TEST(AbsolutePoseTest, RefineConvergesFromAPerturbedPose) {
       (start.rotation * Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY())))
           .normalized();
   start.translation += Eigen::Vector3d(0.05, -0.03, 0.1);
-  const Rigid3 refined = estimator.Refine(p.normalized, p.points, kF, kF, start, 1.0);
+  const Rigid3 refined = estimator.Refine(p.observations, p.points, start, 1.0);
   EXPECT_THAT(refined, testing::IsNearPose(p.truth, 1e-9, 1e-9));
+}
+
+// A 190-degree fisheye looking along the corridor it stands in: points all around it, those at
+// the sides behind the image plane (up to 95 degrees from the axis), in pixels of the lens.
+Problem FisheyeProblem(const Camera& camera, double noise_px, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> angle(0, 95 * M_PI / 180), around(0, 2 * M_PI),
+      depth(1, 6);
+  std::normal_distribution<double> noise(0, noise_px);
+  Problem p;
+  p.truth = {Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 0.5).normalized())),
+             {0.2, -0.1, 0.4}};
+  const Rigid3 world_from_cam = p.truth.Inverse();
+  const CameraDomain domain = camera.Domain();
+  while (p.points.size() < 300) {
+    const double theta = angle(rng), phi = around(rng), d = depth(rng);
+    const Eigen::Vector3d ray(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi),
+                              std::cos(theta));
+    const double nx = noise(rng), ny = noise(rng);
+    const Eigen::Vector2d pixel = camera.ImageFromCam(ray) + Eigen::Vector2d(nx, ny);
+    BearingObservation o;
+    if (!ObservePixel(camera, domain, pixel, &o)) continue;
+    p.observations.push_back(o);
+    p.points.push_back(world_from_cam * (d * ray));
+    p.is_inlier.push_back(true);
+  }
+  return p;
+}
+
+TEST(AbsolutePoseTest, AFisheyeBeyond180DegreesIsSolvedOnBearings) {
+  const Camera fisheye = Camera::FromParams(CameraModel::kOpenCVFisheye, 848, 800,
+                                            {270, 270, 423.5, 399.5, -0.008, 0.043, -0.041, 0.008});
+  const Problem exact = FisheyeProblem(fisheye, 0, 4);
+  int behind = 0;
+  for (const BearingObservation& o : exact.observations) behind += o.ray.z() < 0;
+  EXPECT_GT(behind, 5);  // rays no pinhole model could hold
+  AbsolutePoseEstimator estimator({}, 300);
+  PoseEstimate e;
+  ASSERT_TRUE(estimator.Estimate(exact.observations, exact.points, &e));
+  EXPECT_THAT(e.cam_from_world, testing::IsNearPose(exact.truth, 1e-6, 1e-6));
+  EXPECT_EQ(e.num_inliers, 300);
+  const Problem noisy = FisheyeProblem(fisheye, 1.0, 5);
+  ASSERT_TRUE(estimator.Estimate(noisy.observations, noisy.points, &e));
+  EXPECT_NEAR(e.rms_error_px, std::sqrt(2.0), 0.25);  // the errors stay in the lens's pixels
+  EXPECT_THAT(e.cam_from_world, testing::IsNearPose(noisy.truth, 5e-3, 1e-2));
+  EXPECT_EQ(e.verdict, PoseVerdict::kOk);
 }
 
 TEST(AbsolutePoseTest, OptionsAreChecked) {

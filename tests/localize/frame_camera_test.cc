@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "sextant/core/error.h"
+#include "sextant/core/intrinsics.h"
 #include "sextant/testing/errors.h"
 
 namespace sextant {
@@ -18,15 +19,13 @@ std::string ErrorOf(const KeypointMap& map, const Camera* given, int width, int 
 
 TEST(FrameCameraTest, GivenIntrinsicsWinAndTakeTheFramesSize) {
   KeypointMap map;
-  const Camera given = CameraFromIntrinsics(500, 510, 320, 240, 0, 0, 0, 0, 0, 0);
-  EXPECT_EQ(given.model, CameraModel::kPinhole);
+  const Camera given = ParseIntrinsics("500,510,320,240");
   const Camera c = FrameCamera(map, &given, 640, 480);
   EXPECT_EQ(c.width, 640);
   EXPECT_EQ(c.height, 480);
   EXPECT_DOUBLE_EQ(c.fy, 510);
-  EXPECT_EQ(CameraFromIntrinsics(500, 500, 320, 240, -0.1, 0, 0, 0, 640, 480).model,
-            CameraModel::kOpenCV);
-  const Camera bad = CameraFromIntrinsics(500, -1, 320, 240, 0, 0, 0, 0, 0, 0);
+  Camera bad = given;
+  bad.fy = -1;
   EXPECT_THAT(ErrorOf(map, &bad, 640, 480), HasSubstr("the given intrinsics"));
 }
 
@@ -34,7 +33,7 @@ TEST(FrameCameraTest, OtherwiseTheMapsTrainingCameraOfTheSameSize) {
   KeypointMap map;
   EXPECT_THAT(ErrorOf(map, nullptr, 640, 480), HasSubstr("no training camera"));
   TrainingImage image;
-  image.camera = CameraFromIntrinsics(400, 400, 160, 120, 0, 0, 0, 0, 320, 240);
+  image.camera = Camera::FromParams(CameraModel::kPinhole, 320, 240, {400, 400, 160, 120});
   map.images.push_back(image);
   EXPECT_DOUBLE_EQ(FrameCamera(map, nullptr, 320, 240).fx, 400);
   EXPECT_THAT(ErrorOf(map, nullptr, 640, 480),

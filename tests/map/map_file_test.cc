@@ -55,9 +55,7 @@ void ExpectSameMap(const KeypointMap& a, const KeypointMap& b) {
   ASSERT_EQ(a.images.size(), b.images.size());
   for (std::size_t i = 0; i < a.images.size(); ++i) {
     EXPECT_EQ(a.images[i].name, b.images[i].name);
-    EXPECT_EQ(a.images[i].camera.fx, b.images[i].camera.fx);
-    EXPECT_EQ(a.images[i].camera.k1, b.images[i].camera.k1);
-    EXPECT_EQ(a.images[i].camera.model, b.images[i].camera.model);
+    EXPECT_EQ(a.images[i].camera, b.images[i].camera);
     EXPECT_TRUE(
         a.images[i].cam_from_world.rotation.isApprox(b.images[i].cam_from_world.rotation, 1e-15));
     EXPECT_EQ(a.images[i].cam_from_world.translation, b.images[i].cam_from_world.translation);
@@ -66,6 +64,23 @@ void ExpectSameMap(const KeypointMap& a, const KeypointMap& b) {
 
 std::string ErrorOf(const std::string& bytes) {
   return testing::InputErrorOf([&] { DeserializeMap(bytes, "test.smap"); });
+}
+
+TEST(MapFileTest, EveryCameraModelRoundTrips) {
+  // The map file holds every model's terms, fisheye and k3-k6 included, exactly.
+  KeypointMap map = SmallMap();
+  map.images[0].camera = Camera::FromColmap(CameraModel::kOpenCVFisheye, 848, 800,
+                                            {270, 271, 424, 400, -0.008, 0.043, -0.041, 0.008});
+  map.images[1].camera = Camera::FromColmap(
+      CameraModel::kFullOpenCV, 640, 480,
+      {517.3, 516.5, 318.6, 255.3, 0.2624, -0.9531, -0.0054, 0.0026, 1.1633, 0.1, 0.2, 0.3});
+  ExpectSameMap(map, DeserializeMap(SerializeMap(map), "m.smap"));
+  map.images[0].camera = Camera::FromColmap(
+      CameraModel::kThinPrismFisheye, 848, 800,
+      {286, 287, 424, 400, -0.01, 0.04, 2e-4, -3e-4, -0.005, 0.001, 1e-3, -8e-4});
+  map.images[1].camera =
+      Camera::FromColmap(CameraModel::kRadialFisheye, 848, 800, {286, 424, 400, -0.02, 0.003});
+  ExpectSameMap(map, DeserializeMap(SerializeMap(map), "m.smap"));
 }
 
 TEST(MapFileTest, RoundTripsThroughAFile) {

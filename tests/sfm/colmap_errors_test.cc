@@ -123,6 +123,25 @@ TEST(ColmapText, UnknownCameraModelIsNamed) {
   EXPECT_THAT(InputErrorOf([&] { ReadColmapCamerasText(in, "cameras.txt", &rec); }),
               AllOf(HasSubstr("cameras.txt:1:"), HasSubstr("unknown camera model 'FISHEYE_XYZ'"),
                     HasSubstr("PINHOLE")));
+  // A model of COLMAP's that Sextant does not represent is refused, never approximated.
+  std::istringstream fov("1 FOV 100 80 50 50 50 40 0.9\n");
+  EXPECT_THAT(
+      InputErrorOf([&] { ReadColmapCamerasText(fov, "cameras.txt", &rec); }),
+      AllOf(HasSubstr("cameras.txt:1:"), HasSubstr("camera model FOV is not one Sextant reads"),
+            HasSubstr("OPENCV_FISHEYE (id 5)"), HasSubstr("image_undistorter")));
+}
+
+TEST(ColmapText, FisheyeAndFullOpenCvCamerasAreRead) {
+  Reconstruction rec;
+  std::istringstream in(
+      "1 OPENCV_FISHEYE 848 800 286 287 424 400 -0.008 0.043 -0.041 0.008\n"
+      "2 FULL_OPENCV 640 480 517.3 516.5 319.1 255.8 0.26 -0.95 -0.005 0.003 1.16 0 0 0\n");
+  ReadColmapCamerasText(in, "cameras.txt", &rec);
+  EXPECT_EQ(rec.cameras.at(1).model, CameraModel::kOpenCVFisheye);
+  EXPECT_EQ(rec.cameras.at(1).k4, 0.008);
+  EXPECT_EQ(rec.cameras.at(1).cx, 423.5);
+  EXPECT_EQ(rec.cameras.at(2).model, CameraModel::kFullOpenCV);
+  EXPECT_EQ(rec.cameras.at(2).k3, 1.16);
 }
 
 TEST(ColmapText, WrongParameterCountIsRefused) {
@@ -319,6 +338,16 @@ TEST_F(ColmapBinaryErrors, UnknownModelIdAndNan) {
     std::istringstream in(bytes);
     EXPECT_THAT(InputErrorOf([&] { ReadColmapCamerasBinary(in, "cameras.bin", &rec); }),
                 AllOf(HasSubstr("byte offset 12:"), HasSubstr("unknown camera model id 99")));
+  }
+  {
+    std::string bytes = cameras_;
+    const std::int32_t fov = 7;
+    std::memcpy(bytes.data() + 12, &fov, sizeof(fov));
+    Reconstruction rec;
+    std::istringstream in(bytes);
+    EXPECT_THAT(InputErrorOf([&] { ReadColmapCamerasBinary(in, "cameras.bin", &rec); }),
+                AllOf(HasSubstr("byte offset 12:"),
+                      HasSubstr("camera model FOV is not one Sextant reads")));
   }
   {
     std::string bytes = cameras_;

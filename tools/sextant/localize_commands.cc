@@ -53,12 +53,6 @@ std::vector<std::filesystem::path> ListImages(const std::filesystem::path& sourc
   return images;
 }
 
-// --intrinsics (core's one parser) as the frames' camera: PINHOLE unless a distortion term is set.
-Camera ParseIntrinsics(const std::string& text, int width, int height) {
-  const Camera c = sextant::ParseIntrinsics(text);
-  return CameraFromIntrinsics(c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2, width, height);
-}
-
 nlohmann::json PoseJson(const Rigid3& pose) {
   const Eigen::Quaterniond& q = pose.rotation;
   return {
@@ -146,9 +140,8 @@ void RegisterLocate(CLI::App& app, int* exit_code) {
       Camera camera;
       try {
         const std::optional<Camera> given =
-            args->intrinsics.empty()
-                ? std::nullopt
-                : std::optional<Camera>(ParseIntrinsics(args->intrinsics, gray.cols, gray.rows));
+            args->intrinsics.empty() ? std::nullopt
+                                     : std::optional<Camera>(ParseIntrinsics(args->intrinsics));
         camera = FrameCamera(*map, given ? &*given : nullptr, gray.cols, gray.rows);
       } catch (const InputError& e) {
         ThrowInputError(images[i], std::string(e.what()) + " (--intrinsics)");

@@ -64,6 +64,7 @@ struct SynthArguments {
   bool no_progress = false;
   int width = 640, height = 480;
   double fx = 0, fy = 0, cx = 0, cy = 0, p1 = 0, p2 = 0;
+  std::string intrinsics;
   std::string board;
   int board_views = 24;
   // Given or not: the defaults of fx, fy, cx and cy follow the image size.
@@ -85,6 +86,9 @@ void AddSynthOptions(CLI::App* synth, SynthArguments* args) {
   args->fy_option = synth->add_option("--fy", args->fy, "focal length in pixels (default fx)");
   args->cx_option = synth->add_option("--cx", args->cx, "principal point (default (width-1)/2)");
   args->cy_option = synth->add_option("--cy", args->cy, "principal point (default (height-1)/2)");
+  synth->add_option("--intrinsics", args->intrinsics,
+                    "the camera in `sextant calibrate`'s form, any model (e.g. "
+                    "fisheye:fx,fy,cx,cy,k1,k2,k3,k4); replaces --fx --fy --cx --cy --k1 --k2");
   synth->add_option("--k1", options->camera.k1, "radial distortion (OpenCV k1, default 0)");
   synth->add_option("--k2", options->camera.k2, "radial distortion (OpenCV k2, default 0)");
   synth->add_option("--p1", args->p1, "tangential distortion (OpenCV p1, --board only; default 0)");
@@ -110,23 +114,39 @@ void AddSynthOptions(CLI::App* synth, SynthArguments* args) {
 // The capture's options with the camera the flags give.
 synth::CaptureOptions CaptureOptionsFrom(const SynthArguments& args) {
   synth::CaptureOptions o = args.capture;
+  o.show_progress = !args.no_progress;
+  if (!args.intrinsics.empty()) {
+    if (args.fx_option->count() || args.fy_option->count() || args.cx_option->count() ||
+        args.cy_option->count() || args.capture.camera.k1 != 0 || args.capture.camera.k2 != 0 ||
+        args.p1 != 0 || args.p2 != 0) {
+      throw InputError(
+          "--intrinsics gives the whole camera: drop --fx --fy --cx --cy --k1 --k2 "
+          "--p1 --p2");
+    }
+    o.camera = ParseIntrinsics(args.intrinsics);
+    o.camera.width = args.width;
+    o.camera.height = args.height;
+    return o;
+  }
   o.camera = synth::DefaultCamera(args.width, args.height);
   o.camera.k1 = args.capture.camera.k1;
   o.camera.k2 = args.capture.camera.k2;
+  if (o.camera.HasDistortion()) o.camera.model = CameraModel::kOpenCV;
   if (args.fx_option->count()) o.camera.fx = o.camera.fy = args.fx;
   if (args.fy_option->count()) o.camera.fy = args.fy;
   if (args.cx_option->count()) o.camera.cx = args.cx;
   if (args.cy_option->count()) o.camera.cy = args.cy;
-  o.show_progress = !args.no_progress;
   return o;
 }
 
 void RunBoardViews(const SynthArguments& args, const synth::CaptureOptions& o) {
   synth::BoardViewsOptions b;
   b.camera = o.camera;
-  b.camera.model = CameraModel::kOpenCV;
-  b.camera.p1 = args.p1;
-  b.camera.p2 = args.p2;
+  if (args.intrinsics.empty()) {
+    b.camera.model = CameraModel::kOpenCV;
+    b.camera.p1 = args.p1;
+    b.camera.p2 = args.p2;
+  }
   b.views = args.board_views;
   b.seed = o.scene.seed;
   b.supersample = o.supersample;
@@ -137,10 +157,11 @@ void RunBoardViews(const SynthArguments& args, const synth::CaptureOptions& o) {
 
 void RunCapture(const SynthArguments& args, const synth::CaptureOptions& o) {
   if (args.p1 != 0 || args.p2 != 0) throw InputError("--p1 and --p2 need --board");
-  if (o.camera.HasDistortion()) {
+  if (o.camera.HasDistortion() || o.camera.IsFisheye()) {
     spdlog::info(
-        "distortion: cameras_w2c.txt holds the pinhole part only; the COLMAP model "
-        "has the OPENCV camera");
+        "distortion: cameras_w2c.txt holds the pinhole part only; the COLMAP model has the {} "
+        "camera",
+        CameraModelName(o.camera.model));
   }
   synth::CaptureSummary s;
   try {

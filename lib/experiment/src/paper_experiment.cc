@@ -153,45 +153,50 @@ std::string RunPaperExperiment(const std::filesystem::path& dataset,
   for (std::size_t s = 0; s < settings.size(); ++s) {
     maps[s] = std::make_shared<const KeypointMap>(
         BuildKeypointMap(rec, source, info, settings[s].options).map);
-    ParallelFor(
-        queries.size(),
-        [&](std::size_t q) {
-          Cell& cell = cells[s][q];
-          cell.keypoints = maps[s]->size();
-          std::vector<double> rotation, translation;
-          if (maps[s]->size() < 4) {
-            progress.Advance();
-            return;
-          }
-          // Matching is deterministic: match once, then repeat RANSAC with new draws.
-          const Features& f = features.at(queries[q]->name);
-          const Camera& camera = queries[q]->camera;
-          const DescriptorMatcher matcher(*maps[s], {});
-          std::vector<Match2D3D> matches;
-          matcher.Match(f, &matches);
-          std::vector<Eigen::Vector2d> normalized;
-          std::vector<Eigen::Vector3d> points;
-          for (const Match2D3D& m : matches) {
-            normalized.push_back(
-                camera.NormalizedFromImage({f.keypoints[m.query].x, f.keypoints[m.query].y}));
-            points.push_back(maps[s]->positions[m.keypoint]);
-          }
-          AbsolutePoseEstimator estimator({}, normalized.size());
-          for (int r = 0; r < options.repeats; ++r) {
-            estimator.Reseed(0x5eca7 + static_cast<std::uint64_t>(r) * 7919);
-            PoseEstimate estimate;
-            if (!estimator.Estimate(normalized, points, camera.fx, camera.fy, &estimate)) continue;
-            const PoseError e = ComparePoses(estimate.cam_from_world, queries[q]->cam_from_world);
-            rotation.push_back(e.rotation_deg * M_PI / 180);
-            translation.push_back(e.translation_relative);
-            cell.last_pose = estimate.cam_from_world;
-            ++cell.registered;
-          }
-          std::tie(cell.rotation_mean, cell.rotation_std) = MeanStd(rotation);
-          std::tie(cell.translation_mean, cell.translation_std) = MeanStd(translation);
-          progress.Advance();
-        },
-        {.num_threads = 0, .label = "", .show_progress = false});
+    ParallelFor(queries.size(),
+                [&](std::size_t q) {
+                  Cell& cell = cells[s][q];
+                  cell.keypoints = maps[s]->size();
+                  std::vector<double> rotation, translation;
+                  if (maps[s]->size() < 4) {
+                    progress.Advance();
+                    return;
+                  }
+                  // Matching is deterministic: match once, then repeat RANSAC with new draws.
+                  const Features& f = features.at(queries[q]->name);
+                  const Camera& camera = queries[q]->camera;
+                  const DescriptorMatcher matcher(*maps[s], {});
+                  std::vector<Match2D3D> matches;
+                  matcher.Match(f, &matches);
+                  std::vector<BearingObservation> observations;
+                  std::vector<Eigen::Vector3d> points;
+                  const CameraDomain domain = camera.Domain();
+                  for (const Match2D3D& m : matches) {
+                    BearingObservation o;
+                    if (!ObservePixel(camera, domain,
+                                      {f.keypoints[m.query].x, f.keypoints[m.query].y}, &o)) {
+                      continue;
+                    }
+                    observations.push_back(o);
+                    points.push_back(maps[s]->positions[m.keypoint]);
+                  }
+                  AbsolutePoseEstimator estimator({}, observations.size());
+                  for (int r = 0; r < options.repeats; ++r) {
+                    estimator.Reseed(0x5eca7 + static_cast<std::uint64_t>(r) * 7919);
+                    PoseEstimate estimate;
+                    if (!estimator.Estimate(observations, points, &estimate)) continue;
+                    const PoseError e =
+                        ComparePoses(estimate.cam_from_world, queries[q]->cam_from_world);
+                    rotation.push_back(e.rotation_deg * M_PI / 180);
+                    translation.push_back(e.translation_relative);
+                    cell.last_pose = estimate.cam_from_world;
+                    ++cell.registered;
+                  }
+                  std::tie(cell.rotation_mean, cell.rotation_std) = MeanStd(rotation);
+                  std::tie(cell.translation_mean, cell.translation_std) = MeanStd(translation);
+                  progress.Advance();
+                },
+                {.num_threads = 0, .label = "", .show_progress = false});
   }
   progress.Finish();
 

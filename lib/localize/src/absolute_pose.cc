@@ -49,7 +49,7 @@ AbsolutePoseEstimator::AbsolutePoseEstimator(const PoseEstimationOptions& option
     : options_(options), rng_state_(options.seed | 1) {
   options_.Check();
   squared_errors_.reserve(capacity);
-  inlier_normalized_.reserve(capacity);
+  inlier_observations_.reserve(capacity);
   inlier_points_.reserve(capacity);
 }
 
@@ -63,13 +63,13 @@ std::uint64_t AbsolutePoseEstimator::NextRandom() {
 
 namespace {
 
-// Squared pixel error of one correspondence; infinite behind the camera.
-double SquaredError(const Rigid3& pose, const Eigen::Vector2d& x, const Eigen::Vector3d& X,
-                    double fx, double fy) {
+// Squared pixel error of one correspondence; infinite when the point is 90 degrees or more
+// away from the observed ray.
+double SquaredError(const Rigid3& pose, const BearingObservation& o, const Eigen::Vector3d& X) {
   const Eigen::Vector3d p = pose * X;
-  if (!(p.z() > 0)) return std::numeric_limits<double>::infinity();
-  const double ex = fx * (p.x() / p.z() - x.x()), ey = fy * (p.y() / p.z() - x.y());
-  return ex * ex + ey * ey;
+  const double along = o.ray.dot(p);
+  if (!(along > 0)) return std::numeric_limits<double>::infinity();
+  return (o.jacobian * p).squaredNorm() / (along * along);
 }
 
 Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
@@ -79,17 +79,18 @@ Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
 }
 
 // Residual (pixels) and its Jacobian with respect to [w, dt] (left perturbation).
-bool Linearize(const Rigid3& pose, const Eigen::Vector2d& x, const Eigen::Vector3d& X, double fx,
-               double fy, Eigen::Vector2d* residual, Eigen::Matrix<double, 2, 6>* jacobian) {
+bool Linearize(const Rigid3& pose, const BearingObservation& o, const Eigen::Vector3d& X,
+               Eigen::Vector2d* residual, Eigen::Matrix<double, 2, 6>* jacobian) {
   const Eigen::Vector3d rotated = pose.rotation * X;
   const Eigen::Vector3d p = rotated + pose.translation;
-  if (!(p.z() > 1e-12)) return false;
-  const double iz = 1.0 / p.z();
-  *residual = {fx * (p.x() * iz - x.x()), fy * (p.y() * iz - x.y())};
-  Eigen::Matrix<double, 2, 3> d_projection;
-  d_projection << fx * iz, 0, -fx * p.x() * iz * iz, 0, fy * iz, -fy * p.y() * iz * iz;
-  jacobian->leftCols<3>() = d_projection * -Skew(rotated);  // d p / d w = -[R X]x
-  jacobian->rightCols<3>() = d_projection;
+  const double along = o.ray.dot(p);
+  if (!(along > 1e-12 * p.norm())) return false;
+  *residual = o.jacobian * p / along;
+  // d residual / d p = (J - residual b^T) / (b . p).
+  const Eigen::Matrix<double, 2, 3> d_residual =
+      (o.jacobian - *residual * o.ray.transpose()) / along;
+  jacobian->leftCols<3>() = d_residual * -Skew(rotated);  // d p / d w = -[R X]x
+  jacobian->rightCols<3>() = d_residual;
   return true;
 }
 
@@ -105,14 +106,29 @@ Rigid3 ApplyUpdate(const Rigid3& pose, const Eigen::Matrix<double, 6, 1>& delta)
 
 }  // namespace
 
-double AbsolutePoseEstimator::Score(const Rigid3& pose, std::span<const Eigen::Vector2d> x,
-                                    std::span<const Eigen::Vector3d> X, double fx, double fy,
-                                    int* inliers, double bound) {
+bool ObservePixel(const Camera& camera, const CameraDomain& domain, const Eigen::Vector2d& pixel,
+                  BearingObservation* observation) {
+  if (!camera.Unproject(pixel, domain, &observation->ray)) return false;
+  observation->jacobian = camera.ImageFromCamJacobian(observation->ray);
+  return observation->jacobian.allFinite();
+}
+
+BearingObservation PinholeObservation(const Eigen::Vector2d& normalized, double fx, double fy) {
+  BearingObservation o;
+  o.ray = normalized.homogeneous().normalized();
+  const double iz = 1 / o.ray.z();
+  o.jacobian << fx * iz, 0, -fx * o.ray.x() * iz * iz, 0, fy * iz, -fy * o.ray.y() * iz * iz;
+  return o;
+}
+
+double AbsolutePoseEstimator::Score(const Rigid3& pose, std::span<const BearingObservation> x,
+                                    std::span<const Eigen::Vector3d> X, int* inliers,
+                                    double bound) {
   const double threshold2 = options_.max_error_px * options_.max_error_px;
   double cost = 0;
   int count = 0;
   for (std::size_t i = 0; i < x.size() && cost < bound; ++i) {
-    const double e2 = SquaredError(pose, x[i], X[i], fx, fy);
+    const double e2 = SquaredError(pose, x[i], X[i]);
     if (e2 < threshold2) {
       cost += e2;
       ++count;
@@ -124,14 +140,14 @@ double AbsolutePoseEstimator::Score(const Rigid3& pose, std::span<const Eigen::V
   return cost;
 }
 
-Rigid3 AbsolutePoseEstimator::Refine(std::span<const Eigen::Vector2d> x,
-                                     std::span<const Eigen::Vector3d> X, double fx, double fy,
-                                     Rigid3 pose, double scale) const {
+Rigid3 AbsolutePoseEstimator::Refine(std::span<const BearingObservation> x,
+                                     std::span<const Eigen::Vector3d> X, Rigid3 pose,
+                                     double scale) const {
   const double scale2 = scale * scale;
   auto cost_of = [&](const Rigid3& p) {
     double cost = 0;
     for (std::size_t i = 0; i < x.size(); ++i) {
-      cost += std::log1p(SquaredError(p, x[i], X[i], fx, fy) / scale2);  // Cauchy
+      cost += std::log1p(SquaredError(p, x[i], X[i]) / scale2);  // Cauchy
     }
     return cost;
   };
@@ -143,7 +159,7 @@ Rigid3 AbsolutePoseEstimator::Refine(std::span<const Eigen::Vector2d> x,
     Eigen::Vector2d r;
     Eigen::Matrix<double, 2, 6> J;
     for (std::size_t i = 0; i < x.size(); ++i) {
-      if (!Linearize(pose, x[i], X[i], fx, fy, &r, &J)) continue;
+      if (!Linearize(pose, x[i], X[i], &r, &J)) continue;
       const double weight = 1.0 / (1.0 + r.squaredNorm() / scale2);  // IRLS weight of Cauchy
       H.noalias() += weight * J.transpose() * J;
       g.noalias() += weight * J.transpose() * r;
@@ -172,9 +188,9 @@ Rigid3 AbsolutePoseEstimator::Refine(std::span<const Eigen::Vector2d> x,
   return pose;
 }
 
-bool AbsolutePoseEstimator::Estimate(std::span<const Eigen::Vector2d> x,
-                                     std::span<const Eigen::Vector3d> X, double fx, double fy,
-                                     PoseEstimate* estimate, std::vector<std::uint8_t>* inliers) {
+bool AbsolutePoseEstimator::Estimate(std::span<const BearingObservation> x,
+                                     std::span<const Eigen::Vector3d> X, PoseEstimate* estimate,
+                                     std::vector<std::uint8_t>* inliers) {
   *estimate = PoseEstimate{};
   const std::size_t n = x.size();
   if (inliers) inliers->assign(n, 0);
@@ -209,33 +225,32 @@ bool AbsolutePoseEstimator::Estimate(std::span<const Eigen::Vector2d> x,
     do index[2] = NextRandom() % n;
     while (index[2] == index[0] || index[2] == index[1]);
     for (int k = 0; k < 3; ++k) {
-      bearings[static_cast<std::size_t>(k)] = x[index[k]].homogeneous().normalized();
+      bearings[static_cast<std::size_t>(k)] = x[index[k]].ray;
       sample_points[static_cast<std::size_t>(k)] = X[index[k]];
     }
     const int solutions = SolveP3P(bearings, sample_points, &candidates);
     for (int s = 0; s < solutions; ++s) {
       int count = 0;
-      const double cost =
-          Score(candidates[static_cast<std::size_t>(s)], x, X, fx, fy, &count, best_cost);
+      const double cost = Score(candidates[static_cast<std::size_t>(s)], x, X, &count, best_cost);
       if (cost >= best_cost) continue;
       best = candidates[static_cast<std::size_t>(s)];
       best_cost = cost;
       best_inliers = count;
       // Local optimisation: refit on the inliers of the new best, keep it if it scores better.
       if (count >= 6) {
-        inlier_normalized_.clear();
+        inlier_observations_.clear();
         inlier_points_.clear();
         const double threshold2 = options_.max_error_px * options_.max_error_px;
         for (std::size_t i = 0; i < n; ++i) {
-          if (SquaredError(best, x[i], X[i], fx, fy) < threshold2) {
-            inlier_normalized_.push_back(x[i]);
+          if (SquaredError(best, x[i], X[i]) < threshold2) {
+            inlier_observations_.push_back(x[i]);
             inlier_points_.push_back(X[i]);
           }
         }
         const Rigid3 refined =
-            Refine(inlier_normalized_, inlier_points_, fx, fy, best, options_.max_error_px);
+            Refine(inlier_observations_, inlier_points_, best, options_.max_error_px);
         int refined_count = 0;
-        const double refined_cost = Score(refined, x, X, fx, fy, &refined_count, best_cost);
+        const double refined_cost = Score(refined, x, X, &refined_count, best_cost);
         if (refined_cost < best_cost) {
           best = refined;
           best_cost = refined_cost;
@@ -252,15 +267,15 @@ bool AbsolutePoseEstimator::Estimate(std::span<const Eigen::Vector2d> x,
   // Final refinement over all inliers with the robust loss, twice (the inlier set can grow).
   const double threshold2 = options_.max_error_px * options_.max_error_px;
   for (int round = 0; round < 2; ++round) {
-    inlier_normalized_.clear();
+    inlier_observations_.clear();
     inlier_points_.clear();
     for (std::size_t i = 0; i < n; ++i) {
-      if (SquaredError(best, x[i], X[i], fx, fy) < threshold2) {
-        inlier_normalized_.push_back(x[i]);
+      if (SquaredError(best, x[i], X[i]) < threshold2) {
+        inlier_observations_.push_back(x[i]);
         inlier_points_.push_back(X[i]);
       }
     }
-    best = Refine(inlier_normalized_, inlier_points_, fx, fy, best, options_.robust_scale_px);
+    best = Refine(inlier_observations_, inlier_points_, best, options_.robust_scale_px);
   }
 
   // Inliers, RMS error and covariance at the optimum.
@@ -270,10 +285,10 @@ bool AbsolutePoseEstimator::Estimate(std::span<const Eigen::Vector2d> x,
   Eigen::Vector2d r;
   Eigen::Matrix<double, 2, 6> J;
   for (std::size_t i = 0; i < n; ++i) {
-    const double e2 = SquaredError(best, x[i], X[i], fx, fy);
+    const double e2 = SquaredError(best, x[i], X[i]);
     const bool inlier = e2 < threshold2;
     if (inliers) (*inliers)[i] = inlier;
-    if (!inlier || !Linearize(best, x[i], X[i], fx, fy, &r, &J)) continue;
+    if (!inlier || !Linearize(best, x[i], X[i], &r, &J)) continue;
     information.noalias() += J.transpose() * J;
     sum_squared += e2;
     ++count;

@@ -9,17 +9,6 @@
 
 namespace sextant {
 
-Camera CameraFromIntrinsics(double fx, double fy, double cx, double cy, double k1, double k2,
-                            double p1, double p2, int width, int height) {
-  Camera c;
-  c.width = width;
-  c.height = height;
-  c.fx = fx, c.fy = fy, c.cx = cx, c.cy = cy;
-  c.k1 = k1, c.k2 = k2, c.p1 = p1, c.p2 = p2;
-  c.model = c.HasDistortion() ? CameraModel::kOpenCV : CameraModel::kPinhole;
-  return c;
-}
-
 Camera FrameCamera(const KeypointMap& map, const Camera* given, int width, int height) {
   if (given != nullptr) {
     Camera c = *given;

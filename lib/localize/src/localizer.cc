@@ -53,9 +53,10 @@ Localizer::Localizer(std::shared_ptr<const KeypointMap> map, const LocalizerOpti
 
 void Localizer::Reserve(std::size_t max_keypoints, const Camera& camera) {
   matches_.reserve(max_keypoints);
-  normalized_.reserve(max_keypoints);
+  observations_.reserve(max_keypoints);
   points_.reserve(max_keypoints);
   matcher_.Reserve(max_keypoints, camera);
+  domain_.Of(camera);
 }
 
 std::string_view MatchingModeName(MatchingMode mode) {
@@ -128,17 +129,22 @@ void Localizer::Solve(const Features& features, const Camera& camera, Localizati
   const auto start = std::chrono::steady_clock::now();
   result->matches = static_cast<int>(matches_.size());
   result->failure = "";
-  normalized_.clear();
+  observations_.clear();
   points_.clear();
+  const CameraDomain& domain = domain_.Of(camera);
+  BearingObservation observation;
   for (const Match2D3D& m : matches_) {
     const Keypoint& k = features.keypoints[m.query];
-    normalized_.push_back(camera.NormalizedFromImage({k.x, k.y}));
+    // A keypoint beyond the lens model's domain has no ray (a calibration that does not reach
+    // the image's corners).
+    if (!ObservePixel(camera, domain, {k.x, k.y}, &observation)) continue;
+    observations_.push_back(observation);
     points_.push_back(map_->positions[m.keypoint]);
   }
-  if (matches_.size() < 4) {
+  if (observations_.size() < 4) {
     result->pose = PoseEstimate{};
     result->failure = "fewer than 4 matches";
-  } else if (!estimator_.Estimate(normalized_, points_, camera.fx, camera.fy, &result->pose)) {
+  } else if (!estimator_.Estimate(observations_, points_, &result->pose)) {
     result->failure = "no pose with enough inliers";
   }
   result->timings.pose_ms += MillisecondsSince(start);

@@ -166,10 +166,10 @@ void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
   claim_keypoint_.assign(query.size(), 0);
 
   const float ratio2 = static_cast<float>(ratio * ratio);
+  const CameraDomain& domain = domain_.Of(camera);
   auto consider = [&](std::uint32_t i) {
-    const Eigen::Vector3d p = predicted * map_.positions[i];
-    if (!(p.z() > 0)) return;
-    const Eigen::Vector2d uv = camera.ImageFromCam(p);
+    Eigen::Vector2d uv;
+    if (!camera.Project(predicted * map_.positions[i], domain, &uv)) return;
     if (uv.x() < -window || uv.y() < -window || uv.x() > camera.width + window ||
         uv.y() > camera.height + window) {
       return;

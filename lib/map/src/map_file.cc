@@ -72,6 +72,33 @@ void Put(std::string* out, T value) {
   out->append(reinterpret_cast<const char*>(&value), sizeof(T));
 }
 
+// A training camera's intrinsics in the metadata: fx fy cx cy k1 k2 p1 p2, then k3 k4 k5 k6 sx1
+// sy1 for the models that have more (maps written before those models hold the first 8).
+constexpr std::size_t kGeneralIntrinsics = 14;
+
+std::vector<double> GeneralForm(const Camera& c) {
+  std::vector<double> k = {c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2};
+  const bool more = c.k3 != 0 || c.k4 != 0 || c.k5 != 0 || c.k6 != 0 || c.sx1 != 0 || c.sy1 != 0;
+  if (more || c.IsFisheye() || c.model == CameraModel::kFullOpenCV) {
+    k.insert(k.end(), {c.k3, c.k4, c.k5, c.k6, c.sx1, c.sy1});
+  }
+  return k;
+}
+
+Camera CameraFromGeneralForm(CameraModel model, int width, int height,
+                             const std::vector<double>& k) {
+  Camera c;
+  c.model = model;
+  c.width = width;
+  c.height = height;
+  c.fx = k[0], c.fy = k[1], c.cx = k[2], c.cy = k[3];
+  c.k1 = k[4], c.k2 = k[5], c.p1 = k[6], c.p2 = k[7];
+  if (k.size() == kGeneralIntrinsics) {
+    c.k3 = k[8], c.k4 = k[9], c.k5 = k[10], c.k6 = k[11], c.sx1 = k[12], c.sy1 = k[13];
+  }
+  return c;
+}
+
 nlohmann::json MetaJson(const KeypointMap& map) {
   nlohmann::json images = nlohmann::json::array();
   for (const TrainingImage& im : map.images) {
@@ -82,7 +109,7 @@ nlohmann::json MetaJson(const KeypointMap& map) {
                       {"model", CameraModelName(c.model)},
                       {"width", c.width},
                       {"height", c.height},
-                      {"intrinsics", {c.fx, c.fy, c.cx, c.cy, c.k1, c.k2, c.p1, c.p2}},
+                      {"intrinsics", GeneralForm(c)},
                       {"cam_from_world", {q.w(), q.x(), q.y(), q.z(), t.x(), t.y(), t.z()}}});
   }
   nlohmann::json settings = nlohmann::json::object();
@@ -296,18 +323,14 @@ class MapParser {
         if (!model) Fail("metadata: unknown camera model " + im.at("model").dump());
         const auto k = im.at("intrinsics").get<std::vector<double>>();
         const auto p = im.at("cam_from_world").get<std::vector<double>>();
-        if (k.size() != 8 || p.size() != 7) Fail("metadata: malformed training image " + t.name);
-        t.camera = {*model,
-                    im.at("width").get<int>(),
-                    im.at("height").get<int>(),
-                    k[0],
-                    k[1],
-                    k[2],
-                    k[3],
-                    k[4],
-                    k[5],
-                    k[6],
-                    k[7]};
+        if ((k.size() != 8 && k.size() != kGeneralIntrinsics) || p.size() != 7) {
+          Fail("metadata: malformed training image " + t.name);
+        }
+        t.camera =
+            CameraFromGeneralForm(*model, im.at("width").get<int>(), im.at("height").get<int>(), k);
+        if (std::string problem = t.camera.Validate(); !problem.empty()) {
+          Fail("metadata: training image " + t.name + ": " + problem);
+        }
         t.cam_from_world.rotation = Eigen::Quaterniond(p[0], p[1], p[2], p[3]).normalized();
         t.cam_from_world.translation = {p[4], p[5], p[6]};
         map->images.push_back(std::move(t));

@@ -57,6 +57,12 @@ Detections CollectDetections(const std::vector<Keypoint>& keypoints,
   return detections;
 }
 
+// Distance along the view: z for a perspective camera, the range for a fisheye one (whose
+// rays reach behind the image plane).
+double ViewDepth(const Camera& camera, const Eigen::Vector3d& x) {
+  return camera.IsFisheye() ? x.norm() : x.z();
+}
+
 // Depth buffer of the whole cloud on a coarse grid, for the optional occlusion test.
 class OcclusionBuffer {
  public:
@@ -66,13 +72,14 @@ class OcclusionBuffer {
         columns_(static_cast<int>(std::ceil(camera.width / cell)) + 1),
         rows_(static_cast<int>(std::ceil(camera.height / cell)) + 1),
         depth_(static_cast<std::size_t>(columns_ * rows_), std::numeric_limits<float>::infinity()) {
+    const CameraDomain domain = camera.Domain();
     for (const Eigen::Vector3d& p : points) {
       const Eigen::Vector3d x = cam_from_world * p;
-      if (x.z() <= 0) continue;
-      const Eigen::Vector2d uv = camera.ImageFromCam(x);
+      Eigen::Vector2d uv;
+      if (!camera.Project(x, domain, &uv)) continue;
       if (!InsideImage(uv.x(), uv.y(), camera.width, camera.height)) continue;
       float& d = depth_[Index(uv)];
-      d = std::min(d, static_cast<float>(x.z()));
+      d = std::min(d, static_cast<float>(ViewDepth(camera, x)));
     }
   }
   float NearestDepth(const Eigen::Vector2d& uv) const { return depth_[Index(uv)]; }
@@ -121,10 +128,11 @@ ViewMatch MatchPointsToView(const std::vector<Eigen::Vector3d>& points,
   }
   const std::size_t num_radii = options.collect_report ? options.report_radii.size() : 0;
 
+  const CameraDomain domain = camera.Domain();
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d x = cam_from_world * points[i];
-    if (!(x.z() > 0)) continue;
-    const Eigen::Vector2d uv = camera.ImageFromCam(x);
+    Eigen::Vector2d uv;
+    if (!camera.Project(x, domain, &uv)) continue;
     if (!InsideImage(uv.x(), uv.y(), camera.width, camera.height)) continue;
     if (cull) {
       // Eq. (1), read as: the view is culled when n . (C - X) / |C - X| < cos(60 deg), i.e.
@@ -132,8 +140,8 @@ ViewMatch MatchPointsToView(const std::vector<Eigen::Vector3d>& points,
       const Eigen::Vector3d to_camera = (centre - points[i]).normalized();
       if (normals[i].dot(to_camera) < cos_max_angle) continue;
     }
-    if (occlusion &&
-        x.z() > (1.0 + options.occlusion_depth_tolerance) * occlusion->NearestDepth(uv)) {
+    if (occlusion && ViewDepth(camera, x) >
+                         (1.0 + options.occlusion_depth_tolerance) * occlusion->NearestDepth(uv)) {
       continue;
     }
     result.visible[i] = 1;

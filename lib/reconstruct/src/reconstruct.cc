@@ -329,12 +329,10 @@ ReconstructReport Reconstruct(const ReconstructOptions& o) {
   std::vector<std::string> camera_arguments = {"--ImageReader.single_camera", "1"};
   if (!o.intrinsics.empty()) {
     const Camera camera = ParseIntrinsics(o.intrinsics);
-    // COLMAP puts pixel (0,0) at the corner of the image, OpenCV at the centre of the pixel.
-    std::string params = fmt::format("{:.17g},{:.17g},{:.17g},{:.17g}", camera.fx, camera.fy,
-                                     camera.cx + 0.5, camera.cy + 0.5);
-    if (camera.model == CameraModel::kOpenCV) {
-      params += fmt::format(",{:.17g},{:.17g},{:.17g},{:.17g}", camera.k1, camera.k2, camera.p1,
-                            camera.p2);
+    // The model goes to COLMAP as it is, in COLMAP's pixel convention (corner origin).
+    std::string params;
+    for (const double v : camera.ToColmapParams()) {
+      params += fmt::format("{}{:.17g}", params.empty() ? "" : ",", v);
     }
     camera_arguments.insert(camera_arguments.end(), {"--ImageReader.camera_model",
                                                      std::string(CameraModelName(camera.model)),

@@ -55,8 +55,12 @@ void ReadColmapCamerasBinary(std::istream& in, const std::string& name, Reconstr
     const auto model_id = reader.Read<std::int32_t>("model_id");
     const std::optional<CameraModel> model = CameraModelFromColmapId(model_id);
     if (!model) {
-      reader.Fail(model_at, fmt::format("camera {}: unknown camera model id {}; expected one of {}",
-                                        id, model_id, internal::SupportedCameraModels()));
+      const std::string_view model_name = ColmapModelNameOfId(model_id);
+      reader.Fail(model_at,
+                  model_name.empty()
+                      ? fmt::format("camera {}: unknown camera model id {}; expected one of {}", id,
+                                    model_id, CameraModelList())
+                      : fmt::format("camera {}: {}", id, UnsupportedCameraModelText(model_name)));
     }
     const int width = ReadImageSide(reader, "width");
     const int height = ReadImageSide(reader, "height");

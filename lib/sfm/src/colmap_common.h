@@ -14,19 +14,6 @@
 
 namespace sextant::internal {
 
-// "SIMPLE_PINHOLE, PINHOLE, ..." for messages about an unknown model.
-inline std::string SupportedCameraModels() {
-  std::string out;
-  for (CameraModel model :
-       {CameraModel::kSimplePinhole, CameraModel::kPinhole, CameraModel::kSimpleRadial,
-        CameraModel::kRadial, CameraModel::kOpenCV}) {
-    if (!out.empty()) out += ", ";
-    out += std::string(CameraModelName(model)) + " (id " +
-           std::to_string(CameraModelColmapId(model)) + ")";
-  }
-  return out;
-}
-
 // COLMAP's "no 3D point" id in binary files.
 inline constexpr std::uint64_t kColmapInvalidPoint3D = std::numeric_limits<std::uint64_t>::max();
 // Largest point id Sextant can hold (Point2D::point3d_id is signed).

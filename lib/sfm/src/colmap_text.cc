@@ -36,8 +36,7 @@ void ReadColmapCamerasText(std::istream& in, const std::string& name, Reconstruc
     const std::string_view model_name = fields.Token("MODEL");
     const std::optional<CameraModel> model = CameraModelFromName(model_name);
     if (!model) {
-      reader.Fail(fmt::format("unknown camera model {}; expected one of {}",
-                              internal::Quote(model_name), internal::SupportedCameraModels()));
+      reader.Fail(UnsupportedCameraModelText(model_name));
     }
     const auto width = fields.Integer<int>("WIDTH");
     const auto height = fields.Integer<int>("HEIGHT");

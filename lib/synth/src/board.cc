@@ -85,11 +85,13 @@ std::vector<Rigid3> BoardViewPoses(const BoardViewsOptions& options) {
       {half_w, half_h, kBoardThickness},
       {-half_w, half_h, kBoardThickness}};
   const Camera& camera = options.camera;
+  const CameraDomain domain = camera.Domain();
   auto sees_whole_sheet = [&](const Rigid3& cam_from_world) {
     for (const Eigen::Vector3d& corner : corners) {
       const Eigen::Vector3d p = cam_from_world * corner;
       if (p.z() < 0.05) return false;
-      const Eigen::Vector2d px = camera.ImageFromCam(p);
+      Eigen::Vector2d px;
+      if (!camera.Project(p, domain, &px)) return false;
       if (!(px.x() >= kImageMarginPx && px.x() <= camera.width - 1 - kImageMarginPx &&
             px.y() >= kImageMarginPx && px.y() <= camera.height - 1 - kImageMarginPx)) {
         return false;
@@ -117,9 +119,8 @@ std::vector<Rigid3> BoardViewPoses(const BoardViewsOptions& options) {
       // y first: the order in which x86 built these views (random.h, RandomVector, says why).
       const double pixel_y = rng.Uniform(0.05, 0.95) * camera.height;
       const Eigen::Vector2d pixel(rng.Uniform(0.05, 0.95) * camera.width, pixel_y);
-      const Eigen::Vector2d ray = camera.NormalizedFromImage(pixel);
       const Eigen::Quaterniond turn = Eigen::Quaterniond::FromTwoVectors(
-          Eigen::Vector3d::UnitZ(), Eigen::Vector3d(ray.x(), ray.y(), 1.0));
+          Eigen::Vector3d::UnitZ(), camera.CamRayFromImage(pixel));
       pose.rotation = (turn * pose.rotation).normalized();
       pose.translation = turn * pose.translation;
       if (sees_whole_sheet(pose)) {

@@ -21,7 +21,6 @@ void CaptureOptions::Check() const {
   if (std::string problem = camera.Validate(); !problem.empty()) {
     throw InputError("camera: " + problem);
   }
-  if (camera.p1 != 0 || camera.p2 != 0) throw InputError("camera: p1 and p2 must be 0");
   if (train_views < 2 || train_views > 1000) throw InputError("train_views must be in [2, 1000]");
   if (query_views < 0 || query_views > 1000) throw InputError("query_views must be in [0, 1000]");
   if (!(video_seconds >= 0 && video_seconds <= 3600)) {
@@ -95,9 +94,9 @@ std::vector<cv::Mat> RenderViews(const Scene& scene, const Camera& camera,
 std::vector<PosedCamera> PosedCameras(const Camera& camera, const std::vector<std::string>& names,
                                       const std::vector<Rigid3>& poses) {
   std::vector<PosedCamera> list;
-  Camera pinhole = camera;  // the list holds the pinhole part; distortion is in the COLMAP model
-  pinhole.model = CameraModel::kPinhole;
-  pinhole.k1 = pinhole.k2 = pinhole.p1 = pinhole.p2 = 0;
+  // The list holds the pinhole part; the lens is in the COLMAP model.
+  const Camera pinhole = Camera::FromParams(CameraModel::kPinhole, camera.width, camera.height,
+                                            {camera.fx, camera.fy, camera.cx, camera.cy});
   for (std::size_t i = 0; i < poses.size(); ++i) list.push_back({names[i], pinhole, poses[i]});
   return list;
 }
@@ -224,7 +223,9 @@ CaptureSummary WriteCapture(const CaptureOptions& options, const std::filesystem
   CaptureSummary summary;
   const Scene scene = BuildScene(options.scene);
   Camera camera = options.camera;
-  camera.model = camera.HasDistortion() ? CameraModel::kOpenCV : CameraModel::kPinhole;
+  if (camera.model == CameraModel::kPinhole || camera.model == CameraModel::kOpenCV) {
+    camera.model = camera.HasDistortion() ? CameraModel::kOpenCV : CameraModel::kPinhole;
+  }
   WriteTraining(scene, camera, options, out, &summary);
   if (options.query_views > 0) WriteQueries(scene, camera, options, out, &summary);
   const int frames = static_cast<int>(std::lround(options.video_seconds * options.fps));

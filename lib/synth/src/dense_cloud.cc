@@ -32,6 +32,7 @@ PointCloud MakeDenseCloud(const Scene& scene, const Camera& camera,
     }
   }
   std::vector<std::uint8_t> keep(samples.size(), 0);
+  const CameraDomain domain = camera.Domain();
   constexpr std::size_t kChunk = 4096;
   ParallelOptions parallel;
   parallel.num_threads = num_threads;
@@ -44,7 +45,7 @@ PointCloud MakeDenseCloud(const Scene& scene, const Camera& camera,
                   const Eigen::Vector3d n = scene.FaceNormal(sample.box, sample.face);
                   int seen = 0;
                   for (std::size_t i = 0; i < poses.size() && seen < min_views; ++i) {
-                    if (Visible(scene, camera, poses[i], p, n)) ++seen;
+                    if (Visible(scene, camera, domain, poses[i], p, n)) ++seen;
                   }
                   keep[s] = seen >= min_views;
                 }

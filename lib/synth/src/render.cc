@@ -17,11 +17,21 @@ void RenderOptions::Check() const {
   if (num_threads < 0) throw InputError("num_threads must be >= 0");
 }
 
+namespace {
+
+// The ray through a pixel, scaled so that the hit's t is the depth: z = 1 for a perspective
+// camera, unit length (t the range) for a fisheye one, whose rays reach behind the image plane.
+Eigen::Vector3d CamDirection(const Camera& camera, const Eigen::Vector2d& pixel) {
+  const Eigen::Vector3d ray = camera.CamRayFromImage(pixel);
+  return camera.IsFisheye() ? ray : Eigen::Vector3d(ray / ray.z());
+}
+
+}  // namespace
+
 void PixelRay(const Camera& camera, const Rigid3& cam_from_world, const Eigen::Vector2d& pixel,
               Eigen::Vector3d* origin, Eigen::Vector3d* direction) {
-  const Eigen::Vector2d n = camera.NormalizedFromImage(pixel);
   *origin = cam_from_world.Centre();
-  *direction = cam_from_world.rotation.conjugate() * Eigen::Vector3d(n.x(), n.y(), 1.0);
+  *direction = cam_from_world.rotation.conjugate() * CamDirection(camera, pixel);
 }
 
 bool CastPixelRay(const Scene& scene, const Camera& camera, const Rigid3& cam_from_world,
@@ -58,9 +68,8 @@ cv::Mat RenderImage(const Scene& scene, const Camera& camera, std::span<const Ri
         // Each pixel cycles through the poses, offset by position so that the time of a sample
         // is not tied to its place in the pixel.
         const int p = (s + 7 * x + 13 * y) % num_poses;
-        const Eigen::Vector2d nc = camera.NormalizedFromImage(pixel);
         const Eigen::Vector3d direction =
-            world_from_cam[static_cast<std::size_t>(p)] * Eigen::Vector3d(nc.x(), nc.y(), 1.0);
+            world_from_cam[static_cast<std::size_t>(p)] * CamDirection(camera, pixel);
         Hit hit;
         sum += scene.Intersect(centres[static_cast<std::size_t>(p)], direction, &hit)
                    ? scene.Shade(hit)

@@ -117,12 +117,14 @@ Reconstruction MakeSparseModel(const Scene& scene, const Camera& camera,
                        std::max(2.0, options.max_reprojection_px));
   }
   std::vector<std::vector<Observation>> observations(candidates.size());
+  const CameraDomain domain = camera.Domain();
   parallel.label = "synth: tracks";
   ParallelFor(
       candidates.size(),
       [&](std::size_t c) {
         for (std::size_t i = 0; i < num_images; ++i) {
-          if (!Visible(scene, camera, poses[i], candidates[c].point, candidates[c].normal)) {
+          if (!Visible(scene, camera, domain, poses[i], candidates[c].point,
+                       candidates[c].normal)) {
             continue;
           }
           const Eigen::Vector2d uv = camera.ImageFromCam(poses[i] * candidates[c].point);
@@ -149,9 +151,7 @@ Reconstruction MakeSparseModel(const Scene& scene, const Camera& camera,
   }
 
   Reconstruction rec;
-  Camera model_camera = camera;
-  model_camera.model = camera.HasDistortion() ? CameraModel::kOpenCV : CameraModel::kPinhole;
-  rec.cameras[1] = model_camera;
+  rec.cameras[1] = camera;
   for (std::size_t i = 0; i < num_images; ++i) {
     Image& image = rec.images[static_cast<std::uint32_t>(i + 1)];
     image.id = static_cast<std::uint32_t>(i + 1);

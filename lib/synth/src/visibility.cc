@@ -3,18 +3,16 @@
 
 namespace sextant::synth {
 
-bool Visible(const Scene& scene, const Camera& camera, const Rigid3& cam_from_world,
-             const Eigen::Vector3d& point, const Eigen::Vector3d& normal) {
+bool Visible(const Scene& scene, const Camera& camera, const CameraDomain& domain,
+             const Rigid3& cam_from_world, const Eigen::Vector3d& point,
+             const Eigen::Vector3d& normal) {
   const Eigen::Vector3d in_cam = cam_from_world * point;
-  if (in_cam.z() <= 1e-6) return false;
-  const Eigen::Vector2d uv = camera.ImageFromCam(in_cam);
+  if (!camera.IsFisheye() && in_cam.z() <= 1e-6) return false;
+  // Beyond the domain strong distortion folds over: there the projection is not what the pixel
+  // shows.
+  Eigen::Vector2d uv;
+  if (!camera.Project(in_cam, domain, &uv)) return false;
   if (!InsideImage(uv.x(), uv.y(), camera.width, camera.height)) return false;
-  // Strong distortion folds over beyond some radius: there the projection is not what the
-  // pixel shows.
-  if (camera.HasDistortion() &&
-      (camera.NormalizedFromImage(uv) - in_cam.hnormalized()).norm() > 1e-6) {
-    return false;
-  }
   const Eigen::Vector3d centre = cam_from_world.Centre();
   if (normal.dot(centre - point) <= 0) return false;
   Hit hit;

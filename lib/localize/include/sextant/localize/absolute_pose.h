@@ -2,6 +2,11 @@
 // optimisation, then Levenberg-Marquardt over all inliers with a robust loss, a 6x6 covariance
 // and a verdict. Buffers are sized at construction; Estimate() allocates nothing when the
 // correspondences fit, and reports failure as a value.
+//
+// The 2D side is a bearing (the keypoint's unit ray) with the camera model's Jacobian at it, so
+// that one solver serves every model, fisheye lenses beyond 180 degrees included, and errors
+// stay in pixels: a point p seen along the ray b is off by J(b) p / (b . p) pixels, to first
+// order (Camera::ImageFromCamJacobian).
 #pragma once
 
 #include <Eigen/Core>
@@ -12,9 +17,23 @@
 #include <string_view>
 #include <vector>
 
+#include "sextant/core/camera.h"
 #include "sextant/core/rigid3.h"
 
 namespace sextant {
+
+// One keypoint as the pose solver sees it.
+struct BearingObservation {
+  Eigen::Vector3d ray;                   // unit, camera frame
+  Eigen::Matrix<double, 2, 3> jacobian;  // d pixel / d camera point, at `ray`
+};
+
+// The observation of a pixel of `camera`; false outside the model's domain. Allocates nothing.
+bool ObservePixel(const Camera& camera, const CameraDomain& domain, const Eigen::Vector2d& pixel,
+                  BearingObservation* observation);
+// A pinhole observation of normalized coordinates (x/z, y/z) with focal lengths fx, fy, for
+// tests and benchmarks that have no camera.
+BearingObservation PinholeObservation(const Eigen::Vector2d& normalized, double fx, double fy);
 
 struct PoseEstimationOptions {
   double max_error_px = 4.0;   // inlier threshold on the reprojection error, pixels
@@ -59,19 +78,17 @@ class AbsolutePoseEstimator {
   // `capacity`: the largest number of correspondences Estimate() will see without allocating.
   AbsolutePoseEstimator(const PoseEstimationOptions& options, std::size_t capacity);
 
-  // `normalized`: undistorted normalized image coordinates (x/z, y/z) of the 2D points;
-  // `points`: their world points; fx, fy convert normalized errors to pixels. Returns false
-  // (verdict lost) when no pose with enough support exists. `inliers` (optional) receives one
-  // flag per correspondence.
-  bool Estimate(std::span<const Eigen::Vector2d> normalized,
-                std::span<const Eigen::Vector3d> points, double fx, double fy,
-                PoseEstimate* estimate, std::vector<std::uint8_t>* inliers = nullptr);
+  // `observations`: the 2D points; `points`: their world points. Returns false (verdict lost)
+  // when no pose with enough support exists. `inliers` (optional) receives one flag per
+  // correspondence.
+  bool Estimate(std::span<const BearingObservation> observations,
+                std::span<const Eigen::Vector3d> points, PoseEstimate* estimate,
+                std::vector<std::uint8_t>* inliers = nullptr);
 
   // Levenberg-Marquardt on the given correspondences from `pose` (all of them, Cauchy loss of
   // scale robust_scale_px). Exposed for tests and for refinement after guided re-matching.
-  Rigid3 Refine(std::span<const Eigen::Vector2d> normalized,
-                std::span<const Eigen::Vector3d> points, double fx, double fy, Rigid3 pose,
-                double robust_scale_px) const;
+  Rigid3 Refine(std::span<const BearingObservation> observations,
+                std::span<const Eigen::Vector3d> points, Rigid3 pose, double robust_scale_px) const;
 
   const PoseEstimationOptions& options() const { return options_; }
   // Restarts RANSAC's random sequence (repeated estimates on the same correspondences).
@@ -81,15 +98,15 @@ class AbsolutePoseEstimator {
   // The MSAC cost of `pose` over every correspondence, and its inlier count. Stops as soon as
   // the cost reaches `bound` (the best so far), since such a pose is rejected anyway: the
   // returned cost is then only at least `bound`, and the count partial.
-  double Score(const Rigid3& pose, std::span<const Eigen::Vector2d> normalized,
-               std::span<const Eigen::Vector3d> points, double fx, double fy, int* inliers,
+  double Score(const Rigid3& pose, std::span<const BearingObservation> observations,
+               std::span<const Eigen::Vector3d> points, int* inliers,
                double bound = std::numeric_limits<double>::infinity());
   std::uint64_t NextRandom();
 
   PoseEstimationOptions options_;
   std::uint64_t rng_state_;
   std::vector<double> squared_errors_;
-  std::vector<Eigen::Vector2d> inlier_normalized_;
+  std::vector<BearingObservation> inlier_observations_;
   std::vector<Eigen::Vector3d> inlier_points_;
 };
 

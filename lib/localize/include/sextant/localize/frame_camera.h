@@ -12,8 +12,4 @@ namespace sextant {
 // camera's intrinsics should be given.
 Camera FrameCamera(const KeypointMap& map, const Camera* given, int width, int height);
 
-// A pinhole camera, or OPENCV when any distortion coefficient is non-zero, of the frames' size.
-Camera CameraFromIntrinsics(double fx, double fy, double cx, double cy, double k1, double k2,
-                            double p1, double p2, int width, int height);
-
 }  // namespace sextant

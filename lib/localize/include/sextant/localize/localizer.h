@@ -94,8 +94,9 @@ class Localizer {
   AbsolutePoseEstimator estimator_;
   Features features_;
   std::vector<Match2D3D> matches_;
-  std::vector<Eigen::Vector2d> normalized_;
+  std::vector<BearingObservation> observations_;
   std::vector<Eigen::Vector3d> points_;
+  CameraDomainCache domain_;
 };
 
 }  // namespace sextant

@@ -99,6 +99,7 @@ class DescriptorMatcher {
   std::unique_ptr<LocalMap> local_map_;
   std::vector<std::uint32_t> local_keypoints_;
   std::size_t guided_projected_ = 0;
+  CameraDomainCache domain_;
 };
 
 }  // namespace sextant

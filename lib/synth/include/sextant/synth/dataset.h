@@ -84,14 +84,18 @@ PointCloud MakeDenseCloud(const Scene& scene, const Camera& camera,
                           const std::vector<Rigid3>& poses, double spacing, int min_views,
                           int num_threads);
 
-// Whether a view sees a world point: in front, inside the image, its surface facing the camera
-// and no other surface in between.
-bool Visible(const Scene& scene, const Camera& camera, const Rigid3& cam_from_world,
-             const Eigen::Vector3d& point, const Eigen::Vector3d& normal);
+// Whether a view sees a world point: within the camera model's domain (`domain`, the camera's
+// Domain(), computed once by the caller), inside the image, its surface facing the camera and
+// no other surface in between.
+bool Visible(const Scene& scene, const Camera& camera, const CameraDomain& domain,
+             const Rigid3& cam_from_world, const Eigen::Vector3d& point,
+             const Eigen::Vector3d& normal);
 
 struct CaptureOptions {
   SceneOptions scene;
-  Camera camera = DefaultCamera();  // PINHOLE, or OPENCV with k1/k2 for distortion
+  // Any model of core/camera.h. PINHOLE and OPENCV follow the terms set (OPENCV when k1, k2,
+  // p1 or p2 is not 0).
+  Camera camera = DefaultCamera();
   int train_views = 25;
   int query_views = 8;
   double video_seconds = 10;  // 0: no video
