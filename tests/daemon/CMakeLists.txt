@@ -14,16 +14,34 @@ endif()
 add_test(NAME daemon/scene COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/make_scene.sh ${scene_tool} ${scene_dir})
 set_tests_properties(daemon/scene PROPERTIES FIXTURES_SETUP daemon_scene TIMEOUT 600)
 
-# daemon_process_test(NAME SOURCE TIMEOUT DEPENDS... [NEEDS_DATA filter...]): tests that run
-# the real sextantd on the scene made by daemon/scene, one case at a time (TIMEOUT seconds
-# each).
+# The desk through three lenses (pinhole, a 190-degree fisheye, a strong wide lens), beside the
+# daemon's scene (so that sanitizer and cross builds reuse the release build's).
+get_filename_component(lenses_dir ${scene_dir}/../lenses ABSOLUTE)
+add_test(NAME daemon/lens_scenes
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/make_lens_scenes.sh ${scene_tool} ${lenses_dir})
+set_tests_properties(daemon/lens_scenes PROPERTIES FIXTURES_SETUP lens_scenes TIMEOUT 900
+                     LABELS daemon)
+
+# daemon_process_test(NAME SOURCE TIMEOUT DEPENDS... [NEEDS_DATA filter...] [FIXTURES name...]):
+# tests that run the real sextantd on the scene made by daemon/scene (and the FIXTURES'), one
+# case at a time (TIMEOUT seconds each).
 function(daemon_process_test name source timeout)
-  cmake_parse_arguments(ARG "" "" "NEEDS_DATA" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "NEEDS_DATA;FIXTURES" ${ARGN})
   sextant_add_test(daemon ${name} SOURCES ${source}
     DEPS sextant::dds sextant::localize sextant::evaluation sextant_testing opencv_imgcodecs
     SERIAL
     NEEDS_DATA ${ARG_NEEDS_DATA}
     PROPERTIES FIXTURES_REQUIRED daemon_scene TIMEOUT ${timeout})
+  if(ARG_FIXTURES)
+    # After discovery, by name: gtest_discover_tests (CMake 3.25) splits a list-valued property.
+    set(fixtures_file ${CMAKE_CURRENT_BINARY_DIR}/test_daemon_${name}_fixtures.cmake)
+    list(JOIN ARG_FIXTURES ";" fixtures)
+    file(WRITE ${fixtures_file}
+         "foreach(test IN LISTS test_daemon_${name}_TESTS)\n"
+         "  set_tests_properties(\"\${test}\" PROPERTIES FIXTURES_REQUIRED \"daemon_scene;${fixtures}\")\n"
+         "endforeach()\n")
+    set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${fixtures_file})
+  endif()
   sextant_test_reads_scene(test_daemon_${name})
   add_dependencies(test_daemon_${name} sextantd ${ARG_UNPARSED_ARGUMENTS})
 endfunction()
@@ -44,6 +62,12 @@ add_test(NAME daemon/library_closure
 set_tests_properties(daemon/library_closure PROPERTIES LABELS daemon RESOURCE_LOCK build_tree)
 
 daemon_process_test(faults faults_test.cc 300)
+
+# Every lens end to end: locate and sextantd on the lens scenes, against the pinhole's figures.
+daemon_process_test(lenses lenses_test.cc 600 sextant FIXTURES lens_scenes)
+file(RELATIVE_PATH lenses_from_binary ${PROJECT_BINARY_DIR} ${lenses_dir})
+target_compile_definitions(test_daemon_lenses PRIVATE
+                           SEXTANT_TEST_LENSES_FROM_BINARY="${lenses_from_binary}")
 
 # As a ROS 2 node sees it: tf, diagnostics, map points and an initial pose, from a Cyclone peer.
 daemon_process_test(ros ros_test.cc 300 cyclone_ros_peer)

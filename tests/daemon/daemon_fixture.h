@@ -30,6 +30,12 @@ struct Received {
     std::lock_guard lock(mutex);
     return poses.size();
   }
+  void Clear() {
+    std::lock_guard lock(mutex);
+    poses.clear();
+    statuses.clear();
+    status_times.clear();
+  }
   bool HasStatus(const std::string& state, const std::string& message_part = "") {
     std::lock_guard lock(mutex);
     return std::any_of(statuses.begin(), statuses.end(), [&](const dds::StatusSample& s) {
