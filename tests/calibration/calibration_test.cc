@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "intrinsics_match.h"
@@ -162,15 +163,79 @@ TEST(CalibrateViewsTest, RecoversTheCameraFromExactCorners) {
   const BoardSpec board = ParseBoardSpec("chessboard:9x6:0.025");
   const Camera truth = TrueCamera();
   CalibrationReport report;
-  CalibrateViews(board, ProjectedViews(board, truth, 20), {640, 480}, &report);
+  CalibrateViews(board, ProjectedViews(board, truth, 20), {640, 480}, LensModel::kAuto, &report);
   EXPECT_TRUE(testing::IntrinsicsMatch(truth, report.camera));
   EXPECT_LT(std::abs(report.camera.fx - truth.fx), 0.5);
   EXPECT_LT(std::abs(report.camera.k1 - truth.k1), 0.002);
   EXPECT_LT(report.rms_px, 0.1);
-  EXPECT_GT(report.uncertainty.fx, 0);
-  EXPECT_LT(report.uncertainty.fx, 2);
+  EXPECT_GT(report.std_dev.at("fx"), 0);
+  EXPECT_LT(report.std_dev.at("fx"), 2);
   EXPECT_EQ(report.views.size(), 20u);
+  EXPECT_EQ(report.model, LensModel::kPinhole4);  // the truth's model: no k3, no fisheye
   EXPECT_EQ(report.camera.model, CameraModel::kOpenCV);
+  EXPECT_EQ(report.fits.size(), 4u);
+}
+
+// The auto rule finds each lens's model family from the corners alone: a k3 lens (TUM's Kinect),
+// a rational wide lens and a 190-degree fisheye; the chosen camera maps rays as the truth does.
+TEST(CalibrateViewsTest, AutoChoosesEachLensModel) {
+  const BoardSpec board = ParseBoardSpec("chessboard:9x6:0.025");
+  for (auto [intrinsics, width, height, expected] :
+       {std::tuple{"517.3,516.5,318.6,255.3,0.2624,-0.9531,-0.0054,0.0026,1.1633", 640, 480,
+                   LensModel::kPinhole5},
+        {"532,532,479.5,359.5,0.1,0.002,0.001,-0.0005,0,0.5,0.01,0", 960, 720,
+         LensModel::kRational},
+        {"fisheye:360,360,639.5,479.5,-0.01,0.002,0,0", 1280, 960, LensModel::kFisheye}}) {
+    SCOPED_TRACE(intrinsics);
+    Camera truth = ParseIntrinsics(intrinsics);
+    truth.width = width;
+    truth.height = height;
+    CalibrationReport report;
+    CalibrateViews(board, ProjectedViews(board, truth, 20), {width, height}, LensModel::kAuto,
+                   &report);
+    EXPECT_EQ(LensModelName(report.model), LensModelName(expected)) << report.choice;
+    EXPECT_LT(report.rms_px, 0.1);
+    // Within a 10 % border; the fisheye's frame corners there are 102 degrees off its axis,
+    // beyond its 190-degree field where no board can be: a 20 % border for it.
+    const double border = truth.IsFisheye() ? 0.2 : 0.1;
+    EXPECT_LT(testing::MaxMappingErrorPx(truth, report.camera, border), 1.0);
+    if (expected == LensModel::kPinhole5) continue;  // k3 matters beyond the boards mostly
+    // Asked for, a pinhole too simple for the wide lenses shows in its error.
+    CalibrationReport simple;
+    CalibrateViews(board, ProjectedViews(board, truth, 20), {width, height}, LensModel::kPinhole4,
+                   &simple);
+    EXPECT_GT(simple.rms_px, 2 * report.rms_px);
+  }
+}
+
+// The standard deviations (Sextant's model, poses marginalised) agree with OpenCV's own.
+TEST(CalibrateViewsTest, StandardDeviationsAgreeWithOpenCvs) {
+  const BoardSpec board = ParseBoardSpec("chessboard:9x6:0.025");
+  const std::vector<BoardView> views = ProjectedViews(board, TrueCamera(), 20);
+  const LensFit fit = FitLens(LensModel::kPinhole4, board, views, {640, 480});
+  ASSERT_TRUE(fit.ok) << fit.failure;
+  std::vector<std::vector<cv::Point3f>> objects;
+  std::vector<std::vector<cv::Point2f>> images;
+  for (const BoardView& v : views) {
+    std::vector<cv::Point3f> points;
+    for (int id : v.corners.ids)
+      points.push_back(board.CornerPositions()[static_cast<std::size_t>(id)]);
+    objects.push_back(points);
+    images.push_back(v.corners.pixels);
+  }
+  cv::Mat k, d, std_intrinsics, std_extrinsics, per_view;
+  std::vector<cv::Mat> rvecs, tvecs;
+  cv::calibrateCamera(objects, images, {640, 480}, k, d, rvecs, tvecs, std_intrinsics,
+                      std_extrinsics, per_view, cv::CALIB_FIX_K3);
+  // OpenCV scales its covariance by RSS / (points - terms), counting a corner once; Sextant by
+  // RSS / (coordinates - terms), each corner's two residuals. Otherwise they must agree.
+  const double points = 20 * 54, terms = 8 + 6 * 20;
+  const double convention = std::sqrt((points - terms) / (2 * points - terms));
+  const char* names[] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"};
+  for (int i = 0; i < 8; ++i) {
+    const double theirs = convention * std_intrinsics.at<double>(i);
+    EXPECT_NEAR(fit.std_dev.at(names[i]), theirs, 0.05 * theirs) << names[i];
+  }
 }
 
 // The square side scales the board's poses, not the intrinsics: a wrong one cannot be seen.
@@ -179,7 +244,7 @@ TEST(CalibrateViewsTest, TheSquareSideDoesNotChangeTheIntrinsics) {
   const BoardSpec board = ParseBoardSpec("chessboard:9x6:0.025");
   CalibrationReport wrong;
   CalibrateViews(ParseBoardSpec("chessboard:9x6:0.05"), ProjectedViews(board, truth, 20),
-                 {640, 480}, &wrong);
+                 {640, 480}, LensModel::kPinhole4, &wrong);
   EXPECT_TRUE(testing::IntrinsicsMatch(truth, wrong.camera));
 }
 
@@ -190,7 +255,7 @@ TEST(CalibrateViewsTest, ACorruptedCornerOrderIsCaught) {
   std::vector<BoardView> views = ProjectedViews(board, truth, 20);
   for (BoardView& v : views) std::swap(v.corners.ids[0], v.corners.ids[10]);
   CalibrationReport report;
-  CalibrateViews(board, views, {640, 480}, &report);
+  CalibrateViews(board, views, {640, 480}, LensModel::kPinhole4, &report);
   EXPECT_GT(report.rms_px, 0.3);
   EXPECT_FALSE(testing::IntrinsicsMatch(truth, report.camera));
 }
@@ -229,8 +294,18 @@ TEST(WritersTest, TheFormsSextantTakes) {
   report.views.push_back({"a.png", 0.1, 50, 54});
   EXPECT_EQ(FormatIntrinsics(report.camera), "520,522,327.5,236,-0.12,0.05,0.001,-0.0008");
   const std::string yaml = IntrinsicsYaml(report);
-  EXPECT_THAT(yaml, HasSubstr("\nintrinsics:\n  fx: 520\n  fy: 522\n  cx: 327.5\n  cy: 236\n"
-                              "  k1: -0.12\n  k2: 0.05\n  p1: 0.001\n  p2: -0.0008\n"));
+  EXPECT_THAT(yaml, HasSubstr("\nintrinsics:\n  model: OPENCV\n  fx: 520\n  fy: 522\n  cx: 327.5\n"
+                              "  cy: 236\n  k1: -0.12\n  k2: 0.05\n  p1: 0.001\n  p2: -0.0008\n"));
+  // A fisheye's section names its model and its terms, and reads back as sextantd reads it.
+  CalibrationReport fisheye = report;
+  fisheye.camera = ParseIntrinsics("fisheye:360,361,639.5,479.5,-0.01,0.002,0.0003,-0.0001");
+  fisheye.camera.width = 1280;
+  fisheye.camera.height = 960;
+  fisheye.model = LensModel::kFisheye;
+  EXPECT_THAT(IntrinsicsYaml(fisheye),
+              HasSubstr("\nintrinsics:\n  model: OPENCV_FISHEYE\n  fx: 360\n  fy: 361\n  cx: "
+                        "639.5\n  cy: 479.5\n  k1: -0.01\n  k2: 0.002\n  k3: 0.0003\n"
+                        "  k4: -0.0001\n"));
   const nlohmann::json j = nlohmann::json::parse(ReportJson(report));
   EXPECT_EQ(j["image_size"]["width"], 640);
   EXPECT_EQ(j["intrinsics"]["cy"], 236.0);

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "intrinsics_match.h"
+#include "sextant/core/intrinsics.h"
 #include "sextant/synth/dataset.h"
 #include "sextant/testing/data.h"
 #include "sextant/testing/run_command.h"
@@ -31,20 +32,16 @@ nlohmann::json ReadJson(const std::filesystem::path& path) {
   return nlohmann::json::parse(in);
 }
 
+// The camera of truth.json or calibration.json (the intrinsics by name; calibration.json
+// names the model, truth.json's is in its --intrinsics text).
 sextant::Camera CameraFromJson(const nlohmann::json& j) {
-  sextant::Camera c;
-  c.model = sextant::CameraModel::kOpenCV;
+  sextant::Camera c =
+      j.contains("model")
+          ? sextant::CameraFromFields(sextant::CameraModelFromName(j["model"].get<std::string>()),
+                                      j["intrinsics"].get<std::map<std::string, double>>())
+          : sextant::ParseIntrinsics(j["intrinsics_argument"].get<std::string>());
   c.width = j["image_size"]["width"];
   c.height = j["image_size"]["height"];
-  const nlohmann::json& i = j["intrinsics"];
-  c.fx = i["fx"];
-  c.fy = i["fy"];
-  c.cx = i["cx"];
-  c.cy = i["cy"];
-  c.k1 = i["k1"];
-  c.k2 = i["k2"];
-  c.p1 = i["p1"];
-  c.p2 = i["p2"];
   return c;
 }
 
@@ -83,7 +80,7 @@ TEST(CalibrateCliTest, RecoversTheRenderedCamera) {
   EXPECT_EQ(argument, report["intrinsics_argument"]);
   EXPECT_THAT(run.output, HasSubstr("--intrinsics " + argument));
   EXPECT_THAT(sextant::testing::ReadFile(dir / "out/intrinsics.yaml"),
-              HasSubstr("\nintrinsics:\n  fx: "));
+              HasSubstr("\nintrinsics:\n  model: OPENCV\n  fx: "));
 
   // The same frames with a cap and a step: fewer views, the camera still close.
   const CommandResult capped =
@@ -102,6 +99,47 @@ TEST(CalibrateCliTest, RecoversTheRenderedCamera) {
   EXPECT_EQ(few.exit_code, 1) << few.output;
   EXPECT_THAT(few.output, HasSubstr(images + ": only 6 usable views of the board (6 frames read"));
   EXPECT_FALSE(std::filesystem::exists(dir / "failed"));
+}
+
+// The same journey with a 190-degree fisheye: auto chooses the fisheye model, and its outputs
+// are the forms the other programs read.
+TEST(CalibrateCliTest, RecoversARenderedFisheye) {
+  sextant::testing::ScratchDir dir;
+  const CommandResult synth =
+      Sextant(std::string("synth --no-progress --board ") + kBoard +
+              " --board-views 20 --supersample 2 --width 1280 --height 960 --intrinsics "
+              "fisheye:362,361,641.5,478.5,-0.012,0.003,-0.0005,0.0001 --out " +
+              (dir / "board").string());
+  ASSERT_EQ(synth.exit_code, 0) << synth.output;
+  const sextant::Camera truth = CameraFromJson(ReadJson(dir / "board/truth.json"));
+  ASSERT_EQ(truth.model, sextant::CameraModel::kOpenCVFisheye);
+  const CommandResult run =
+      Sextant("calibrate --no-progress --input " + (dir / "board/images").string() + " --board " +
+              kBoard + " --out " + (dir / "out").string());
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  std::cout << run.output;
+  const nlohmann::json report = ReadJson(dir / "out/calibration.json");
+  EXPECT_EQ(report["lens"], "fisheye");
+  EXPECT_EQ(report["model"], "OPENCV_FISHEYE");
+  EXPECT_EQ(report["fits"].size(), 4u);
+  const sextant::Camera found = CameraFromJson(report);
+  EXPECT_TRUE(sextant::testing::IntrinsicsMatch(truth, found, 0.2)) << run.output;
+  EXPECT_LT(report["rms_px"].get<double>(), 0.3);
+  for (const char* p : {"fx", "fy", "cx", "cy", "k1", "k2", "k3", "k4"}) {
+    EXPECT_GT(report["std_dev"][p].get<double>(), 0) << p;
+  }
+  const std::string argument = report["intrinsics_argument"];
+  EXPECT_THAT(argument, ::testing::StartsWith("OPENCV_FISHEYE:"));
+  EXPECT_EQ(sextant::ParseIntrinsics(argument).model, sextant::CameraModel::kOpenCVFisheye);
+  EXPECT_THAT(sextant::testing::ReadFile(dir / "out/intrinsics.yaml"),
+              HasSubstr("\nintrinsics:\n  model: OPENCV_FISHEYE\n  fx: "));
+  // Asked for a pinhole, the same views fit far worse.
+  const CommandResult pinhole = Sextant("calibrate --no-progress --model pinhole4 --input " +
+                                        (dir / "board/images").string() + " --board " + kBoard +
+                                        " --out " + (dir / "pinhole").string());
+  ASSERT_EQ(pinhole.exit_code, 0) << pinhole.output;
+  EXPECT_GT(ReadJson(dir / "pinhole/calibration.json")["rms_px"].get<double>(),
+            3 * report["rms_px"].get<double>());
 }
 
 TEST(CalibrateCliTest, BadInputExitsOneAndWritesNothing) {
@@ -126,6 +164,7 @@ TEST(CalibrateCliTest, BadInputExitsOneAndWritesNothing) {
             "board 'chessboard:9x6': a chessboard has 3 fields"},
            {"--input " + (dir / "noise").string() + " --board chessboard:9x6:0.025 --step 0",
             "step must be in"},
+
        }) {
     const CommandResult r = Sextant("calibrate --no-progress " + args + out);
     EXPECT_EQ(r.exit_code, 1) << args << "\n" << r.output;
@@ -133,6 +172,11 @@ TEST(CalibrateCliTest, BadInputExitsOneAndWritesNothing) {
     EXPECT_FALSE(std::filesystem::exists(dir / "out")) << args;
   }
   EXPECT_EQ(Sextant("calibrate --input x --board chessboard:9x6:0.025").exit_code, 2);  // no --out
+  const CommandResult model =
+      Sextant("calibrate --input x --board chessboard:9x6:0.025 --model fov" + out);
+  EXPECT_EQ(model.exit_code, 2);
+  EXPECT_THAT(model.output, HasSubstr("fov not in {auto,pinhole4,pinhole5,rational,fisheye}"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 
@@ -15,29 +16,44 @@ namespace sextant::cli {
 namespace {
 
 struct CalibrateArguments {
-  std::string input, board, out;
+  std::string input, board, out, model = "auto";
   calibration::CalibrationOptions options;
   bool no_progress = false;
 };
 
 void PrintReport(const calibration::CalibrationReport& r, const std::string& out) {
   const Camera& c = r.camera;
-  const calibration::IntrinsicsUncertainty& u = r.uncertainty;
   fmt::print("{}x{} images, board {}\n", c.width, c.height, r.board.ToString());
   fmt::print(
       "frames: {} read, {} unreadable, {} with the board; {} blurred, {} near duplicates, {} "
       "over --max-frames; {} kept, covering {:.0f} % of the image\n",
       r.frames_read, r.frames_unreadable, r.frames_with_board, r.selection.blurred,
       r.selection.duplicate, r.selection.over_cap, r.views.size(), 100 * r.coverage);
-  fmt::print("RMS reprojection error {:.3f} px\n", r.rms_px);
-  fmt::print("  {:<3} {:>14} {:>12}\n", "", "value", "std dev");
-  for (auto [name, value, deviation] :
-       {std::tuple{"fx", c.fx, u.fx}, {"fy", c.fy, u.fy}, {"cx", c.cx, u.cx}, {"cy", c.cy, u.cy}}) {
-    fmt::print("  {:<3} {:>14.3f} {:>12.3f}\n", name, value, deviation);
+  if (r.fits.size() > 1) {
+    fmt::print("lens models (RMS reprojection error, free terms, information criterion):\n");
+    for (const calibration::LensFit& f : r.fits) {
+      if (f.ok) {
+        fmt::print("  {:<9} {:.4f} px  {:>2}  {:.1f}\n", calibration::LensModelName(f.model),
+                   f.rms_px, f.free_parameters, f.bic);
+      } else {
+        fmt::print("  {:<9} failed: {}\n", calibration::LensModelName(f.model), f.failure);
+      }
+    }
   }
-  for (auto [name, value, deviation] :
-       {std::tuple{"k1", c.k1, u.k1}, {"k2", c.k2, u.k2}, {"p1", c.p1, u.p1}, {"p2", c.p2, u.p2}}) {
-    fmt::print("  {:<3} {:>14.6f} {:>12.6f}\n", name, value, deviation);
+  fmt::print("chosen: {}\n", r.choice);
+  fmt::print("RMS reprojection error {:.3f} px ({} model)\n", r.rms_px,
+             CameraModelName(IntrinsicsForm(c.model)));
+  fmt::print("  {:<3} {:>14} {:>12}\n", "", "value", "std dev");
+  const std::map<std::string, double> fields = IntrinsicsFields(c);
+  for (const char* name :
+       {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6", "sx1", "sy1"}) {
+    const auto it = fields.find(name);
+    if (it == fields.end()) continue;
+    const auto sd = r.std_dev.find(name);
+    const bool pixels = name[0] != 'k' && name[0] != 'p' && name[0] != 's';
+    const int digits = pixels ? 3 : 6;
+    fmt::print("  {:<3} {:>14.{}f} {:>12.{}f}\n", name, it->second, digits,
+               sd == r.std_dev.end() ? 0.0 : sd->second, digits);
   }
   fmt::print("per view (RMS px):");
   for (std::size_t i = 0; i < r.views.size(); ++i) {
@@ -58,7 +74,8 @@ void RegisterCalibrateCommand(CLI::App& app, int* exit_code) {
   calibration::CalibrationOptions& o = args->options;
   CLI::App* command = app.add_subcommand(
       "calibrate",
-      "Camera intrinsics (OPENCV model) from views of a printed chessboard or ChArUco");
+      "Camera intrinsics (pinhole, rational or fisheye lens) from views of a printed chessboard "
+      "or ChArUco");
   command
       ->add_option("--input", args->input,
                    "folder of images, TUM-style list (rgb.txt) or video of the board")
@@ -70,6 +87,12 @@ void RegisterCalibrateCommand(CLI::App& app, int* exit_code) {
       ->required();
   command->add_option("--out", args->out, "folder for intrinsics.yaml/.txt, calibration.json")
       ->required();
+  command
+      ->add_option("--model", args->model,
+                   "lens model: pinhole4 (OPENCV: k1 k2 p1 p2), pinhole5 (+k3), rational "
+                   "(FULL_OPENCV k1-k6), fisheye (OPENCV_FISHEYE k1-k4), or auto (default): "
+                   "each fitted, the simplest within 10 % of the lowest error chosen")
+      ->check(CLI::IsMember({"auto", "pinhole4", "pinhole5", "rational", "fisheye"}));
   command->add_option("--step", o.step, "read every k-th frame (default 1)");
   command->add_option("--max-frames", o.max_frames, "views given to calibrateCamera (default 40)");
   command->add_option("--min-views", o.min_views, "fewer usable views is an error (default 8)");
@@ -84,6 +107,7 @@ void RegisterCalibrateCommand(CLI::App& app, int* exit_code) {
   OnRun(command, exit_code, [args] {
     calibration::CalibrationOptions options = args->options;
     options.board = calibration::ParseBoardSpec(args->board);
+    options.model = *calibration::LensModelFromName(args->model);
     options.show_progress = !args->no_progress;
     const calibration::CalibrationReport report =
         calibration::CalibrateFrames(args->input, options);

@@ -191,46 +191,50 @@ double CoverageFraction(const std::vector<BoardView>& views, cv::Size image_size
 }
 
 void CalibrateViews(const BoardSpec& board, const std::vector<BoardView>& views,
-                    cv::Size image_size, CalibrationReport* report) {
+                    cv::Size image_size, LensModel model, CalibrationReport* report) {
   if (views.size() < 3) throw InputError("calibration needs at least 3 views");
-  const std::vector<cv::Point3f> positions = board.CornerPositions();
-  std::vector<std::vector<cv::Point3f>> object_points;
-  std::vector<std::vector<cv::Point2f>> image_points;
-  for (const BoardView& v : views) {
-    std::vector<cv::Point3f> points;
-    for (int id : v.corners.ids) points.push_back(positions[static_cast<std::size_t>(id)]);
-    object_points.push_back(std::move(points));
-    image_points.push_back(v.corners.pixels);
+  report->fits.clear();
+  std::size_t chosen = 0;
+  if (model == LensModel::kAuto) {
+    for (LensModel candidate : AutoCandidates()) {
+      report->fits.push_back(FitLens(candidate, board, views, image_size));
+    }
+    // A wide lens can defeat calibrateCamera's start without distortion: the perspective models
+    // start again from the fisheye fit, and the better of the two stays.
+    const auto fisheye =
+        std::find_if(report->fits.begin(), report->fits.end(),
+                     [](const LensFit& f) { return f.model == LensModel::kFisheye && f.ok; });
+    if (fisheye != report->fits.end()) {
+      const Camera seed = fisheye->camera;
+      for (LensFit& f : report->fits) {
+        if (f.model == LensModel::kFisheye) continue;
+        LensFit seeded = FitLens(f.model, board, views, image_size, &seed);
+        if (seeded.ok && (!f.ok || seeded.rms_px < f.rms_px)) f = std::move(seeded);
+      }
+    }
+    const LensChoice choice = ChooseLens(report->fits);
+    chosen = choice.index;
+    report->choice = choice.reason;
+  } else {
+    report->fits.push_back(FitLens(model, board, views, image_size));
+    if (!report->fits.front().ok) {
+      throw InputError(fmt::format("the {} model cannot be fitted to these views: {}",
+                                   LensModelName(model), report->fits.front().failure));
+    }
+    report->choice = fmt::format("{}: asked for (--model)", LensModelName(model));
   }
-  cv::Mat camera_matrix, distortion, std_intrinsics, std_extrinsics, per_view;
-  std::vector<cv::Mat> rvecs, tvecs;
-  report->rms_px =
-      cv::calibrateCamera(object_points, image_points, image_size, camera_matrix, distortion, rvecs,
-                          tvecs, std_intrinsics, std_extrinsics, per_view, cv::CALIB_FIX_K3,
-                          {cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, DBL_EPSILON});
-  const auto k = [&](int r, int c) { return camera_matrix.at<double>(r, c); };
-  const auto d = [&](int i) { return distortion.at<double>(i); };
-  const auto s = [&](int i) { return std_intrinsics.at<double>(i); };
-  Camera& camera = report->camera;
-  camera.model = CameraModel::kOpenCV;
-  camera.width = image_size.width;
-  camera.height = image_size.height;
-  camera.fx = k(0, 0);
-  camera.fy = k(1, 1);
-  camera.cx = k(0, 2);
-  camera.cy = k(1, 2);
-  camera.k1 = d(0);
-  camera.k2 = d(1);
-  camera.p1 = d(2);
-  camera.p2 = d(3);
-  report->uncertainty = {s(0), s(1), s(2), s(3), s(4), s(5), s(6), s(7)};
+  const LensFit& fit = report->fits[chosen];
+  report->model = fit.model;
+  report->camera = fit.camera;
+  report->rms_px = fit.rms_px;
+  report->std_dev = fit.std_dev;
   report->image_size = image_size;
   report->board = board;
   report->coverage = CoverageFraction(views, image_size);
   report->views.clear();
   for (std::size_t i = 0; i < views.size(); ++i) {
-    report->views.push_back({views[i].name, per_view.at<double>(static_cast<int>(i)),
-                             views[i].sharpness, views[i].corners.ids.size()});
+    report->views.push_back(
+        {views[i].name, fit.view_rms_px[i], views[i].sharpness, views[i].corners.ids.size()});
   }
 }
 
@@ -321,7 +325,7 @@ CalibrationReport CalibrateFrames(const std::filesystem::path& input,
   }
   std::vector<BoardView> kept_views;
   for (std::size_t i : kept) kept_views.push_back(std::move(views[i]));
-  CalibrateViews(options.board, kept_views, size, &report);
+  CalibrateViews(options.board, kept_views, size, options.model, &report);
   return report;
 }
 

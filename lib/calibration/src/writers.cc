@@ -12,20 +12,27 @@ namespace sextant::calibration {
 
 std::string IntrinsicsYaml(const CalibrationReport& report) {
   const Camera& c = report.camera;
-  return fmt::format(
-      "# sextant calibrate: {}x{} images, board {}, {} views, RMS reprojection error {:.3f} px.\n"
+  std::string yaml = fmt::format(
+      "# sextant calibrate: {}x{} images, board {}, {} views, {} model, RMS reprojection error "
+      "{:.3f} px.\n"
       "# sextantd's intrinsics section (OpenCV's pixel convention, for this image size): paste\n"
       "# it over the one in its configuration.\n"
-      "intrinsics:\n"
-      "  fx: {:.12g}\n  fy: {:.12g}\n  cx: {:.12g}\n  cy: {:.12g}\n"
-      "  k1: {:.12g}\n  k2: {:.12g}\n  p1: {:.12g}\n  p2: {:.12g}\n",
-      c.width, c.height, report.board.ToString(), report.views.size(), report.rms_px, c.fx, c.fy,
-      c.cx, c.cy, c.k1, c.k2, c.p1, c.p2);
+      "intrinsics:\n  model: {}\n",
+      c.width, c.height, report.board.ToString(), report.views.size(), LensModelName(report.model),
+      report.rms_px, CameraModelName(IntrinsicsForm(c.model)));
+  // In the model's own order: fx fy cx cy, then its distortion terms.
+  const std::map<std::string, double> fields = IntrinsicsFields(c);
+  for (const char* name :
+       {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6", "sx1", "sy1"}) {
+    if (const auto it = fields.find(name); it != fields.end()) {
+      yaml += fmt::format("  {}: {:.12g}\n", name, it->second);
+    }
+  }
+  return yaml;
 }
 
 std::string ReportJson(const CalibrationReport& report) {
   const Camera& c = report.camera;
-  const IntrinsicsUncertainty& u = report.uncertainty;
   nlohmann::json views = nlohmann::json::array();
   for (const CalibratedView& v : report.views) {
     views.push_back({{"name", v.name},
@@ -33,23 +40,33 @@ std::string ReportJson(const CalibrationReport& report) {
                      {"sharpness", v.sharpness},
                      {"corners", v.corners}});
   }
+  nlohmann::json fits = nlohmann::json::array();
+  for (const LensFit& f : report.fits) {
+    nlohmann::json fit = {{"lens", LensModelName(f.model)}, {"ok", f.ok}};
+    if (f.ok) {
+      fit["model"] = CameraModelName(IntrinsicsForm(f.camera.model));
+      fit["rms_px"] = f.rms_px;
+      fit["free_parameters"] = f.free_parameters;
+      fit["intrinsics"] = IntrinsicsFields(f.camera);
+      fit["std_dev"] = f.std_dev;
+      fit["intrinsics_argument"] = FormatIntrinsics(f.camera);
+    } else {
+      fit["failure"] = f.failure;
+    }
+    fits.push_back(fit);
+  }
   const nlohmann::json j = {
       {"board", report.board.ToString()},
       {"image_size", {{"width", c.width}, {"height", c.height}}},
-      {"model", "OPENCV"},
+      {"lens", LensModelName(report.model)},
+      {"model", CameraModelName(IntrinsicsForm(c.model))},
       {"intrinsics", IntrinsicsFields(c)},
-      {"std_dev",
-       {{"fx", u.fx},
-        {"fy", u.fy},
-        {"cx", u.cx},
-        {"cy", u.cy},
-        {"k1", u.k1},
-        {"k2", u.k2},
-        {"p1", u.p1},
-        {"p2", u.p2}}},
+      {"std_dev", report.std_dev},
       {"intrinsics_argument", FormatIntrinsics(c)},
       {"pixel_convention", "opencv: the centre of the top-left pixel is (0, 0)"},
       {"rms_px", report.rms_px},
+      {"choice", report.choice},
+      {"fits", fits},
       {"frames",
        {{"read", report.frames_read},
         {"unreadable", report.frames_unreadable},

@@ -45,4 +45,11 @@ struct BoardCorners {
 // ChArUco board may be partly hidden (at least 6 corners). False when it is not found.
 bool DetectBoard(const BoardSpec& board, const cv::Mat& gray, BoardCorners* corners);
 
+// A frame in which the board was found.
+struct BoardView {
+  std::string name;
+  BoardCorners corners;
+  double sharpness = 0;  // variance of the Laplacian inside the board's outline
+};
+
 }  // namespace sextant::calibration

@@ -1,16 +1,18 @@
 // Camera intrinsics from views of a calibration board: the board found in every sampled frame,
-// the sharp and diverse views kept, and OpenCV's calibrateCamera on them with the OPENCV model
-// (fx, fy, cx, cy, k1, k2, p1, p2; k3 fixed at 0), which is what Sextant's Camera holds.
+// the sharp and diverse views kept, and OpenCV's calibration on them with the lens model asked
+// for, or each of them and the rule of lens_fit.h choosing.
 #pragma once
 
 #include <array>
 #include <cstddef>
 #include <filesystem>
+#include <map>
 #include <opencv2/core/types.hpp>
 #include <string>
 #include <vector>
 
 #include "sextant/calibration/board.h"
+#include "sextant/calibration/lens_fit.h"
 #include "sextant/core/camera.h"
 
 namespace sextant::calibration {
@@ -25,17 +27,11 @@ struct CalibrationOptions {
   // Views less sharp than this fraction of the median view (variance of the Laplacian over
   // the board) are motion-blurred or out of focus.
   double min_relative_sharpness = 0.3;
+  LensModel model = LensModel::kAuto;
   int num_threads = 0;  // board detection; 0: one per core
   bool show_progress = true;
 
   void Check() const;  // throws InputError naming the field
-};
-
-// A frame in which the board was found.
-struct BoardView {
-  std::string name;
-  BoardCorners corners;
-  double sharpness = 0;  // variance of the Laplacian inside the board's outline
 };
 
 struct SelectionCounts {
@@ -61,26 +57,26 @@ struct CalibratedView {
   std::size_t corners = 0;
 };
 
-// The standard deviations of the estimated intrinsics, from calibrateCamera's covariance.
-struct IntrinsicsUncertainty {
-  double fx = 0, fy = 0, cx = 0, cy = 0, k1 = 0, k2 = 0, p1 = 0, p2 = 0;
-};
-
 struct CalibrationReport {
   BoardSpec board;
   cv::Size image_size;
   std::size_t frames_read = 0, frames_unreadable = 0, frames_with_board = 0;
   SelectionCounts selection;
-  double coverage = 0;  // CoverageFraction of the kept views
-  Camera camera;        // OPENCV model, the image's size
-  double rms_px = 0;    // over every corner of every kept view
-  IntrinsicsUncertainty uncertainty;
-  std::vector<CalibratedView> views;  // the kept ones
+  double coverage = 0;                     // CoverageFraction of the kept views
+  Camera camera;                           // the chosen fit's, the image's size
+  double rms_px = 0;                       // over every corner of every kept view
+  std::map<std::string, double> std_dev;   // of the free parameters, by IntrinsicsFields' names
+  std::vector<CalibratedView> views;       // the kept ones
+  LensModel model = LensModel::kPinhole4;  // the one chosen (or asked for)
+  std::vector<LensFit> fits;               // every model tried, the chosen one among them
+  std::string choice;                      // why it was chosen
 };
 
-// calibrateCamera on the views (at least 3), filling the camera, errors and uncertainties.
+// The lens model (or, with kAuto, each candidate and the choice) on the views (at least 3),
+// filling the camera, errors and uncertainties. Throws InputError when the model asked for
+// cannot be fitted, or no candidate can.
 void CalibrateViews(const BoardSpec& board, const std::vector<BoardView>& views,
-                    cv::Size image_size, CalibrationReport* report);
+                    cv::Size image_size, LensModel model, CalibrationReport* report);
 
 // The whole calibration of a folder, list or video (FrameReader). Throws InputError naming the
 // input: unreadable, no frame showing the board, frames of different sizes, fewer than

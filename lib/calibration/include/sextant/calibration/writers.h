@@ -1,10 +1,12 @@
 // The calibration's outputs, in the forms Sextant's programs take:
-//   intrinsics.yaml   sextantd's `intrinsics:` section (config/sextant.yaml), to paste in
-//   intrinsics.txt    the `--intrinsics fx,fy,cx,cy,k1,k2,p1,p2` value of `sextant locate`
-//                     (core's FormatIntrinsics, each value exact enough to reproduce the camera
-//                     to 1e-9)
-//   calibration.json  everything: board, image size, frame counts, intrinsics, uncertainties,
-//                     coverage, per-view errors
+//   intrinsics.yaml   sextantd's `intrinsics:` section (config/sextant.yaml) with its model,
+//                     to paste in
+//   intrinsics.txt    the `--intrinsics` value of `sextant locate`, `sextant map reconstruct`
+//                     and `sextant synth` (core's FormatIntrinsics, each value exact enough to
+//                     reproduce the camera to 1e-9)
+//   calibration.json  everything: board, image size, frame counts, the lens model and why,
+//                     every model tried with its error and uncertainties, coverage, per-view
+//                     errors
 #pragma once
 
 #include <filesystem>
