@@ -1,4 +1,5 @@
-// The tracker's speed at 640x480 on this machine, against a single-threaded OpenCV loop (SIFT,
+// The tracker's speed on this machine (640x480, or the scene's size: docs/performance.md has
+// 1280x720 and 1920x1080 too), against a single-threaded OpenCV loop (SIFT,
 // FlannBasedMatcher, solvePnPRansac) on the same frames in the same run:
 //   1. baseline: the OpenCV loop, frame after frame;
 //   2. max: sextantd's pipeline (threads, rings, DDS writers on loopback), lossless, as fast as
@@ -10,7 +11,7 @@
 // Each run's poses are compared with the scene's ground truth.
 //
 //   bench_pipeline --scene DIR [--map MAP] [--extract-workers N...] [--extract-threads N...]
-//                  [--paced-seconds S] [--json OUT] [--plot DIR]
+//                  [--max-features N] [--paced-seconds S] [--json OUT] [--plot DIR]
 //
 // --plot writes into DIR (PNG, SVG and JSON each): pipeline_fps (frames per second of each
 // lossless run and the OpenCV loop), pipeline_latency (the paced runs' capture-to-publish
@@ -308,6 +309,7 @@ int Run(int argc, char** argv) {
   int domain = 199;
   bool best_effort = false;
   std::vector<int> workers = {1, 2}, threads = {1};
+  int max_features = -1;
   auto* scene_option = app.add_option("--scene", scene, "folder from tests/daemon/make_scene.sh");
   auto* video_option = app.add_option(
       "--video", video, "another video: a TUM rgb.txt (with --truth and --map), e.g. real video");
@@ -324,6 +326,9 @@ int Run(int argc, char** argv) {
                  "threads per frame in each worker (sextant-sift), each count with each worker "
                  "count")
       ->check(CLI::Range(1, kMaxExtractWorkers));
+  app.add_option("--max-features", max_features,
+                 "keep the strongest N keypoints per frame (sextantd's extractor.max_features; "
+                 "default the map's extractor default, 0 = all)");
   app.add_option("--domain", domain, "DDS domain of the writers (loopback only)");
   app.add_flag("--best-effort", best_effort,
                "BEST_EFFORT pose writers (dds.pose_reliability: best_effort); default RELIABLE");
@@ -353,6 +358,7 @@ int Run(int argc, char** argv) {
   LocalizerOptions localizer;
   // What the map was built with (its settings: contrast, first octave), as sextantd does.
   localizer.extractor = ExtractorOptionsFromInfo(map->extractor);
+  if (max_features >= 0) localizer.extractor.max_features = max_features;
   extractor = localizer.extractor.implementation;
 
   // The same frames for the baseline, decoded once.
@@ -378,9 +384,10 @@ int Run(int argc, char** argv) {
   auto publisher = dds::Publisher::Create(dds_options);
 
   fmt::print(
-      "bench_pipeline: {} frames {}x{}, map {} ({} keypoints), extractor {}, {} pose writers, 2 "
-      "cores\n",
+      "bench_pipeline: {} frames {}x{}, map {} ({} keypoints), extractor {} ({}, at most {} "
+      "keypoints), {} pose writers, 2 cores\n",
       frames.size(), camera.width, camera.height, map_path.string(), map->size(), extractor,
+      map->extractor.settings, localizer.extractor.max_features,
       best_effort ? "best-effort" : "reliable");
   const RunResult baseline = RunOpenCvBaseline(frames, *map, camera, truth);
   std::vector<RunResult> runs = {baseline};
@@ -406,9 +413,14 @@ int Run(int argc, char** argv) {
       "\n| run | frames | poses | tracked | dropped (in flight at stop) | fps | x OpenCV | latency "
       "p50 / p99 / max ms "
       "| median err mm / deg | allocations / frame |\n|---|---|---|---|---|---|---|---|---|---|\n");
-  nlohmann::json out = {{"frames", frames.size()},        {"width", camera.width},
-                        {"height", camera.height},        {"extractor", extractor},
-                        {"map_keypoints", map->size()},   {"best_effort", best_effort},
+  nlohmann::json out = {{"frames", frames.size()},
+                        {"max_features", localizer.extractor.max_features},
+                        {"extractor_settings", map->extractor.settings},
+                        {"width", camera.width},
+                        {"height", camera.height},
+                        {"extractor", extractor},
+                        {"map_keypoints", map->size()},
+                        {"best_effort", best_effort},
                         {"runs", nlohmann::json::array()}};
   for (const RunResult& run : runs) {
     const RunResult* r = &run;
