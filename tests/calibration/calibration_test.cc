@@ -176,13 +176,15 @@ TEST(CalibrateViewsTest, RecoversTheCameraFromExactCorners) {
   EXPECT_EQ(report.fits.size(), 4u);
 }
 
-// The auto rule finds each lens's model family from the corners alone: a k3 lens (TUM's Kinect),
-// a rational wide lens and a 190-degree fisheye; the chosen camera maps rays as the truth does.
+// The auto rule finds each lens's model family from the corners alone: an undistorted pinhole
+// (which a fisheye model fits as well), a k3 lens (TUM's Kinect), a rational wide lens and a
+// 190-degree fisheye; the chosen camera maps rays as the truth does.
 TEST(CalibrateViewsTest, AutoChoosesEachLensModel) {
   const BoardSpec board = ParseBoardSpec("chessboard:9x6:0.025");
   for (auto [intrinsics, width, height, expected] :
-       {std::tuple{"517.3,516.5,318.6,255.3,0.2624,-0.9531,-0.0054,0.0026,1.1633", 640, 480,
-                   LensModel::kPinhole5},
+       {std::tuple{"525,525,319.5,239.5", 640, 480, LensModel::kPinhole4},
+        {"517.3,516.5,318.6,255.3,0.2624,-0.9531,-0.0054,0.0026,1.1633", 640, 480,
+         LensModel::kPinhole5},
         {"532,532,479.5,359.5,0.1,0.002,0.001,-0.0005,0,0.5,0.01,0", 960, 720,
          LensModel::kRational},
         {"fisheye:360,360,639.5,479.5,-0.01,0.002,0,0", 1280, 960, LensModel::kFisheye}}) {
@@ -199,7 +201,8 @@ TEST(CalibrateViewsTest, AutoChoosesEachLensModel) {
     // beyond its 190-degree field where no board can be: a 20 % border for it.
     const double border = truth.IsFisheye() ? 0.2 : 0.1;
     EXPECT_LT(testing::MaxMappingErrorPx(truth, report.camera, border), 1.0);
-    if (expected == LensModel::kPinhole5) continue;  // k3 matters beyond the boards mostly
+    // A pinhole's fits are all alike; k3 matters beyond the boards mostly.
+    if (expected == LensModel::kPinhole4 || expected == LensModel::kPinhole5) continue;
     // Asked for, a pinhole too simple for the wide lenses shows in its error.
     CalibrationReport simple;
     CalibrateViews(board, ProjectedViews(board, truth, 20), {width, height}, LensModel::kPinhole4,

@@ -76,11 +76,14 @@ double DescriptorDistance(const std::uint8_t* a, const float* b) {
 TEST(SextantSiftTest, BlobsFoundAtTheirPositionAndScale) {
   const std::vector<Blob> blobs = {{60, 60, 3}, {190, 70, 5}, {80, 190, 7}, {200, 200, 4}};
   const cv::Mat image = BlobImage(260, 260, blobs);
-  for (int first_octave : {0, -1}) {
+  for (int first_octave : {0, -1, 1}) {
     SCOPED_TRACE(first_octave);
     Features f;
     SextantSiftExtractor(SextantOptions(first_octave)).Extract(image, &f);
     for (const Blob& b : blobs) {
+      // A halved image starts at twice the scale: its smallest keypoints have a sigma of about
+      // 3.6 px, so the blobs of sigma 3 and 4 (keypoints of 2.7 and 3.6) are below it.
+      if (first_octave == 1 && b.sigma < 5) continue;
       SCOPED_TRACE(b.sigma);
       // The strongest keypoint near the blob: the blob itself.
       const Keypoint* best = nullptr;
@@ -90,8 +93,11 @@ TEST(SextantSiftTest, BlobsFoundAtTheirPositionAndScale) {
         }
       }
       ASSERT_NE(best, nullptr);
-      EXPECT_NEAR(best->x, b.x, 0.1);
-      EXPECT_NEAR(best->y, b.y, 0.1);
+      // Halved, the position is found on a grid of 2 px, and the base's pixel centres are at
+      // image coordinates 2x + 1/2: a shift of that half pixel would show here.
+      const double tolerance = first_octave == 1 ? 0.15 : 0.1;
+      EXPECT_NEAR(best->x, b.x, tolerance);
+      EXPECT_NEAR(best->y, b.y, tolerance);
       // The DoG between sigma and k sigma (k = 2^(1/3)) stands for the normalised Laplacian at
       // about sigma sqrt(k), which peaks on a Gaussian blob of sigma s: the keypoint's sigma
       // is s / 2^(1/6). Its size (OpenCV's) is twice its sigma.
@@ -270,7 +276,7 @@ TEST(SextantSiftTest, MaxFeaturesKeepsTheStrongest) {
 
 TEST(SextantSiftTest, SecondExtractOfTheSameSizeAllocatesNothing) {
   const cv::Mat image = TexturedImage(640, 480, 9);
-  for (int first_octave : {0, -1}) {
+  for (int first_octave : {0, -1, 1}) {
     SextantSiftExtractor extractor(SextantOptions(first_octave));
     Features features;
     extractor.Extract(image, &features);
@@ -294,7 +300,7 @@ TEST(SextantSiftTest, ThreadsGiveExactlyTheFeaturesOfOne) {
   const cv::Mat real = RealImage();
   ASSERT_FALSE(real.empty()) << "SEXTANT_DATA is not set: the real image is missing";
   images.push_back(real);
-  for (int first_octave : {0, -1}) {
+  for (int first_octave : {0, -1, 1}) {
     SextantSiftExtractor one(SextantOptions(first_octave));
     for (int threads : {2, 3}) {
       ExtractorOptions o = SextantOptions(first_octave);
@@ -371,7 +377,7 @@ TEST(SextantSiftTest, EmptyTinyAndWrongTypeImages) {
 
 TEST(SextantSiftTest, OptionsAndIdentity) {
   ExtractorOptions o = SextantOptions();
-  o.sextant_sift.first_octave = 1;
+  o.sextant_sift.first_octave = 2;
   try {
     o.Check();
     FAIL();

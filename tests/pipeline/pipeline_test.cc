@@ -57,7 +57,8 @@ double PoseError(const Rigid3& a, const Rigid3& b) {
 }
 
 struct World {
-  std::shared_ptr<KeypointMap> map = MakeWorldMap(800, 7, Eigen::Vector3d::Zero());
+  Camera camera = WorldCamera();
+  std::shared_ptr<KeypointMap> map = MakeWorldMap(800, 7, Eigen::Vector3d::Zero(), camera);
 
   std::unique_ptr<Localizer> MakeLocalizer(std::shared_ptr<const KeypointMap> m) const {
     return std::make_unique<Localizer>(std::move(m), LocalizerOptions{});
@@ -74,9 +75,18 @@ struct World {
     }
     return std::make_unique<Pipeline>(
         options, source, std::move(stages),
-        std::make_unique<LocateStage>(MakeLocalizer(map), WorldCamera(), TrackingOptions{}), sink);
+        std::make_unique<LocateStage>(MakeLocalizer(map), camera, TrackingOptions{}), sink);
   }
 };
+
+// The world seen through a fisheye lens: keypoints go through its model on the hot path.
+World FisheyeWorld() {
+  World world;
+  world.camera = Camera::FromParams(CameraModel::kOpenCVFisheye, 640, 480,
+                                    {250, 251, 319.5, 239.5, -0.01, 0.002, 0.0005, -0.0001});
+  world.map = MakeWorldMap(800, 7, Eigen::Vector3d::Zero(), world.camera);
+  return world;
+}
 
 void RunToEnd(Pipeline& pipeline) {
   pipeline.Start();
@@ -443,17 +453,27 @@ TEST(LocateStage, AnInitialPoseLocalizesWhatGlobalMatchingCannot) {
 
 // The hot path: once tracking, no thread of the pipeline allocates (source, extraction stand-in,
 // guided matching, pose, sink).
+// A fisheye's keypoints go through its model (unprojection and Jacobian) and the map through
+// its projection, allocation-free too.
 TEST(Pipeline, SteadyStateAllocatesNothing) {
-  World world;
-  constexpr int kFrames = 160;
-  WorldSource source(kFrames, kFps);
-  RecordingSink sink(kFrames);
-  auto pipeline = world.MakePipeline(Lossless(), &source, &sink);
-  RunToEnd(*pipeline);
-  ASSERT_EQ(sink.records().size(), static_cast<std::size_t>(kFrames));
-  const std::uint64_t at40 = sink.records()[40].allocations;
-  const std::uint64_t at150 = sink.records()[150].allocations;
-  EXPECT_EQ(at150 - at40, 0u) << "allocations in 110 steady-state frames: " << at150 - at40;
+  for (const World& world : {World{}, FisheyeWorld()}) {
+    SCOPED_TRACE(std::string(CameraModelName(world.camera.model)));
+    constexpr int kFrames = 160;
+    WorldSource source(kFrames, kFps);
+    RecordingSink sink(kFrames);
+    auto pipeline = world.MakePipeline(Lossless(), &source, &sink);
+    RunToEnd(*pipeline);
+    ASSERT_EQ(sink.records().size(), static_cast<std::size_t>(kFrames));
+    const std::uint64_t at40 = sink.records()[40].allocations;
+    const std::uint64_t at150 = sink.records()[150].allocations;
+    EXPECT_EQ(at150 - at40, 0u) << "allocations in 110 steady-state frames: " << at150 - at40;
+    // And it tracks: the last frames' poses are the world's.
+    for (int f = kFrames - 10; f < kFrames; ++f) {
+      const auto& r = sink.records()[static_cast<std::size_t>(f)];
+      EXPECT_NE(r.verdict, PoseVerdict::kLost) << f;
+      EXPECT_LT(PoseError(r.pose, WorldPose(static_cast<double>(r.number) / kFps)), 1e-3) << f;
+    }
+  }
 }
 
 // The counter the allocation test relies on does see allocations.

@@ -40,8 +40,10 @@ inline Rigid3 WorldPose(double t) {
   return {q, Eigen::Vector3d(0.3 * std::sin(t), 0.1 * std::cos(t), 0.05 * t)};
 }
 
+// The map's training camera is the one the world's frames are taken with (WorldExtractor).
 inline std::shared_ptr<KeypointMap> MakeWorldMap(int points, std::uint32_t seed,
-                                                 const Eigen::Vector3d& offset) {
+                                                 const Eigen::Vector3d& offset,
+                                                 const Camera& camera = WorldCamera()) {
   auto map = std::make_shared<KeypointMap>();
   map->extractor = WorldExtractorInfo();
   std::mt19937 random(seed);
@@ -60,7 +62,7 @@ inline std::shared_ptr<KeypointMap> MakeWorldMap(int points, std::uint32_t seed,
   }
   map->descriptor_offsets.push_back(static_cast<std::uint32_t>(points));
   map->observation_offsets.push_back(0);
-  map->images.push_back({"world", WorldCamera(), Rigid3{}});
+  map->images.push_back({"world", camera, Rigid3{}});
   return map;
 }
 
@@ -86,7 +88,7 @@ class WorldExtractor : public FeatureExtractor {
     if (cost_.count() > 0) std::this_thread::sleep_for(cost_);
     features->Clear();
     const Rigid3 pose = WorldPose(ReadFrameNumber(gray) / fps_);
-    const Camera camera = WorldCamera();
+    const Camera& camera = map_->images.front().camera;
     for (std::size_t i = 0; i < map_->size(); ++i) {
       const Eigen::Vector3d p = pose * map_->positions[i];
       if (p.z() <= 0) continue;

@@ -96,8 +96,9 @@ void AddBuildOptions(CLI::App* build, BuildArguments* args) {
       ->check(CLI::IsMember(std::vector<std::string>{kOpenCvSiftName, kSextantSiftName}));
   build
       ->add_option("--first-octave", extractor->sextant_sift.first_octave,
-                   "sextant-sift: 0 starts at full resolution (default), -1 doubles the image")
-      ->check(CLI::Range(-1, 0));
+                   "sextant-sift: 0 starts at full resolution (default), -1 doubles the image, "
+                   "1 halves it (1280x720 and larger frames in real time)")
+      ->check(CLI::Range(-1, 1));
   args->contrast =
       build
           ->add_option("--contrast-threshold", extractor->contrast_threshold,

@@ -19,6 +19,8 @@ namespace {
 // ChooseLens's thresholds (lens_fit.h states the rule).
 constexpr double kMaxFocalRelativeStdDev = 0.01;
 constexpr double kMaxPrincipalStdDevPx = 5;
+// A difference of the criterion below 10 is not strong evidence (Kass and Raftery's scale).
+constexpr double kEquivalentBic = 10;
 
 struct ModelInfo {
   LensModel model;
@@ -324,9 +326,24 @@ LensChoice ChooseLens(const std::vector<LensFit>& fits) {
            sd("fy") <= kMaxFocalRelativeStdDev * f.camera.fy && sd("cx") <= kMaxPrincipalStdDevPx &&
            sd("cy") <= kMaxPrincipalStdDevPx;
   };
-  std::size_t best = fits.size();
+  std::size_t lowest = fits.size();
   for (std::size_t i = 0; i < fits.size(); ++i) {
-    if (determined(fits[i]) && (best == fits.size() || fits[i].bic < fits[best].bic)) best = i;
+    if (determined(fits[i]) && (lowest == fits.size() || fits[i].bic < fits[lowest].bic)) {
+      lowest = i;
+    }
+  }
+  // The first in the order of preference within kEquivalentBic of the lowest: a pinhole and a
+  // fisheye fit a narrow lens equally (tan t = t + t^3/3 + ..., which k1-k4 follow).
+  std::size_t best = fits.size();
+  if (lowest != fits.size()) {
+    for (LensModel preferred : AutoCandidates()) {
+      for (std::size_t i = 0; i < fits.size() && best == fits.size(); ++i) {
+        if (fits[i].model == preferred && determined(fits[i]) &&
+            fits[i].bic <= fits[lowest].bic + kEquivalentBic) {
+          best = i;
+        }
+      }
+    }
   }
   if (best == fits.size()) {
     std::string why;
@@ -342,7 +359,8 @@ LensChoice ChooseLens(const std::vector<LensFit>& fits) {
   LensChoice choice;
   choice.index = best;
   choice.reason = fmt::format(
-      "{}: the lowest information criterion of the determined fits ({:.3f} px RMS, {} terms)",
+      "{}: the first of pinhole4, pinhole5, fisheye, rational within 10 of the lowest "
+      "information criterion of the determined fits ({:.3f} px RMS, {} terms)",
       LensModelName(fits[best].model), fits[best].rms_px, fits[best].free_parameters);
   return choice;
 }

@@ -160,10 +160,10 @@ void Solve3(float h[3][3], const float b[3], float x[3]) {
 const char* SextantSiftInstructionSet() { return sift::TargetName(); }
 
 void SextantSiftOptions::Check() const {
-  if (first_octave != -1 && first_octave != 0) {
+  if (first_octave < -1 || first_octave > 1) {
     throw InputError(
-        fmt::format("sextant_sift.first_octave must be -1 (image doubled) or 0 (full "
-                    "resolution), got {}",
+        fmt::format("sextant_sift.first_octave must be -1 (image doubled), 0 (full "
+                    "resolution) or 1 (halved), got {}",
                     first_octave));
   }
   if (threads < 1 || threads > kMaxThreads) {
@@ -209,7 +209,12 @@ struct SextantSiftExtractor::State {
     layers = o.num_octave_layers;
     sigma = static_cast<float>(o.sigma);
     prefilter = static_cast<float>(0.5 * o.contrast_threshold / layers * 255);
-    const double input_blur = kInputBlur * (o.sextant_sift.first_octave < 0 ? 2 : 1);
+    // The blur the base already has, in its own pixels: doubled, the input's twice; halved by
+    // 2x2 means, half the input's with the mean's own (a box one base pixel wide: 1/12).
+    const int first = o.sextant_sift.first_octave;
+    const double input_blur = first < 0    ? 2 * kInputBlur
+                              : first == 0 ? kInputBlur
+                                           : std::sqrt(0.25 * kInputBlur * kInputBlur + 1.0 / 12);
     base_kernel =
         MakeGaussianKernel(std::sqrt(std::max(o.sigma * o.sigma - input_blur * input_blur, 0.01)));
     max_radius = base_kernel.radius;
@@ -286,8 +291,9 @@ struct SextantSiftExtractor::State {
 void SextantSiftExtractor::State::Resize(int new_width, int new_height) {
   width = new_width;
   height = new_height;
-  const int scale = options.sextant_sift.first_octave < 0 ? 2 : 1;
-  const int w0 = width * scale, h0 = height * scale;
+  const int first = options.sextant_sift.first_octave;
+  const int w0 = first < 0 ? 2 * width : first == 0 ? width : width / 2;
+  const int h0 = first < 0 ? 2 * height : first == 0 ? height : height / 2;
   num_octaves = std::max(
       1, static_cast<int>(std::lrint(std::log2(static_cast<double>(std::min(w0, h0))) - 2)));
   octave_width.assign(1, w0);
@@ -351,6 +357,17 @@ void SextantSiftExtractor::State::BuildBase(const cv::Mat& gray) {
       const std::uint8_t* in = gray.ptr<std::uint8_t>(y);
       float* out = base.Row(y);
       for (int x = 0; x < width; ++x) out[x] = in[x];
+    }
+  } else if (options.sextant_sift.first_octave > 0) {
+    // Halved by the mean of each 2x2 block: base pixel x covers image pixels 2x and 2x + 1, so
+    // image coordinates are 2 x + 1/2 (ImageFromBase).
+    for (int y = 0; y < base.height; ++y) {
+      const std::uint8_t* a = gray.ptr<std::uint8_t>(2 * y);
+      const std::uint8_t* b = gray.ptr<std::uint8_t>(2 * y + 1);
+      float* out = base.Row(y);
+      for (int x = 0; x < base.width; ++x) {
+        out[x] = 0.25f * (static_cast<float>(a[2 * x]) + a[2 * x + 1] + b[2 * x] + b[2 * x + 1]);
+      }
     }
   } else {
     // Doubled by linear interpolation between samples: pixel 2x of the base is pixel x of the
@@ -485,6 +502,8 @@ void SextantSiftExtractor::State::DetectOctave(int octave) {
 
 void SextantSiftExtractor::State::AssignOrientations(int octave) {
   const float to_image = std::ldexp(1.0f, octave + options.sextant_sift.first_octave);
+  // A halved base's pixel 0 is centred between the image's pixels 0 and 1.
+  const float shift = options.sextant_sift.first_octave > 0 ? 0.5f : 0.0f;
   const sift::KeypointScratch scratch = Weights(0);
   float raw[kOrientationBins], hist[kOrientationBins];
   for (const Extremum& e : extrema) {
@@ -512,7 +531,8 @@ void SextantSiftExtractor::State::AssignOrientations(int octave) {
       float degrees = 360.f - (360.f / kOrientationBins) * bin;
       if (std::abs(degrees - 360.f) < FLT_EPSILON) degrees = 0;
       Detection d;
-      d.keypoint = {e.x * to_image, e.y * to_image, 2 * e.scale * to_image, degrees, e.response};
+      d.keypoint = {e.x * to_image + shift, e.y * to_image + shift, 2 * e.scale * to_image, degrees,
+                    e.response};
       d.octave_x = e.x;
       d.octave_y = e.y;
       d.octave_scale = e.scale;

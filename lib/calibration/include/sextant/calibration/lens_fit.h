@@ -30,7 +30,7 @@ enum class LensModel { kAuto, kPinhole4, kPinhole5, kRational, kFisheye };
 
 std::string_view LensModelName(LensModel model);  // "auto", "pinhole4", ...
 std::optional<LensModel> LensModelFromName(std::string_view name);
-// The fits `auto` tries, simplest first.
+// The fits `auto` tries, in its order of preference.
 std::vector<LensModel> AutoCandidates();
 
 struct LensFit {
@@ -57,10 +57,13 @@ LensFit FitLens(LensModel model, const BoardSpec& board, const std::vector<Board
 // The rule of `--model auto` (docs/calibration.md), on fits of the same views:
 //  1. a fit is determined when its focal lengths' standard deviations are within 1 % and its
 //     principal point's within 5 px (a model too rich for the views has far larger ones);
-//  2. among the determined fits, the lowest Bayesian information criterion wins:
-//     N ln(RSS / N) + K ln N over the N corner coordinates, K the free terms (intrinsics and 6
-//     per view). A term must lower the squared error by a factor exp(ln N / N) (about 8 times
-//     the noise's share per term) to be worth having; nested or not, perspective or fisheye.
+//  2. of the determined fits, the Bayesian information criterion N ln(RSS / N) + K ln N, over
+//     the N corner coordinates with K free terms (intrinsics and 6 per view), is lowest for
+//     one: a term must lower the squared error by a factor exp(ln N / N), about 8 times the
+//     noise's share per term, to be worth having, nested or not, perspective or fisheye;
+//  3. the first of pinhole4, pinhole5, fisheye, rational whose criterion is within 10 of the
+//     lowest is chosen (a smaller difference is not strong evidence): a pinhole and a fisheye
+//     model fit a narrow lens equally, and the pinhole is the one users expect.
 struct LensChoice {
   std::size_t index = 0;  // into the fits
   std::string reason;     // the rule as it applied, for the report
