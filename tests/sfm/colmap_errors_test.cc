@@ -131,6 +131,38 @@ TEST(ColmapText, UnknownCameraModelIsNamed) {
             HasSubstr("OPENCV_FISHEYE (id 5)"), HasSubstr("image_undistorter")));
 }
 
+// Every model Sextant reads, written as text and as binary, reads back exactly.
+TEST(ColmapModels, EveryCameraModelRoundTripsThroughTextAndBinary) {
+  Reconstruction rec;
+  std::uint32_t id = 1;
+  for (CameraModel m :
+       {CameraModel::kSimplePinhole, CameraModel::kPinhole, CameraModel::kSimpleRadial,
+        CameraModel::kRadial, CameraModel::kOpenCV, CameraModel::kOpenCVFisheye,
+        CameraModel::kFullOpenCV, CameraModel::kSimpleRadialFisheye, CameraModel::kRadialFisheye,
+        CameraModel::kThinPrismFisheye}) {
+    std::vector<double> params(static_cast<std::size_t>(CameraModelNumParams(m)));
+    for (std::size_t i = 0; i < params.size(); ++i) {
+      params[i] = 0.01 * static_cast<double>(i % 3) - 0.005 * static_cast<double>(i);
+    }
+    params[0] = 400.25;
+    params[1] = params.size() > 3 && CameraModelParamNames(m).substr(0, 2) == "fx" ? 401.5 : 320.5;
+    params[2] = params.size() > 3 && CameraModelParamNames(m).substr(0, 2) == "fx" ? 320.5 : 240.5;
+    if (CameraModelParamNames(m).substr(0, 2) == "fx") params[3] = 240.5;
+    rec.cameras[id++] = Camera::FromColmap(m, 640, 480, params);
+  }
+  const testing::ScratchDir dir;
+  WriteColmapText(rec, dir / "text");
+  WriteColmapBinary(rec, dir / "binary");
+  for (const fs::path& folder : {dir / "text", dir / "binary"}) {
+    const Reconstruction back = ReadColmap(folder);
+    ASSERT_EQ(back.cameras.size(), rec.cameras.size()) << folder;
+    for (const auto& [camera_id, camera] : rec.cameras) {
+      EXPECT_EQ(back.cameras.at(camera_id), camera)
+          << folder << " " << CameraModelName(camera.model);
+    }
+  }
+}
+
 TEST(ColmapText, FisheyeAndFullOpenCvCamerasAreRead) {
   Reconstruction rec;
   std::istringstream in(
