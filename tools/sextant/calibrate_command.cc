@@ -91,7 +91,7 @@ void RegisterCalibrateCommand(CLI::App& app, int* exit_code) {
       ->add_option("--model", args->model,
                    "lens model: pinhole4 (OPENCV: k1 k2 p1 p2), pinhole5 (+k3), rational "
                    "(FULL_OPENCV k1-k6), fisheye (OPENCV_FISHEYE k1-k4), or auto (default): "
-                   "each fitted, the simplest within 10 % of the lowest error chosen")
+                   "each fitted, chosen by the information criterion (docs/calibration.md)")
       ->check(CLI::IsMember({"auto", "pinhole4", "pinhole5", "rational", "fisheye"}));
   command->add_option("--step", o.step, "read every k-th frame (default 1)");
   command->add_option("--max-frames", o.max_frames, "views given to calibrateCamera (default 40)");

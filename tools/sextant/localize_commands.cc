@@ -69,7 +69,8 @@ void AddLocateOptions(CLI::App* locate, LocateArguments* args) {
   locate->add_option("--images", args->images, "a folder of images or a file listing them")
       ->required();
   locate->add_option("--intrinsics", args->intrinsics,
-                     "fx,fy,cx,cy[,k1,k2,p1,p2] (OpenCV pixels); default: the map's camera");
+                     "fx,fy,cx,cy[,k1,k2,p1,p2[,k3[,k4,k5,k6]]] or MODEL:params, e.g. "
+                     "fisheye:fx,fy,cx,cy,k1,k2,k3,k4 (OpenCV pixels); default: the map's camera");
   locate->add_option("--out", args->out, "poses, COLMAP images.txt lines")->required();
   locate->add_option("--json", args->json, "per-image report (status, inliers, covariance, ms)");
   locate->add_flag("--rootsift", args->rootsift, "the map holds RootSIFT descriptors");

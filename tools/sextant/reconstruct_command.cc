@@ -78,7 +78,8 @@ void RegisterReconstructCommand(CLI::App* map, int* exit_code) {
                       "drop frames that differ from the last kept one by less than this mean "
                       "grey level (0-255, on an 80 px copy; default 1; 0 keeps all)");
   command->add_option("--intrinsics", o->intrinsics,
-                      "fx,fy,cx,cy[,k1,k2,p1,p2] in OpenCV pixels (sextant calibrate prints "
+                      "fx,fy,cx,cy[,k1,k2,p1,p2[,k3[,k4,k5,k6]]] or MODEL:params in OpenCV pixels "
+                      "(sextant calibrate prints "
                       "it); held fixed unless --refine-intrinsics. Default: COLMAP estimates");
   command->add_flag("--refine-intrinsics", o->refine_intrinsics,
                     "let COLMAP's bundle adjustment refine the given intrinsics");

@@ -23,7 +23,8 @@ struct ReconstructOptions {
   std::filesystem::path input;  // video, rgb.txt list or folder of images
   std::filesystem::path work;
   FrameSelectionOptions frames;
-  // "fx,fy,cx,cy[,k1,k2,p1,p2]" in OpenCV's pixel convention; empty: COLMAP estimates them.
+  // core's ParseIntrinsics text (any model) in OpenCV's pixel convention; empty: COLMAP
+  // estimates them.
   std::string intrinsics;
   bool refine_intrinsics = false;  // given intrinsics are held fixed unless this is set
   std::string colmap = "colmap";   // the program, looked up in PATH
