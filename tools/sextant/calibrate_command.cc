@@ -45,14 +45,10 @@ void PrintReport(const calibration::CalibrationReport& r, const std::string& out
              CameraModelName(IntrinsicsForm(c.model)));
   fmt::print("  {:<3} {:>14} {:>12}\n", "", "value", "std dev");
   const std::map<std::string, double> fields = IntrinsicsFields(c);
-  for (const char* name :
-       {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6", "sx1", "sy1"}) {
-    const auto it = fields.find(name);
-    if (it == fields.end()) continue;
+  for (const std::string& name : IntrinsicsFieldNames(c)) {
     const auto sd = r.std_dev.find(name);
-    const bool pixels = name[0] != 'k' && name[0] != 'p' && name[0] != 's';
-    const int digits = pixels ? 3 : 6;
-    fmt::print("  {:<3} {:>14.{}f} {:>12.{}f}\n", name, it->second, digits,
+    const int digits = name[0] == 'f' || name[0] == 'c' ? 3 : 6;  // pixels, or coefficients
+    fmt::print("  {:<3} {:>14.{}f} {:>12.{}f}\n", name, fields.at(name), digits,
                sd == r.std_dev.end() ? 0.0 : sd->second, digits);
   }
   fmt::print("per view (RMS px):");

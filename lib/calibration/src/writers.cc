@@ -22,11 +22,8 @@ std::string IntrinsicsYaml(const CalibrationReport& report) {
       report.rms_px, CameraModelName(IntrinsicsForm(c.model)));
   // In the model's own order: fx fy cx cy, then its distortion terms.
   const std::map<std::string, double> fields = IntrinsicsFields(c);
-  for (const char* name :
-       {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6", "sx1", "sy1"}) {
-    if (const auto it = fields.find(name); it != fields.end()) {
-      yaml += fmt::format("  {}: {:.12g}\n", name, it->second);
-    }
+  for (const std::string& name : IntrinsicsFieldNames(c)) {
+    yaml += fmt::format("  {}: {:.12g}\n", name, fields.at(name));
   }
   return yaml;
 }

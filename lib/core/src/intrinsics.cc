@@ -148,6 +148,10 @@ std::string FormatIntrinsics(const Camera& c) {
   return text;
 }
 
+std::vector<std::string> IntrinsicsFieldNames(const Camera& c) {
+  return FieldNames(IntrinsicsForm(c.model));
+}
+
 std::map<std::string, double> IntrinsicsFields(const Camera& c) {
   const Camera general = InForm(c);
   const std::vector<double> values = general.ToParams();

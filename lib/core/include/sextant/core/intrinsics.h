@@ -14,6 +14,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "sextant/core/camera.h"
 
@@ -29,8 +30,9 @@ std::string FormatIntrinsics(const Camera& camera);
 // The model whose parameters write a camera out in full: PINHOLE, OPENCV, FULL_OPENCV,
 // OPENCV_FISHEYE or THIN_PRISM_FISHEYE (a single-focal model is written in its general form).
 CameraModel IntrinsicsForm(CameraModel model);
-// The form's parameters by name (fx, fy, cx, cy, k1, ...), as the JSON reports and the daemon's
-// config write them.
+// The names of the camera's form's parameters, in COLMAP's order (fx, fy, cx, cy, k1, ...).
+std::vector<std::string> IntrinsicsFieldNames(const Camera& camera);
+// The form's parameters by name, as the JSON reports and the daemon's config write them.
 std::map<std::string, double> IntrinsicsFields(const Camera& camera);
 // The reverse, from named fields (a config's intrinsics: section). Without a model, PINHOLE,
 // OPENCV or FULL_OPENCV by the non-zero terms given. Throws InputError naming a field the model
