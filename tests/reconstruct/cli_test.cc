@@ -19,6 +19,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 using sextant::testing::CommandResult;
 
@@ -79,6 +80,12 @@ TEST_F(Work, DeskVideoToAlignedModelAndMap) {
   EXPECT_LT(report["frame"]["rms_residual_m"].get<double>(), 0.01);
   // The orientations are aligned too (measured 0.086 deg).
   EXPECT_LT(report["frame"]["rms_residual_deg"].get<double>(), 0.5);
+  // With the true focal length the model turns as the truth does, about every axis.
+  EXPECT_GT(report["frame"]["turn_pairs"].get<int>(), 30);
+  EXPECT_NEAR(report["frame"]["pan_tilt_scale"].get<double>(), 1, 0.02);
+  EXPECT_NEAR(report["frame"]["roll_scale"].get<double>(), 1, 0.05);
+  EXPECT_THAT(run.output, HasSubstr("turns: "));
+  EXPECT_THAT(run.output, Not(HasSubstr("one of the two focal lengths is off")));
 
   // Checked here independently of the alignment's own residuals: every registered camera
   // centre within 2 cm of the truth, in the truth's frame (metres).

@@ -2,6 +2,7 @@
 // Debian's colmap; then the map from it, with `--map` or `sextant map build`.
 #include <fmt/format.h>
 
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -38,6 +39,22 @@ void PrintReport(const reconstruct::ReconstructReport& r, const std::string& map
         r.alignment->method, r.alignment->scale, r.alignment->rms_residual_m,
         r.alignment->max_residual_m, r.alignment->rms_residual_deg, r.alignment->max_residual_deg,
         r.alignment->matched);
+    const reconstruct::AlignmentResult& a = *r.alignment;
+    if (a.turn_pairs > 0) {
+      fmt::print(
+          "turns: the model's pan and tilt {:.3f}x, roll {:.3f}x the given ones' ({} pairs)\n",
+          a.pan_tilt_scale, a.roll_scale, a.turn_pairs);
+      // A focal length off by p per cent scales pan and tilt by about p per cent, not roll.
+      if (std::abs(a.pan_tilt_scale - 1) > 0.03 &&
+          std::abs(a.pan_tilt_scale - a.roll_scale) > 0.03) {
+        fmt::print(
+            "NOTE pan and tilt differ from the given poses by {:+.1f} % and roll does not: one of "
+            "the two focal lengths is off (the --intrinsics given, or that of the camera the poses "
+            "came from), and no alignment removes that; calibrate (sextant calibrate), or check "
+            "the poses' source\n",
+            100 * (a.pan_tilt_scale - 1));
+      }
+    }
   } else {
     fmt::print(
         "frame: NOTE COLMAP's arbitrary frame (unknown scale and orientation; not metres); "

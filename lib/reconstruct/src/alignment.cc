@@ -4,10 +4,12 @@
 
 #include <cmath>
 #include <map>
+#include <numeric>
 
 #include "sextant/core/alignment.h"
 #include "sextant/core/error.h"
 #include "sextant/evaluation/pose_error.h"
+#include "sextant/evaluation/rotation_scale.h"
 #include "sextant/evaluation/tum_trajectory.h"
 
 namespace sextant::reconstruct {
@@ -46,7 +48,13 @@ AlignmentResult AlignToTrajectory(const fs::path& poses, const std::vector<Selec
   const std::vector<int> match = AssociateByTime(estimates, truth, 0.01);
   std::vector<Eigen::Vector3d> estimated, known;
   std::vector<Rigid3> estimated_poses, known_poses;
-  for (std::size_t i = 0; i < match.size(); ++i) {
+  // Time order, for the turns between neighbouring frames.
+  std::vector<std::size_t> order(match.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return estimates[a].timestamp < estimates[b].timestamp;
+  });
+  for (const std::size_t i : order) {
     if (match[i] < 0) continue;
     estimated_poses.push_back(estimates[i].cam_from_world);
     known_poses.push_back(truth[static_cast<std::size_t>(match[i])].cam_from_world);
@@ -80,6 +88,10 @@ AlignmentResult AlignToTrajectory(const fs::path& poses, const std::vector<Selec
     result.max_residual_deg = std::max(result.max_residual_deg, angle);
   }
   result.rms_residual_deg = std::sqrt(rotation_sum / static_cast<double>(estimated.size()));
+  const RotationScale turns = MeasureRotationScale(estimated_poses, known_poses);
+  result.pan_tilt_scale = turns.pan_tilt;
+  result.roll_scale = turns.roll;
+  result.turn_pairs = turns.pairs;
   return result;
 }
 

@@ -198,7 +198,10 @@ nlohmann::json ReportJson(const ReconstructReport& r, const ReconstructOptions& 
                   {"rms_residual_m", r.alignment->rms_residual_m},
                   {"max_residual_m", r.alignment->max_residual_m},
                   {"rms_residual_deg", r.alignment->rms_residual_deg},
-                  {"max_residual_deg", r.alignment->max_residual_deg}};
+                  {"max_residual_deg", r.alignment->max_residual_deg},
+                  {"pan_tilt_scale", r.alignment->pan_tilt_scale},
+                  {"roll_scale", r.alignment->roll_scale},
+                  {"turn_pairs", r.alignment->turn_pairs}};
   } else {
     j["frame"] = {{"method", "colmap"},
                   {"note", "COLMAP's arbitrary frame: unknown scale, origin and orientation"}};

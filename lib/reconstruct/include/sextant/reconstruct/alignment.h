@@ -22,6 +22,11 @@ struct AlignmentResult {
   double max_residual_m = 0;
   double rms_residual_deg = 0;  // orientations after alignment (poses only)
   double max_residual_deg = 0;
+  // The model's turns between neighbouring frames against the given ones (poses only; see
+  // evaluation/rotation_scale.h): pan and tilt scaled alone point to a focal length that is off.
+  double pan_tilt_scale = 1;
+  double roll_scale = 1;
+  std::size_t turn_pairs = 0;  // 0: not measured
 };
 
 // Maps every point and camera of `model` by x -> s R x + t.
