@@ -26,6 +26,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 // Texture that a shift changes everywhere: smoothed noise.
 cv::Mat Texture(int seed) {
@@ -329,6 +330,20 @@ TEST_F(FakeColmap, ResumesFromTheFirstChangedStage) {
                               .norm();
   EXPECT_NEAR(distance, 2.5, 1e-9);
   ASSERT_TRUE(scaled.alignment);
+}
+
+TEST_F(FakeColmap, TheMapperAcceptsTheGivenDistortionCoefficients) {
+  // Small coefficients: COLMAP's own bound on them (1) stays.
+  options_.intrinsics = "300,300,159.5,119.5,0.1,-0.05,0.001,0.002";
+  Reconstruct(options_);
+  EXPECT_THAT(testing::ReadFile(options_.work / "stages" / "mapper.done"),
+              Not(HasSubstr("max_extra_param")));
+  // TUM's Kinect has k3 = 1.1633, beyond COLMAP's bound: the mapper registered no image with
+  // it, so the bound is raised above the largest coefficient.
+  options_.intrinsics = "300,300,159.5,119.5,0.2624,-0.9531,-0.0054,0.0026,1.1633";
+  Reconstruct(options_);
+  EXPECT_THAT(testing::ReadFile(options_.work / "stages" / "mapper.done"),
+              HasSubstr("--Mapper.max_extra_param\n2.3266"));
 }
 
 TEST_F(FakeColmap, MatcherAndLoopClosureChooseColmapsCommands) {

@@ -409,6 +409,22 @@ ReconstructReport Reconstruct(const ReconstructOptions& o) {
                         "--Mapper.ba_refine_principal_point", "0",
                         "--Mapper.ba_refine_extra_params",    "0"};
   }
+  if (!o.intrinsics.empty()) {
+    // COLMAP's mapper calls a camera "bogus" when any distortion coefficient exceeds
+    // max_extra_param (default 1) and then registers no image against it: a calibrated k3 of
+    // 1.16 (TUM's Kinect) made every registration fail. The user's coefficients are what they
+    // are; the bound is kept above them, with room for refinement.
+    const Camera camera = ParseIntrinsics(o.intrinsics);
+    double largest = 0;
+    for (const double k : {camera.k1, camera.k2, camera.k3, camera.k4, camera.k5, camera.k6,
+                           camera.p1, camera.p2, camera.sx1, camera.sy1}) {
+      largest = std::max(largest, std::abs(k));
+    }
+    if (2 * largest > 1) {
+      mapper_arguments.insert(mapper_arguments.end(),
+                              {"--Mapper.max_extra_param", fmt::format("{:.17g}", 2 * largest)});
+    }
+  }
   for (const std::string& a : mapper_arguments) arguments += "\n" + a;
   const fs::path sparse = work / "sparse";
   pipeline.Stage("mapper", arguments, [&] {
