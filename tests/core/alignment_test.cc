@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 
 #include "sextant/core/error.h"
@@ -29,6 +30,33 @@ TEST(AlignPosesTest, RecoversTheSimilarityOnAStraightPath) {
   EXPECT_NEAR(sim.scale, 3, 1e-9);
   EXPECT_LT(sim.rotation.angularDistance(truth_from_estimate.rotation), 1e-9);
   EXPECT_LT((sim.translation - truth_from_estimate.translation).norm(), 1e-9);
+}
+
+// A short path whose centres are known to 1 % of its size and whose orientations are exact (a
+// model's are, to a few thousandths of a degree): the orientations must decide the rotation.
+// With both weighed alike, as before, the centres' noise turned it by tenths of a degree.
+TEST(AlignPosesTest, WeighsExactOrientationsAboveNoisyCentres) {
+  Similarity3 truth_from_estimate;
+  truth_from_estimate.scale = 0.05;
+  truth_from_estimate.rotation = Eigen::AngleAxisd(2.0, Eigen::Vector3d(0, 1, 1).normalized());
+  truth_from_estimate.translation = {1, 0, 0.5};
+  std::vector<Rigid3> estimated, truth;
+  for (int i = 0; i < 30; ++i) {
+    Rigid3 world_from_cam;
+    world_from_cam.rotation = Eigen::AngleAxisd(0.02 * i, Eigen::Vector3d::UnitY()) *
+                              Eigen::AngleAxisd(0.01 * i, Eigen::Vector3d::UnitX());
+    world_from_cam.translation = {0.1 * i, 0.02 * std::sin(i), 0.01 * i};
+    estimated.push_back(world_from_cam.Inverse());
+    Rigid3 true_pose = truth_from_estimate.TransformPose(estimated.back());
+    // Centre noise of about 1 % of the path (3 m in the estimate's units, 0.15 in the truth's).
+    const Eigen::Vector3d noise(0.0015 * std::cos(3.7 * i), 0.0015 * std::sin(5.3 * i),
+                                0.0015 * std::cos(1.9 * i + 1));
+    true_pose.translation -= true_pose.rotation * noise;
+    truth.push_back(true_pose);
+  }
+  const Similarity3 sim = AlignPoses(estimated, truth);
+  EXPECT_LT(sim.rotation.angularDistance(truth_from_estimate.rotation) * 180 / M_PI, 0.005);
+  EXPECT_NEAR(sim.scale, 0.05, 0.001);
 }
 
 TEST(AlignCentresTest, RecoversAScaledTurnedAndMovedSet) {

@@ -65,6 +65,7 @@ daemon_process_test(faults faults_test.cc 300)
 
 # Every lens end to end: locate and sextantd on the lens scenes, against the pinhole's figures.
 daemon_process_test(lenses lenses_test.cc 600 sextant FIXTURES lens_scenes)
+target_link_libraries(test_daemon_lenses PRIVATE sextant::sfm)
 file(RELATIVE_PATH lenses_from_binary ${PROJECT_BINARY_DIR} ${lenses_dir})
 target_compile_definitions(test_daemon_lenses PRIVATE
                            SEXTANT_TEST_LENSES_FROM_BINARY="${lenses_from_binary}")

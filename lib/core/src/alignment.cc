@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -41,13 +42,45 @@ Similarity3 AlignPoses(const std::vector<Rigid3>& estimated_cam_from_world,
     truth[i] = truth_cam_from_world[i].Centre();
   }
   Similarity3 sim = AlignCentres(estimated, truth);
-  // The arm: the true centres' RMS spread, so that orientation and position weigh alike.
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& c : truth) mean += c;
   mean /= static_cast<double>(n);
-  double spread = 0;
-  for (const Eigen::Vector3d& c : truth) spread += (c - mean).squaredNorm();
-  const double arm = std::max(std::sqrt(spread / static_cast<double>(n)), 1e-9);
+  double spread = 0, centre_residual = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    spread += (truth[i] - mean).squaredNorm();
+    centre_residual += (sim * estimated[i] - truth[i]).squaredNorm();
+  }
+  spread = std::max(std::sqrt(spread / static_cast<double>(n)), 1e-9);
+  centre_residual = std::sqrt(centre_residual / static_cast<double>(n));
+  // Each frame alone gives the worlds' rotation as truth_R^T estimated_R; their scatter about
+  // the mean says how far the orientations can be trusted.
+  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+  std::vector<Eigen::Quaterniond> per_frame(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    per_frame[i] =
+        truth_cam_from_world[i].rotation.conjugate() * estimated_cam_from_world[i].rotation;
+    sum += per_frame[i].toRotationMatrix();
+  }
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d mean_rotation = svd.matrixU() * svd.matrixV().transpose();
+  if (mean_rotation.determinant() < 0) {
+    Eigen::Matrix3d flip = Eigen::Matrix3d::Identity();
+    flip(2, 2) = -1;
+    mean_rotation = svd.matrixU() * flip * svd.matrixV().transpose();
+  }
+  const Eigen::Quaterniond mean_quaternion(mean_rotation);
+  double orientation_scatter = 0;
+  for (const Eigen::Quaterniond& q : per_frame) {
+    orientation_scatter += std::pow(q.angularDistance(mean_quaternion), 2);
+  }
+  orientation_scatter = std::sqrt(orientation_scatter / static_cast<double>(n));
+  // The arm (axis points that far from each centre) weighs the orientations against the
+  // centres by their precision: an orientation off by theta moves its points by arm * theta, so
+  // arm = centre residual / orientation scatter gives each its inverse-variance weight. Over a
+  // short path the centres fix the rotation poorly while a model's orientations agree with the
+  // truth's to a few thousandths of a degree; kept within 0.1 to 100 times the path's spread.
+  const double arm = std::clamp(centre_residual / std::max(orientation_scatter, 1e-12),
+                                0.1 * spread, 100 * spread);
   for (int pass = 0; pass < 2; ++pass) {  // the estimate's arm needs the scale: refine it once
     std::vector<Eigen::Vector3d> from = estimated, to = truth;
     for (std::size_t i = 0; i < n; ++i) {

@@ -17,9 +17,10 @@ Similarity3 AlignCentres(const std::vector<Eigen::Vector3d>& estimated,
                          const std::vector<Eigen::Vector3d>& truth);
 
 // The similarity that best maps the estimated poses onto the true ones, centres and
-// orientations both: Umeyama on the centres and on points one trajectory extent along each
-// camera's axes. Over a short or straight path the centres alone leave the rotation about the
-// path loosely fixed; the orientations fix it. Throws like AlignCentres.
+// orientations both: Umeyama on the centres and on points along each camera's axes, as far out
+// as weighs the orientations against the centres by how well each set agrees with itself (the
+// centres' residual, the orientations' scatter). Over a short or straight path the centres
+// alone leave the rotation loosely fixed; the orientations fix it. Throws like AlignCentres.
 Similarity3 AlignPoses(const std::vector<Rigid3>& estimated_cam_from_world,
                        const std::vector<Rigid3>& truth_cam_from_world);
 
