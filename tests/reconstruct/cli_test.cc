@@ -78,7 +78,7 @@ TEST_F(Work, DeskVideoToAlignedModelAndMap) {
   EXPECT_LT(report["reprojection_mean_px"].get<double>(), 1.0);
   EXPECT_GT(report["points"].get<int>(), 1000);
   EXPECT_LT(report["frame"]["rms_residual_m"].get<double>(), 0.01);
-  // The orientations are aligned too (measured 0.086 deg).
+  // The orientations are aligned too (measured 0.019 deg RMS).
   EXPECT_LT(report["frame"]["rms_residual_deg"].get<double>(), 0.5);
   // With the true focal length the model turns as the truth does, about every axis.
   EXPECT_GT(report["frame"]["turn_pairs"].get<int>(), 30);
