@@ -2,7 +2,6 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
-#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -33,6 +32,22 @@ Similarity3 AlignCentres(const std::vector<Eigen::Vector3d>& estimated,
   return s;
 }
 
+namespace {
+
+// The mean of rotations that differ by noise: quaternions put on one hemisphere, averaged and
+// normalised.
+Eigen::Quaterniond MeanRotation(const std::vector<Eigen::Quaterniond>& rotations) {
+  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+  for (std::size_t i = 0; i < rotations.size(); ++i) {
+    Eigen::Vector4d q = rotations[i].normalized().coeffs();
+    if (i > 0 && q.dot(sum) < 0) q = -q;
+    sum += q;
+  }
+  return Eigen::Quaterniond(sum).normalized();
+}
+
+}  // namespace
+
 Similarity3 AlignPoses(const std::vector<Rigid3>& estimated_cam_from_world,
                        const std::vector<Rigid3>& truth_cam_from_world) {
   const std::size_t n = estimated_cam_from_world.size();
@@ -54,21 +69,12 @@ Similarity3 AlignPoses(const std::vector<Rigid3>& estimated_cam_from_world,
   centre_residual = std::sqrt(centre_residual / static_cast<double>(n));
   // Each frame alone gives the worlds' rotation as truth_R^T estimated_R; their scatter about
   // the mean says how far the orientations can be trusted.
-  Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
   std::vector<Eigen::Quaterniond> per_frame(n);
   for (std::size_t i = 0; i < n; ++i) {
     per_frame[i] =
         truth_cam_from_world[i].rotation.conjugate() * estimated_cam_from_world[i].rotation;
-    sum += per_frame[i].toRotationMatrix();
   }
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(sum, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d mean_rotation = svd.matrixU() * svd.matrixV().transpose();
-  if (mean_rotation.determinant() < 0) {
-    Eigen::Matrix3d flip = Eigen::Matrix3d::Identity();
-    flip(2, 2) = -1;
-    mean_rotation = svd.matrixU() * flip * svd.matrixV().transpose();
-  }
-  const Eigen::Quaterniond mean_quaternion(mean_rotation);
+  const Eigen::Quaterniond mean_quaternion = MeanRotation(per_frame);
   double orientation_scatter = 0;
   for (const Eigen::Quaterniond& q : per_frame) {
     orientation_scatter += std::pow(q.angularDistance(mean_quaternion), 2);
@@ -154,18 +160,13 @@ SensorOffsetAlignment AlignWithSensorOffset(const std::vector<Rigid3>& estimated
     targets[i] = true_centres[i] + truth_cam_from_world[i].rotation.conjugate() * lever;
   }
   a.world = AlignCentres(estimated_centres, targets);
-  // The mean rotation (quaternions on one hemisphere, averaged and normalised: the offsets
-  // differ by noise only).
-  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+  std::vector<Eigen::Quaterniond> offsets(n);
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Quaterniond estimated_in_truth =
         a.world.TransformPose(estimated_cam_from_world[i]).rotation;
-    Eigen::Vector4d q =
-        (truth_cam_from_world[i].rotation * estimated_in_truth.conjugate()).normalized().coeffs();
-    if (i > 0 && q.dot(sum) < 0) q = -q;
-    sum += q;
+    offsets[i] = truth_cam_from_world[i].rotation * estimated_in_truth.conjugate();
   }
-  a.truth_from_estimated.rotation = Eigen::Quaterniond(sum).normalized();
+  a.truth_from_estimated.rotation = MeanRotation(offsets);
   a.truth_from_estimated.translation = lever;
   return a;
 }

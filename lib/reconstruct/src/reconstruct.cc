@@ -9,6 +9,7 @@
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -329,9 +330,11 @@ ReconstructReport Reconstruct(const ReconstructOptions& o) {
   }
   report.frames_given = report.frames.kept.size();
 
+  const std::optional<Camera> given =
+      o.intrinsics.empty() ? std::nullopt : std::optional(ParseIntrinsics(o.intrinsics));
   std::vector<std::string> camera_arguments = {"--ImageReader.single_camera", "1"};
-  if (!o.intrinsics.empty()) {
-    const Camera camera = ParseIntrinsics(o.intrinsics);
+  if (given) {
+    const Camera& camera = *given;
     // The model goes to COLMAP as it is, in COLMAP's pixel convention (corner origin).
     std::string params;
     for (const double v : camera.ToColmapParams()) {
@@ -409,12 +412,12 @@ ReconstructReport Reconstruct(const ReconstructOptions& o) {
                         "--Mapper.ba_refine_principal_point", "0",
                         "--Mapper.ba_refine_extra_params",    "0"};
   }
-  if (!o.intrinsics.empty()) {
+  if (given) {
     // COLMAP's mapper calls a camera "bogus" when any distortion coefficient exceeds
     // max_extra_param (default 1) and then registers no image against it: a calibrated k3 of
     // 1.16 (TUM's Kinect) made every registration fail. The user's coefficients are what they
     // are; the bound is kept above them, with room for refinement.
-    const Camera camera = ParseIntrinsics(o.intrinsics);
+    const Camera& camera = *given;
     double largest = 0;
     for (const double k : {camera.k1, camera.k2, camera.k3, camera.k4, camera.k5, camera.k6,
                            camera.p1, camera.p2, camera.sx1, camera.sy1}) {
