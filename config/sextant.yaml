@@ -1,8 +1,21 @@
 # sextantd configuration. Every option is listed with its default value.
 # Checked at start: an unknown key, a wrong type or a value out of range stops the daemon with
 # "FILE:LINE: field: problem". Relative paths are relative to this file's folder.
-# Command-line overrides: --map, --replay PATH, --fps N|max, --dds-domain N, --camera-name,
-# --wait-for-readers N, --log-level. `sextantd --check-config -c FILE` validates a file and exits.
+# Command-line overrides: --map, --replay PATH, --device DEV, --fps N|max, --dds-domain N,
+# --camera-name, --wait-for-readers N, --log-level. `sextantd --check-config -c FILE` validates a
+# file and exits. --replay and --device may be repeated, each followed by its --camera-name: one
+# camera each.
+#
+# Several cameras: a `cameras:` list replaces camera_name, source, intrinsics, tf.camera_frame and
+# tf.camera_in_base, each entry with its own (docs/daemon.md, "Several cameras"):
+#   cameras:
+#     - name: front
+#       source: {type: v4l2, v4l2: {device: /dev/video0}}
+#       camera_in_base: {x: 0.2, y: 0, z: 0.3, qx: -0.5, qy: 0.5, qz: -0.5, qw: 0.5}
+#     - name: back
+#       source: {type: v4l2, v4l2: {device: /dev/video2}}
+#       intrinsics: "500,500,320,240"
+#       camera_frame: back_camera
 
 # This camera box's name on the DDS network. It prefixes every topic (rt/<name>/pose,
 # rt/<name>/pose_cov, rt/<name>/map_points, <name>/camera_pose, <name>/status) and keys the rich

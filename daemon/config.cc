@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -10,6 +11,7 @@
 #include <regex>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "sextant/core/error.h"
 #include "sextant/core/intrinsics.h"
@@ -149,8 +151,7 @@ class Reader {
   std::filesystem::path file_;
 };
 
-void ReadV4l2(const Reader& r, const YAML::Node& node, V4l2Options* v) {
-  const std::string path = "source.v4l2";
+void ReadV4l2(const Reader& r, const YAML::Node& node, const std::string& path, V4l2Options* v) {
   r.Keys(
       node, path,
       {"device", "width", "height", "fps", "format", "buffers", "reopen_min_ms", "reopen_max_ms"});
@@ -168,8 +169,7 @@ void ReadV4l2(const Reader& r, const YAML::Node& node, V4l2Options* v) {
   r.Get(node, "reopen_max_ms", path, &v->reopen_max_ms);
 }
 
-void ReadReplay(const Reader& r, const YAML::Node& node, DaemonConfig* c) {
-  const std::string path = "source.replay";
+void ReadReplay(const Reader& r, const YAML::Node& node, const std::string& path, CameraConfig* c) {
   r.Keys(node, path, {"path", "pacing", "fps", "loop", "preload", "drop_late", "exit_at_end"});
   r.Get(node, "path", path, &c->replay.path);
   r.Choice(node, "pacing", path, &c->replay.pacing,
@@ -184,6 +184,20 @@ void ReadReplay(const Reader& r, const YAML::Node& node, DaemonConfig* c) {
   // Checked here (with the section's line) only when it is the source in use.
   if (c->source == SourceType::kReplay && !c->replay.path.empty()) {
     r.Checked(node, path, [&] { c->replay.Check(); });
+  }
+}
+
+// source: its type and the sections of both kinds (only the one in use is checked).
+void ReadSource(const Reader& r, const YAML::Node& s, const std::string& path, CameraConfig* c) {
+  r.Keys(s, path, {"type", "v4l2", "replay"});
+  r.Choice(s, "type", path, &c->source,
+           {{"v4l2", SourceType::kV4l2}, {"replay", SourceType::kReplay}});
+  if (const YAML::Node v = r.Section(s, "v4l2", path); v) {
+    ReadV4l2(r, v, path + ".v4l2", &c->v4l2);
+    if (c->source == SourceType::kV4l2) r.Checked(v, path + ".v4l2", [&] { c->v4l2.Check(); });
+  }
+  if (const YAML::Node p = r.Section(s, "replay", path); p) {
+    ReadReplay(r, p, path + ".replay", c);
   }
 }
 
@@ -260,48 +274,50 @@ const std::regex& RosName() {
 
 // Core's intrinsics errors begin "intrinsics: ", which is the field's own name here.
 template <typename Build>
-void Checked(const Reader& r, const YAML::Node& n, Build build) {
+void Checked(const Reader& r, const YAML::Node& n, const std::string& field, Build build) {
   try {
     build();
   } catch (const InputError& e) {
     std::string message = e.what();
     if (message.rfind("intrinsics: ", 0) == 0) message.erase(0, 12);
-    r.Fail(n, "intrinsics", message);
+    r.Fail(n, field, message);
   }
 }
 
 // intrinsics: either `sextant calibrate`'s one-line text ("fisheye:fx,fy,...") or a mapping of
-// named fields with an optional model; fx 0 (or no section) means the map's camera.
-void ReadIntrinsics(const Reader& r, const YAML::Node& n, std::optional<Camera>* out) {
+// named fields with an optional model; fx 0 (or no section) means the map's camera. `field`
+// names it ("intrinsics", "cameras[1].intrinsics").
+void ReadIntrinsics(const Reader& r, const YAML::Node& n, const std::string& field,
+                    std::optional<Camera>* out) {
   if (!n || n.IsNull()) return;
   if (n.IsScalar()) {
-    Checked(r, n, [&] { *out = ParseIntrinsics(n.Scalar()); });
+    Checked(r, n, field, [&] { *out = ParseIntrinsics(n.Scalar()); });
     return;
   }
   static const std::vector<std::string> kFields = {"fx", "fy", "cx", "cy", "k1", "k2",  "p1",
                                                    "p2", "k3", "k4", "k5", "k6", "sx1", "sy1"};
-  r.Keys(n, "intrinsics",
+  r.Keys(n, field,
          {"model", "fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6", "sx1",
           "sy1"});
   std::optional<CameraModel> model;
   if (const YAML::Node m = n["model"]; m) {
     std::string name;
-    r.Get(n, "model", "intrinsics", &name);
+    r.Get(n, "model", field, &name);
     model = CameraModelFromName(name);
-    if (!model) r.Fail(m, "intrinsics.model", UnsupportedCameraModelText(name));
+    if (!model) r.Fail(m, field + ".model", UnsupportedCameraModelText(name));
   }
   std::map<std::string, double> fields;
   for (const std::string& key : kFields) {
     if (!n[key]) continue;
     double value = 0;
-    r.Get(n, key.c_str(), "intrinsics", &value);
+    r.Get(n, key.c_str(), field, &value);
     fields[key] = value;
   }
   const double fx = fields.count("fx") ? fields["fx"] : 0;
   if (fx < 0 || (fields.count("fy") && fields["fy"] < 0)) {
-    r.Fail(n, "intrinsics", "fx and fy must be >= 0 (0: the map's)");
+    r.Fail(n, field, "fx and fy must be >= 0 (0: the map's)");
   }
-  if (fx > 0) Checked(r, n, [&] { *out = CameraFromFields(model, fields); });
+  if (fx > 0) Checked(r, n, field, [&] { *out = CameraFromFields(model, fields); });
 }
 
 // Runs a component's Check(); its message names the component's own field, this adds the
@@ -315,27 +331,42 @@ void CheckSection(const std::string& section, Check check) {
   }
 }
 
+// One camera's fields; errors carry its place in the file ("cameras[1]." or none).
+void CheckCamera(const DaemonConfig& config, const CameraConfig& camera) {
+  const std::string& at = camera.field;
+  // The rule of the topics it names (dds/topics.h), so that a name this accepts is one the
+  // publisher takes.
+  if (!dds::IsValidCameraName(camera.name)) {
+    throw InputError(fmt::format(
+        "{}: '{}' is not a camera name ([A-Za-z][A-Za-z0-9_]*, at most {} characters, not 'all')",
+        at.empty() ? "camera_name" : at + "name", camera.name, dds::kMaxCameraNameLength));
+  }
+  if (camera.source == SourceType::kReplay) {
+    if (camera.replay.path.empty()) {
+      throw InputError(at + "source.replay.path: no replay path given");
+    }
+    CheckSection(at + "source.replay", [&] { camera.replay.Check(); });
+  } else {
+    CheckSection(at + "source.v4l2", [&] { camera.v4l2.Check(); });
+  }
+  if (camera.intrinsics && !(camera.intrinsics->fy > 0)) {
+    throw InputError(at + "intrinsics.fy must be > 0 when fx is given");
+  }
+  // The frames' own checks and how they relate (the publisher names its fields tf.*).
+  dds::PublisherOptions frames = PublisherOptionsFor(config, camera);
+  frames.profiles.clear();  // checked when the daemon opens it, with its path
+  frames.allow_lan = false;
+  try {
+    frames.Check();
+  } catch (const InputError& e) {
+    throw InputError(at + e.what());
+  }
+}
+
 }  // namespace
 
 void DaemonConfig::Check() const {
-  // The rule of the topics it names (dds/topics.h), so that a name this accepts is one the
-  // publisher takes.
-  if (!dds::IsValidCameraName(camera_name)) {
-    throw InputError(fmt::format(
-        "camera_name: '{}' is not a camera name ([A-Za-z][A-Za-z0-9_]*, at most {} characters, "
-        "not 'all')",
-        camera_name, dds::kMaxCameraNameLength));
-  }
   if (map.empty()) throw InputError("map: no map file given");
-  if (source == SourceType::kReplay) {
-    if (replay.path.empty()) throw InputError("source.replay.path: no replay path given");
-    CheckSection("source.replay", [&] { replay.Check(); });
-  } else {
-    CheckSection("source.v4l2", [&] { v4l2.Check(); });
-  }
-  if (intrinsics && !(intrinsics->fy > 0)) {
-    throw InputError("intrinsics.fy must be > 0 when fx is given");
-  }
   localizer.Check();  // names its own sections: extractor, matcher, pose
   CheckSection("tracking", [&] { tracking.Check(); });
   CheckSection("pipeline", [&] { pipeline.Check(); });
@@ -352,12 +383,20 @@ void DaemonConfig::Check() const {
   if (!std::regex_match(dds.frame_id, RosName())) {
     throw InputError(fmt::format("tf.map_frame: '{}' is not a ROS name", dds.frame_id));
   }
-  // The frames' own checks and how they relate (the publisher names its fields tf.*).
-  dds::PublisherOptions frames = dds;
-  frames.camera = camera_name;
-  frames.profiles.clear();  // checked when the daemon opens it, with its path
-  frames.allow_lan = false;
-  frames.Check();
+  if (cameras.empty()) throw InputError("cameras: no camera given");
+  std::set<std::string> names, frames;
+  for (const CameraConfig& camera : cameras) {
+    CheckCamera(*this, camera);
+    if (!names.insert(camera.name).second) {
+      throw InputError(
+          fmt::format("{}name: '{}' is the name of another camera too", camera.field, camera.name));
+    }
+    const std::string frame = PublisherOptionsFor(*this, camera).tf.CameraFrame(camera.name);
+    if (!frames.insert(frame).second) {
+      throw InputError(
+          fmt::format("{}camera_frame: '{}' is another camera's frame too", camera.field, frame));
+    }
+  }
   CheckStopTimeout(stop_timeout_ms);
   if (status_period_ms < 50 || status_period_ms > 60000) {
     throw InputError("status.period_ms must be in [50, 60000]");
@@ -371,37 +410,77 @@ void DaemonConfig::Check() const {
 
 namespace {
 
-// tf: the frames and the static camera -> base transform.
-void ReadTf(const Reader& r, const YAML::Node& t, dds::PublisherOptions* o) {
+// camera_in_base: where the camera sits on the body, as a translation and a unit quaternion.
+void ReadMounting(const Reader& r, const YAML::Node& m, const std::string& path, Rigid3* pose) {
+  r.Keys(m, path, {"x", "y", "z", "qx", "qy", "qz", "qw"});
+  double q[4] = {pose->rotation.x(), pose->rotation.y(), pose->rotation.z(), pose->rotation.w()};
+  r.Get(m, "x", path, &pose->translation.x());
+  r.Get(m, "y", path, &pose->translation.y());
+  r.Get(m, "z", path, &pose->translation.z());
+  r.Get(m, "qx", path, &q[0]);
+  r.Get(m, "qy", path, &q[1]);
+  r.Get(m, "qz", path, &q[2]);
+  r.Get(m, "qw", path, &q[3]);
+  const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  // Four printed decimals are a unit quaternion to about 1e-4: normalize those, refuse the rest.
+  if (std::abs(norm - 1) > 1e-3) {
+    r.Fail(m, path,
+           fmt::format("(qx, qy, qz, qw) must be a unit quaternion, its norm is {:.6f}", norm));
+  }
+  pose->rotation = Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized();
+}
+
+// tf: the frames shared by every camera, and with a single camera its frame and mounting
+// (with `cameras:` each entry has its own).
+void ReadTf(const Reader& r, const YAML::Node& t, bool camera_list, DaemonConfig* c) {
   r.Keys(t, "tf",
          {"publish", "map_frame", "camera_frame", "odom_frame", "base_frame", "camera_in_base",
           "max_odom_age_s"});
+  dds::PublisherOptions* o = &c->dds;
   r.Get(t, "publish", "tf", &o->tf.publish);
   r.Get(t, "map_frame", "tf", &o->frame_id);
-  r.Get(t, "camera_frame", "tf", &o->tf.camera_frame);
   r.Get(t, "odom_frame", "tf", &o->tf.odom_frame);
   r.Get(t, "base_frame", "tf", &o->tf.base_frame);
   r.Get(t, "max_odom_age_s", "tf", &o->tf.max_odom_age_s);
-  if (const YAML::Node m = r.Section(t, "camera_in_base", "tf"); m) {
-    r.Keys(m, "tf.camera_in_base", {"x", "y", "z", "qx", "qy", "qz", "qw"});
-    Rigid3& pose = o->tf.base_from_camera;
-    double q[4] = {pose.rotation.x(), pose.rotation.y(), pose.rotation.z(), pose.rotation.w()};
-    r.Get(m, "x", "tf.camera_in_base", &pose.translation.x());
-    r.Get(m, "y", "tf.camera_in_base", &pose.translation.y());
-    r.Get(m, "z", "tf.camera_in_base", &pose.translation.z());
-    r.Get(m, "qx", "tf.camera_in_base", &q[0]);
-    r.Get(m, "qy", "tf.camera_in_base", &q[1]);
-    r.Get(m, "qz", "tf.camera_in_base", &q[2]);
-    r.Get(m, "qw", "tf.camera_in_base", &q[3]);
-    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    // Four printed decimals are a unit quaternion to about 1e-4: normalize those, refuse the rest.
-    if (std::abs(norm - 1) > 1e-3) {
-      r.Fail(m, "tf.camera_in_base",
-             fmt::format("(qx, qy, qz, qw) must be a unit quaternion, its norm is {:.6f}", norm));
+  for (const char* key : {"camera_frame", "camera_in_base"}) {
+    if (camera_list && t[key]) {
+      r.Fail(t[key], std::string("tf.") + key,
+             "with a cameras: list, each camera has its own (cameras[i]." + std::string(key) + ")");
     }
-    pose.rotation = Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized();
+  }
+  CameraConfig& only = c->cameras.front();
+  r.Get(t, "camera_frame", "tf", &only.camera_frame);
+  if (const YAML::Node m = r.Section(t, "camera_in_base", "tf"); m) {
+    ReadMounting(r, m, "tf.camera_in_base", &only.base_from_camera);
   }
   r.Checked(t, "tf", [&] { o->tf.Check(); });
+}
+
+// cameras: a list of entries, each with a name, a source, intrinsics, a camera frame and its
+// mounting; what is not given is the single camera's default.
+void ReadCameras(const Reader& r, const YAML::Node& list, DaemonConfig* c) {
+  if (!list.IsSequence() || list.size() == 0) {
+    r.Fail(list, "cameras", "expected a list of cameras (- name: ..., source: ...)");
+  }
+  c->cameras.clear();
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const YAML::Node entry = list[i];
+    const std::string path = fmt::format("cameras[{}]", i);
+    r.Keys(entry, path, {"name", "source", "intrinsics", "camera_frame", "camera_in_base"});
+    CameraConfig camera;
+    camera.field = path + ".";
+    if (!entry["name"]) r.Fail(entry, path + ".name", "every camera needs a name");
+    r.Get(entry, "name", path, &camera.name);
+    if (const YAML::Node s = r.Section(entry, "source", path); s) {
+      ReadSource(r, s, path + ".source", &camera);
+    }
+    ReadIntrinsics(r, entry["intrinsics"], path + ".intrinsics", &camera.intrinsics);
+    r.Get(entry, "camera_frame", path, &camera.camera_frame);
+    if (const YAML::Node m = r.Section(entry, "camera_in_base", path); m) {
+      ReadMounting(r, m, path + ".camera_in_base", &camera.base_from_camera);
+    }
+    c->cameras.push_back(std::move(camera));
+  }
 }
 
 }  // namespace
@@ -433,21 +512,27 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
     const Reader r(file);
     if (!root || root.IsNull()) return c;  // an empty file: every default
     r.Keys(root, "",
-           {"camera_name", "map", "source", "intrinsics", "extractor", "matcher", "pose",
+           {"camera_name", "map", "source", "intrinsics", "cameras", "extractor", "matcher", "pose",
             "tracking", "pipeline", "tf", "dds", "status", "log"});
-    r.Get(root, "camera_name", "", &c.camera_name);
     r.Get(root, "map", "", &c.map);
-    if (const YAML::Node s = r.Section(root, "source", ""); s) {
-      r.Keys(s, "source", {"type", "v4l2", "replay"});
-      r.Choice(s, "type", "source", &c.source,
-               {{"v4l2", SourceType::kV4l2}, {"replay", SourceType::kReplay}});
-      if (const YAML::Node v = r.Section(s, "v4l2", "source"); v) {
-        ReadV4l2(r, v, &c.v4l2);
-        if (c.source == SourceType::kV4l2) r.Checked(v, "source.v4l2", [&] { c.v4l2.Check(); });
+    const bool camera_list = static_cast<bool>(root["cameras"]);
+    if (camera_list) {
+      for (const char* key : {"camera_name", "source", "intrinsics"}) {
+        if (root[key]) {
+          r.Fail(root[key], key,
+                 "with a cameras: list, each camera has its own (cameras[i]." +
+                     std::string(key == std::string("camera_name") ? "name" : key) + ")");
+        }
       }
-      if (const YAML::Node p = r.Section(s, "replay", "source"); p) ReadReplay(r, p, &c);
+      ReadCameras(r, root["cameras"], &c);
+    } else {
+      CameraConfig& only = c.cameras.front();
+      r.Get(root, "camera_name", "", &only.name);
+      if (const YAML::Node s = r.Section(root, "source", ""); s) {
+        ReadSource(r, s, "source", &only);
+      }
+      ReadIntrinsics(r, root["intrinsics"], "intrinsics", &only.intrinsics);
     }
-    ReadIntrinsics(r, root["intrinsics"], &c.intrinsics);
     ReadLocalizer(r, root, &c.localizer, &c.extractor_from_map);
     if (const YAML::Node t = r.Section(root, "tracking", ""); t) {
       r.Keys(t, "tracking",
@@ -492,7 +577,7 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
         CheckStopTimeout(c.stop_timeout_ms);
       });
     }
-    if (const YAML::Node t = r.Section(root, "tf", ""); t) ReadTf(r, t, &c.dds);
+    if (const YAML::Node t = r.Section(root, "tf", ""); t) ReadTf(r, t, camera_list, &c);
     if (const YAML::Node d = r.Section(root, "dds", ""); d) {
       if (d["frame_id"]) r.Fail(d["frame_id"], "dds.frame_id", "moved to tf.map_frame");
       r.Keys(d, "dds",
@@ -522,10 +607,11 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
     }
     // A relative map, replay or profiles path is relative to the config file's folder.
     const std::filesystem::path base = file.parent_path();
-    for (std::filesystem::path* p : {&c.map, &c.replay.path, &c.dds.profiles}) {
+    std::vector<std::filesystem::path*> paths = {&c.map, &c.dds.profiles};
+    for (CameraConfig& camera : c.cameras) paths.push_back(&camera.replay.path);
+    for (std::filesystem::path* p : paths) {
       if (!p->empty() && p->is_relative()) *p = base / *p;
     }
-    ResolveDropPolicy(&c);
     r.Checked(root, "(config)", [&] { c.Check(); });
     return c;
   } catch (const YAML::Exception& e) {
@@ -534,65 +620,128 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
   }
 }
 
+namespace {
+
+// "N" or "max" into every camera's pacing.
+void ApplyFps(const std::string& text, CameraConfig* camera) {
+  if (text == ReplayPacingName(ReplayPacing::kAsFastAsPossible)) {
+    camera->replay.pacing = ReplayPacing::kAsFastAsPossible;
+    return;
+  }
+  double fps = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), fps);
+  if (error != std::errc() || end != text.data() + text.size() || !(fps > 0)) {
+    throw InputError(fmt::format("--fps: expected a positive number or 'max', got '{}'", text));
+  }
+  camera->replay.pacing = ReplayPacing::kFixedRate;
+  camera->replay.fps = fps;
+  camera->v4l2.fps = fps;
+}
+
+// The command line's cameras in place of the config's.
+std::vector<CameraConfig> CamerasOf(const std::vector<CameraOverride>& given,
+                                    const std::vector<CameraConfig>& configured) {
+  std::vector<CameraConfig> cameras;
+  for (std::size_t i = 0; i < given.size(); ++i) {
+    const CameraOverride& o = given[i];
+    if (o.replay && o.device) {
+      throw InputError("--replay and --device: give one source per camera, not both");
+    }
+    CameraConfig camera = configured[std::min(i, configured.size() - 1)];
+    camera.field = given.size() > 1 ? fmt::format("camera {} of the command line: ", i + 1) : "";
+    if (o.device) {
+      camera.source = SourceType::kV4l2;
+      camera.v4l2.device = *o.device;
+    }
+    if (o.replay) {
+      camera.source = SourceType::kReplay;
+      camera.replay.path = *o.replay;
+    }
+    if (o.name) {
+      camera.name = *o.name;
+    } else if (given.size() > 1) {
+      throw InputError(fmt::format(
+          "--camera-name: camera {} of the command line has none (give one after each --replay "
+          "or --device when there are several)",
+          i + 1));
+    }
+    // Past the config's cameras, a copy of the last one: its frame and mounting are not this
+    // camera's.
+    if (i >= configured.size()) {
+      camera.camera_frame.clear();
+      camera.base_from_camera = Rigid3();
+    }
+    cameras.push_back(std::move(camera));
+  }
+  return cameras;
+}
+
+}  // namespace
+
 void ApplyOverrides(const Overrides& o, DaemonConfig* c) {
   if (o.map) c->map = *o.map;
-  if (o.replay && o.device) throw InputError("--replay and --device: give one source, not both");
-  if (o.device) {
-    c->source = SourceType::kV4l2;
-    c->v4l2.device = *o.device;
-  }
-  if (o.replay) {
-    c->source = SourceType::kReplay;
-    c->replay.path = *o.replay;
+  const bool sources = std::any_of(o.cameras.begin(), o.cameras.end(),
+                                   [](const CameraOverride& k) { return k.replay || k.device; });
+  if (sources) {
+    c->cameras = CamerasOf(o.cameras, c->cameras);
+  } else if (!o.cameras.empty()) {
+    if (o.cameras.size() > 1 || c->cameras.size() > 1) {
+      throw InputError(
+          "--camera-name: names a camera of the command line (after its --replay or --device), "
+          "or the config's only camera");
+    }
+    c->cameras.front().name = *o.cameras.front().name;
   }
   if (o.fps) {
-    if (*o.fps == ReplayPacingName(ReplayPacing::kAsFastAsPossible)) {
-      c->replay.pacing = ReplayPacing::kAsFastAsPossible;
-    } else {
-      double fps = 0;
-      const auto [end, error] = std::from_chars(o.fps->data(), o.fps->data() + o.fps->size(), fps);
-      if (error != std::errc() || end != o.fps->data() + o.fps->size() || !(fps > 0)) {
-        throw InputError(
-            fmt::format("--fps: expected a positive number or 'max', got '{}'", *o.fps));
-      }
-      c->replay.pacing = ReplayPacing::kFixedRate;
-      c->replay.fps = fps;
-      c->v4l2.fps = fps;
-    }
+    for (CameraConfig& camera : c->cameras) ApplyFps(*o.fps, &camera);
   }
   if (o.dds_domain) c->dds.domain = *o.dds_domain;
-  if (o.camera_name) c->camera_name = *o.camera_name;
   if (o.log_level) c->log_level = *o.log_level;
   if (o.wait_for_readers) c->dds.wait_for_readers = *o.wait_for_readers;
-  ResolveDropPolicy(c);
   c->Check();
 }
 
-void ResolveDropPolicy(DaemonConfig* c) {
-  const bool unpaced_replay =
-      c->source == SourceType::kReplay && c->replay.pacing == ReplayPacing::kAsFastAsPossible;
-  if (c->drop_policy_auto) {
-    c->pipeline.policy = unpaced_replay ? DropPolicy::kLossless : DropPolicy::kNewestWins;
+PipelineOptions PipelineFor(const DaemonConfig& config, const CameraConfig& camera) {
+  PipelineOptions options = config.pipeline;
+  const bool unpaced_replay = camera.source == SourceType::kReplay &&
+                              camera.replay.pacing == ReplayPacing::kAsFastAsPossible;
+  if (config.drop_policy_auto) {
+    options.policy = unpaced_replay ? DropPolicy::kLossless : DropPolicy::kNewestWins;
   }
-  if (c->extraction_auto) {
+  if (config.extraction_auto) {
     // Measured in docs/daemon.md ("Extraction on two cores"): two threads on each frame give the
     // lowest latency, which a source with a clock wants (a camera, a paced replay, whatever the
     // drop policy); two workers taking frames in turn give the most frames per second, which a
-    // replay at max wants, having no clock to keep.
-    c->pipeline.extract_workers = unpaced_replay ? 2 : 1;
-    c->pipeline.extract_threads = unpaced_replay ? 1 : 2;
+    // replay at max wants, having no clock to keep. Several cameras share the cores evenly, so
+    // that none waits on another's threads.
+    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const int share = std::clamp(cores / static_cast<int>(config.cameras.size()), 1, 2);
+    options.extract_workers = unpaced_replay ? share : 1;
+    options.extract_threads = unpaced_replay ? 1 : share;
   }
+  return options;
+}
+
+dds::PublisherOptions PublisherOptionsFor(const DaemonConfig& config, const CameraConfig& camera) {
+  dds::PublisherOptions options = config.dds;
+  options.camera = camera.name;
+  options.tf.camera_frame = camera.camera_frame;
+  options.tf.base_from_camera = camera.base_from_camera;
+  return options;
 }
 
 std::string CheckSourceDecoders(const DaemonConfig& config) {
-  if (config.source != SourceType::kReplay) return "";
-  const std::filesystem::path& path = config.replay.path;
-  std::error_code error;
-  if (!std::filesystem::is_regular_file(path, error) || path.extension() == ".txt") return "";
-  if (IsImageFile(path)) return "";  // PNG and JPEG need nothing; the others say so when read
-  std::string missing;
-  if (LoadOpenCvCodecs(&missing) != nullptr) return "";
-  return "source.replay.path " + path.string() + ": " + missing;
+  for (const CameraConfig& camera : config.cameras) {
+    if (camera.source != SourceType::kReplay) continue;
+    const std::filesystem::path& path = camera.replay.path;
+    std::error_code error;
+    if (!std::filesystem::is_regular_file(path, error) || path.extension() == ".txt") continue;
+    if (IsImageFile(path)) continue;  // PNG and JPEG need nothing; the others say so when read
+    std::string missing;
+    if (LoadOpenCvCodecs(&missing) != nullptr) continue;
+    return camera.field + "source.replay.path " + path.string() + ": " + missing;
+  }
+  return "";
 }
 
 }  // namespace sextant::daemon

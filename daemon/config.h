@@ -6,10 +6,12 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "sextant/capture/replay.h"
 #include "sextant/capture/v4l2.h"
 #include "sextant/core/camera.h"
+#include "sextant/core/rigid3.h"
 #include "sextant/dds/publisher.h"
 #include "sextant/localize/localizer.h"
 #include "sextant/pipeline/pipeline.h"
@@ -34,31 +36,43 @@ inline ReplayOptions DaemonReplayDefaults() {
   return options;
 }
 
-struct DaemonConfig {
-  std::filesystem::path file;  // where it was read from (empty: defaults)
-  std::string camera_name = "sextant";
-  std::filesystem::path map;
+// One camera: its name (the topics' prefix), its frame source, its lens and where it sits on
+// the body. The config's top level describes one camera; a `cameras:` list describes several.
+struct CameraConfig {
+  std::string name = "sextant";
   SourceType source = SourceType::kV4l2;
   V4l2Options v4l2;
   ReplayOptions replay = DaemonReplayDefaults();
-  bool exit_at_end = true;  // replay without loop: stop when it ends
+  bool exit_at_end = true;  // replay without loop: this camera's end lets the daemon stop
   // The intrinsics section (fx > 0): the camera, its size the source's; none: the map's
   // training camera (FrameCamera).
   std::optional<Camera> intrinsics;
+  std::string camera_frame;  // tf.camera_frame; empty: <name>_optical_frame
+  Rigid3 base_from_camera;   // tf.camera_in_base: the mounting on the body
+  std::string field;         // where it was configured, for errors: "" (top level) or "cameras[1]."
+};
+
+struct DaemonConfig {
+  std::filesystem::path file;  // where it was read from (empty: defaults)
+  std::filesystem::path map;
+  // At least one; one map, one DDS participant and one pipeline per camera.
+  std::vector<CameraConfig> cameras = {CameraConfig{}};
   // extractor.implementation "map" (the default): extract what the map was built with
   // (ExtractorOptionsFromInfo); otherwise localizer.extractor, which the map must match.
   bool extractor_from_map = true;
   LocalizerOptions localizer;
   TrackingOptions tracking;
+  // As configured; PipelineFor resolves it for each camera.
   PipelineOptions pipeline;
   // pipeline.drop_policy "auto" (the default): lossless for a replay paced "max", which has no
   // clock to keep up with, so every frame is tracked; newest_wins for a camera or a paced
-  // replay. An explicit newest_wins or lossless is kept (ResolveDropPolicy sets
-  // pipeline.policy).
+  // replay. An explicit newest_wins or lossless is kept.
   bool drop_policy_auto = true;
-  // pipeline.extract_workers and extract_threads "auto" (the default): one worker of two
-  // threads (the lowest latency).
+  // pipeline.extract_workers and extract_threads "auto" (the default): the cores shared out
+  // between the cameras (PipelineFor).
   bool extraction_auto = true;
+  // The publisher's options shared by every camera; camera, tf.camera_frame and
+  // tf.base_from_camera are each camera's (PublisherOptionsFor).
   DdsConfig dds;
   int status_period_ms = 1000;
   // SIGTERM: a stop that takes longer (a stage stuck in a driver or in DDS) is logged with what
@@ -70,30 +84,44 @@ struct DaemonConfig {
   void Check() const;
 };
 
+// A camera's pipeline: drop_policy auto from its source and pacing; extraction auto shares
+// the machine's cores (up to two per camera, at least one) between the cameras: with a clock
+// (a camera, a paced replay) one worker of those threads (the lowest latency), without one (a
+// replay at max) that many workers of one thread (the most frames per second).
+PipelineOptions PipelineFor(const DaemonConfig& config, const CameraConfig& camera);
+// A camera's DDS publisher: the shared options with its name and frames.
+dds::PublisherOptions PublisherOptionsFor(const DaemonConfig& config, const CameraConfig& camera);
+
 // Throws InputError "FILE:LINE: FIELD: problem" for a missing file, YAML syntax, an unknown key,
 // a wrong type or a value out of range.
 DaemonConfig LoadConfig(const std::filesystem::path& file);
 // The same from text; `file` names it in errors and anchors relative paths.
 DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& file);
 
+// A camera of the command line: each --replay or --device starts one; --camera-name names
+// the one before it (a name before any source names the first).
+struct CameraOverride {
+  std::optional<std::filesystem::path> replay;
+  std::optional<std::string> device;  // a V4L2 camera (or fake:...)
+  std::optional<std::string> name;
+};
+
 // The command line's overrides of the file (empty / unset: keep the file's value).
 struct Overrides {
-  std::optional<std::filesystem::path> map, replay;
-  std::optional<std::string> device;  // a V4L2 camera (or fake:...) instead of the config's source
-  std::optional<std::string> fps;     // "N" or "max"
+  std::optional<std::filesystem::path> map;
+  // Sources replace the config's cameras, in order: each new camera starts from the config's
+  // camera at its position (the last one past the end). A name alone renames the only camera.
+  std::vector<CameraOverride> cameras;
+  std::optional<std::string> fps;  // "N" or "max"
   std::optional<int> dds_domain;
-  std::optional<std::string> camera_name;
   std::optional<std::string> log_level;
   std::optional<int> wait_for_readers;
 };
-// Throws InputError naming the option. Resolves the drop policy again (--fps max).
+// Throws InputError naming the option.
 void ApplyOverrides(const Overrides& overrides, DaemonConfig* config);
 
 // For --check-config: a replay of a video file decodes through the OpenCV codecs plugin, which
-// must load. "" when the source has what it needs; else what is missing.
+// must load. "" when every camera's source has what it needs; else what is missing.
 std::string CheckSourceDecoders(const DaemonConfig& config);
-// pipeline.policy from drop_policy_auto, the source and its pacing; then the extraction's
-// workers and threads from extraction_auto and the policy.
-void ResolveDropPolicy(DaemonConfig* config);
 
 }  // namespace sextant::daemon

@@ -4,8 +4,10 @@
 #include <signal.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <limits>
 #include <memory>
 #include <optional>
 
@@ -15,6 +17,7 @@
 #include "notifier.h"
 #include "sextant/core/clock.h"
 #include "sextant/core/error.h"
+#include "sextant/dds/participant.h"
 #include "sextant/dds/publisher.h"
 #include "sextant/dds/topics.h"
 #include "sextant/localize/frame_camera.h"
@@ -32,10 +35,190 @@ double SecondsBetween(Clock::time_point from, Clock::time_point to) {
   return std::chrono::duration<double>(to - from).count();
 }
 
+// One camera: its source, pipeline, DDS writers and reports. The daemon's main thread drives
+// it; its pipeline's threads are its own, so that one camera's stall or loss leaves the others
+// running.
+class CameraTracker {
+ public:
+  CameraTracker(const DaemonConfig& config, const CameraConfig& camera,
+                std::shared_ptr<dds::Participant> participant)
+      : config_(config),
+        camera_(camera),
+        pipeline_options_(PipelineFor(config, camera)),
+        status_(config, camera.name) {
+    publisher_ =
+        dds::Publisher::Create(PublisherOptionsFor(config, camera), std::move(participant));
+    const std::string& name = camera.name;
+    spdlog::info("DDS domain {}: publishing rt/{}/pose, rt/{}/pose_cov, {}/camera_pose, {}/status",
+                 config.dds.domain, name, name, name, name);
+  }
+
+  void OpenSource() {
+    source_ = daemon::OpenSource(camera_, pipeline_options_.policy);
+    spdlog::info("{}source: {}", Prefix(), source_->Describe());
+  }
+
+  // This camera's localizer for a freshly read map (on the loader's thread), sized for its
+  // frames.
+  std::unique_ptr<Localizer> BuildLocalizer(const std::shared_ptr<const KeypointMap>& map,
+                                            Camera* camera) const {
+    *camera = FrameCamera(*map, camera_.intrinsics ? &*camera_.intrinsics : nullptr,
+                          source_->width(), source_->height());
+    auto localizer = std::make_unique<Localizer>(map, LocalizerOptionsFor(config_, *map));
+    localizer->Reserve(static_cast<std::size_t>(config_.pipeline.max_keypoints), *camera);
+    return localizer;
+  }
+
+  // The pipeline, made for the first map (not started). Returns its locate stage.
+  LocateStage* MakePipeline(const KeypointMap& map, std::unique_ptr<Localizer> localizer,
+                            const Camera& camera) {
+    sink_ = std::make_unique<DdsSink>(publisher_.get());
+    PipelineOptions options = pipeline_options_;
+    options.before_stage = StallHookFromEnvironment();
+    const LocalizerOptions localizer_options = LocalizerOptionsFor(config_, map);
+    auto locate = std::make_unique<LocateStage>(std::move(localizer), camera, config_.tracking);
+    LocateStage* stage = locate.get();
+    pipeline_ = std::make_unique<Pipeline>(
+        options, source_.get(),
+        MakeExtractStages(localizer_options.extractor, options.extract_workers,
+                          options.extract_threads),
+        std::move(locate), sink_.get());
+    return stage;
+  }
+
+  void Start() {
+    pipeline_->Start();
+    spdlog::info("{}tracking started ({} policy, {} extract worker(s) of {} thread(s))", Prefix(),
+                 pipeline_options_.policy == DropPolicy::kLossless ? "lossless" : "newest-wins",
+                 pipeline_options_.extract_workers, pipeline_options_.extract_threads);
+  }
+
+  // The map in use, for RViz and the view under the moving camera (latched).
+  void PublishMapPoints(const KeypointMap& map) {
+    if (!config_.dds.publish_map_points) return;
+    if (publisher_->PublishMapPoints(map.positions)) {
+      spdlog::info("published the map's {} keypoints on {}", map.size(),
+                   dds::MapPointsTopic(camera_.name));
+    }
+  }
+
+  // An initial pose from rt/initialpose guides the next frame's matching. One that comes before
+  // the pipeline waits for it.
+  void TakeInitialPose() {
+    dds::InitialPose pose;
+    if (publisher_->TakeInitialPose(&pose)) pending_prior_ = pose.world_from_cam.Inverse();
+    if (pending_prior_ && pipeline_) {
+      pipeline_->locate().OfferPrior(*pending_prior_);
+      pending_prior_.reset();
+      message_ = "initial pose received: the next frame is matched near it";
+      spdlog::info("{}{}", Prefix(), message_);
+    }
+  }
+
+  void ReadLast() {
+    if (sink_) sink_->last().TakeNewest(&last_);
+  }
+
+  std::optional<Stage> Stalled() const {
+    return pipeline_ ? pipeline_->Stalled(MonotonicNs()) : std::nullopt;
+  }
+  bool Finished() const { return pipeline_ && pipeline_->Finished(); }
+
+  // The status and diagnostics of one period; returns the systemd STATUS part.
+  std::string Report(const StatusInputs& shared, std::optional<Stage> stalled) {
+    const StatusInputs in = Inputs(shared, stalled);
+    const std::string state = status_.State(in);
+    publisher_->PublishStatus(status_.Status(state, in, Clock::now()));
+    if (config_.dds.publish_diagnostics)
+      publisher_->PublishDiagnostics(status_.Diagnostics(state, in));
+    return fmt::format("{}{} {:.1f} fps, {} poses",
+                       config_.cameras.size() > 1 ? camera_.name + " " : "", state, status_.fps(),
+                       last_.published);
+  }
+
+  // A state of the daemon's own (starting, stopping) rather than of the tracking.
+  void PublishStatus(const std::string& state, const StatusInputs& shared) {
+    publisher_->PublishStatus(status_.Status(state, Inputs(shared, std::nullopt), Clock::now()));
+  }
+
+  void StopPipeline() {
+    if (!pipeline_) return;
+    pipeline_->Stop();
+    ReadLast();
+  }
+
+  void LogSummary(double seconds) const {
+    if (!pipeline_) return;
+    const PipelineCounters c = pipeline_->Counters();
+    spdlog::info(
+        "{}stopped after {:.1f} s: {} frames captured, {} poses published ({} tracked: {} ok, {} "
+        "weak; {} lost), drops capture {} extract {} locate {} publish {}, {} frames skipped "
+        "by the source",
+        Prefix(), seconds, c.stages[0].processed, last_.published, last_.ok + last_.weak, last_.ok,
+        last_.weak, last_.published - last_.ok - last_.weak, c.stages[0].dropped,
+        c.stages[1].dropped, c.stages[2].dropped, c.stages[3].dropped, c.read_skipped);
+    if (sink_->failures() > 0) {
+      spdlog::warn("{}{} pose samples refused by DDS", Prefix(), sink_->failures());
+    }
+  }
+
+  // Deletes the pipeline, then the DDS writers (the participant goes with the last camera).
+  void DeletePipeline() { pipeline_.reset(); }
+  void DeletePublisher() { publisher_.reset(); }
+
+  dds::Publisher& publisher() { return *publisher_; }
+  const Pipeline* pipeline() const { return pipeline_.get(); }
+  const LastFrame& last() const { return last_; }
+  const std::string& name() const { return camera_.name; }
+  bool exit_at_end() const { return camera_.exit_at_end; }
+  void SetMessage(const std::string& message) { message_ = message; }
+
+ private:
+  std::string Prefix() const { return config_.cameras.size() > 1 ? camera_.name + ": " : ""; }
+
+  StatusInputs Inputs(const StatusInputs& shared, std::optional<Stage> stalled) const {
+    StatusInputs in = shared;
+    in.stalled = stalled;
+    if (source_) {
+      in.source_state = source_->state();
+      in.source = source_->Describe();
+      in.source_error = source_->last_error();
+    }
+    in.last = last_;
+    if (pipeline_) in.counters = pipeline_->Counters();
+    in.message = message_;
+    if (!config_.dds.tf.odom_frame.empty()) {
+      in.odometry_received = publisher_->odometry_received();
+      in.tf_skipped = publisher_->tf_skipped();
+    }
+    return in;
+  }
+
+  static LocalizerOptions LocalizerOptionsFor(const DaemonConfig& config, const KeypointMap& map) {
+    LocalizerOptions options = config.localizer;
+    if (config.extractor_from_map) {
+      options.extractor = ExtractorOptionsFromInfo(map.extractor);
+      options.extractor.max_features = config.localizer.extractor.max_features;
+    }
+    return options;
+  }
+
+  const DaemonConfig& config_;
+  const CameraConfig& camera_;
+  const PipelineOptions pipeline_options_;
+  StatusReporter status_;
+  std::unique_ptr<dds::Publisher> publisher_;
+  std::unique_ptr<FrameSource> source_;
+  std::unique_ptr<DdsSink> sink_;
+  std::unique_ptr<Pipeline> pipeline_;
+  std::optional<Rigid3> pending_prior_;  // an initial pose that came before the pipeline
+  LastFrame last_;
+  std::string message_;
+};
+
 class Daemon {
  public:
-  Daemon(const DaemonConfig& config, Notifier* notifier)
-      : config_(config), service_(notifier), status_(config) {}
+  Daemon(const DaemonConfig& config, Notifier* notifier) : config_(config), service_(notifier) {}
 
   int Run() {
     start_ = Clock::now();
@@ -45,26 +228,26 @@ class Daemon {
     for (int s : {SIGTERM, SIGINT, SIGHUP}) sigaddset(&signals_, s);
     pthread_sigmask(SIG_BLOCK, &signals_, nullptr);
 
-    dds::PublisherOptions dds_options = config_.dds;
-    dds_options.camera = config_.camera_name;
-    publisher_ = dds::Publisher::Create(dds_options);
+    // One participant for every camera: one discovery, one set of sockets.
+    dds::ParticipantOptions participant;
+    participant.domain = config_.dds.domain;
+    participant.profiles = config_.dds.profiles;
+    participant.allow_lan = config_.dds.allow_lan;
+    participant.name = "sextant/" + config_.cameras.front().name;
+    {
+      const std::shared_ptr<dds::Participant> shared = dds::Participant::Create(participant);
+      for (const CameraConfig& camera : config_.cameras) {
+        cameras_.push_back(std::make_unique<CameraTracker>(config_, camera, shared));
+      }
+    }
     startup_.dds = Clock::now();
-    const std::string& name = config_.camera_name;
-    spdlog::info("DDS domain {}: publishing rt/{}/pose, rt/{}/pose_cov, {}/camera_pose, {}/status",
-                 config_.dds.domain, name, name, name, name);
-    source_ = OpenSource(config_);
+    for (auto& camera : cameras_) camera->OpenSource();
     startup_.source = Clock::now();
-    spdlog::info("source: {}", source_->Describe());
-    // The loader's thread builds each map's localizer, sized for this source's frames.
-    const int width = source_->width(), height = source_->height();
+    // The loader's thread builds each map's localizers, one per camera, on the one map.
     loader_ = std::make_unique<MapLoader>(
-        config_.map,
-        [this, width, height](const std::shared_ptr<const KeypointMap>& map, Camera* camera) {
-          *camera =
-              FrameCamera(*map, config_.intrinsics ? &*config_.intrinsics : nullptr, width, height);
-          auto localizer = std::make_unique<Localizer>(map, LocalizerOptionsFor(*map));
-          localizer->Reserve(static_cast<std::size_t>(config_.pipeline.max_keypoints), *camera);
-          return localizer;
+        config_.map, cameras_.size(),
+        [this](const std::shared_ptr<const KeypointMap>& map, std::size_t index, Camera* camera) {
+          return cameras_[index]->BuildLocalizer(map, camera);
         });
     spdlog::info("loading the map {}", config_.map.string());
     loader_->Request();
@@ -73,7 +256,7 @@ class Daemon {
   }
 
  private:
-  // Until a stop signal, the end of a replay (exit_at_end) or a first map that cannot be
+  // Until a stop signal, the end of every replay (exit_at_end) or a first map that cannot be
   // loaded; returns the exit code. Every pass takes at most ~50 ms in every phase, so that the
   // status keeps its period, the watchdog its pings and the signals their answer.
   int Loop() {
@@ -94,39 +277,54 @@ class Daemon {
       }
       if (std::optional<MapLoader::Result> result = loader_->Take()) {
         if (!swapper_) {
-          if (!StartPipeline(std::move(*result))) return 1;
+          if (!StartPipelines(std::move(*result))) return 1;
         } else {
-          message_ = swapper_->Offer(std::move(*result));
+          SetMessage(swapper_->Offer(std::move(*result)));
         }
         if (!loader_->busy()) service_.OnLoaderIdle();
       }
       if (phase_ == Phase::kWaitingForReaders) MaybeStartTracking();
       if (swapper_) {
-        if (std::shared_ptr<const KeypointMap> in_use = swapper_->Follow(&message_)) {
-          PublishMapPoints(*in_use);
+        std::string message;
+        if (std::shared_ptr<const KeypointMap> in_use = swapper_->Follow(&message)) {
+          SetMessage(message);
+          for (auto& camera : cameras_) camera->PublishMapPoints(*in_use);
         }
       }
-      TakeInitialPose();
-      ReadLast();
-      if (service_.OnPublished(last_.published)) LogStartup();
+      std::uint64_t published = 0;
+      for (auto& camera : cameras_) {
+        camera->TakeInitialPose();
+        camera->ReadLast();
+        published += camera->last().published;
+      }
+      if (service_.OnPublished(published)) LogStartup();
       const auto now = Clock::now();
-      const std::optional<Stage> stalled =
-          pipeline_ ? pipeline_->Stalled(MonotonicNs()) : std::nullopt;
-      service_.Tick(now, stalled.has_value());
+      std::vector<std::optional<Stage>> stalled;
+      for (const auto& camera : cameras_) stalled.push_back(camera->Stalled());
+      // systemd restarts the daemon only when no camera is left working: one camera stuck in its
+      // driver must not take the others down with it (its state says "stalled").
+      service_.Tick(now, std::all_of(stalled.begin(), stalled.end(),
+                                     [](const auto& stage) { return stage.has_value(); }));
       if (now >= next_status) {
         Report(stalled);
         next_status = now + status_period;
       }
-      if (config_.exit_at_end && phase_ == Phase::kRunning && pipeline_->Finished()) {
+      if (phase_ == Phase::kRunning && EveryReplayEnded()) {
         spdlog::info("the replay ended");
         return 0;
       }
     }
   }
 
-  // The first map: the pipeline is made for it. False when it cannot be used.
-  bool StartPipeline(MapLoader::Result result) {
-    if (!result.localizer) {
+  bool EveryReplayEnded() const {
+    return std::all_of(cameras_.begin(), cameras_.end(), [](const auto& camera) {
+      return camera->exit_at_end() && camera->Finished();
+    });
+  }
+
+  // The first map: every camera's pipeline is made for it. False when it cannot be used.
+  bool StartPipelines(MapLoader::Result result) {
+    if (result.localizers.empty()) {
       spdlog::error("{}", result.error);
       return false;
     }
@@ -137,54 +335,29 @@ class Daemon {
     startup_.map_read_s = result.read_seconds;
     startup_.index_s = result.seconds - result.read_seconds;
     startup_.map_ready = Clock::now();
-    sink_ = std::make_unique<DdsSink>(publisher_.get());
-    PipelineOptions pipeline_options = config_.pipeline;
-    pipeline_options.before_stage = StallHookFromEnvironment();
-    const LocalizerOptions localizer_options = LocalizerOptionsFor(map);
-    const Camera camera = result.camera;
-    auto locate =
-        std::make_unique<LocateStage>(std::move(result.localizer), camera, config_.tracking);
-    swapper_ = std::make_unique<MapSwapper>(result, locate.get());
-    pipeline_ = std::make_unique<Pipeline>(
-        pipeline_options, source_.get(),
-        MakeExtractStages(localizer_options.extractor, pipeline_options.extract_workers,
-                          pipeline_options.extract_threads),
-        std::move(locate), sink_.get());
+    std::vector<LocateStage*> locates;
+    for (std::size_t i = 0; i < cameras_.size(); ++i) {
+      locates.push_back(
+          cameras_[i]->MakePipeline(map, std::move(result.localizers[i]), result.cameras[i]));
+    }
+    swapper_ = std::make_unique<MapSwapper>(result, std::move(locates));
     phase_ = Phase::kWaitingForReaders;
     readers_deadline_ =
         Clock::now() + std::chrono::duration_cast<Clock::duration>(
                            std::chrono::duration<double>(config_.dds.wait_for_readers_s));
-    PublishMapPoints(map);
+    for (auto& camera : cameras_) camera->PublishMapPoints(map);
     MaybeStartTracking();
     return true;
   }
 
-  // The map in use, for RViz and the view under the moving camera (latched).
-  void PublishMapPoints(const KeypointMap& map) {
-    if (!config_.dds.publish_map_points) return;
-    if (publisher_->PublishMapPoints(map.positions)) {
-      spdlog::info("published the map's {} keypoints on {}", map.size(),
-                   dds::MapPointsTopic(config_.camera_name));
-    }
-  }
-
-  // An initial pose from rt/initialpose guides the next frame's matching. One that comes before
-  // the pipeline waits for it.
-  void TakeInitialPose() {
-    dds::InitialPose pose;
-    if (publisher_->TakeInitialPose(&pose)) pending_prior_ = pose.world_from_cam.Inverse();
-    if (pending_prior_ && pipeline_) {
-      pipeline_->locate().OfferPrior(*pending_prior_);
-      pending_prior_.reset();
-      message_ = "initial pose received: the next frame is matched near it";
-      spdlog::info("{}", message_);
-    }
-  }
-
-  // Tracking starts once enough pose readers have matched (deterministic replays), or at once.
+  // Tracking starts once every camera has enough pose readers matched (deterministic replays),
+  // or at once; all cameras together.
   void MaybeStartTracking() {
     const int wanted = config_.dds.wait_for_readers;
-    const int matched = publisher_->matched_pose_readers();
+    int matched = std::numeric_limits<int>::max();
+    for (auto& camera : cameras_) {
+      matched = std::min(matched, camera->publisher().matched_pose_readers());
+    }
     if (wanted > 0 && matched < wanted) {
       if (Clock::now() <= readers_deadline_) return;
       spdlog::warn("{} of {} pose readers matched after {} s: starting anyway", matched, wanted,
@@ -192,99 +365,84 @@ class Daemon {
     } else if (wanted > 0) {
       spdlog::info("{} pose reader(s) matched", matched);
     }
-    pipeline_->Start();
+    for (auto& camera : cameras_) camera->Start();
     startup_.tracking = Clock::now();
     phase_ = Phase::kRunning;
-    spdlog::info("tracking started ({} policy)",
-                 config_.pipeline.policy == DropPolicy::kLossless ? "lossless" : "newest-wins");
   }
 
-  // The way out, from any phase: the pipeline drained, a final status, the DDS participant
+  // The way out, from any phase: the pipelines drained, a final status, the DDS participant
   // deleted. A map still loading cannot be interrupted (a large KD-tree is built in one call);
   // it holds nothing but memory, so the process ends without waiting for it.
   int Stop(int code) {
     service_.Stopping();
-    StopGuard guard(pipeline_.get(), config_.stop_timeout_ms);
-    if (pipeline_) {
-      guard.Step("stopping the pipeline");
-      pipeline_->Stop();
-      ReadLast();
-    }
+    std::vector<std::pair<std::string, const Pipeline*>> pipelines;
+    for (const auto& camera : cameras_) pipelines.emplace_back(camera->name(), camera->pipeline());
+    StopGuard guard(std::move(pipelines), config_.stop_timeout_ms);
+    guard.Step("stopping the pipeline");
+    for (auto& camera : cameras_) camera->StopPipeline();
     guard.Step("publishing the final status");
     PublishStatus("stopping");
-    publisher_->FlushStatus(0.3);  // reliable readers get the final status before we vanish
-    if (pipeline_) LogSummary();
+    // Reliable readers get the final status before we vanish.
+    for (auto& camera : cameras_) camera->publisher().FlushStatus(0.3);
+    const double seconds = SecondsBetween(start_, Clock::now());
+    for (const auto& camera : cameras_) camera->LogSummary(seconds);
     guard.Step("deleting the pipeline", true);
     swapper_.reset();
-    pipeline_.reset();
+    for (auto& camera : cameras_) camera->DeletePipeline();
     guard.Step("deleting the DDS participant");
-    publisher_.reset();  // deletes the participant: no DDS state left behind
+    // The participant goes with the last camera: no DDS state left behind.
+    for (auto& camera : cameras_) camera->DeletePublisher();
     if (loader_->loading()) {
       spdlog::info("exiting with a map load unfinished");
       spdlog::default_logger()->flush();
       std::_Exit(code);
     }
     guard.Step("stopping the map loader");
-    loader_.reset();
+    loader_.reset();  // before the cameras its builder reads
+    cameras_.clear();
     return code;
   }
 
-  LocalizerOptions LocalizerOptionsFor(const KeypointMap& map) const {
-    LocalizerOptions options = config_.localizer;
-    if (config_.extractor_from_map) {
-      options.extractor = ExtractorOptionsFromInfo(map.extractor);
-      options.extractor.max_features = config_.localizer.extractor.max_features;
-    }
-    return options;
+  void SetMessage(const std::string& message) {
+    for (auto& camera : cameras_) camera->SetMessage(message);
   }
 
-  void ReadLast() {
-    if (sink_) sink_->last().TakeNewest(&last_);
-  }
-
-  StatusInputs Inputs(std::optional<Stage> stalled) const {
+  // What every camera's report shares: the map and the uptime.
+  StatusInputs SharedInputs() const {
     StatusInputs in;
-    in.stalled = stalled;
-    if (source_) {
-      in.source_state = source_->state();
-      in.source = source_->Describe();
-      in.source_error = source_->last_error();
-    }
-    in.last = last_;
-    if (pipeline_) in.counters = pipeline_->Counters();
     if (swapper_) {
       in.map_id = swapper_->map_id();
       in.pending_map_id = swapper_->pending_id();
     }
-    in.message = message_;
     in.map_loading = loader_ && loader_->busy();
     in.uptime_s = SecondsBetween(start_, Clock::now());
-    if (!config_.dds.tf.odom_frame.empty()) {
-      in.odometry_received = publisher_->odometry_received();
-      in.tf_skipped = publisher_->tf_skipped();
-    }
     return in;
   }
 
-  void Report(std::optional<Stage> stalled) {
-    const StatusInputs in = Inputs(stalled);
-    const std::string state = status_.State(in);
-    publisher_->PublishStatus(status_.Status(state, in, Clock::now()));
-    if (config_.dds.publish_diagnostics)
-      publisher_->PublishDiagnostics(status_.Diagnostics(state, in));
-    service_.Status(fmt::format("{} {:.1f} fps, {} poses", state, status_.fps(), last_.published));
+  void Report(const std::vector<std::optional<Stage>>& stalled) {
+    const StatusInputs shared = SharedInputs();
+    std::string line;
+    for (std::size_t i = 0; i < cameras_.size(); ++i) {
+      line += (i == 0 ? "" : "; ") + cameras_[i]->Report(shared, stalled[i]);
+    }
+    service_.Status(line);
   }
 
-  // A state of the daemon's own (starting, stopping) rather than of the tracking.
   void PublishStatus(const std::string& state) {
-    publisher_->PublishStatus(status_.Status(state, Inputs(std::nullopt), Clock::now()));
+    const StatusInputs shared = SharedInputs();
+    for (auto& camera : cameras_) camera->PublishStatus(state, shared);
   }
 
   // Where the time from start to the first pose went: a restart after a watchdog kill costs
   // this much tracking.
   void LogStartup() const {
+    std::int64_t first_ns = std::numeric_limits<std::int64_t>::max();
+    for (const auto& camera : cameras_) {
+      if (camera->last().published > 0)
+        first_ns = std::min(first_ns, camera->last().first_publish_ns);
+    }
     // The sink stamps the first pose with the same steady clock.
-    const Clock::time_point now{std::chrono::nanoseconds(last_.first_publish_ns)};
+    const Clock::time_point now{std::chrono::nanoseconds(first_ns)};
     spdlog::info(
         "first frame published: ready {:.3f} s after start (DDS participant {:.3f} s, source "
         "{:.3f} s, map read {:.3f} s and indexed {:.3f} s on the loader's thread, waiting for "
@@ -295,24 +453,10 @@ class Daemon {
         SecondsBetween(startup_.tracking, now));
   }
 
-  void LogSummary() {
-    const PipelineCounters c = pipeline_->Counters();
-    spdlog::info(
-        "stopped after {:.1f} s: {} frames captured, {} poses published ({} tracked: {} ok, {} "
-        "weak; {} lost), drops capture {} extract {} locate {} publish {}, {} frames skipped "
-        "by the source",
-        SecondsBetween(start_, Clock::now()), c.stages[0].processed, last_.published,
-        last_.ok + last_.weak, last_.ok, last_.weak, last_.published - last_.ok - last_.weak,
-        c.stages[0].dropped, c.stages[1].dropped, c.stages[2].dropped, c.stages[3].dropped,
-        c.read_skipped);
-    if (sink_->failures() > 0) spdlog::warn("{} pose samples refused by DDS", sink_->failures());
-  }
-
   enum class Phase { kLoading, kWaitingForReaders, kRunning };
 
   const DaemonConfig& config_;
   ServiceState service_;
-  StatusReporter status_;
   Phase phase_ = Phase::kLoading;
   sigset_t signals_{};
   Clock::time_point start_;
@@ -320,16 +464,10 @@ class Daemon {
     Clock::time_point dds, source, map_ready, tracking;
     double map_read_s = 0, index_s = 0;
   } startup_;
-  std::unique_ptr<dds::Publisher> publisher_;
-  std::unique_ptr<FrameSource> source_;
+  std::vector<std::unique_ptr<CameraTracker>> cameras_;
   std::unique_ptr<MapLoader> loader_;
-  std::unique_ptr<DdsSink> sink_;
-  std::unique_ptr<MapSwapper> swapper_;  // once the first map made the pipeline
-  std::unique_ptr<Pipeline> pipeline_;
-  std::optional<Rigid3> pending_prior_;  // an initial pose that came before the pipeline
+  std::unique_ptr<MapSwapper> swapper_;  // once the first map made the pipelines
   Clock::time_point readers_deadline_;
-  LastFrame last_;
-  std::string message_;
 };
 
 }  // namespace

@@ -4,7 +4,10 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include <cstdio>
 #include <cstdlib>
+#include <string>
+#include <vector>
 
 #include "config.h"
 #include "daemon.h"
@@ -52,30 +55,60 @@ int main(int argc, char** argv) {
                                         sextant::kGitDescribe + ")");
   std::string config_file = "/etc/sextant/sextant.yaml";
   sextant::daemon::Overrides o;
-  std::string map, replay, device, fps, camera, level;
+  std::string map, fps, level;
+  std::vector<std::string> replays, devices, names;
   int domain = -1, wait_for_readers = -1;
   bool check_only = false;
   app.add_option("-c,--config", config_file, "configuration file (YAML)")->capture_default_str();
   app.add_option("--map", map, "map file, instead of the config's `map`");
-  app.add_option("--replay", replay, "replay a folder, rgb.txt list or video instead of a camera");
-  app.add_option("--device", device,
-                 "V4L2 camera (or fake:FRAMES?... for the fake camera) instead of the config's "
-                 "source");
+  CLI::Option* replay = app.add_option("--replay", replays,
+                                       "replay a folder, rgb.txt list or video instead of a "
+                                       "camera; repeated: one camera each")
+                            ->expected(1)
+                            ->take_all();
+  CLI::Option* device =
+      app.add_option(
+             "--device", devices,
+             "V4L2 camera (or fake:FRAMES?... for the fake camera) instead of the config's source; "
+             "repeated: one camera each")
+          ->expected(1)
+          ->take_all();
   app.add_option("--fps", fps,
                  "replay (or camera) rate: a number, or 'max' for as fast as possible");
   app.add_option("--dds-domain", domain, "DDS domain id, instead of the config's dds.domain");
-  app.add_option("--camera-name", camera, "camera name (topic prefix), instead of the config's");
+  CLI::Option* name = app.add_option("--camera-name", names,
+                                     "camera name (topic prefix) of the --replay or --device "
+                                     "before it, instead of the config's")
+                          ->expected(1)
+                          ->take_all();
   app.add_option("--wait-for-readers", wait_for_readers,
                  "start tracking once N pose readers have matched (deterministic replays)");
   app.add_option("--log-level", level, "trace, debug, info, warn, error or off");
   app.add_flag("--check-config", check_only, "validate the configuration and exit");
   CLI11_PARSE(app, argc, argv);
   if (!map.empty()) o.map = map;
-  if (!replay.empty()) o.replay = replay;
-  if (!device.empty()) o.device = device;
+  // The cameras in command-line order: each source starts one, a name names the one before it.
+  std::size_t next_replay = 0, next_device = 0, next_name = 0;
+  for (const CLI::Option* option : app.parse_order()) {
+    if (option == replay || option == device) {
+      // A name given before any source waits for it.
+      const bool named_first =
+          o.cameras.size() == 1 && !o.cameras[0].replay && !o.cameras[0].device;
+      if (!named_first) o.cameras.emplace_back();
+      if (option == replay) o.cameras.back().replay = replays[next_replay++];
+      if (option == device) o.cameras.back().device = devices[next_device++];
+    } else if (option == name) {
+      if (o.cameras.empty()) o.cameras.emplace_back();
+      if (o.cameras.back().name) {
+        std::fprintf(stderr, "--camera-name: '%s' and '%s' both name camera %zu\n",
+                     o.cameras.back().name->c_str(), names[next_name].c_str(), o.cameras.size());
+        return 2;
+      }
+      o.cameras.back().name = names[next_name++];
+    }
+  }
   if (!fps.empty()) o.fps = fps;
   if (domain >= 0) o.dds_domain = domain;
-  if (!camera.empty()) o.camera_name = camera;
   if (!level.empty()) o.log_level = level;
   if (wait_for_readers >= 0) o.wait_for_readers = wait_for_readers;
 

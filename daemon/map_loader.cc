@@ -20,8 +20,11 @@ LoadedMap LoadMapFile(const std::filesystem::path& path) {
   return loaded;
 }
 
-MapLoader::MapLoader(std::filesystem::path path, Builder build)
-    : path_(std::move(path)), build_(std::move(build)), thread_([this] { Work(); }) {}
+MapLoader::MapLoader(std::filesystem::path path, std::size_t cameras, Builder build)
+    : path_(std::move(path)),
+      cameras_(cameras),
+      build_(std::move(build)),
+      thread_([this] { Work(); }) {}
 
 MapLoader::~MapLoader() {
   {
@@ -72,9 +75,12 @@ void MapLoader::Work() {
       result.loaded = LoadMapFile(path_);
       result.read_seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      result.localizer = build_(result.loaded.map, &result.camera);
+      result.cameras.resize(cameras_);
+      for (std::size_t i = 0; i < cameras_; ++i) {
+        result.localizers.push_back(build_(result.loaded.map, i, &result.cameras[i]));
+      }
     } catch (const std::exception& e) {
-      result.localizer.reset();
+      result.localizers.clear();
       result.error = e.what();
     }
     result.seconds =

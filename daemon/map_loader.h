@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "sextant/localize/localizer.h"
 #include "sextant/map/keypoint_map.h"
@@ -27,21 +28,23 @@ LoadedMap LoadMapFile(const std::filesystem::path& path);
 
 class MapLoader {
  public:
-  // What one load gave: a localizer ready for the first frame, or why the map was refused.
+  // What one load gave: a localizer for each camera, ready for its first frame (all on the
+  // one map in memory), or why the map was refused.
   struct Result {
     std::uint64_t generation = 0;  // counts the loads, from 1
     LoadedMap loaded;
-    std::unique_ptr<Localizer> localizer;  // null when refused
-    Camera camera;                         // the camera the localizer was sized for
-    std::string error;                     // why refused
-    double seconds = 0;                    // reading, parsing and building the localizer
-    double read_seconds = 0;               // of which reading and parsing the file
+    std::vector<std::unique_ptr<Localizer>> localizers;  // one per camera; empty when refused
+    std::vector<Camera> cameras;  // the cameras the localizers were sized for
+    std::string error;            // why refused
+    double seconds = 0;           // reading, parsing and building the localizer
+    double read_seconds = 0;      // of which reading and parsing the file
   };
-  // Builds the localizer of a freshly read map (on the loader's thread), or throws InputError.
-  using Builder =
-      std::function<std::unique_ptr<Localizer>(const std::shared_ptr<const KeypointMap>&, Camera*)>;
+  // Builds camera `index`'s localizer of a freshly read map (on the loader's thread), or throws
+  // InputError.
+  using Builder = std::function<std::unique_ptr<Localizer>(
+      const std::shared_ptr<const KeypointMap>&, std::size_t index, Camera*)>;
 
-  MapLoader(std::filesystem::path path, Builder build);
+  MapLoader(std::filesystem::path path, std::size_t cameras, Builder build);
   ~MapLoader();  // waits for a load in progress
   MapLoader(const MapLoader&) = delete;
   MapLoader& operator=(const MapLoader&) = delete;
@@ -60,6 +63,7 @@ class MapLoader {
   void Work();
 
   const std::filesystem::path path_;
+  const std::size_t cameras_;
   const Builder build_;
   mutable std::mutex mutex_;
   std::condition_variable wake_;

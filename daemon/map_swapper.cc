@@ -4,10 +4,10 @@
 #include <spdlog/spdlog.h>
 
 namespace sextant::daemon {
-MapSwapper::MapSwapper(const MapLoader::Result& first, LocateStage* locate)
-    : locate_(locate),
+MapSwapper::MapSwapper(const MapLoader::Result& first, std::vector<LocateStage*> locates)
+    : locates_(std::move(locates)),
       extractor_(first.loaded.map->extractor),
-      camera_(first.camera),
+      cameras_(first.cameras),
       map_id_(first.loaded.id) {}
 
 std::string MapSwapper::Offer(MapLoader::Result result) {
@@ -17,7 +17,7 @@ std::string MapSwapper::Offer(MapLoader::Result result) {
     refusal = fmt::format("the map was built with {} but sextantd extracts {}; restart it",
                           result.loaded.map->extractor.ToString(), extractor_.ToString());
   }
-  if (refusal.empty() && !(result.camera == camera_)) {
+  if (refusal.empty() && !(result.cameras == cameras_)) {
     refusal = "the map's training camera differs from the one in use; restart sextantd";
   }
   if (!refusal.empty()) {
@@ -25,13 +25,16 @@ std::string MapSwapper::Offer(MapLoader::Result result) {
     spdlog::error("{}", message);
     return message;
   }
-  auto swap = std::make_unique<LocateStage::LocalizerSwap>();
-  swap->localizer = std::move(result.localizer);
-  swap->generation = result.generation;
-  // A pending map that no frame took yet is replaced, and freed here, on the main thread.
-  if (std::unique_ptr<LocateStage::LocalizerSwap> replaced =
-          locate_->OfferLocalizer(std::move(swap))) {
-    spdlog::info("map {} replaced by a newer load before any frame used it", pending_id_);
+  bool replaced = false;
+  for (std::size_t i = 0; i < locates_.size(); ++i) {
+    auto swap = std::make_unique<LocateStage::LocalizerSwap>();
+    swap->localizer = std::move(result.localizers[i]);
+    swap->generation = result.generation;
+    // A pending map that no frame took yet is replaced, and freed here, on the main thread.
+    replaced = locates_[i]->OfferLocalizer(std::move(swap)) != nullptr || replaced;
+  }
+  if (replaced) {
+    spdlog::info("map {} replaced by a newer load before every camera used it", pending_id_);
   }
   pending_id_ = result.loaded.id;
   pending_map_ = result.loaded.map;
@@ -43,10 +46,12 @@ std::string MapSwapper::Offer(MapLoader::Result result) {
 }
 
 std::shared_ptr<const KeypointMap> MapSwapper::Follow(std::string* message) {
-  locate_->TakeRetired();
-  if (pending_generation_ == 0 || locate_->active_generation() != pending_generation_) {
-    return nullptr;
+  bool in_use = pending_generation_ != 0;
+  for (LocateStage* locate : locates_) {
+    locate->TakeRetired();
+    in_use = in_use && locate->active_generation() == pending_generation_;
   }
+  if (!in_use) return nullptr;
   map_id_ = pending_id_;
   pending_id_.clear();
   pending_generation_ = 0;

@@ -1,11 +1,13 @@
-// A map reloaded while sextantd tracks (SIGHUP): offered to the locate stage, which swaps it in
-// before its next frame, or refused with the old map kept when it cannot serve the running
-// pipeline (another extractor, another training camera). Runs on the main loop's thread.
+// A map reloaded while sextantd tracks (SIGHUP): offered to every camera's locate stage, each
+// of which swaps it in before its next frame, or refused for all of them with the old map kept
+// when it cannot serve the running pipelines (another extractor, another training camera).
+// Runs on the main loop's thread.
 #pragma once
 
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "map_loader.h"
 #include "sextant/pipeline/stages.h"
@@ -14,24 +16,25 @@ namespace sextant::daemon {
 
 class MapSwapper {
  public:
-  // The first map, with which the pipeline was made: its extractor and camera stay.
-  MapSwapper(const MapLoader::Result& first, LocateStage* locate);
+  // The first map, with which the pipelines were made (one locate stage per camera, in the
+  // result's order): its extractor and cameras stay.
+  MapSwapper(const MapLoader::Result& first, std::vector<LocateStage*> locates);
 
   // A later load: offered to the locate stage, or refused. Returns what happened, for the
   // status's message.
   std::string Offer(MapLoader::Result result);
-  // Frees the localizer a swap replaced (here, not on the locate thread). When the pending map
-  // came into use: returns it (to publish its keypoints) and sets *message.
+  // Frees the localizers a swap replaced (here, not on the locate threads). When the pending map
+  // came into use in every camera: returns it (to publish its keypoints) and sets *message.
   std::shared_ptr<const KeypointMap> Follow(std::string* message);
 
   const std::string& map_id() const { return map_id_; }
   const std::string& pending_id() const { return pending_id_; }
 
  private:
-  LocateStage* locate_;
+  const std::vector<LocateStage*> locates_;
   const ExtractorInfo
-      extractor_;  // the extract stage's; a reloaded map must have been built with it
-  const Camera camera_;
+      extractor_;  // the extract stages'; a reloaded map must have been built with it
+  const std::vector<Camera> cameras_;
   std::string map_id_;      // the map in use
   std::string pending_id_;  // a loaded map offered to the locate stage, not yet in use
   std::shared_ptr<const KeypointMap> pending_map_;

@@ -8,24 +8,24 @@
 namespace sextant::daemon {
 namespace {
 
-std::unique_ptr<V4l2Device> CreateDevice(const std::string& device) {
+std::unique_ptr<V4l2Device> CreateDevice(const CameraConfig& camera) {
   try {
-    return CreateV4l2DeviceFor(device);
+    return CreateV4l2DeviceFor(camera.v4l2.device);
   } catch (const InputError& e) {
-    throw InputError(std::string("source.v4l2.device: ") + e.what());
+    throw InputError(camera.field + "source.v4l2.device: " + e.what());
   }
 }
 
 }  // namespace
 
-std::unique_ptr<FrameSource> OpenSource(const DaemonConfig& config) {
-  if (config.source == SourceType::kReplay) {
+std::unique_ptr<FrameSource> OpenSource(const CameraConfig& camera, DropPolicy policy) {
+  if (camera.source == SourceType::kReplay) {
     // Lossless back-pressure promises every frame: the replay must not drop late ones.
-    ReplayOptions replay = config.replay;
-    replay.drop_late = replay.drop_late && config.pipeline.policy == DropPolicy::kNewestWins;
+    ReplayOptions replay = camera.replay;
+    replay.drop_late = replay.drop_late && policy == DropPolicy::kNewestWins;
     return OpenReplay(replay);
   }
-  return OpenV4l2(config.v4l2, CreateDevice(config.v4l2.device));
+  return OpenV4l2(camera.v4l2, CreateDevice(camera));
 }
 
 }  // namespace sextant::daemon

@@ -9,8 +9,8 @@
 
 namespace sextant::daemon {
 
-// Opens and starts it. Throws InputError naming the field (source.v4l2.device: ...) or the
-// device when it cannot.
-std::unique_ptr<FrameSource> OpenSource(const DaemonConfig& config);
+// Opens and starts a camera's source for a pipeline with `policy`. Throws InputError naming the
+// field (source.v4l2.device: ...) or the device when it cannot.
+std::unique_ptr<FrameSource> OpenSource(const CameraConfig& camera, DropPolicy policy);
 
 }  // namespace sextant::daemon

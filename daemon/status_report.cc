@@ -25,8 +25,8 @@ std::string StatusReporter::State(const StatusInputs& in) {
     const std::string stage(StageName(*in.stalled));
     // Once per stage and stall: a slow frame in one stage may run into a stall of the next.
     if (stall_logged_stage_ != stage) {
-      spdlog::error("the {} stage has been stuck on one frame for more than {} ms", stage,
-                    config_.pipeline.stall_timeout_ms);
+      spdlog::error("{}the {} stage has been stuck on one frame for more than {} ms", log_prefix_,
+                    stage, config_.pipeline.stall_timeout_ms);
       stall_logged_stage_ = stage;
     }
   } else {
@@ -34,10 +34,10 @@ std::string StatusReporter::State(const StatusInputs& in) {
   }
   if (state != last_state_) {
     if (state == "camera_lost" || state == "stalled") {
-      spdlog::warn("state: {}{}", state,
+      spdlog::warn("{}state: {}{}", log_prefix_, state,
                    in.source_error.empty() ? "" : " (" + in.source_error + ")");
     } else {
-      spdlog::info("state: {}", state);
+      spdlog::info("{}state: {}", log_prefix_, state);
     }
     last_state_ = state;
   }
@@ -76,7 +76,7 @@ dds::DiagnosticsSample StatusReporter::Diagnostics(const std::string& state,
                                                    const StatusInputs& in) const {
   dds::DiagnosticsSample d;
   d.stamp_ns = RealtimeNs();
-  d.name = "sextant: " + config_.camera_name;
+  d.name = "sextant: " + camera_;
   d.hardware_id = in.source;
   // The states are the status's: the last verdict (ok, weak, lost) or the daemon's own.
   if (state == "ok") {

@@ -38,7 +38,11 @@ std::string DaemonState(const StatusInputs& in);
 class StatusReporter {
  public:
   using Clock = std::chrono::steady_clock;
-  explicit StatusReporter(const DaemonConfig& config) : config_(config) {}
+  // Reports `camera` (its diagnostics' name); with several cameras its logs name it too.
+  StatusReporter(const DaemonConfig& config, std::string camera)
+      : config_(config),
+        camera_(std::move(camera)),
+        log_prefix_(config.cameras.size() > 1 ? camera_ + ": " : "") {}
 
   // The state of `in`, logged when it differs from the last one asked for (a stall once per
   // stage and stall).
@@ -52,6 +56,8 @@ class StatusReporter {
 
  private:
   const DaemonConfig& config_;
+  const std::string camera_;
+  const std::string log_prefix_;
   std::string last_state_;
   std::string stall_logged_stage_;  // the stage whose stall was logged; empty: none
   double fps_ = 0;

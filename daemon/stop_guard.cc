@@ -12,8 +12,8 @@
 
 namespace sextant::daemon {
 
-StopGuard::StopGuard(const Pipeline* pipeline, int timeout_ms)
-    : pipeline_(pipeline), timeout_ms_(timeout_ms), thread_([this] { Watch(); }) {}
+StopGuard::StopGuard(std::vector<std::pair<std::string, const Pipeline*>> pipelines, int timeout_ms)
+    : pipelines_(std::move(pipelines)), timeout_ms_(timeout_ms), thread_([this] { Watch(); }) {}
 
 StopGuard::~StopGuard() {
   {
@@ -24,10 +24,10 @@ StopGuard::~StopGuard() {
   thread_.join();
 }
 
-void StopGuard::Step(const char* step, bool pipeline_gone) {
+void StopGuard::Step(const char* step, bool pipelines_gone) {
   std::lock_guard lock(mutex_);
   step_ = step;
-  if (pipeline_gone) pipeline_ = nullptr;
+  if (pipelines_gone) pipelines_.clear();
 }
 
 void StopGuard::Watch() {
@@ -35,16 +35,21 @@ void StopGuard::Watch() {
   const auto timeout = std::chrono::milliseconds(timeout_ms_);
   if (wake_.wait_for(lock, timeout, [this] { return done_; })) return;
   std::string detail;
-  if (pipeline_ != nullptr) {
-    if (const std::optional<Stage> stalled = pipeline_->Stalled(MonotonicNs())) {
-      detail = fmt::format("stalled: {}; ", StageName(*stalled));
+  for (const auto& [camera, pipeline] : pipelines_) {
+    if (pipeline == nullptr) continue;
+    std::string stalled;
+    if (const std::optional<Stage> stage = pipeline->Stalled(MonotonicNs())) {
+      stalled = fmt::format("stalled: {}; ", StageName(*stage));
     }
     std::string running;
-    for (Stage stage : pipeline_->Unfinished()) {
+    for (Stage stage : pipeline->Unfinished()) {
       running += fmt::format("{}{}", running.empty() ? "" : ", ", StageName(stage));
     }
-    detail = " (" + detail + "threads still running: " + running + ")";
+    // One camera's as before; several, each named.
+    const std::string who = pipelines_.size() > 1 ? camera + ": " : "";
+    detail += (detail.empty() ? " (" : "; ") + who + stalled + "threads still running: " + running;
   }
+  if (!detail.empty()) detail += ")";
   spdlog::error("stop timed out after {} ms while {}{}; exiting with code 1", timeout_ms_, step_,
                 detail);
   spdlog::default_logger()->flush();

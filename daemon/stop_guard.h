@@ -6,7 +6,10 @@
 
 #include <condition_variable>
 #include <mutex>
+#include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "sextant/pipeline/pipeline.h"
 
@@ -14,19 +17,19 @@ namespace sextant::daemon {
 
 class StopGuard {
  public:
-  // `pipeline` (may be null) is asked which stages still run when the time is up.
-  StopGuard(const Pipeline* pipeline, int timeout_ms);
+  // `pipelines` (each camera's, named) are asked which stages still run when the time is up.
+  StopGuard(std::vector<std::pair<std::string, const Pipeline*>> pipelines, int timeout_ms);
   ~StopGuard();
   StopGuard(const StopGuard&) = delete;
   StopGuard& operator=(const StopGuard&) = delete;
-  // What the stop does now, for the message. `pipeline_gone`: the pipeline is about to be
-  // deleted, so it is no longer asked.
-  void Step(const char* step, bool pipeline_gone = false);
+  // What the stop does now, for the message. `pipelines_gone`: the pipelines are about to be
+  // deleted, so they are no longer asked.
+  void Step(const char* step, bool pipelines_gone = false);
 
  private:
   void Watch();
 
-  const Pipeline* pipeline_;
+  std::vector<std::pair<std::string, const Pipeline*>> pipelines_;
   const int timeout_ms_;
   std::mutex mutex_;
   std::condition_variable wake_;

@@ -85,3 +85,6 @@ if(SEXTANT_SANITIZE OR SEXTANT_TSAN)
   target_compile_definitions(test_daemon_end_to_end PRIVATE SEXTANT_SANITIZED)
   target_compile_definitions(test_daemon_signals PRIVATE SEXTANT_SANITIZED)
 endif()
+
+# Several cameras in one daemon: each as a lone daemon tracks it; one lost, the other unslowed.
+daemon_process_test(cameras cameras_test.cc 300)

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <thread>
 
 #include "sextant/core/error.h"
 #include "sextant/testing/build_paths.h"
@@ -12,6 +13,22 @@
 
 namespace sextant::daemon {
 namespace {
+
+// The pipeline of a config's first camera, as the daemon resolves it.
+PipelineOptions Resolved(const DaemonConfig& c) { return PipelineFor(c, c.cameras[0]); }
+
+CameraOverride Replay(const std::string& path, std::optional<std::string> name = std::nullopt) {
+  CameraOverride o;
+  o.replay = path;
+  o.name = std::move(name);
+  return o;
+}
+CameraOverride Device(const std::string& device, std::optional<std::string> name = std::nullopt) {
+  CameraOverride o;
+  o.device = device;
+  o.name = std::move(name);
+  return o;
+}
 
 class ConfigTest : public ::testing::Test {
  protected:
@@ -34,12 +51,12 @@ class ConfigTest : public ::testing::Test {
 // The shipped, commented config is complete and valid as it is.
 TEST_F(ConfigTest, ShippedConfigLoads) {
   const DaemonConfig c = LoadConfig(testing::SourceDir() / "config/sextant.yaml");
-  EXPECT_EQ(c.camera_name, "sextant");
+  EXPECT_EQ(c.cameras[0].name, "sextant");
   EXPECT_EQ(c.map, "/var/lib/sextant/map.smap");
-  EXPECT_EQ(c.source, SourceType::kV4l2);
-  EXPECT_EQ(c.v4l2.width, 640);
-  EXPECT_EQ(c.pipeline.policy, DropPolicy::kNewestWins);
-  EXPECT_TRUE(c.replay.drop_late);
+  EXPECT_EQ(c.cameras[0].source, SourceType::kV4l2);
+  EXPECT_EQ(c.cameras[0].v4l2.width, 640);
+  EXPECT_EQ(Resolved(c).policy, DropPolicy::kNewestWins);
+  EXPECT_TRUE(c.cameras[0].replay.drop_late);
   EXPECT_EQ(c.dds.profiles, testing::SourceDir() / "config/dds/sextant-loopback.xml");
 }
 
@@ -50,14 +67,14 @@ TEST_F(ConfigTest, ReadsValuesAndResolvesRelativePaths) {
       "  drop_policy: lossless\ndds:\n  domain: 42\n  profiles: ''\n  pose_reliability: "
       "best_effort\n"
       "matcher:\n  ratio: 0.7\n"));
-  EXPECT_EQ(c.camera_name, "cam2");
+  EXPECT_EQ(c.cameras[0].name, "cam2");
   EXPECT_EQ(c.map, scratch_.path() / "maps/desk.smap");
-  EXPECT_EQ(c.source, SourceType::kReplay);
-  EXPECT_EQ(c.replay.path, scratch_.path() / "video/rgb.txt");
-  EXPECT_EQ(c.replay.pacing, ReplayPacing::kAsFastAsPossible);
-  EXPECT_TRUE(c.replay.loop);
-  EXPECT_FALSE(c.replay.drop_late);
-  EXPECT_EQ(c.pipeline.policy, DropPolicy::kLossless);
+  EXPECT_EQ(c.cameras[0].source, SourceType::kReplay);
+  EXPECT_EQ(c.cameras[0].replay.path, scratch_.path() / "video/rgb.txt");
+  EXPECT_EQ(c.cameras[0].replay.pacing, ReplayPacing::kAsFastAsPossible);
+  EXPECT_TRUE(c.cameras[0].replay.loop);
+  EXPECT_FALSE(c.cameras[0].replay.drop_late);
+  EXPECT_EQ(Resolved(c).policy, DropPolicy::kLossless);
   EXPECT_EQ(c.dds.domain, 42);
   EXPECT_TRUE(c.dds.profiles.empty());
   EXPECT_EQ(c.dds.pose_reliability, dds::PoseReliability::kBestEffort);
@@ -76,9 +93,9 @@ TEST_F(ConfigTest, ReadsTheTfTreeAndTheRosInputs) {
   EXPECT_EQ(c.dds.tf.CameraFrame("desk"), "desk_optical_frame");
   EXPECT_EQ(c.dds.tf.odom_frame, "odom");
   EXPECT_EQ(c.dds.tf.base_frame, "base_link");
-  EXPECT_DOUBLE_EQ(c.dds.tf.base_from_camera.translation.z(), 0.5);
-  EXPECT_DOUBLE_EQ(c.dds.tf.base_from_camera.rotation.w(), -0.5);
-  EXPECT_DOUBLE_EQ(c.dds.tf.base_from_camera.rotation.y(), -0.5);
+  EXPECT_DOUBLE_EQ(c.cameras[0].base_from_camera.translation.z(), 0.5);
+  EXPECT_DOUBLE_EQ(c.cameras[0].base_from_camera.rotation.w(), -0.5);
+  EXPECT_DOUBLE_EQ(c.cameras[0].base_from_camera.rotation.y(), -0.5);
   EXPECT_DOUBLE_EQ(c.dds.tf.max_odom_age_s, 0.1);
   EXPECT_FALSE(c.dds.read_initial_pose);
   EXPECT_FALSE(c.dds.publish_diagnostics);
@@ -170,22 +187,23 @@ TEST_F(ConfigTest, ErrorsNameFileLineAndField) {
 
 TEST_F(ConfigTest, IntrinsicsOfEveryModelAsFieldsOrCalibratesText) {
   // The shipped config's intrinsics are 0: the map's camera.
-  EXPECT_FALSE(LoadConfig(testing::SourceDir() / "config/sextant.yaml").intrinsics.has_value());
+  EXPECT_FALSE(
+      LoadConfig(testing::SourceDir() / "config/sextant.yaml").cameras[0].intrinsics.has_value());
   const DaemonConfig fields = LoadConfig(
       Write("map: m.smap\nintrinsics:\n  model: OPENCV_FISHEYE\n  fx: 270\n  fy: 271\n"
             "  cx: 423.5\n  cy: 399.5\n  k1: -0.008\n  k2: 0.043\n  k3: -0.041\n  k4: 0.008\n"
             "  p1: 0\n  p2: 0\n"));
-  ASSERT_TRUE(fields.intrinsics.has_value());
-  EXPECT_EQ(fields.intrinsics->model, CameraModel::kOpenCVFisheye);
-  EXPECT_DOUBLE_EQ(fields.intrinsics->k4, 0.008);
+  ASSERT_TRUE(fields.cameras[0].intrinsics.has_value());
+  EXPECT_EQ(fields.cameras[0].intrinsics->model, CameraModel::kOpenCVFisheye);
+  EXPECT_DOUBLE_EQ(fields.cameras[0].intrinsics->k4, 0.008);
   const DaemonConfig text = LoadConfig(Write(
       "map: m.smap\nintrinsics: OPENCV_FISHEYE:270,271,423.5,399.5,-0.008,0.043,-0.041,0.008\n"));
-  EXPECT_EQ(*text.intrinsics, *fields.intrinsics);
+  EXPECT_EQ(*text.cameras[0].intrinsics, *fields.cameras[0].intrinsics);
   const DaemonConfig kinect = LoadConfig(
       Write("map: m.smap\nintrinsics: {fx: 517.3, fy: 516.5, cx: 318.6, cy: 255.3, k1: 0.2624, "
             "k2: -0.9531, p1: -0.0054, p2: 0.0026, k3: 1.1633}\n"));
-  EXPECT_EQ(kinect.intrinsics->model, CameraModel::kFullOpenCV);
-  EXPECT_DOUBLE_EQ(kinect.intrinsics->k3, 1.1633);
+  EXPECT_EQ(kinect.cameras[0].intrinsics->model, CameraModel::kFullOpenCV);
+  EXPECT_DOUBLE_EQ(kinect.cameras[0].intrinsics->k3, 1.1633);
   using ::testing::HasSubstr;
   EXPECT_THAT(ErrorOf("map: m.smap\nintrinsics:\n  model: FOV\n  fx: 300\n"),
               AllOf(HasSubstr("sextant.yaml:3: intrinsics.model: camera model FOV is not one "
@@ -205,28 +223,30 @@ TEST_F(ConfigTest, MissingFileIsAnError) {
 // so every frame is tracked; an explicit newest_wins is kept.
 TEST_F(ConfigTest, AnUnpacedReplayIsLosslessUnlessAskedOtherwise) {
   const std::string replay = "map: m.smap\nsource:\n  type: replay\n  replay:\n    path: v\n";
-  EXPECT_EQ(LoadConfig(Write(replay + "    pacing: max\n")).pipeline.policy, DropPolicy::kLossless);
-  EXPECT_EQ(LoadConfig(Write(replay + "    pacing: recorded\n")).pipeline.policy,
-            DropPolicy::kNewestWins);
-  EXPECT_EQ(LoadConfig(Write(replay + "    pacing: max\npipeline:\n  drop_policy: auto\n"))
-                .pipeline.policy,
+  EXPECT_EQ(Resolved(LoadConfig(Write(replay + "    pacing: max\n"))).policy,
             DropPolicy::kLossless);
+  EXPECT_EQ(Resolved(LoadConfig(Write(replay + "    pacing: recorded\n"))).policy,
+            DropPolicy::kNewestWins);
+  EXPECT_EQ(
+      Resolved(LoadConfig(Write(replay + "    pacing: max\npipeline:\n  drop_policy: auto\n")))
+          .policy,
+      DropPolicy::kLossless);
   DaemonConfig asked =
       LoadConfig(Write(replay + "    pacing: max\npipeline:\n  drop_policy: newest_wins\n"));
-  EXPECT_EQ(asked.pipeline.policy, DropPolicy::kNewestWins);
+  EXPECT_EQ(Resolved(asked).policy, DropPolicy::kNewestWins);
   // --fps on the command line decides too, in both directions.
   DaemonConfig c = LoadConfig(Write(replay));
-  EXPECT_EQ(c.pipeline.policy, DropPolicy::kNewestWins);
+  EXPECT_EQ(Resolved(c).policy, DropPolicy::kNewestWins);
   Overrides o;
   o.fps = "max";
   ApplyOverrides(o, &c);
-  EXPECT_EQ(c.pipeline.policy, DropPolicy::kLossless);
+  EXPECT_EQ(Resolved(c).policy, DropPolicy::kLossless);
   o.fps = "30";
   ApplyOverrides(o, &c);
-  EXPECT_EQ(c.pipeline.policy, DropPolicy::kNewestWins);
+  EXPECT_EQ(Resolved(c).policy, DropPolicy::kNewestWins);
   o.fps = "max";
   ApplyOverrides(o, &asked);
-  EXPECT_EQ(asked.pipeline.policy, DropPolicy::kNewestWins);
+  EXPECT_EQ(Resolved(asked).policy, DropPolicy::kNewestWins);
   EXPECT_NE(ErrorOf("map: m.smap\npipeline:\n  drop_policy: fastest\n")
                 .find("'fastest' is not one of: auto, newest_wins, lossless"),
             std::string::npos);
@@ -236,20 +256,20 @@ TEST_F(ConfigTest, AnUnpacedReplayIsLosslessUnlessAskedOtherwise) {
 TEST_F(ConfigTest, ExtractionIsAutoUnlessGiven) {
   const std::string replay = "map: m.smap\nsource:\n  type: replay\n  replay:\n    path: v\n";
   const DaemonConfig lossless = LoadConfig(Write(replay + "    pacing: max\n"));
-  EXPECT_EQ(lossless.pipeline.extract_workers, 2);  // throughput: frames in turn
-  EXPECT_EQ(lossless.pipeline.extract_threads, 1);
+  EXPECT_EQ(Resolved(lossless).extract_workers, 2);  // throughput: frames in turn
+  EXPECT_EQ(Resolved(lossless).extract_threads, 1);
   const DaemonConfig real_time = LoadConfig(Write(replay + "    pacing: fixed\n"));
-  EXPECT_EQ(real_time.pipeline.extract_workers, 1);  // latency: threads on one frame
-  EXPECT_EQ(real_time.pipeline.extract_threads, 2);
+  EXPECT_EQ(Resolved(real_time).extract_workers, 1);  // latency: threads on one frame
+  EXPECT_EQ(Resolved(real_time).extract_threads, 2);
   // A camera keeps its clock even when every frame must be kept.
   const DaemonConfig camera =
       LoadConfig(Write("map: m.smap\npipeline:\n  drop_policy: lossless\n"));
-  EXPECT_EQ(camera.pipeline.extract_workers, 1);
-  EXPECT_EQ(camera.pipeline.extract_threads, 2);
+  EXPECT_EQ(Resolved(camera).extract_workers, 1);
+  EXPECT_EQ(Resolved(camera).extract_threads, 2);
   const DaemonConfig given = LoadConfig(
       Write(replay + "    pacing: max\npipeline:\n  extract_workers: 3\n  extract_threads: 2\n"));
-  EXPECT_EQ(given.pipeline.extract_workers, 3);
-  EXPECT_EQ(given.pipeline.extract_threads, 2);
+  EXPECT_EQ(Resolved(given).extract_workers, 3);
+  EXPECT_EQ(Resolved(given).extract_threads, 2);
   EXPECT_NE(ErrorOf("map: m.smap\npipeline:\n  extract_workers: 2\n  extract_threads: auto\n")
                 .find(":4: pipeline.extract_threads: \"auto\" goes with auto"),
             std::string::npos);
@@ -262,21 +282,21 @@ TEST_F(ConfigTest, CommandLineOverrides) {
   DaemonConfig c = LoadConfig(Write("map: m.smap\n"));
   Overrides o;
   o.map = "/maps/other.smap";
-  o.replay = "/videos/run1";
+  o.cameras = {Replay("/videos/run1")};
   o.fps = "max";
   o.dds_domain = 7;
   o.wait_for_readers = 2;
   ApplyOverrides(o, &c);
   EXPECT_EQ(c.map, "/maps/other.smap");
   EXPECT_EQ(c.dds.wait_for_readers, 2);
-  EXPECT_EQ(c.source, SourceType::kReplay);
-  EXPECT_EQ(c.replay.path, "/videos/run1");
-  EXPECT_EQ(c.replay.pacing, ReplayPacing::kAsFastAsPossible);
+  EXPECT_EQ(c.cameras[0].source, SourceType::kReplay);
+  EXPECT_EQ(c.cameras[0].replay.path, "/videos/run1");
+  EXPECT_EQ(c.cameras[0].replay.pacing, ReplayPacing::kAsFastAsPossible);
   EXPECT_EQ(c.dds.domain, 7);
   o.fps = "25";
   ApplyOverrides(o, &c);
-  EXPECT_EQ(c.replay.pacing, ReplayPacing::kFixedRate);
-  EXPECT_DOUBLE_EQ(c.replay.fps, 25);
+  EXPECT_EQ(c.cameras[0].replay.pacing, ReplayPacing::kFixedRate);
+  EXPECT_DOUBLE_EQ(c.cameras[0].replay.fps, 25);
   o.fps = "fast";
   EXPECT_THROW(ApplyOverrides(o, &c), InputError);
   o.fps.reset();
@@ -288,17 +308,137 @@ TEST_F(ConfigTest, DeviceOverrideChoosesTheCameraAndExcludesAReplay) {
   DaemonConfig c =
       LoadConfig(Write("map: m.smap\nsource:\n  type: replay\n  replay:\n    path: v\n"));
   Overrides o;
-  o.device = "fake:frames/rgb.txt?paced=1";
+  o.cameras = {Device("fake:frames/rgb.txt?paced=1")};
   ApplyOverrides(o, &c);
-  EXPECT_EQ(c.source, SourceType::kV4l2);
-  EXPECT_EQ(c.v4l2.device, "fake:frames/rgb.txt?paced=1");
-  o.replay = "/videos/run1";
+  EXPECT_EQ(c.cameras[0].source, SourceType::kV4l2);
+  EXPECT_EQ(c.cameras[0].v4l2.device, "fake:frames/rgb.txt?paced=1");
+  o.cameras[0].replay = "/videos/run1";
   try {
     ApplyOverrides(o, &c);
     ADD_FAILURE() << "no InputError";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("--replay and --device"), std::string::npos) << e.what();
   }
+}
+
+// A cameras: list: each entry its own name, source, lens, frame and mounting; the rest shared.
+TEST_F(ConfigTest, ACameraListDescribesEachCamera) {
+  const DaemonConfig c = LoadConfig(Write(
+      "map: m.smap\ncameras:\n"
+      "  - name: front\n    source:\n      type: replay\n      replay: {path: a/rgb.txt, pacing: "
+      "max}\n"
+      "    camera_in_base: {x: 0.1, y: 0, z: 0.2, qx: 0, qy: 0, qz: 0, qw: 1}\n"
+      "  - name: back\n    source:\n      type: v4l2\n      v4l2: {device: /dev/video2, fps: 15}\n"
+      "    intrinsics: \"500,500,320,240\"\n    camera_frame: back_cam\n"
+      "tf:\n  base_frame: base_link\n"));
+  ASSERT_EQ(c.cameras.size(), 2u);
+  EXPECT_EQ(c.cameras[0].name, "front");
+  EXPECT_EQ(c.cameras[0].source, SourceType::kReplay);
+  EXPECT_EQ(c.cameras[0].replay.path, scratch_.path() / "a/rgb.txt");
+  EXPECT_DOUBLE_EQ(c.cameras[0].base_from_camera.translation.z(), 0.2);
+  EXPECT_FALSE(c.cameras[0].intrinsics.has_value());
+  EXPECT_EQ(c.cameras[1].name, "back");
+  EXPECT_EQ(c.cameras[1].source, SourceType::kV4l2);
+  EXPECT_EQ(c.cameras[1].v4l2.device, "/dev/video2");
+  EXPECT_EQ(c.cameras[1].v4l2.fps, 15);
+  EXPECT_EQ(c.cameras[1].v4l2.width, 640);  // the single camera's default
+  ASSERT_TRUE(c.cameras[1].intrinsics.has_value());
+  EXPECT_DOUBLE_EQ(c.cameras[1].intrinsics->fx, 500);
+  EXPECT_EQ(PublisherOptionsFor(c, c.cameras[1]).tf.CameraFrame("back"), "back_cam");
+  EXPECT_EQ(PublisherOptionsFor(c, c.cameras[0]).tf.CameraFrame("front"), "front_optical_frame");
+  EXPECT_EQ(PublisherOptionsFor(c, c.cameras[0]).tf.base_frame, "base_link");
+  // Each camera's pipeline from its own source: the replay at max is lossless, the camera not.
+  EXPECT_EQ(PipelineFor(c, c.cameras[0]).policy, DropPolicy::kLossless);
+  EXPECT_EQ(PipelineFor(c, c.cameras[1]).policy, DropPolicy::kNewestWins);
+}
+
+// Two cameras share the cores: neither takes threads the other needs.
+TEST_F(ConfigTest, CamerasShareTheCoresOfAutoExtraction) {
+  const std::string two =
+      "map: m.smap\ncameras:\n"
+      "  - name: a\n    source: {type: replay, replay: {path: a, pacing: fixed}}\n"
+      "  - name: b\n    source: {type: replay, replay: {path: b, pacing: max}}\n";
+  const DaemonConfig c = LoadConfig(Write(two));
+  const unsigned cores = std::max(2u, std::thread::hardware_concurrency());
+  const PipelineOptions paced = PipelineFor(c, c.cameras[0]);
+  const PipelineOptions unpaced = PipelineFor(c, c.cameras[1]);
+  EXPECT_EQ(paced.extract_workers, 1);
+  EXPECT_EQ(unpaced.extract_threads, 1);
+  EXPECT_GE(paced.extract_threads, 1);
+  EXPECT_LE(static_cast<unsigned>(paced.extract_threads + unpaced.extract_workers), cores);
+  // One camera alone keeps the measured two threads on each frame.
+  const DaemonConfig one =
+      LoadConfig(Write("map: m.smap\nsource: {type: replay, replay: {path: a, pacing: fixed}}\n"));
+  EXPECT_EQ(Resolved(one).extract_threads, 2);
+}
+
+TEST_F(ConfigTest, ACameraListRefusesAmbiguityWithTheFieldsPlace) {
+  const std::string entry = "  - name: a\n    source: {type: replay, replay: {path: a}}\n";
+  const std::string dup = ErrorOf("map: m.smap\ncameras:\n" + entry + entry);
+  EXPECT_NE(dup.find("cameras[1].name: 'a' is the name of another camera too"), std::string::npos)
+      << dup;
+  const std::string top = ErrorOf("map: m.smap\ncamera_name: x\ncameras:\n" + entry);
+  EXPECT_NE(top.find(":2: camera_name: with a cameras: list, each camera has its own"),
+            std::string::npos)
+      << top;
+  const std::string tf = ErrorOf("map: m.smap\ncameras:\n" + entry + "tf:\n  camera_frame: c\n");
+  EXPECT_NE(tf.find("tf.camera_frame: with a cameras: list"), std::string::npos) << tf;
+  const std::string unnamed =
+      ErrorOf("map: m.smap\ncameras:\n  - source: {type: replay, replay: {path: a}}\n");
+  EXPECT_NE(unnamed.find(":3: cameras[0].name: every camera needs a name"), std::string::npos)
+      << unnamed;
+  const std::string no_path =
+      ErrorOf("map: m.smap\ncameras:\n" + entry + "  - name: b\n    source: {type: replay}\n");
+  EXPECT_NE(no_path.find("cameras[1].source.replay.path: no replay path given"), std::string::npos)
+      << no_path;
+  const std::string typo = ErrorOf("map: m.smap\ncameras:\n" + entry + "    sorce: {}\n");
+  EXPECT_NE(typo.find(":5: cameras[0].sorce: unknown key"), std::string::npos) << typo;
+  const std::string frames = ErrorOf("map: m.smap\ncameras:\n" + entry +
+                                     "    camera_frame: cam\n  - name: b\n    source: {type: "
+                                     "replay, replay: {path: b}}\n    camera_frame: cam\n");
+  EXPECT_NE(frames.find("cameras[1].camera_frame: 'cam' is another camera's frame too"),
+            std::string::npos)
+      << frames;
+  const std::string empty = ErrorOf("map: m.smap\ncameras: []\n");
+  EXPECT_NE(empty.find("cameras: expected a list of cameras"), std::string::npos) << empty;
+}
+
+// --replay A --camera-name a --replay B --camera-name b: the command line's cameras, in order.
+TEST_F(ConfigTest, RepeatedSourcesOnTheCommandLineMakeSeveralCameras) {
+  DaemonConfig c = LoadConfig(Write("map: m.smap\ntf:\n  camera_frame: cam\n"));
+  Overrides o;
+  o.cameras = {Replay("/a/rgb.txt", "a"), Device("fake:b/rgb.txt", "b")};
+  o.fps = "max";
+  ApplyOverrides(o, &c);
+  ASSERT_EQ(c.cameras.size(), 2u);
+  EXPECT_EQ(c.cameras[0].name, "a");
+  EXPECT_EQ(c.cameras[0].replay.path, "/a/rgb.txt");
+  EXPECT_EQ(c.cameras[0].camera_frame, "cam");  // the config's camera, renamed
+  EXPECT_EQ(c.cameras[1].name, "b");
+  EXPECT_EQ(c.cameras[1].source, SourceType::kV4l2);
+  EXPECT_EQ(c.cameras[1].camera_frame, "");  // not a copy of the first's frame
+  EXPECT_EQ(c.cameras[1].replay.pacing, ReplayPacing::kAsFastAsPossible);  // --fps: every camera
+
+  DaemonConfig unnamed = LoadConfig(Write("map: m.smap\n"));
+  o.cameras = {Replay("/a/rgb.txt", "a"), Replay("/b/rgb.txt")};
+  try {
+    ApplyOverrides(o, &unnamed);
+    ADD_FAILURE() << "no InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--camera-name: camera 2 of the command line has none"),
+              std::string::npos)
+        << e.what();
+  }
+  DaemonConfig same = LoadConfig(Write("map: m.smap\n"));
+  o.cameras = {Replay("/a/rgb.txt", "a"), Replay("/b/rgb.txt", "a")};
+  EXPECT_THROW(ApplyOverrides(o, &same), InputError);
+  // A lone --camera-name renames the only camera, as before.
+  DaemonConfig renamed = LoadConfig(Write("map: m.smap\n"));
+  CameraOverride name;
+  name.name = "desk";
+  o.cameras = {name};
+  ApplyOverrides(o, &renamed);
+  EXPECT_EQ(renamed.cameras[0].name, "desk");
 }
 
 }  // namespace

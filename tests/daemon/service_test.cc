@@ -82,7 +82,7 @@ TEST(ServiceStateTest, TheWatchdogIsPingedAtHalfItsPeriodUnlessAStageIsStalled) 
 
 DaemonConfig Config() {
   DaemonConfig config;
-  config.camera_name = "desk";
+  config.cameras[0].name = "desk";
   config.map = "/var/lib/sextant/map.smap";
   return config;
 }
@@ -118,7 +118,7 @@ TEST(StatusReporterTest, TheStateComesFromStallSourceAndLastVerdictInThatOrder) 
 
 TEST(StatusReporterTest, TheStatusCarriesTheFiguresAndTheRateBetweenReports) {
   const DaemonConfig config = Config();
-  StatusReporter reporter(config);
+  StatusReporter reporter(config, config.cameras[0].name);
   StatusInputs in = Tracking(100);
   PipelineCounters counters;
   counters.stages[0].processed = 130;
@@ -150,7 +150,7 @@ TEST(StatusReporterTest, TheStatusCarriesTheFiguresAndTheRateBetweenReports) {
 
 TEST(StatusReporterTest, DiagnosticsLevelsMessagesAndValues) {
   const DaemonConfig config = Config();
-  StatusReporter reporter(config);
+  StatusReporter reporter(config, config.cameras[0].name);
   StatusInputs in = Tracking(200);
   dds::DiagnosticsSample d = reporter.Diagnostics("ok", in);
   EXPECT_EQ(d.level, dds::DiagnosticLevel::kOk);

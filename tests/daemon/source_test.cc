@@ -16,8 +16,8 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::ThrowsMessage;
 
-DaemonConfig CameraConfig(const std::string& device) {
-  DaemonConfig config;
+CameraConfig CameraWith(const std::string& device) {
+  CameraConfig config;
   config.source = SourceType::kV4l2;
   config.v4l2.device = device;
   config.v4l2.width = 64;
@@ -26,8 +26,8 @@ DaemonConfig CameraConfig(const std::string& device) {
 }
 
 TEST(SourceTest, FakeDevicesOpenTheFakeCamera) {
-  const DaemonConfig config = CameraConfig("fake:?formats=GREY&sizes=64x48&paced=0");
-  const auto source = OpenSource(config);
+  const CameraConfig config = CameraWith("fake:?formats=GREY&sizes=64x48&paced=0");
+  const auto source = OpenSource(config, DropPolicy::kNewestWins);
   EXPECT_EQ(source->Describe(), "v4l2 " + config.v4l2.device + " 64x48 GREY 30 fps");
   cv::Mat gray;
   FrameStamp stamp;
@@ -36,17 +36,17 @@ TEST(SourceTest, FakeDevicesOpenTheFakeCamera) {
 }
 
 TEST(SourceTest, ABadFakeDeviceNamesTheField) {
-  EXPECT_THAT([] { OpenSource(CameraConfig("fake:?bogus=1")); },
+  EXPECT_THAT([] { OpenSource(CameraWith("fake:?bogus=1"), DropPolicy::kNewestWins); },
               ThrowsMessage<InputError>(
                   HasSubstr("source.v4l2.device: device 'fake:?bogus=1': key 'bogus': unknown")));
-  EXPECT_THAT([] { OpenSource(CameraConfig("fake:?sizes=63x48")); },
+  EXPECT_THAT([] { OpenSource(CameraWith("fake:?sizes=63x48"), DropPolicy::kNewestWins); },
               ThrowsMessage<InputError>(HasSubstr("source.v4l2.device: device 'fake:?sizes=63x48': "
                                                   "fake.formats: size 63x48")));
 }
 
 TEST(SourceTest, OtherDevicesAreDeviceNodes) {
   EXPECT_THAT(
-      [] { OpenSource(CameraConfig("/dev/sextant-no-such-camera")); },
+      [] { OpenSource(CameraWith("/dev/sextant-no-such-camera"), DropPolicy::kNewestWins); },
       ThrowsMessage<InputError>(
           "V4L2 device /dev/sextant-no-such-camera: cannot open: No such file or directory"));
 }

@@ -13,7 +13,7 @@
 #include <map>
 
 #include "dds_test_util.h"
-#include "participant.h"  // lib/dds/src
+#include "qos.h"  // lib/dds/src
 
 namespace sextant::dds {
 namespace {

@@ -12,7 +12,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include "dds_test_util.h"
-#include "participant.h"  // lib/dds/src
+#include "qos.h"  // lib/dds/src
 #include "sextant/dds/publisher.h"
 #include "sextantPubSubTypes.h"
 

@@ -22,7 +22,8 @@
 #include <mutex>
 
 #include "convert.h"
-#include "participant.h"
+#include "participant_impl.h"
+#include "qos.h"
 #include "sextant/core/error.h"
 #include "sextant/core/latest_value.h"
 #include "sextant/dds/topics.h"
@@ -227,8 +228,10 @@ struct Publisher::Impl {
   std::string camera_frame;
   WriterListener listener;
   std::unique_ptr<InputListener> inputs;
+  std::shared_ptr<Participant> shared;  // this camera's, or one that other cameras use too
   fdds::DomainParticipant* participant = nullptr;
-  std::map<std::string, fdds::Topic*, std::less<>> topics;
+  fdds::Publisher* publisher = nullptr;
+  fdds::Subscriber* subscriber = nullptr;  // null without inputs
   fdds::DataWriter* pose_writer = nullptr;
   fdds::DataWriter* pose_cov_writer = nullptr;
   fdds::DataWriter* camera_pose_writer = nullptr;
@@ -248,25 +251,25 @@ struct Publisher::Impl {
   internal::TransformHistory odometry;
   std::atomic<std::uint64_t> tf_skipped{0};
 
-  ~Impl() { internal::DeleteParticipant(participant); }
-
-  // One topic per name, its type registered once (several endpoints share rt/tf).
-  fdds::Topic* MakeTopic(fdds::TopicDataType* type, std::string_view name) {
-    fdds::TypeSupport support(type);
-    if (participant->find_type(support.get_type_name()).empty() &&
-        support.register_type(participant) != ReturnCode_t::RETCODE_OK) {
-      throw IoError(fmt::format("DDS: cannot register type {}", support.get_type_name()));
+  // This camera's entities go; the participant and its topics stay for the other cameras (and
+  // go with the last of them).
+  ~Impl() {
+    if (participant == nullptr) return;
+    if (publisher != nullptr) {
+      publisher->delete_contained_entities();
+      participant->delete_publisher(publisher);
     }
-    if (auto found = topics.find(name); found != topics.end()) return found->second;
-    fdds::Topic* topic = participant->create_topic(std::string(name), support.get_type_name(),
-                                                   fdds::TOPIC_QOS_DEFAULT);
-    if (topic == nullptr) throw IoError(fmt::format("DDS: cannot create topic '{}'", name));
-    topics.emplace(std::string(name), topic);
-    return topic;
+    if (subscriber != nullptr) {
+      subscriber->delete_contained_entities();
+      participant->delete_subscriber(subscriber);
+    }
   }
 
-  fdds::DataWriter* MakeWriter(fdds::Publisher* publisher, fdds::Topic* topic,
-                               const fdds::DataWriterQos& qos) {
+  fdds::Topic* MakeTopic(fdds::TopicDataType* type, std::string_view name) {
+    return shared->impl().Topic(type, name);
+  }
+
+  fdds::DataWriter* MakeWriter(fdds::Topic* topic, const fdds::DataWriterQos& qos) {
     fdds::DataWriter* writer =
         publisher->create_datawriter(topic, qos, &listener, fdds::StatusMask::all());
     if (writer == nullptr) {
@@ -276,8 +279,7 @@ struct Publisher::Impl {
     return writer;
   }
 
-  void MakeReader(fdds::Subscriber* subscriber, fdds::Topic* topic,
-                  const fdds::DataReaderQos& qos) {
+  void MakeReader(fdds::Topic* topic, const fdds::DataReaderQos& qos) {
     if (subscriber->create_datareader(topic, qos, inputs.get(), fdds::StatusMask::all()) ==
         nullptr) {
       throw IoError(fmt::format("DDS: cannot create the reader of '{}' (Fast DDS's log says why)",
@@ -285,7 +287,7 @@ struct Publisher::Impl {
     }
   }
 
-  void CreateWriters(fdds::Publisher* publisher) {
+  void CreateWriters() {
     const fdds::DataWriterQos pose_qos = internal::PoseWriterQos(
         publisher, options.profiles, options.deadline_ms, options.pose_reliability);
     const fdds::DataWriterQos status_qos = internal::StatusWriterQos(publisher, options.profiles);
@@ -306,42 +308,36 @@ struct Publisher::Impl {
     diagnostics_qos.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
 
     const std::string& camera = options.camera;
-    pose_writer = MakeWriter(publisher,
-                             MakeTopic(new geometry_msgs::msg::dds_::PoseStamped_PubSubType(),
+    pose_writer = MakeWriter(MakeTopic(new geometry_msgs::msg::dds_::PoseStamped_PubSubType(),
                                        TopicName(TopicKind::kPose, camera)),
                              pose_qos);
     pose_cov_writer =
-        MakeWriter(publisher,
-                   MakeTopic(new geometry_msgs::msg::dds_::PoseWithCovarianceStamped_PubSubType(),
+        MakeWriter(MakeTopic(new geometry_msgs::msg::dds_::PoseWithCovarianceStamped_PubSubType(),
                              TopicName(TopicKind::kPoseCov, camera)),
                    pose_cov_qos);
-    camera_pose_writer = MakeWriter(publisher,
-                                    MakeTopic(new sextant::msg::dds_::CameraPose_PubSubType(),
+    camera_pose_writer = MakeWriter(MakeTopic(new sextant::msg::dds_::CameraPose_PubSubType(),
                                               TopicName(TopicKind::kCameraPose, camera)),
                                     pose_qos);
-    status_writer = MakeWriter(publisher,
-                               MakeTopic(new sextant::msg::dds_::Status_PubSubType(),
+    status_writer = MakeWriter(MakeTopic(new sextant::msg::dds_::Status_PubSubType(),
                                          TopicName(TopicKind::kStatus, camera)),
                                status_qos);
     if (options.tf.publish) {
-      tf_writer = MakeWriter(
-          publisher, MakeTopic(new tf2_msgs::msg::dds_::TFMessage_PubSubType(), kTfTopic), tf_qos);
+      tf_writer =
+          MakeWriter(MakeTopic(new tf2_msgs::msg::dds_::TFMessage_PubSubType(), kTfTopic), tf_qos);
       if (!options.tf.base_frame.empty()) {
-        tf_static_writer = MakeWriter(
-            publisher, MakeTopic(new tf2_msgs::msg::dds_::TFMessage_PubSubType(), kTfStaticTopic),
-            latched_qos);
+        tf_static_writer =
+            MakeWriter(MakeTopic(new tf2_msgs::msg::dds_::TFMessage_PubSubType(), kTfStaticTopic),
+                       latched_qos);
       }
     }
     if (options.publish_diagnostics) {
       diagnostics_writer =
-          MakeWriter(publisher,
-                     MakeTopic(new diagnostic_msgs::msg::dds_::DiagnosticArray_PubSubType(),
+          MakeWriter(MakeTopic(new diagnostic_msgs::msg::dds_::DiagnosticArray_PubSubType(),
                                kDiagnosticsTopic),
                      diagnostics_qos);
     }
     if (options.publish_map_points) {
       map_points_writer = MakeWriter(
-          publisher,
           MakeTopic(new sensor_msgs::msg::dds_::PointCloud2_PubSubType(), MapPointsTopic(camera)),
           latched_qos);
     }
@@ -351,20 +347,18 @@ struct Publisher::Impl {
     const bool read_odometry = options.tf.publish && !options.tf.odom_frame.empty();
     if (!options.read_initial_pose && !read_odometry) return;
     inputs = std::make_unique<InputListener>(options);
-    fdds::Subscriber* subscriber =
-        participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT, nullptr);
+    subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT, nullptr);
     if (subscriber == nullptr) throw IoError("DDS: cannot create a subscriber");
     if (options.read_initial_pose) {
       // Reliable, as RViz and `ros2 topic pub` send it: a one-shot message must not be lost.
       fdds::DataReaderQos qos = internal::PoseReaderQos(true, 1);
-      MakeReader(subscriber,
-                 MakeTopic(new geometry_msgs::msg::dds_::PoseWithCovarianceStamped_PubSubType(),
+      MakeReader(MakeTopic(new geometry_msgs::msg::dds_::PoseWithCovarianceStamped_PubSubType(),
                            kInitialPoseTopic),
                  qos);
     }
     if (read_odometry) {
       // Best effort matches every odometry writer, reliable or not.
-      MakeReader(subscriber, MakeTopic(new tf2_msgs::msg::dds_::TFMessage_PubSubType(), kTfTopic),
+      MakeReader(MakeTopic(new tf2_msgs::msg::dds_::TFMessage_PubSubType(), kTfTopic),
                  internal::PoseReaderQos(false, 32));
     }
   }
@@ -425,17 +419,33 @@ Publisher::~Publisher() = default;
 
 std::unique_ptr<Publisher> Publisher::Create(const PublisherOptions& options) {
   options.Check();
+  ParticipantOptions participant;
+  participant.domain = options.domain;
+  participant.profiles = options.profiles;
+  participant.allow_lan = options.allow_lan;
+  participant.name = "sextant/" + options.camera;
+  return Create(options, Participant::Create(participant));
+}
+
+std::unique_ptr<Publisher> Publisher::Create(const PublisherOptions& options,
+                                             std::shared_ptr<Participant> participant) {
+  options.Check();
+  const ParticipantOptions& shared = participant->options();
+  if (shared.domain != options.domain || shared.profiles != options.profiles ||
+      shared.allow_lan != options.allow_lan) {
+    throw InputError(fmt::format(
+        "camera '{}': its domain, profiles and allow_lan must be the shared participant's "
+        "(domain {})",
+        options.camera, shared.domain));
+  }
   auto impl = std::make_unique<Impl>();
   impl->options = options;
   impl->camera_frame = options.tf.CameraFrame(options.camera);
-  impl->participant = internal::CreateParticipant(
-      options.domain, internal::ParticipantQos(options.domain, options.profiles, options.allow_lan,
-                                               "sextant/" + options.camera));
-
-  fdds::Publisher* publisher =
-      impl->participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT, nullptr);
-  if (publisher == nullptr) throw IoError("DDS: cannot create a publisher");
-  impl->CreateWriters(publisher);
+  impl->shared = std::move(participant);
+  impl->participant = impl->shared->impl().participant;
+  impl->publisher = impl->participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT, nullptr);
+  if (impl->publisher == nullptr) throw IoError("DDS: cannot create a publisher");
+  impl->CreateWriters();
   impl->CreateReaders();
 
   impl->pose_msg.header().frame_id(options.frame_id);

@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "convert.h"
-#include "participant.h"
+#include "qos.h"
 #include "sextant/core/error.h"
 #include "sextant/dds/publisher.h"
 #include "sextant/dds/topics.h"

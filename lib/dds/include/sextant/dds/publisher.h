@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "sextant/dds/participant.h"
 #include "sextant/dds/samples.h"
 
 namespace sextant::dds {
@@ -64,11 +65,15 @@ struct PublisherOptions {
 
 class Publisher {
  public:
-  // Creates the participant and the writers of rt/<camera>/pose, rt/<camera>/pose_cov,
+  // Creates a participant of its own and the writers of rt/<camera>/pose, rt/<camera>/pose_cov,
   // <camera>/camera_pose and <camera>/status. Throws InputError (options, profiles file) or
   // IoError (DDS entities that cannot be created).
   static std::unique_ptr<Publisher> Create(const PublisherOptions& options);
-  ~Publisher();  // deletes every entity and the participant
+  // The same on a participant that other cameras' publishers share; its domain, profiles and
+  // allow_lan must be those of `options` (InputError otherwise).
+  static std::unique_ptr<Publisher> Create(const PublisherOptions& options,
+                                           std::shared_ptr<Participant> participant);
+  ~Publisher();  // deletes this camera's entities, and the participant when it was the last
   Publisher(const Publisher&) = delete;
   Publisher& operator=(const Publisher&) = delete;
 

@@ -1,5 +1,5 @@
-// Participant and QoS set-up shared by Publisher and Subscriber: the XML profiles file or the
-// same loopback-only settings built in code.
+// The participant and QoS settings that Participant, Publisher and Subscriber share: the XML
+// profiles file, or the same loopback-only settings built in code.
 #pragma once
 
 #include <fastdds/rtps/common/Time_t.h>

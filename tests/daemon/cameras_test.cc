@@ -1,0 +1,227 @@
+// Several cameras in one sextantd: one map, one participant, a pipeline each. Each camera is
+// tracked as a lone daemon tracks it, and one camera's loss leaves the others running.
+#include <map>
+
+#include "daemon_fixture.h"
+#include "sextant/testing/time_scale.h"
+
+namespace sextant {
+namespace {
+
+using namespace std::chrono_literals;
+
+// What one camera received, by camera name.
+struct ByCamera {
+  std::mutex mutex;
+  std::map<std::string, std::vector<dds::ReceivedPose>> poses;
+  std::map<std::string, std::vector<dds::StatusSample>> statuses;
+  std::size_t count(const std::string& camera) {
+    std::lock_guard lock(mutex);
+    return poses[camera].size();
+  }
+  bool HasState(const std::string& camera, const std::string& state) {
+    std::lock_guard lock(mutex);
+    for (const auto& s : statuses[camera]) {
+      if (s.state == state) return true;
+    }
+    return false;
+  }
+};
+
+class CamerasTest : public DaemonTest {
+ protected:
+  // A reliable subscriber of every camera's rich topics.
+  std::unique_ptr<dds::Subscriber> SubscribeAll(int domain, ByCamera* into) {
+    dds::SubscriberOptions options;
+    options.domain = domain;
+    options.profiles = source_ / "config/dds/sextant-loopback.xml";
+    options.reliable = true;
+    return dds::Subscriber::Create(
+        options,
+        [into](const dds::ReceivedPose& p) {
+          std::lock_guard lock(into->mutex);
+          into->poses[p.camera].push_back(p);
+        },
+        [into](const std::string& camera, const dds::StatusSample& s) {
+          std::lock_guard lock(into->mutex);
+          into->statuses[camera].push_back(s);
+        });
+  }
+
+  // The scene's video frames [first, last) as an rgb.txt of their own (beside the frames).
+  std::filesystem::path Part(const std::string& name, int first, int last) {
+    std::ifstream in(scene_ / "desk/video/rgb.txt");
+    const std::filesystem::path list = scratch_.path() / (name + ".txt");
+    std::ofstream out(list);
+    std::string line;
+    int frame = 0;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream fields(line);
+      std::string stamp, file;
+      fields >> stamp >> file;
+      if (frame >= first && frame < last)
+        out << stamp << ' ' << (scene_ / "desk/video" / file).string() << '\n';
+      ++frame;
+    }
+    return list;
+  }
+
+  // sextantd on the fixture's config with `cameras` (--replay LIST --camera-name NAME each) at
+  // --fps max: every frame tracked (lossless); returns the poses by camera.
+  std::map<std::string, std::vector<dds::ReceivedPose>> Run(
+      int domain, const std::vector<std::pair<std::string, std::filesystem::path>>& cameras,
+      std::size_t frames) {
+    ByCamera received;
+    auto subscriber = SubscribeAll(domain, &received);
+    std::vector<std::string> argv = {binary_.string(), "--config",
+                                     WriteConfig(domain, "unused", false).string(), "--fps", "max"};
+    for (const auto& [name, list] : cameras) {
+      for (const std::string& arg :
+           {std::string("--replay"), list.string(), std::string("--camera-name"), name}) {
+        argv.push_back(arg);
+      }
+    }
+    testing::Process daemon(argv, scratch_.path() / (cameras.front().first + ".log"));
+    const std::optional<int> code = daemon.Wait(testing::Scaled(120s));
+    EXPECT_TRUE(code.has_value()) << daemon.Log();
+    EXPECT_EQ(code.value_or(-1), 0) << daemon.Log();
+    for (const auto& camera : cameras) {
+      EXPECT_TRUE(WaitFor([&] { return received.count(camera.first) >= frames; }, 5s))
+          << camera.first << ": " << received.count(camera.first) << " poses\n"
+          << daemon.Log();
+    }
+    std::lock_guard lock(received.mutex);
+    return received.poses;
+  }
+
+  const std::vector<Rigid3> Truth() {
+    return ReadWorldFromCam(scene_ / "desk/video/groundtruth.txt");
+  }
+};
+
+double DegreesBetween(const Rigid3& a, const Rigid3& b) {
+  return a.rotation.angularDistance(b.rotation) * 180 / M_PI;
+}
+
+// The issue's first "done when": two replays in one daemon, each tracked as a lone daemon
+// tracks it (every frame, the same poses).
+TEST_F(CamerasTest, TwoReplaysInOneDaemonAreEachTrackedAsALoneDaemonTracksThem) {
+  const std::filesystem::path first = Part("first", 0, 30), second = Part("second", 30, 60);
+  const auto lone_a = Run(161, {{"a", first}}, 30);
+  const auto lone_b = Run(162, {{"b", second}}, 30);
+  const auto both = Run(163, {{"a", first}, {"b", second}}, 30);
+  const std::vector<Rigid3> truth = Truth();
+  for (const auto& [name, lone, offset] :
+       {std::tuple{"a", &lone_a, 0}, std::tuple{"b", &lone_b, 30}}) {
+    SCOPED_TRACE(name);
+    ASSERT_EQ(lone->count(name), 1u);
+    ASSERT_EQ(both.count(name), 1u);
+    const std::vector<dds::ReceivedPose>& alone = lone->at(name);
+    const std::vector<dds::ReceivedPose>& together = both.at(name);
+    ASSERT_EQ(alone.size(), 30u);
+    ASSERT_EQ(together.size(), 30u);
+    int tracked_alone = 0, tracked_together = 0;
+    double worst_deg = 0, worst_m = 0, worst_truth_deg = 0;
+    for (std::size_t i = 0; i < 30; ++i) {
+      ASSERT_EQ(together[i].pose.frame, i) << "out of order";
+      ASSERT_EQ(alone[i].pose.frame, i);
+      const bool a = alone[i].pose.state != dds::TrackingState::kLost;
+      const bool t = together[i].pose.state != dds::TrackingState::kLost;
+      tracked_alone += a;
+      tracked_together += t;
+      if (!a || !t) continue;
+      worst_deg = std::max(
+          worst_deg, DegreesBetween(alone[i].pose.world_from_cam, together[i].pose.world_from_cam));
+      worst_m = std::max(worst_m, (alone[i].pose.world_from_cam.translation -
+                                   together[i].pose.world_from_cam.translation)
+                                      .norm());
+      worst_truth_deg = std::max(
+          worst_truth_deg, DegreesBetween(together[i].pose.world_from_cam, truth[offset + i]));
+    }
+    RecordProperty(std::string(name) + "_worst_difference_deg", std::to_string(worst_deg));
+    RecordProperty(std::string(name) + "_worst_difference_mm", std::to_string(worst_m * 1000));
+    EXPECT_GE(tracked_alone, 28);
+    EXPECT_EQ(tracked_together, tracked_alone);
+    // The same frames through the same map: the same poses (RANSAC is seeded per frame; measured
+    // identical, the bounds leave room for the last bits of a different thread count).
+    EXPECT_LT(worst_deg, 1e-3);
+    EXPECT_LT(worst_m, 1e-5);
+    EXPECT_LT(worst_truth_deg, 0.5);
+  }
+}
+
+// One camera unplugged for good: it reports camera_lost while the other keeps its rate and
+// its ok state; the watchdog keeps pinging (one camera still works).
+TEST_F(CamerasTest, OneCameraLostLeavesTheOtherTrackingAtItsRate) {
+  constexpr int kDomain = 164;
+  ByCamera received;
+  auto subscriber = SubscribeAll(kDomain, &received);
+  const std::string lost = "fake:" + (scene_ / "desk/video/rgb.txt").string() +
+                           "?formats=YUYV&unplug_at=10&unplug_ms=600000";
+  const std::filesystem::path config = WriteConfig(
+      kDomain, "unused", false,
+      "cameras:\n"
+      "  - name: steady\n    source:\n      type: replay\n      replay: {path: " +
+          (scene_ / "desk/video/rgb.txt").string() +
+          ", pacing: fixed, fps: 30, loop: true}\n"
+          "  - name: unplugged\n    source:\n      type: v4l2\n      v4l2: {device: \"" +
+          lost + "\", fps: 30, reopen_min_ms: 50, reopen_max_ms: 200}\n",
+      "\n");
+  // The fixture's config names a single camera (its source is left out above); the list
+  // replaces it.
+  {
+    std::ifstream in(config);
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string yaml = text.str();
+    yaml.erase(0, yaml.find('\n') + 1);  // camera_name
+    std::ofstream(config) << yaml;
+  }
+  auto daemon = Start(config);
+  ASSERT_TRUE(WaitFor([&] { return received.HasState("unplugged", "camera_lost"); }, 30s))
+      << daemon->Log();
+  const std::size_t before = received.count("steady");
+  const auto start = std::chrono::steady_clock::now();
+  std::this_thread::sleep_for(3s);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::size_t after = received.count("steady");
+  const double fps = static_cast<double>(after - before) / seconds;
+  RecordProperty("steady_fps_while_the_other_is_lost", std::to_string(fps));
+  // Paced at 30 fps: the rate stays (measured 30.0 alone on the machine); the bound leaves room
+  // for a machine shared with other tests, where a frame now and then is dropped as late.
+  EXPECT_GT(fps, 20) << "the steady camera slowed down\n" << daemon->Log();
+  {
+    // And no stall: the longest gap between the steady camera's frames while the other is lost.
+    std::lock_guard lock(received.mutex);
+    const auto& poses = received.poses["steady"];
+    std::int64_t longest_ns = 0;
+    for (std::size_t i = before + 1; i < after && i < poses.size(); ++i) {
+      longest_ns = std::max(longest_ns, poses[i].pose.stamp_ns - poses[i - 1].pose.stamp_ns);
+    }
+    RecordProperty("steady_longest_gap_ms", std::to_string(static_cast<double>(longest_ns) / 1e6));
+    EXPECT_LT(longest_ns, 500'000'000) << "ns between two of the steady camera's frames";
+  }
+  EXPECT_TRUE(daemon->running());
+  daemon->Signal(SIGTERM);
+  const std::optional<int> code = daemon->Wait(15s);
+  ASSERT_TRUE(code.has_value()) << daemon->Log();
+  EXPECT_EQ(*code, 0) << daemon->Log();
+  std::lock_guard lock(received.mutex);
+  int tracked = 0;
+  for (const auto& p : received.poses["steady"])
+    tracked += p.pose.state != dds::TrackingState::kLost;
+  EXPECT_GT(tracked, static_cast<int>(received.poses["steady"].size()) * 9 / 10);
+  const auto& steady = received.statuses["steady"];
+  ASSERT_FALSE(steady.empty());
+  int steady_ok = 0;
+  for (const auto& s : steady) steady_ok += s.state == "ok";
+  EXPECT_GT(steady_ok, 0);
+  for (const auto& s : steady) EXPECT_NE(s.state, "camera_lost");
+  EXPECT_NE(daemon->Log().find("unplugged: state: camera_lost"), std::string::npos)
+      << daemon->Log();
+}
+
+}  // namespace
+}  // namespace sextant
