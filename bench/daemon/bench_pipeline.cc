@@ -23,12 +23,15 @@
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
+#include <unistd.h>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/features2d.hpp>
+#include <sstream>
 #include <thread>
 
 #include "dds_sink.h"
@@ -37,6 +40,7 @@
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
 #include "sextant/core/statistics.h"
+#include "sextant/dds/participant.h"
 #include "sextant/evaluation/tum_trajectory.h"
 #include "sextant/map/map_file.h"
 #include "sextant/pipeline/pipeline.h"
@@ -51,6 +55,7 @@ using Clock = std::chrono::steady_clock;
 struct RunResult {
   std::string name;
   std::string design;  // "2 workers x 1 thread"; empty for the OpenCV loop
+  std::string camera;  // with --cameras: "camera 1 of 2"
   bool paced = false;
   std::size_t frames = 0;     // frames captured
   std::size_t published = 0;  // poses out (tracked or not)
@@ -111,47 +116,33 @@ class RecordingSink : public PoseSink {
   std::vector<Record> records_;
 };
 
-RunResult RunPipeline(const std::string& name, const std::filesystem::path& video,
-                      std::shared_ptr<const KeypointMap> map, const LocalizerOptions& localizer,
-                      const Camera& camera, DropPolicy policy, int extract_workers,
-                      int extract_threads, ReplayPacing pacing, bool loop, double seconds,
-                      dds::Publisher* publisher, const std::vector<Rigid3>& truth) {
-  ReplayOptions replay;
-  replay.path = video;
-  replay.pacing = pacing;
-  replay.fps = 30;
-  replay.loop = loop;
-  replay.preload = true;  // decoding is the camera's job, not the tracker's
-  std::unique_ptr<FrameSource> source = OpenReplay(replay);
-  PipelineOptions options;
-  options.policy = policy;
-  options.extract_workers = extract_workers;
-  options.extract_threads = extract_threads;
-  RecordingSink sink(publisher, 100000);
-  Pipeline pipeline(
-      options, source.get(),
-      MakeExtractStages(localizer.extractor, options.extract_workers, options.extract_threads),
-      std::make_unique<LocateStage>(std::make_unique<Localizer>(map, localizer), camera,
-                                    TrackingOptions{}),
-      &sink);
-  const auto start = Clock::now();
-  pipeline.Start();
-  while (!pipeline.Finished()) {
-    if (seconds > 0 && Clock::now() - start > std::chrono::duration<double>(seconds)) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  // Stop() drops what the stages still hold; those are not frames the running pipeline lost.
-  const PipelineCounters before_stop = pipeline.Counters();
-  pipeline.Stop();
+// One camera of a run: its replay, its sink and its pipeline, and the truth of its frames.
+struct CameraRun {
+  std::string name, camera;
+  std::unique_ptr<FrameSource> source;
+  std::unique_ptr<RecordingSink> sink;
+  std::unique_ptr<Pipeline> pipeline;
+  const std::vector<Rigid3>* truth = nullptr;
+  PipelineCounters before_stop;
+};
+
+struct CameraVideo {
+  std::filesystem::path video;
+  std::vector<Rigid3> truth;
+  dds::Publisher* publisher = nullptr;
+};
+
+RunResult ResultOf(const CameraRun& c, double seconds) {
   RunResult run;
-  run.name = name;
-  run.seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  const PipelineCounters counters = pipeline.Counters();
+  run.name = c.name;
+  run.camera = c.camera;
+  run.seconds = seconds;
+  const PipelineCounters counters = c.pipeline->Counters();
   run.frames = counters.stages[0].processed;
-  for (const StageCounters& s : before_stop.stages) run.dropped += s.dropped;
+  for (const StageCounters& s : c.before_stop.stages) run.dropped += s.dropped;
   for (const StageCounters& s : counters.stages) run.dropped_at_stop += s.dropped;
   run.dropped_at_stop -= run.dropped;
-  const auto& records = sink.records();
+  const auto& records = c.sink->records();
   if (records.size() > 40) {
     run.allocations_per_frame =
         static_cast<double>(records.back().allocations - records[20].allocations) /
@@ -174,9 +165,78 @@ RunResult RunPipeline(const std::string& name, const std::filesystem::path& vide
     run.matches.push_back(r.matches);
     if (!r.tracked) continue;
     ++run.tracked;
-    Score(r.cam_from_world.Inverse(), r.sequence, truth, &run);
+    Score(r.cam_from_world.Inverse(), r.sequence, *c.truth, &run);
   }
   return run;
+}
+
+// Runs one pipeline per video at once (as sextantd runs several cameras, each with its own
+// threads), until every replay ended or `seconds` passed; one result per camera.
+std::vector<RunResult> RunPipelines(const std::string& name, const std::vector<CameraVideo>& videos,
+                                    std::shared_ptr<const KeypointMap> map,
+                                    const LocalizerOptions& localizer, const Camera& camera,
+                                    DropPolicy policy, int extract_workers, int extract_threads,
+                                    ReplayPacing pacing, bool loop, double seconds) {
+  std::vector<CameraRun> cameras(videos.size());
+  for (std::size_t i = 0; i < videos.size(); ++i) {
+    ReplayOptions replay;
+    replay.path = videos[i].video;
+    replay.pacing = pacing;
+    replay.fps = 30;
+    replay.loop = loop;
+    replay.preload = true;  // decoding is the camera's job, not the tracker's
+    CameraRun& c = cameras[i];
+    c.camera = videos.size() > 1 ? fmt::format("camera {} of {}", i + 1, videos.size()) : "";
+    c.name = c.camera.empty() ? name : name + ", " + c.camera;
+    c.truth = &videos[i].truth;
+    c.source = OpenReplay(replay);
+    PipelineOptions options;
+    options.policy = policy;
+    options.extract_workers = extract_workers;
+    options.extract_threads = extract_threads;
+    c.sink = std::make_unique<RecordingSink>(videos[i].publisher, 100000);
+    c.pipeline = std::make_unique<Pipeline>(
+        options, c.source.get(),
+        MakeExtractStages(localizer.extractor, options.extract_workers, options.extract_threads),
+        std::make_unique<LocateStage>(std::make_unique<Localizer>(map, localizer), camera,
+                                      TrackingOptions{}),
+        c.sink.get());
+  }
+  const auto start = Clock::now();
+  for (CameraRun& c : cameras) c.pipeline->Start();
+  const auto all_finished = [&] {
+    return std::all_of(cameras.begin(), cameras.end(),
+                       [](const CameraRun& c) { return c.pipeline->Finished(); });
+  };
+  while (!all_finished()) {
+    if (seconds > 0 && Clock::now() - start > std::chrono::duration<double>(seconds)) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  // Stop() drops what the stages still hold; those are not frames the running pipeline lost.
+  for (CameraRun& c : cameras) c.before_stop = c.pipeline->Counters();
+  for (CameraRun& c : cameras) c.pipeline->Stop();
+  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  std::vector<RunResult> runs;
+  for (CameraRun& c : cameras) runs.push_back(ResultOf(c, elapsed));
+  return runs;
+}
+
+// The frames of a TUM-style rgb.txt list ("stamp file" lines, paths relative to its folder).
+std::vector<std::filesystem::path> ListedFrames(const std::filesystem::path& list) {
+  std::ifstream in(list);
+  if (!in || list.extension() != ".txt") {
+    throw InputError(fmt::format("{}: --cameras splits an rgb.txt list", list.string()));
+  }
+  std::vector<std::filesystem::path> files;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    std::string stamp, file;
+    if (fields >> stamp >> file)
+      files.push_back(std::filesystem::absolute(list.parent_path() / file));
+  }
+  return files;
 }
 
 // The single-threaded OpenCV loop on the same frames.
@@ -203,6 +263,10 @@ RunResult RunOpenCvBaseline(const std::vector<cv::Mat>& frames, const KeypointMa
   return run;
 }
 
+std::string Label(const RunResult& r) {
+  return r.camera.empty() ? r.design : r.design + ", " + r.camera;
+}
+
 // The charts of --plot: speed, the paced latency distributions, and the stages' shares.
 void WriteCharts(const std::vector<RunResult>& runs, const std::string& scene_label,
                  const std::filesystem::path& dir) {
@@ -217,7 +281,7 @@ void WriteCharts(const std::vector<RunResult>& runs, const std::string& scene_la
     if (r.paced) continue;
     fps.categories.push_back(r.design.empty()
                                  ? std::string("OpenCV loop")
-                                 : fmt::format("{} ({:.1f}x)", r.design, r.fps() / baseline_fps));
+                                 : fmt::format("{} ({:.1f}x)", Label(r), r.fps() / baseline_fps));
     fps_values.push_back(r.fps());
   }
   fps.series.push_back(plot::BarSeries("", fps_values));
@@ -235,7 +299,7 @@ void WriteCharts(const std::vector<RunResult>& runs, const std::string& scene_la
     for (std::size_t i = 0; i < sorted.size(); ++i) {
       share[i] = static_cast<double>(i + 1) / static_cast<double>(sorted.size());
     }
-    latency.series.push_back(plot::XYLineSeries(r.design, std::move(share), std::move(sorted)));
+    latency.series.push_back(plot::XYLineSeries(Label(r), std::move(share), std::move(sorted)));
   }
   if (!latency.series.empty()) {
     plot::WriteChart(latency, dir / "pipeline_latency", plot::ChartFormats::kPngAndSvg);
@@ -247,7 +311,7 @@ void WriteCharts(const std::vector<RunResult>& runs, const std::string& scene_la
   std::vector<double> wait_extract, extract, wait_locate, locate, wait_publish;
   for (const RunResult& r : runs) {
     if (r.extract_ms.empty()) continue;
-    stages.categories.push_back(fmt::format("{} {}", r.paced ? "paced" : "max", r.design));
+    stages.categories.push_back(fmt::format("{} {}", r.paced ? "paced" : "max", Label(r)));
     wait_extract.push_back(Percentile(r.wait_extract_ms, 50));
     extract.push_back(Percentile(r.extract_ms, 50));
     wait_locate.push_back(Percentile(r.wait_locate_ms, 50));
@@ -273,6 +337,7 @@ nlohmann::json Quantiles(const std::vector<double>& values) {
 
 nlohmann::json Json(const RunResult& r, double baseline_fps) {
   return {{"name", r.name},
+          {"camera", r.camera},
           {"frames", r.frames},
           {"published", r.published},
           {"tracked", r.tracked},
@@ -310,6 +375,7 @@ int Run(int argc, char** argv) {
   bool best_effort = false;
   std::vector<int> workers = {1, 2}, threads = {1};
   int max_features = -1;
+  int cameras = 1;
   auto* scene_option = app.add_option("--scene", scene, "folder from tests/daemon/make_scene.sh");
   auto* video_option = app.add_option(
       "--video", video, "another video: a TUM rgb.txt (with --truth and --map), e.g. real video");
@@ -329,6 +395,10 @@ int Run(int argc, char** argv) {
   app.add_option("--max-features", max_features,
                  "keep the strongest N keypoints per frame (sextantd's extractor.max_features; "
                  "default the map's extractor default, 0 = all)");
+  app.add_option("--cameras", cameras,
+                 "split the video into N consecutive parts, each a camera with its own pipeline, "
+                 "all running at once (sextantd with N cameras); one row per camera")
+      ->check(CLI::Range(1, 8));
   app.add_option("--domain", domain, "DDS domain of the writers (loopback only)");
   app.add_flag("--best-effort", best_effort,
                "BEST_EFFORT pose writers (dds.pose_reliability: best_effort); default RELIABLE");
@@ -363,6 +433,7 @@ int Run(int argc, char** argv) {
 
   // The same frames for the baseline, decoded once.
   std::vector<cv::Mat> frames;
+  std::vector<std::filesystem::path> frame_files;  // for --cameras: the lists of the parts
   {
     ReplayOptions replay;
     replay.path = video;
@@ -376,38 +447,77 @@ int Run(int argc, char** argv) {
       if (status == ReadStatus::kFrame) frames.push_back(gray.clone());
     }
   }
-  dds::PublisherOptions dds_options;
-  dds_options.domain = domain;
-  dds_options.camera = "bench";
-  dds_options.pose_reliability =
-      best_effort ? dds::PoseReliability::kBestEffort : dds::PoseReliability::kReliable;
-  auto publisher = dds::Publisher::Create(dds_options);
+  if (cameras > 1) frame_files = ListedFrames(video);
+  // --cameras N: the video split into N consecutive parts, each a camera of its own with its
+  // own publisher on one participant, all running at once (sextantd with N cameras).
+  dds::ParticipantOptions participant;
+  participant.domain = domain;
+  participant.name = "sextant/bench";
+  const std::shared_ptr<dds::Participant> shared = dds::Participant::Create(participant);
+  std::vector<std::unique_ptr<dds::Publisher>> publishers;
+  std::vector<CameraVideo> videos;
+  const std::filesystem::path parts_dir =
+      std::filesystem::temp_directory_path() / fmt::format("bench_pipeline_{}", getpid());
+  for (int k = 0; k < cameras; ++k) {
+    dds::PublisherOptions dds_options;
+    dds_options.domain = domain;
+    dds_options.camera = cameras > 1 ? fmt::format("bench{}", k) : "bench";
+    dds_options.pose_reliability =
+        best_effort ? dds::PoseReliability::kBestEffort : dds::PoseReliability::kReliable;
+    publishers.push_back(dds::Publisher::Create(dds_options, shared));
+    CameraVideo part;
+    part.publisher = publishers.back().get();
+    if (cameras == 1) {
+      part.video = video;
+      part.truth = truth;
+    } else {
+      std::filesystem::create_directories(parts_dir);
+      part.video = parts_dir / fmt::format("camera{}.txt", k);
+      const std::size_t first = frame_files.size() * static_cast<std::size_t>(k) / cameras;
+      const std::size_t last = frame_files.size() * static_cast<std::size_t>(k + 1) / cameras;
+      WriteFileAtomically(part.video, [&](std::ostream& o) {
+        for (std::size_t f = first; f < last; ++f) {
+          o << fmt::format("{:.6f} {}\n", static_cast<double>(f - first) / 30.0,
+                           frame_files[f].string());
+        }
+      });
+      part.truth.assign(truth.begin() + static_cast<std::ptrdiff_t>(first % truth.size()),
+                        truth.begin() + static_cast<std::ptrdiff_t>(std::min(last, truth.size())));
+    }
+    videos.push_back(std::move(part));
+  }
 
   fmt::print(
-      "bench_pipeline: {} frames {}x{}, map {} ({} keypoints), extractor {} ({}, at most {} "
-      "keypoints), {} pose writers, 2 cores\n",
-      frames.size(), camera.width, camera.height, map_path.string(), map->size(), extractor,
-      map->extractor.settings, localizer.extractor.max_features,
-      best_effort ? "best-effort" : "reliable");
+      "bench_pipeline: {} frames {}x{}{}, map {} ({} keypoints), extractor {} ({}, at most {} "
+      "keypoints), {} pose writers, {} cores\n",
+      frames.size(), camera.width, camera.height,
+      cameras > 1 ? fmt::format(", split into {} cameras running at once", cameras) : "",
+      map_path.string(), map->size(), extractor, map->extractor.settings,
+      localizer.extractor.max_features, best_effort ? "best-effort" : "reliable",
+      std::thread::hardware_concurrency());
   const RunResult baseline = RunOpenCvBaseline(frames, *map, camera, truth);
   std::vector<RunResult> runs = {baseline};
   for (const int n : workers) {
     for (const int t : threads) {
       const std::string design =
           fmt::format("{} worker{} x {} thread{}", n, n > 1 ? "s" : "", t, t > 1 ? "s" : "");
-      runs.push_back(RunPipeline(fmt::format("max (lossless), {}", design), video, map, localizer,
-                                 camera, DropPolicy::kLossless, n, t,
-                                 ReplayPacing::kAsFastAsPossible, false, 0, publisher.get(),
-                                 truth));
-      runs.back().design = design;
-      runs.push_back(RunPipeline(fmt::format("paced 30 fps ({} s), {}", paced_seconds, design),
-                                 video, map, localizer, camera, DropPolicy::kNewestWins, n, t,
-                                 ReplayPacing::kFixedRate, true, paced_seconds, publisher.get(),
-                                 truth));
-      runs.back().design = design;
-      runs.back().paced = true;
+      for (RunResult& run :
+           RunPipelines(fmt::format("max (lossless), {}", design), videos, map, localizer, camera,
+                        DropPolicy::kLossless, n, t, ReplayPacing::kAsFastAsPossible, false, 0)) {
+        run.design = design;
+        runs.push_back(std::move(run));
+      }
+      for (RunResult& run :
+           RunPipelines(fmt::format("paced 30 fps ({} s), {}", paced_seconds, design), videos, map,
+                        localizer, camera, DropPolicy::kNewestWins, n, t, ReplayPacing::kFixedRate,
+                        true, paced_seconds)) {
+        run.design = design;
+        run.paced = true;
+        runs.push_back(std::move(run));
+      }
     }
   }
+  if (cameras > 1) std::filesystem::remove_all(parts_dir);
 
   fmt::print(
       "\n| run | frames | poses | tracked | dropped (in flight at stop) | fps | x OpenCV | latency "

@@ -158,7 +158,7 @@ TEST_F(CamerasTest, OneCameraLostLeavesTheOtherTrackingAtItsRate) {
   ByCamera received;
   auto subscriber = SubscribeAll(kDomain, &received);
   const std::string lost = "fake:" + (scene_ / "desk/video/rgb.txt").string() +
-                           "?formats=YUYV&unplug_at=10&unplug_ms=600000";
+                           "?formats=YUYV&unplug_at=75&unplug_ms=600000";
   const std::filesystem::path config = WriteConfig(
       kDomain, "unused", false,
       "cameras:\n"
@@ -179,19 +179,28 @@ TEST_F(CamerasTest, OneCameraLostLeavesTheOtherTrackingAtItsRate) {
     std::ofstream(config) << yaml;
   }
   auto daemon = Start(config);
+  // The steady camera's rate while both stream (the other unplugs at its 75th frame, 2.5 s in),
+  // then while the other is lost: a machine shared with other tests slows both alike.
+  ASSERT_TRUE(WaitFor([&] { return received.count("steady") >= 15; }, 30s)) << daemon->Log();
+  const auto both_start = std::chrono::steady_clock::now();
+  const std::size_t both_first = received.count("steady");
   ASSERT_TRUE(WaitFor([&] { return received.HasState("unplugged", "camera_lost"); }, 30s))
       << daemon->Log();
+  const auto before_time = std::chrono::steady_clock::now();
   const std::size_t before = received.count("steady");
-  const auto start = std::chrono::steady_clock::now();
+  const double both_fps = static_cast<double>(before - both_first) /
+                          std::chrono::duration<double>(before_time - both_start).count();
   std::this_thread::sleep_for(3s);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const std::size_t after = received.count("steady");
-  const double fps = static_cast<double>(after - before) / seconds;
+  const double fps =
+      static_cast<double>(after - before) /
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - before_time).count();
+  RecordProperty("steady_fps_while_both_stream", std::to_string(both_fps));
   RecordProperty("steady_fps_while_the_other_is_lost", std::to_string(fps));
-  // Paced at 30 fps: the rate stays (measured 30.0 alone on the machine); the bound leaves room
-  // for a machine shared with other tests, where a frame now and then is dropped as late.
-  EXPECT_GT(fps, 20) << "the steady camera slowed down\n" << daemon->Log();
+  // Paced at 30 fps: measured 30.0 in both windows alone on the machine.
+  EXPECT_GT(fps, 0.8 * both_fps) << "the steady camera slowed down when the other was lost\n"
+                                 << daemon->Log();
+  EXPECT_GT(fps, 10) << daemon->Log();
   {
     // And no stall: the longest gap between the steady camera's frames while the other is lost.
     std::lock_guard lock(received.mutex);
