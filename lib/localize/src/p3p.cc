@@ -7,6 +7,8 @@
 #include <complex>
 #include <cstddef>
 
+#include "align_points.h"
+
 namespace sextant {
 namespace {
 
@@ -40,7 +42,8 @@ int SolveQuartic(double c4, double c3, double c2, double c1, double c0,
   return n;
 }
 
-// The rigid transform taking `from` to `to` (three pairs), Kabsch's method.
+}  // namespace
+
 Rigid3 AlignPoints(const std::array<Eigen::Vector3d, 3>& from,
                    const std::array<Eigen::Vector3d, 3>& to) {
   const Eigen::Vector3d from_mean = (from[0] + from[1] + from[2]) / 3;
@@ -56,8 +59,6 @@ Rigid3 AlignPoints(const std::array<Eigen::Vector3d, 3>& from,
   const Eigen::Matrix3d rotation = svd.matrixU() * d * svd.matrixV().transpose();
   return {Eigen::Quaterniond(rotation).normalized(), to_mean - rotation * from_mean};
 }
-
-}  // namespace
 
 int SolveP3P(const std::array<Eigen::Vector3d, 3>& j, const std::array<Eigen::Vector3d, 3>& X,
              std::array<Rigid3, 4>* poses) {
