@@ -1,5 +1,5 @@
 sextant_add_library(localize
-  SOURCES src/p3p.cc src/gp3p.cc src/absolute_pose.cc src/matcher.cc src/forest_search.cc src/local_map.cc
+  SOURCES src/p3p.cc src/gp3p.cc src/absolute_pose.cc src/robust_pose.cc src/matcher.cc src/forest_search.cc src/local_map.cc
           src/localizer.cc src/world_pose.cc src/frame_camera.cc
   DEPS sextant::core sextant::features sextant::map opencv_core
   PRIVATE_DEPS sextant::core_internal)

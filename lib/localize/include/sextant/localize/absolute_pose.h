@@ -12,7 +12,6 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
-#include <limits>
 #include <span>
 #include <string_view>
 #include <vector>
@@ -95,19 +94,9 @@ class AbsolutePoseEstimator {
   void Reseed(std::uint64_t seed) { rng_state_ = seed | 1; }
 
  private:
-  // The MSAC cost of `pose` over every correspondence, and its inlier count. Stops as soon as
-  // the cost reaches `bound` (the best so far), since such a pose is rejected anyway: the
-  // returned cost is then only at least `bound`, and the count partial.
-  double Score(const Rigid3& pose, std::span<const BearingObservation> observations,
-               std::span<const Eigen::Vector3d> points, int* inliers,
-               double bound = std::numeric_limits<double>::infinity());
-  std::uint64_t NextRandom();
-
   PoseEstimationOptions options_;
   std::uint64_t rng_state_;
-  std::vector<double> squared_errors_;
-  std::vector<BearingObservation> inlier_observations_;
-  std::vector<Eigen::Vector3d> inlier_points_;
+  std::vector<std::uint32_t> indices_;  // of the inliers being refined
 };
 
 }  // namespace sextant
