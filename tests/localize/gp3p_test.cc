@@ -135,7 +135,7 @@ TEST(GP3PTest, ACentralRigAgreesWithP3P) {
 
 TEST(GP3PTest, RaysInOnePlaneAreNotDegenerate) {
   // A horizontal rig of three cameras seeing points at its own height: every ray lies in the
-  // plane z = 0, so two solutions sit at infinity and the octic's degree drops.
+  // plane z = 0, so solutions sit at infinity and the octic's degree drops (to 4, measured).
   std::mt19937 rng(6);
   std::uniform_real_distribution<double> u(-1, 1);
   int recovered = 0;
