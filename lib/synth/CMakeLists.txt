@@ -1,5 +1,5 @@
 sextant_add_library(synth
-  SOURCES src/random.cc src/scene.cc src/render.cc src/trajectory.cc src/visibility.cc
+  SOURCES src/random.cc src/scene.cc src/render.cc src/trajectory.cc src/rig.cc src/visibility.cc
           src/sparse_model.cc src/dense_cloud.cc src/capture_writer.cc src/board.cc
   DEPS sextant::core sextant::sfm sextant::features opencv_core
   PRIVATE_DEPS sextant::evaluation opencv_imgproc opencv_imgcodecs fmt::fmt)

@@ -2,7 +2,10 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
+#include <map>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -15,6 +18,7 @@
 #include "sextant/core/intrinsics.h"
 #include "sextant/synth/board.h"
 #include "sextant/synth/dataset.h"
+#include "sextant/synth/rig.h"
 
 namespace sextant::cli {
 namespace {
@@ -67,6 +71,8 @@ struct SynthArguments {
   std::string intrinsics;
   std::string board;
   int board_views = 24;
+  std::string rig;
+  std::vector<std::string> rig_cover, rig_offset;
   // Given or not: the defaults of fx, fy, cx and cy follow the image size.
   CLI::Option *fx_option = nullptr, *fy_option = nullptr, *cx_option = nullptr,
               *cy_option = nullptr;
@@ -105,16 +111,63 @@ void AddSynthOptions(CLI::App* synth, SynthArguments* args) {
   synth->add_option("--noise", options->noise_sigma, "video sensor noise, grey levels (default 0)");
   synth->add_flag("--motion-blur", options->motion_blur, "motion blur in the video");
   synth->add_flag("--walls", options->scene.walls, "walls behind the table");
+  synth->add_flag("--room", options->scene.room, "four walls around the table (a closed room)");
+  synth->add_option("--rig", args->rig,
+                    "a camera rig instead of the video, into rig/ (implies --room): tri (three "
+                    "cameras 120 degrees apart), stereo (a forward pair, 0.12 m) or "
+                    "'NAME:X,Y,Z,YAW,PITCH[,ROLL];...' (metres, degrees; docs/synth.md)");
+  synth->add_option("--rig-train-sets", options->rig.train_sets,
+                    "body poses around the table whose every camera's view joins train/ "
+                    "(default 16)");
+  synth->add_option("--rig-cover", args->rig_cover,
+                    "CAM[:FROM_S]: that camera's frames black from FROM_S seconds (default 0), "
+                    "a covered lens; repeatable");
+  synth->add_option("--rig-offset", args->rig_offset,
+                    "CAM:SECONDS: that camera rendered and stamped at t + SECONDS (out of sync); "
+                    "repeatable");
   synth->add_option("--blocks", options->scene.num_blocks, "blocks on the table (default 36)");
   synth->add_option("--supersample", options->supersample, "n x n samples per pixel (default 3)");
   synth->add_option("--threads", options->num_threads, "worker threads (0 = one per core)");
   synth->add_flag("--no-progress", args->no_progress, "no progress bar");
 }
 
-// The capture's options with the camera the flags give.
+// "CAM:SECONDS" items into `to`; a bare "CAM" takes `fallback` when there is one.
+void ParseCameraValues(const std::vector<std::string>& items, const char* option,
+                       const double* fallback, std::map<std::string, double>* to) {
+  for (const std::string& item : items) {
+    const std::size_t colon = item.find(':');
+    const std::string name = item.substr(0, colon);
+    bool valid = !name.empty() && (colon != std::string::npos || fallback);
+    double value = fallback ? *fallback : 0;
+    if (valid && colon != std::string::npos) {
+      const std::string text = item.substr(colon + 1);
+      std::size_t used = 0;
+      try {
+        value = std::stod(text, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      valid = used != 0 && used == text.size();
+    }
+    if (!valid) throw InputError(fmt::format("{} '{}': expected CAM:SECONDS", option, item));
+    (*to)[name] = value;
+  }
+}
+
+// The capture's options with the camera and rig the flags give.
 synth::CaptureOptions CaptureOptionsFrom(const SynthArguments& args) {
   synth::CaptureOptions o = args.capture;
   o.show_progress = !args.no_progress;
+  if (!args.rig.empty()) {
+    o.rig.cameras = synth::ParseRig(args.rig);
+    // Outward cameras must see texture.
+    o.scene.room = true;
+  } else if (!args.rig_cover.empty() || !args.rig_offset.empty()) {
+    throw InputError("--rig-cover and --rig-offset need --rig");
+  }
+  const double from_start = 0;
+  ParseCameraValues(args.rig_cover, "--rig-cover", &from_start, &o.rig.cover_from_s);
+  ParseCameraValues(args.rig_offset, "--rig-offset", nullptr, &o.rig.offset_s);
   if (!args.intrinsics.empty()) {
     if (args.fx_option->count() || args.fy_option->count() || args.cx_option->count() ||
         args.cy_option->count() || args.capture.camera.k1 != 0 || args.capture.camera.k2 != 0 ||
@@ -175,10 +228,12 @@ void RunCapture(const SynthArguments& args, const synth::CaptureOptions& o) {
     throw InputError(std::string(e.what()) + "; pass --force to write over it");
   }
   spdlog::info(
-      "{}: {} training views, {} query views, {} video frames; {} points3D ({} "
+      "{}: {} training views, {} query views, {} {}; {} points3D ({} "
       "observations), {} cloud points",
-      args.out, s.train_images, s.query_images, s.video_frames, s.points3d, s.observations,
-      s.cloud_points);
+      args.out, s.train_images, s.query_images, s.video_frames,
+      o.rig.enabled() ? fmt::format("frames from each of {} rig cameras", o.rig.cameras.size())
+                      : "video frames",
+      s.points3d, s.observations, s.cloud_points);
   spdlog::info("{:.2f} s per {}x{} frame ({}x{} samples per pixel), {:.1f} s in all",
                s.seconds_per_frame, o.camera.width, o.camera.height, o.supersample, o.supersample,
                s.seconds_total);

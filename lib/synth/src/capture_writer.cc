@@ -1,13 +1,16 @@
 // Writing a whole capture: rendered views as PNG, their poses, the SfM model, the dense cloud
-// and the video with its ground truth.
+// and the video (or the rig's, one per camera) with its ground truth.
 #include <fmt/format.h>
 
 #include <chrono>
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 
 #include "sextant/core/atomic_file.h"
 #include "sextant/core/error.h"
+#include "sextant/core/intrinsics.h"
 #include "sextant/core/parallel.h"
 #include "sextant/evaluation/pose_list.h"
 #include "sextant/sfm/colmap.h"
@@ -35,6 +38,7 @@ void CaptureOptions::Check() const {
     throw InputError("cloud_spacing must be in [0.001, 0.1] metres");
   }
   sparse.Check();
+  rig.Check();
   if (num_threads < 0) throw InputError("num_threads must be >= 0");
 }
 
@@ -109,7 +113,7 @@ void PrepareOutput(const std::filesystem::path& out, bool force) {
   if (std::filesystem::is_empty(out, error)) return;
   if (!force) ThrowInputError(out, "folder is not empty, and force (writing over it) is not set");
   // Stale frames or views of an earlier run must not mix with this one's.
-  for (const char* sub : {"train", "query", "video"}) {
+  for (const char* sub : {"train", "query", "video", "rig"}) {
     std::filesystem::remove_all(out / sub, error);
     if (error) throw IoError("cannot remove " + (out / sub).string() + ": " + error.message());
   }
@@ -118,10 +122,19 @@ void PrepareOutput(const std::filesystem::path& out, bool force) {
 // Training views, their model and dense cloud, under out/train.
 void WriteTraining(const Scene& scene, const Camera& camera, const CaptureOptions& options,
                    const std::filesystem::path& out, CaptureSummary* summary) {
-  const std::vector<Rigid3> train = TrainingPoses(options.train_views, options.scene.seed);
+  std::vector<Rigid3> train = TrainingPoses(options.train_views, options.scene.seed);
   std::vector<std::string> train_names;
   for (int i = 0; i < options.train_views; ++i) {
     train_names.push_back(fmt::format("train_{:03d}.png", i));
+  }
+  // Every rig camera's view from bodies all around: the map covers where each one looks.
+  const std::vector<Rigid3> bodies =
+      RigTrainingBodies(options.rig.enabled() ? options.rig.train_sets : 0, options.scene.seed);
+  for (std::size_t b = 0; b < bodies.size(); ++b) {
+    for (const RigCamera& c : options.rig.cameras) {
+      train.push_back((bodies[b] * c.base_from_cam).Inverse());
+      train_names.push_back(fmt::format("train_rig_{:03d}_{}.png", b, c.name));
+    }
   }
   const auto render_start = std::chrono::steady_clock::now();
   const std::vector<cv::Mat> gray =
@@ -129,7 +142,7 @@ void WriteTraining(const Scene& scene, const Camera& camera, const CaptureOption
                   "synth: training views");
   summary->seconds_per_frame =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - render_start).count() /
-      options.train_views;
+      static_cast<double>(train.size());
   summary->train_images = train.size();
   WritePosedCameras(PosedCameras(camera, train_names, train), out / "train" / "cameras_w2c.txt");
   SparseModelOptions sparse = options.sparse;
@@ -156,62 +169,156 @@ void WriteQueries(const Scene& scene, const Camera& camera, const CaptureOptions
   summary->query_images = query.size();
 }
 
-// The hand-held video under out/video: frames, their timestamps and the ground truth.
+// One camera's video: where it is when, and what happens to its frames.
+struct VideoTrack {
+  std::function<Rigid3(double)> cam_from_world;  // at time t, seconds
+  double offset_s = 0;  // frame i at i / fps + offset_s, rendered and stamped (out of sync)
+  double black_from_s = std::numeric_limits<double>::infinity();  // a covered lens from then on
+  std::uint64_t noise_seed = 0;
+  std::string label;
+};
+
+// TUM poses: a timestamp, then world_from_<what> as tx ty tz qx qy qz qw.
+void WriteTumPoses(const std::filesystem::path& path, const std::string& what,
+                   const std::vector<double>& times, const std::vector<Rigid3>& world_from) {
+  WriteFileAtomically(path, [&](std::ostream& o) {
+    o << "# ground truth trajectory: " << what
+      << "\n# world: metres, z up, table top z = 0\n# timestamp tx ty tz qx qy qz qw\n";
+    for (std::size_t i = 0; i < times.size(); ++i) {
+      const Eigen::Quaterniond& q = world_from[i].rotation;
+      const Eigen::Vector3d& c = world_from[i].translation;
+      o << fmt::format("{:.6f} {:.9f} {:.9f} {:.9f} {:.9f} {:.9f} {:.9f} {:.9f}\n", times[i], c.x(),
+                       c.y(), c.z(), q.x(), q.y(), q.z(), q.w());
+    }
+  });
+}
+
+// A video under `dir`: frames/, their timestamps (rgb.txt), the ground truth and the camera list.
 void WriteVideo(const Scene& scene, const Camera& camera, const CaptureOptions& options, int frames,
-                const std::filesystem::path& out) {
-  const std::uint64_t seed = options.scene.seed;
-  const HandheldTrajectory trajectory(seed, options.video_seconds);
-  const std::filesystem::path dir = out / "video";
+                const VideoTrack& track, const std::filesystem::path& dir) {
   CreateDirectories(dir / "frames");
-  std::vector<Rigid3> poses(static_cast<std::size_t>(frames));
-  std::vector<std::string> names(static_cast<std::size_t>(frames));
+  const auto count = static_cast<std::size_t>(frames);
+  std::vector<Rigid3> poses(count);
+  std::vector<std::string> names(count);
+  std::vector<double> times(count);
   ParallelOptions parallel;
   parallel.num_threads = options.num_threads;
-  parallel.label = "synth: video frames";
+  parallel.label = track.label;
   parallel.show_progress = options.show_progress;
   const int samples = options.supersample * options.supersample;
   ParallelFor(
-      static_cast<std::size_t>(frames),
+      count,
       [&](std::size_t i) {
-        const double t = static_cast<double>(i) / options.fps;
-        poses[i] = trajectory.At(t);
+        const double t = static_cast<double>(i) / options.fps + track.offset_s;
+        times[i] = t;
+        poses[i] = track.cam_from_world(t);
         names[i] = fmt::format("{:06d}.png", i);
+        if (t >= track.black_from_s) {
+          WritePng(cv::Mat::zeros(camera.height, camera.width, CV_8UC3), dir / "frames" / names[i]);
+          return;
+        }
         // Motion blur: the sub-pixel samples spread over an exposure of half a frame.
         std::vector<Rigid3> exposure = {poses[i]};
         if (options.motion_blur) {
           exposure.clear();
           const double shutter = 0.5 / options.fps;
           for (int s = 0; s < samples; ++s) {
-            exposure.push_back(trajectory.At(t + ((s + 0.5) / samples - 0.5) * shutter));
+            exposure.push_back(track.cam_from_world(t + ((s + 0.5) / samples - 0.5) * shutter));
           }
         }
         RenderOptions render;
         render.supersample = options.supersample;
         render.noise_sigma = options.noise_sigma;
-        render.noise_seed = HashMix(seed, 0xf4a3e000ULL + i);
+        render.noise_seed = HashMix(track.noise_seed, 0xf4a3e000ULL + i);
         WritePng(RenderImage(scene, camera, exposure, render), dir / "frames" / names[i]);
       },
       parallel);
   WriteFileAtomically(dir / "rgb.txt", [&](std::ostream& o) {
-    o << "# color images\n# sextant synth, seed " << seed << "\n# timestamp filename\n";
-    for (int i = 0; i < frames; ++i) {
-      o << fmt::format("{:.6f} frames/{}\n", static_cast<double>(i) / options.fps,
-                       names[static_cast<std::size_t>(i)]);
+    o << "# color images\n# sextant synth, seed " << options.scene.seed
+      << "\n# timestamp filename\n";
+    for (std::size_t i = 0; i < count; ++i) {
+      o << fmt::format("{:.6f} frames/{}\n", times[i], names[i]);
     }
   });
-  WriteFileAtomically(dir / "groundtruth.txt", [&](std::ostream& o) {
-    o << "# ground truth trajectory: camera pose in the world (world_from_cam)\n"
-         "# world: metres, z up, table top z = 0\n# timestamp tx ty tz qx qy qz qw\n";
-    for (int i = 0; i < frames; ++i) {
-      const Rigid3 world_from_cam = poses[static_cast<std::size_t>(i)].Inverse();
-      const Eigen::Quaterniond& q = world_from_cam.rotation;
-      const Eigen::Vector3d& c = world_from_cam.translation;
-      o << fmt::format("{:.6f} {:.9f} {:.9f} {:.9f} {:.9f} {:.9f} {:.9f} {:.9f}\n",
-                       static_cast<double>(i) / options.fps, c.x(), c.y(), c.z(), q.x(), q.y(),
-                       q.z(), q.w());
-    }
-  });
+  std::vector<Rigid3> world_from_cam;
+  for (const Rigid3& pose : poses) world_from_cam.push_back(pose.Inverse());
+  WriteTumPoses(dir / "groundtruth.txt", "camera pose in the world (world_from_cam)", times,
+                world_from_cam);
   WritePosedCameras(PosedCameras(camera, names, poses), dir / "cameras_w2c.txt");
+}
+
+// The hand-held video under out/video.
+void WriteHandheldVideo(const Scene& scene, const Camera& camera, const CaptureOptions& options,
+                        int frames, const std::filesystem::path& out) {
+  const HandheldTrajectory trajectory(options.scene.seed, options.video_seconds);
+  VideoTrack track;
+  track.cam_from_world = [&](double t) { return trajectory.At(t); };
+  track.noise_seed = options.scene.seed;
+  track.label = "synth: video frames";
+  WriteVideo(scene, camera, options, frames, track, out / "video");
+}
+
+// rig/rig.yaml: sextantd's `cameras:` list, with what is true of each camera in comments.
+void WriteRigYaml(const Camera& camera, const RigOptions& rig, const std::filesystem::path& path) {
+  WriteFileAtomically(path, [&](std::ostream& o) {
+    o << "# sextant synth --rig: the rig as sextantd's `cameras:` list (paths relative to this\n"
+         "# folder; add `map:` to make it a config). camera_in_base is the camera's optical frame\n"
+         "# (z forward, x right, y down) in the body's (x forward, y left, z up); the body's true\n"
+         "# path is body_groundtruth.txt, each camera's <name>/groundtruth.txt.\n"
+         "cameras:\n";
+    for (const RigCamera& c : rig.cameras) {
+      const Eigen::Vector3d& t = c.base_from_cam.translation;
+      const Eigen::Quaterniond& q = c.base_from_cam.rotation;
+      o << "  - name: " << c.name << "\n";
+      if (const auto it = rig.offset_s.find(c.name); it != rig.offset_s.end()) {
+        o << fmt::format("    # out of sync: frames rendered and stamped at t + {} s\n",
+                         it->second);
+      }
+      if (const auto it = rig.cover_from_s.find(c.name); it != rig.cover_from_s.end()) {
+        o << fmt::format("    # covered: frames black from {} s\n", it->second);
+      }
+      o << "    source: {type: replay, replay: {path: " << c.name << "/rgb.txt}}\n"
+        << "    intrinsics: \"" << FormatIntrinsics(camera) << "\"\n"
+        << fmt::format(
+               "    camera_in_base: {{x: {:.12g}, y: {:.12g}, z: {:.12g}, qx: {:.12g}, qy: "
+               "{:.12g}, qz: {:.12g}, qw: {:.12g}}}\n",
+               t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
+    }
+  });
+}
+
+// The rig's video under out/rig: one video per camera along RigTrajectory, the body's path and
+// rig.yaml.
+void WriteRigVideo(const Scene& scene, const Camera& camera, const CaptureOptions& options,
+                   int frames, const std::filesystem::path& out) {
+  const RigTrajectory body(options.scene.seed, options.video_seconds);
+  const RigOptions& rig = options.rig;
+  for (std::size_t k = 0; k < rig.cameras.size(); ++k) {
+    const RigCamera& c = rig.cameras[k];
+    VideoTrack track;
+    track.cam_from_world = [&](double t) {
+      return (body.WorldFromBody(t) * c.base_from_cam).Inverse();
+    };
+    if (const auto it = rig.offset_s.find(c.name); it != rig.offset_s.end()) {
+      track.offset_s = it->second;
+    }
+    if (const auto it = rig.cover_from_s.find(c.name); it != rig.cover_from_s.end()) {
+      track.black_from_s = it->second;
+    }
+    track.noise_seed = HashMix(options.scene.seed, 0x819c0000ULL + k);
+    track.label = "synth: rig " + c.name;
+    WriteVideo(scene, camera, options, frames, track, out / "rig" / c.name);
+  }
+  std::vector<double> times;
+  std::vector<Rigid3> world_from_body;
+  for (int i = 0; i < frames; ++i) {
+    times.push_back(static_cast<double>(i) / options.fps);
+    world_from_body.push_back(body.WorldFromBody(times.back()));
+  }
+  WriteTumPoses(out / "rig" / "body_groundtruth.txt",
+                "body pose in the world (world_from_body; x forward, y left, z up)", times,
+                world_from_body);
+  WriteRigYaml(camera, rig, out / "rig" / "rig.yaml");
 }
 
 }  // namespace
@@ -230,7 +337,11 @@ CaptureSummary WriteCapture(const CaptureOptions& options, const std::filesystem
   if (options.query_views > 0) WriteQueries(scene, camera, options, out, &summary);
   const int frames = static_cast<int>(std::lround(options.video_seconds * options.fps));
   if (frames > 0) {
-    WriteVideo(scene, camera, options, frames, out);
+    if (options.rig.enabled()) {
+      WriteRigVideo(scene, camera, options, frames, out);
+    } else {
+      WriteHandheldVideo(scene, camera, options, frames, out);
+    }
     summary.video_frames = static_cast<std::size_t>(frames);
   }
   summary.seconds_total =

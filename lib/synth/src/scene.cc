@@ -408,8 +408,8 @@ Scene BuildScene(const SceneOptions& options) {
           leg_style);
     }
   }
-  if (options.walls) {
-    TextureStyle wall{{0.82, 0.85, 0.86}, {0.65, 0.72, 0.75}, 0.25, 0.03, 3.0, 60};
+  const TextureStyle wall{{0.82, 0.85, 0.86}, {0.65, 0.72, 0.75}, 0.25, 0.03, 3.0, 60};
+  if (options.walls || options.room) {
     add({{0, 1.01, 0.125}, {1.5, 0.01, 0.875}, 0, SurfaceKind::kWall}, 4 * texel, wall);
     add({{-1.21, 0, 0.125}, {0.01, 1.5, 0.875}, 0, SurfaceKind::kWall}, 4 * texel, wall);
   }
@@ -471,6 +471,11 @@ Scene BuildScene(const SceneOptions& options) {
       placed.push_back({x, y, radius, base.top + 2 * half.z()});
       break;
     }
+  }
+  // After the blocks, so that a room's table is the walls' one, block for block.
+  if (options.room) {
+    add({{0, -1.01, 0.125}, {1.5, 0.01, 0.875}, 0, SurfaceKind::kWall}, 4 * texel, wall);
+    add({{1.21, 0, 0.125}, {0.01, 1.5, 0.875}, 0, SurfaceKind::kWall}, 4 * texel, wall);
   }
   return scene;
 }

@@ -1,8 +1,10 @@
 // The cameras of a capture: the default camera, look-at poses, the training and query views
-// around the table, and the hand-held video trajectory.
+// around the table, the hand-held video trajectory and the rig's body on it.
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+
+#include <Eigen/Geometry>
 
 #include "sextant/synth/dataset.h"
 #include "sextant/synth/random.h"
@@ -140,6 +142,37 @@ Rigid3 HandheldTrajectory::At(double t) const {
   pose.rotation = world_from_cam.conjugate().normalized();
   pose.translation = -(pose.rotation * centre);
   return pose;
+}
+
+Rigid3 RigTrajectory::WorldFromBody(double t) const {
+  // The hand's camera as if mounted on the body looking 50 degrees down: the walk's mean.
+  static const Rigid3 cam_from_body =
+      MountCamera(Eigen::Vector3d::Zero(), 0, 50 * kDeg, 0).Inverse();
+  return hand_.At(t).Inverse() * cam_from_body;
+}
+
+std::vector<Rigid3> RigTrainingBodies(int count, std::uint64_t seed) {
+  Rng rng(HashMix(seed, 0x819b0d));
+  std::vector<Rigid3> bodies;
+  const double step = 2 * kPi / std::max(count, 1);
+  for (int i = 0; i < count; ++i) {
+    // One draw a statement: the order of a call's arguments is unspecified.
+    const double azimuth = (i + rng.Uniform(-0.25, 0.25)) * step;
+    const double distance = rng.Uniform(0.45, 0.65);
+    const double height = rng.Uniform(0.6, 0.76);
+    const double heading = azimuth + kPi + rng.Uniform(-20, 20) * kDeg;
+    const double pitch = rng.Uniform(-8, 8) * kDeg;
+    const double roll = rng.Uniform(-4, 4) * kDeg;
+    Rigid3 world_from_body;
+    world_from_body.rotation = (Eigen::AngleAxisd(heading, Eigen::Vector3d::UnitZ()) *
+                                Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+                                Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+                                   .normalized();
+    world_from_body.translation =
+        Eigen::Vector3d(distance * std::cos(azimuth), distance * std::sin(azimuth), height);
+    bodies.push_back(world_from_body);
+  }
+  return bodies;
 }
 
 }  // namespace sextant::synth

@@ -4,6 +4,8 @@
 //   train/images/*.png, train/cameras_w2c.txt, train/colmap/sparse_txt/, train/cloud.ply
 //   query/images/*.png, query/cameras_w2c.txt
 //   video/frames/*.png, video/rgb.txt, video/groundtruth.txt, video/cameras_w2c.txt
+// or, with a rig, instead of video/:
+//   rig/rig.yaml, rig/body_groundtruth.txt, rig/<camera>/ as video/ for each camera
 // Every file is written atomically; the same options give byte-identical files.
 #pragma once
 
@@ -18,6 +20,7 @@
 #include "sextant/sfm/ply.h"
 #include "sextant/sfm/reconstruction.h"
 #include "sextant/synth/render.h"
+#include "sextant/synth/rig.h"
 #include "sextant/synth/scene.h"
 
 namespace sextant::synth {
@@ -51,6 +54,23 @@ class HandheldTrajectory {
   };
   std::vector<Turn> turns_;
 };
+
+// The body's path: the video's hand-held walk (HandheldTrajectory), the body at the video
+// camera's centre and turning with it, level when that camera looks 50 degrees down at the
+// table. So the body drifts around the table facing it, with the hand's shake and fast turns.
+class RigTrajectory {
+ public:
+  RigTrajectory(std::uint64_t seed, double duration) : hand_(seed, duration) {}
+  Rigid3 WorldFromBody(double t) const;
+
+ private:
+  HandheldTrajectory hand_;
+};
+
+// Body poses (world_from_body) spread evenly around the table, facing it within +-20 degrees,
+// nearly level, at the heights and distances of RigTrajectory: every rig camera's view from
+// them joins the training views, so that the map covers all the directions the cameras look.
+std::vector<Rigid3> RigTrainingBodies(int count, std::uint64_t seed);
 
 struct SparseModelOptions {
   ExtractorOptions extractor;
@@ -105,7 +125,11 @@ struct CaptureOptions {
   bool motion_blur = false;  // video only: sub-pixel samples spread over half a frame time
   double cloud_spacing = 0.004;
   SparseModelOptions sparse;
-  bool force = false;  // write into a non-empty folder (its train/, query/, video/ are replaced)
+  // With cameras: the video is the rig's (rig/ instead of video/, along RigTrajectory), and
+  // train/ also holds each camera's view from rig.train_sets bodies. Cameras that look away from
+  // the table want scene.room.
+  RigOptions rig;
+  bool force = false;  // write into a non-empty folder (its train/, query/, video/, rig/ go)
   int num_threads = 0;
   bool show_progress = true;
 

@@ -1,5 +1,5 @@
 // The built-in desk scene: a table top with a few dozen textured blocks (some stacked), a floor
-// and optional walls, all boxes, and exact ray casting against them.
+// and optional walls or a closed room, all boxes, and exact ray casting against them.
 //
 // World frame: metres, z up, the table top is the plane z = 0 with the table centred on the
 // origin (1.2 m along x, 0.8 m along y), the floor at z = -0.75. Boxes are axis-aligned up to a
@@ -20,6 +20,9 @@ struct SceneOptions {
   int num_blocks = 36;             // blocks on the table, stacked ones included
   double stacked_fraction = 0.25;  // share of the blocks that stand on another block
   bool walls = false;              // two walls behind the table (at y = +1.0 and x = -1.2)
+  // The walls' two and two more (y = -1.0, x = +1.2): a closed room, so that a camera looking
+  // away from the table still sees texture (`synth --rig`). Implies walls.
+  bool room = false;
   // Texel size on blocks in metres; the table, walls and floor use multiples of it. About a
   // pixel at 0.8 m with the default camera, so that the texture is sharp in every view.
   double block_texel = 0.00075;
