@@ -304,6 +304,35 @@ TEST(CliTest, SynthWritesASceneAndRefusesANonEmptyFolder) {
   EXPECT_EQ(Sextant("synth --out " + (dir / "other").string() + " --width -5").exit_code, 1);
 }
 
+TEST(CliTest, SynthRigWritesEachCameraAndRefusesABadRig) {
+  sextant::testing::ScratchDir dir;
+  const std::string small =
+      " --train-views 2 --query-views 0 --video-seconds 0.4 --fps 5 --width 96 --height 72 "
+      "--supersample 1 --rig-train-sets 2 --no-progress";
+  CommandResult r = Sextant("synth --out " + (dir / "rig").string() + small +
+                            " --rig stereo --rig-cover right:0.2 --rig-offset left:-0.05");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* file : {"rig/rig.yaml", "rig/body_groundtruth.txt", "rig/left/rgb.txt",
+                           "rig/left/groundtruth.txt", "rig/left/cameras_w2c.txt",
+                           "rig/right/frames/000001.png", "train/images/train_rig_001_right.png"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "rig" / file)) << file;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "rig" / "video"));
+  const std::string rgb = sextant::testing::ReadFile(dir / "rig" / "rig" / "left" / "rgb.txt");
+  EXPECT_NE(rgb.find("\n-0.050000 frames/000000.png\n"), std::string::npos) << rgb;
+  const std::string yaml = sextant::testing::ReadFile(dir / "rig" / "rig" / "rig.yaml");
+  EXPECT_NE(yaml.find("source: {type: replay, replay: {path: right/rgb.txt}}"), std::string::npos)
+      << yaml;
+  for (const char* bad :
+       {" --rig quad", " --rig-cover right", " --rig stereo --rig-offset left",
+        " --rig stereo --rig-offset front:1", " --rig 'a:0,0,0,0,0;a:0,0,0,9,0'"}) {
+    r = Sextant("synth --out " + (dir / "bad").string() + small + bad);
+    EXPECT_EQ(r.exit_code, 1) << bad << ": " << r.output;
+    EXPECT_NE(r.output.find("rig"), std::string::npos) << bad << ": " << r.output;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad" / "train"));
+}
+
 // A truth from another sensor of the rig: every estimate is the truth's pose turned by 3 degrees
 // about the camera's x axis. --align leaves the 3 degrees; --sensor-offset finds and removes them.
 TEST(CliTest, EvalSensorOffsetRemovesAFixedRotationBetweenCameraAndTruth) {
