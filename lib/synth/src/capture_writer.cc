@@ -266,9 +266,11 @@ void WriteRigYaml(const Camera& camera, const RigOptions& rig, const std::filesy
          "# (z forward, x right, y down) in the body's (x forward, y left, z up); the body's true\n"
          "# path is body_groundtruth.txt, each camera's <name>/groundtruth.txt.\n"
          "cameras:\n";
+    // Rounding residue (1e-17 where a value is 0) would only make the numbers hard to read.
+    auto clean = [](double v) { return std::abs(v) < 1e-14 ? 0.0 : v; };
     for (const RigCamera& c : rig.cameras) {
-      const Eigen::Vector3d& t = c.base_from_cam.translation;
-      const Eigen::Quaterniond& q = c.base_from_cam.rotation;
+      const Eigen::Vector3d t = c.base_from_cam.translation.unaryExpr(clean);
+      const Eigen::Vector4d q = c.base_from_cam.rotation.coeffs().unaryExpr(clean);
       o << "  - name: " << c.name << "\n";
       if (const auto it = rig.offset_s.find(c.name); it != rig.offset_s.end()) {
         o << fmt::format("    # out of sync: frames rendered and stamped at t + {} s\n",
@@ -282,7 +284,7 @@ void WriteRigYaml(const Camera& camera, const RigOptions& rig, const std::filesy
         << fmt::format(
                "    camera_in_base: {{x: {:.12g}, y: {:.12g}, z: {:.12g}, qx: {:.12g}, qy: "
                "{:.12g}, qz: {:.12g}, qw: {:.12g}}}\n",
-               t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
+               t.x(), t.y(), t.z(), q[0], q[1], q[2], q[3]);
     }
   });
 }
