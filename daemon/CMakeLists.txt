@@ -4,7 +4,7 @@ pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 find_package(yaml-cpp REQUIRED)
 
 add_library(sextantd_lib STATIC config.cc daemon.cc dds_sink.cc map_loader.cc map_swapper.cc notifier.cc
-                               source.cc stall_hook.cc status_report.cc stop_guard.cc)
+                               rig_tracker.cc source.cc stall_hook.cc status_report.cc stop_guard.cc)
 target_include_directories(sextantd_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sextantd_lib PUBLIC sextant::pipeline sextant::capture sextant::localize
                                           sextant::map sextant::dds sextant::image yaml-cpp

@@ -397,6 +397,22 @@ void DaemonConfig::Check() const {
           fmt::format("{}camera_frame: '{}' is another camera's frame too", camera.field, frame));
     }
   }
+  if (rig) {
+    rig->Check();
+    if (dds.tf.base_frame.empty()) {
+      throw InputError("rig: needs tf.base_frame, the body's frame (e.g. base_link)");
+    }
+    if (cameras.size() > kMaxRigCameras) {
+      throw InputError(fmt::format("rig: at most {} cameras", kMaxRigCameras));
+    }
+    if (names.count(rig->name) > 0) {
+      throw InputError(fmt::format("rig.name: '{}' is a camera's name too", rig->name));
+    }
+    dds::PublisherOptions body = RigPublisherOptions(*this);
+    body.profiles.clear();
+    body.allow_lan = false;
+    CheckSection("rig", [&] { body.Check(); });
+  }
   CheckStopTimeout(stop_timeout_ms);
   if (status_period_ms < 50 || status_period_ms > 60000) {
     throw InputError("status.period_ms must be in [50, 60000]");
@@ -512,8 +528,8 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
     const Reader r(file);
     if (!root || root.IsNull()) return c;  // an empty file: every default
     r.Keys(root, "",
-           {"camera_name", "map", "source", "intrinsics", "cameras", "extractor", "matcher", "pose",
-            "tracking", "pipeline", "tf", "dds", "status", "log"});
+           {"camera_name", "map", "source", "intrinsics", "cameras", "rig", "extractor", "matcher",
+            "pose", "tracking", "pipeline", "tf", "dds", "status", "log"});
     r.Get(root, "map", "", &c.map);
     const bool camera_list = static_cast<bool>(root["cameras"]);
     if (camera_list) {
@@ -532,6 +548,14 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
         ReadSource(r, s, "source", &only);
       }
       ReadIntrinsics(r, root["intrinsics"], "intrinsics", &only.intrinsics);
+    }
+    if (const YAML::Node g = r.Section(root, "rig", ""); g) {
+      r.Keys(g, "rig", {"name", "sync_window_ms", "max_wait_ms"});
+      c.rig.emplace();
+      r.Get(g, "name", "rig", &c.rig->name);
+      r.Get(g, "sync_window_ms", "rig", &c.rig->sync_window_ms);
+      r.Get(g, "max_wait_ms", "rig", &c.rig->max_wait_ms);
+      r.Checked(g, "rig", [&] { c.rig->Check(); });
     }
     ReadLocalizer(r, root, &c.localizer, &c.extractor_from_map);
     if (const YAML::Node t = r.Section(root, "tracking", ""); t) {
@@ -727,7 +751,45 @@ dds::PublisherOptions PublisherOptionsFor(const DaemonConfig& config, const Came
   options.camera = camera.name;
   options.tf.camera_frame = camera.camera_frame;
   options.tf.base_from_camera = camera.base_from_camera;
+  if (config.rig) {
+    options.tf.role = dds::TfOptions::Role::kRigCamera;
+    options.read_initial_pose = false;
+    options.publish_map_points = false;
+  }
   return options;
+}
+
+dds::PublisherOptions RigPublisherOptions(const DaemonConfig& config) {
+  dds::PublisherOptions options = config.dds;
+  options.camera = config.rig ? config.rig->name : "rig";
+  options.tf.role = dds::TfOptions::Role::kRigBody;
+  options.tf.camera_frame.clear();
+  options.tf.base_from_camera = Rigid3();
+  return options;
+}
+
+FrameSetOptions FrameSetsFor(const DaemonConfig& config) {
+  FrameSetOptions sets;
+  sets.cameras = static_cast<int>(config.cameras.size());
+  if (config.rig) {
+    sets.window_ns = static_cast<std::int64_t>(config.rig->sync_window_ms * 1e6);
+    sets.max_wait_ns = static_cast<std::int64_t>(config.rig->max_wait_ms * 1e6);
+  }
+  return sets;
+}
+
+void RigConfig::Check() const {
+  if (!dds::IsValidCameraName(name)) {
+    throw InputError(fmt::format(
+        "rig.name: '{}' is not a name ([A-Za-z][A-Za-z0-9_]*, at most {} characters, not 'all')",
+        name, dds::kMaxCameraNameLength));
+  }
+  if (!(sync_window_ms >= 0 && sync_window_ms <= 1000)) {
+    throw InputError("rig.sync_window_ms must be in [0, 1000]");
+  }
+  if (!(max_wait_ms >= 0 && max_wait_ms <= 5000)) {
+    throw InputError("rig.max_wait_ms must be in [0, 5000]");
+  }
 }
 
 std::string CheckSourceDecoders(const DaemonConfig& config) {

@@ -14,6 +14,7 @@
 #include "sextant/core/rigid3.h"
 #include "sextant/dds/publisher.h"
 #include "sextant/localize/localizer.h"
+#include "sextant/pipeline/frame_sets.h"
 #include "sextant/pipeline/pipeline.h"
 
 namespace sextant::daemon {
@@ -52,11 +53,22 @@ struct CameraConfig {
   std::string field;         // where it was configured, for errors: "" (top level) or "cameras[1]."
 };
 
+// rig: the cameras localized as one body (docs/daemon.md, "Rig mode"): one pose per frame set
+// on the rig's topics (rt/<name>/pose, ...) and TF map -> tf.base_frame (or map -> odom), each
+// camera's pose following from it through its camera_in_base.
+struct RigConfig {
+  std::string name = "rig";
+  double sync_window_ms = 5;  // frames whose capture times are this close make one frame set
+  double max_wait_ms = 50;    // a set waits at most this long for a camera late or gone
+  void Check() const;         // throws InputError naming the field
+};
+
 struct DaemonConfig {
   std::filesystem::path file;  // where it was read from (empty: defaults)
   std::filesystem::path map;
   // At least one; one map, one DDS participant and one pipeline per camera.
   std::vector<CameraConfig> cameras = {CameraConfig{}};
+  std::optional<RigConfig> rig;  // the cameras as one body; none: each camera alone
   // extractor.implementation "map" (the default): extract what the map was built with
   // (ExtractorOptionsFromInfo); otherwise localizer.extractor, which the map must match.
   bool extractor_from_map = true;
@@ -89,8 +101,13 @@ struct DaemonConfig {
 // (a camera, a paced replay) one worker of those threads (the lowest latency), without one (a
 // replay at max) that many workers of one thread (the most frames per second).
 PipelineOptions PipelineFor(const DaemonConfig& config, const CameraConfig& camera);
-// A camera's DDS publisher: the shared options with its name and frames.
+// A camera's DDS publisher: the shared options with its name and frames (in a rig: the static
+// base -> camera only, and the rig reads the initial pose and publishes the map).
 dds::PublisherOptions PublisherOptionsFor(const DaemonConfig& config, const CameraConfig& camera);
+// The rig's own publisher: its name, its frame the base.
+dds::PublisherOptions RigPublisherOptions(const DaemonConfig& config);
+// The rig's frame sets from its options.
+FrameSetOptions FrameSetsFor(const DaemonConfig& config);
 
 // Throws InputError "FILE:LINE: FIELD: problem" for a missing file, YAML syntax, an unknown key,
 // a wrong type or a value out of range.

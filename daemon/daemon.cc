@@ -15,6 +15,7 @@
 #include "map_loader.h"
 #include "map_swapper.h"
 #include "notifier.h"
+#include "rig_tracker.h"
 #include "sextant/core/clock.h"
 #include "sextant/core/error.h"
 #include "sextant/dds/participant.h"
@@ -38,6 +39,21 @@ double SecondsBetween(Clock::time_point from, Clock::time_point to) {
 // One camera: its source, pipeline, DDS writers and reports. The daemon's main thread drives
 // it; its pipeline's threads are its own, so that one camera's stall or loss leaves the others
 // running.
+LocalizerOptions LocalizerOptionsFor(const DaemonConfig& config, const KeypointMap& map) {
+  LocalizerOptions options = config.localizer;
+  if (config.extractor_from_map) {
+    options.extractor = ExtractorOptionsFromInfo(map.extractor);
+    options.extractor.max_features = config.localizer.extractor.max_features;
+  }
+  return options;
+}
+
+// A rig camera's pipeline ends here: the rig publishes its poses.
+class DiscardSink : public PoseSink {
+ public:
+  void Publish(const Frame&) noexcept override {}
+};
+
 class CameraTracker {
  public:
   CameraTracker(const DaemonConfig& config, const CameraConfig& camera,
@@ -69,10 +85,17 @@ class CameraTracker {
     return localizer;
   }
 
-  // The pipeline, made for the first map (not started). Returns its locate stage.
+  // The pipeline, made for the first map (not started). Returns its locate stage. In a rig the
+  // rig publishes the camera's poses (from the body's): its own sink then keeps nothing.
   LocateStage* MakePipeline(const KeypointMap& map, std::unique_ptr<Localizer> localizer,
                             const Camera& camera) {
-    sink_ = std::make_unique<DdsSink>(publisher_.get());
+    if (config_.rig) {
+      sink_ = std::make_unique<DiscardSink>();
+    } else {
+      auto dds = std::make_unique<DdsSink>(publisher_.get());
+      dds_sink_ = dds.get();
+      sink_ = std::move(dds);
+    }
     PipelineOptions options = pipeline_options_;
     options.before_stage = StallHookFromEnvironment();
     const LocalizerOptions localizer_options = LocalizerOptionsFor(config_, map);
@@ -116,8 +139,12 @@ class CameraTracker {
   }
 
   void ReadLast() {
-    if (sink_) sink_->last().TakeNewest(&last_);
+    if (dds_sink_ != nullptr) dds_sink_->last().TakeNewest(&last_);
+    if (rig_last_ != nullptr) rig_last_->TakeNewest(&last_);
   }
+  // In a rig: the camera's frames as the rig published them.
+  void FollowRig(LatestValue<LastFrame>* last) { rig_last_ = last; }
+  LocateStage& locate() { return pipeline_->locate(); }
 
   std::optional<Stage> Stalled() const {
     return pipeline_ ? pipeline_->Stalled(MonotonicNs()) : std::nullopt;
@@ -157,8 +184,8 @@ class CameraTracker {
         Prefix(), seconds, c.stages[0].processed, last_.published, last_.ok + last_.weak, last_.ok,
         last_.weak, last_.published - last_.ok - last_.weak, c.stages[0].dropped,
         c.stages[1].dropped, c.stages[2].dropped, c.stages[3].dropped, c.read_skipped);
-    if (sink_->failures() > 0) {
-      spdlog::warn("{}{} pose samples refused by DDS", Prefix(), sink_->failures());
+    if (dds_sink_ != nullptr && dds_sink_->failures() > 0) {
+      spdlog::warn("{}{} pose samples refused by DDS", Prefix(), dds_sink_->failures());
     }
   }
 
@@ -194,22 +221,15 @@ class CameraTracker {
     return in;
   }
 
-  static LocalizerOptions LocalizerOptionsFor(const DaemonConfig& config, const KeypointMap& map) {
-    LocalizerOptions options = config.localizer;
-    if (config.extractor_from_map) {
-      options.extractor = ExtractorOptionsFromInfo(map.extractor);
-      options.extractor.max_features = config.localizer.extractor.max_features;
-    }
-    return options;
-  }
-
   const DaemonConfig& config_;
   const CameraConfig& camera_;
   const PipelineOptions pipeline_options_;
   StatusReporter status_;
   std::unique_ptr<dds::Publisher> publisher_;
   std::unique_ptr<FrameSource> source_;
-  std::unique_ptr<DdsSink> sink_;
+  std::unique_ptr<PoseSink> sink_;
+  DdsSink* dds_sink_ = nullptr;                 // sink_, alone
+  LatestValue<LastFrame>* rig_last_ = nullptr;  // in a rig
   std::unique_ptr<Pipeline> pipeline_;
   std::optional<Rigid3> pending_prior_;  // an initial pose that came before the pipeline
   LastFrame last_;
@@ -238,6 +258,16 @@ class Daemon {
       const std::shared_ptr<dds::Participant> shared = dds::Participant::Create(participant);
       for (const CameraConfig& camera : config_.cameras) {
         cameras_.push_back(std::make_unique<CameraTracker>(config_, camera, shared));
+      }
+      if (config_.rig) {
+        rig_publisher_ = dds::Publisher::Create(RigPublisherOptions(config_), shared);
+        const std::string& name = config_.rig->name;
+        spdlog::info(
+            "rig {} of {} cameras: publishing rt/{}/pose, rt/{}/pose_cov, {}/camera_pose, "
+            "{}/status and TF {} -> {}",
+            name, config_.cameras.size(), name, name, name, name, config_.dds.frame_id,
+            config_.dds.tf.odom_frame.empty() ? config_.dds.tf.base_frame
+                                              : config_.dds.tf.odom_frame);
       }
     }
     startup_.dds = Clock::now();
@@ -288,10 +318,11 @@ class Daemon {
         std::string message;
         if (std::shared_ptr<const KeypointMap> in_use = swapper_->Follow(&message)) {
           SetMessage(message);
-          for (auto& camera : cameras_) camera->PublishMapPoints(*in_use);
+          PublishMapPoints(*in_use);
         }
       }
       std::uint64_t published = 0;
+      TakeRigInitialPose();
       for (auto& camera : cameras_) {
         camera->TakeInitialPose();
         camera->ReadLast();
@@ -340,14 +371,48 @@ class Daemon {
       locates.push_back(
           cameras_[i]->MakePipeline(map, std::move(result.localizers[i]), result.cameras[i]));
     }
+    if (config_.rig) MakeRig(map, locates);
     swapper_ = std::make_unique<MapSwapper>(result, std::move(locates));
     phase_ = Phase::kWaitingForReaders;
     readers_deadline_ =
         Clock::now() + std::chrono::duration_cast<Clock::duration>(
                            std::chrono::duration<double>(config_.dds.wait_for_readers_s));
-    for (auto& camera : cameras_) camera->PublishMapPoints(map);
+    PublishMapPoints(map);
     MaybeStartTracking();
     return true;
+  }
+
+  // Rig mode: every camera's locate stage hands its correspondences to the rig.
+  void MakeRig(const KeypointMap& map, const std::vector<LocateStage*>& locates) {
+    std::vector<RigCamera> parts;
+    for (std::size_t i = 0; i < cameras_.size(); ++i) {
+      parts.push_back(
+          {&cameras_[i]->publisher(), locates[i], config_.cameras[i].base_from_camera.Inverse()});
+    }
+    const bool lossless =
+        std::all_of(config_.cameras.begin(), config_.cameras.end(), [&](const CameraConfig& c) {
+          return PipelineFor(config_, c).policy == DropPolicy::kLossless;
+        });
+    rig_ = std::make_unique<RigTracker>(
+        FrameSetsFor(config_), PoseOptionsForMap(LocalizerOptionsFor(config_, map), map),
+        std::move(parts), rig_publisher_.get(),
+        static_cast<std::size_t>(config_.pipeline.max_keypoints), lossless);
+    rig_status_.emplace(config_, config_.rig->name);
+    for (std::size_t i = 0; i < cameras_.size(); ++i) {
+      locates[i]->SetCorrespondenceSink(rig_->sink(i));
+      cameras_[i]->FollowRig(&rig_->camera_last(i));
+    }
+  }
+
+  // The map in use, for RViz and the view under the moving camera (latched): on each camera's
+  // topic, or the rig's.
+  void PublishMapPoints(const KeypointMap& map) {
+    for (auto& camera : cameras_) camera->PublishMapPoints(map);
+    if (rig_publisher_ && config_.dds.publish_map_points &&
+        rig_publisher_->PublishMapPoints(map.positions)) {
+      spdlog::info("published the map's {} keypoints on {}", map.size(),
+                   dds::MapPointsTopic(config_.rig->name));
+    }
   }
 
   // Tracking starts once every camera has enough pose readers matched (deterministic replays),
@@ -355,8 +420,12 @@ class Daemon {
   void MaybeStartTracking() {
     const int wanted = config_.dds.wait_for_readers;
     int matched = std::numeric_limits<int>::max();
-    for (auto& camera : cameras_) {
-      matched = std::min(matched, camera->publisher().matched_pose_readers());
+    if (rig_publisher_) {
+      matched = rig_publisher_->matched_pose_readers();  // a rig is read as one body
+    } else {
+      for (auto& camera : cameras_) {
+        matched = std::min(matched, camera->publisher().matched_pose_readers());
+      }
     }
     if (wanted > 0 && matched < wanted) {
       if (Clock::now() <= readers_deadline_) return;
@@ -365,6 +434,7 @@ class Daemon {
     } else if (wanted > 0) {
       spdlog::info("{} pose reader(s) matched", matched);
     }
+    if (rig_) rig_->Start();
     for (auto& camera : cameras_) camera->Start();
     startup_.tracking = Clock::now();
     phase_ = Phase::kRunning;
@@ -380,18 +450,27 @@ class Daemon {
     StopGuard guard(std::move(pipelines), config_.stop_timeout_ms);
     guard.Step("stopping the pipeline");
     for (auto& camera : cameras_) camera->StopPipeline();
+    if (rig_) {
+      guard.Step("solving the rig's last frame sets");
+      rig_->Stop();
+      for (auto& camera : cameras_) camera->ReadLast();
+    }
     guard.Step("publishing the final status");
     PublishStatus("stopping");
     // Reliable readers get the final status before we vanish.
     for (auto& camera : cameras_) camera->publisher().FlushStatus(0.3);
+    if (rig_publisher_) rig_publisher_->FlushStatus(0.3);
     const double seconds = SecondsBetween(start_, Clock::now());
     for (const auto& camera : cameras_) camera->LogSummary(seconds);
+    if (rig_) LogRigSummary();
     guard.Step("deleting the pipeline", true);
     swapper_.reset();
+    rig_.reset();  // it feeds the locate stages
     for (auto& camera : cameras_) camera->DeletePipeline();
     guard.Step("deleting the DDS participant");
     // The participant goes with the last camera: no DDS state left behind.
     for (auto& camera : cameras_) camera->DeletePublisher();
+    rig_publisher_.reset();
     if (loader_->loading()) {
       spdlog::info("exiting with a map load unfinished");
       spdlog::default_logger()->flush();
@@ -422,6 +501,16 @@ class Daemon {
   void Report(const std::vector<std::optional<Stage>>& stalled) {
     const StatusInputs shared = SharedInputs();
     std::string line;
+    if (rig_status_) {
+      const StatusInputs in = RigInputs(shared);
+      const std::string state = rig_status_->State(in);
+      rig_publisher_->PublishStatus(rig_status_->Status(state, in, Clock::now()));
+      if (config_.dds.publish_diagnostics) {
+        rig_publisher_->PublishDiagnostics(rig_status_->Diagnostics(state, in));
+      }
+      line = fmt::format("{} {} {:.1f} fps, {} poses; ", config_.rig->name, state,
+                         rig_status_->fps(), in.last.published);
+    }
     for (std::size_t i = 0; i < cameras_.size(); ++i) {
       line += (i == 0 ? "" : "; ") + cameras_[i]->Report(shared, stalled[i]);
     }
@@ -431,6 +520,58 @@ class Daemon {
   void PublishStatus(const std::string& state) {
     const StatusInputs shared = SharedInputs();
     for (auto& camera : cameras_) camera->PublishStatus(state, shared);
+    if (rig_publisher_) {
+      StatusReporter own(config_, config_.rig->name);
+      rig_publisher_->PublishStatus(own.Status(state, RigInputs(shared), Clock::now()));
+    }
+  }
+
+  // The rig's report: its frame sets, and which cameras they miss.
+  StatusInputs RigInputs(const StatusInputs& shared) {
+    StatusInputs in = shared;
+    if (rig_) rig_->body_last().TakeNewest(&rig_last_);
+    in.last = rig_last_;
+    in.source = fmt::format("rig of {} cameras", cameras_.size());
+    if (rig_) {
+      const FrameSetCounters c = rig_->counters();
+      std::string missing;
+      for (std::size_t i = 0; i < cameras_.size(); ++i) {
+        missing += fmt::format("{}{} {} missing, {} late", i == 0 ? "" : "; ", cameras_[i]->name(),
+                               c.missing[i], c.late[i]);
+      }
+      in.message = fmt::format("{} frame sets, {} complete ({})", c.sets, c.complete, missing);
+    }
+    return in;
+  }
+
+  void LogRigSummary() {
+    const FrameSetCounters c = rig_->counters();
+    const LastFrame& last = rig_last_;
+    spdlog::info("rig {}: {} frame sets ({} complete), {} poses ({} ok, {} weak, {} lost)",
+                 config_.rig->name, c.sets, c.complete, last.published, last.ok, last.weak,
+                 last.published - last.ok - last.weak);
+    for (std::size_t i = 0; i < cameras_.size(); ++i) {
+      spdlog::info(
+          "rig {}: camera {} missing from {} sets, {} frames late, {} given up, {} "
+          "with no free slot",
+          config_.rig->name, cameras_[i]->name(), c.missing[i], c.late[i], c.evicted[i],
+          rig_->dropped(i));
+    }
+  }
+
+  // rt/initialpose in a rig: the body's pose; each camera is matched near its own from it.
+  void TakeRigInitialPose() {
+    if (!rig_publisher_) return;
+    dds::InitialPose pose;
+    if (rig_publisher_->TakeInitialPose(&pose)) pending_rig_prior_ = pose.world_from_cam.Inverse();
+    if (!pending_rig_prior_ || !rig_) return;
+    for (std::size_t i = 0; i < cameras_.size(); ++i) {
+      cameras_[i]->locate().OfferPrior(config_.cameras[i].base_from_camera.Inverse() *
+                                       *pending_rig_prior_);
+    }
+    pending_rig_prior_.reset();
+    SetMessage("initial pose received: the next frames are matched near it");
+    spdlog::info("rig {}: initial pose received", config_.rig->name);
   }
 
   // Where the time from start to the first pose went: a restart after a watchdog kill costs
@@ -465,6 +606,11 @@ class Daemon {
     double map_read_s = 0, index_s = 0;
   } startup_;
   std::vector<std::unique_ptr<CameraTracker>> cameras_;
+  std::unique_ptr<dds::Publisher> rig_publisher_;  // with a rig
+  std::unique_ptr<RigTracker> rig_;
+  std::optional<StatusReporter> rig_status_;
+  LastFrame rig_last_;
+  std::optional<Rigid3> pending_rig_prior_;  // body_from_world
   std::unique_ptr<MapLoader> loader_;
   std::unique_ptr<MapSwapper> swapper_;  // once the first map made the pipelines
   Clock::time_point readers_deadline_;

@@ -86,5 +86,17 @@ if(SEXTANT_SANITIZE OR SEXTANT_TSAN)
   target_compile_definitions(test_daemon_signals PRIVATE SEXTANT_SANITIZED)
 endif()
 
-# Several cameras in one daemon: each as a lone daemon tracks it; one lost, the other unslowed.
-daemon_process_test(cameras cameras_test.cc 300)
+# Rendered rigs (synth --rig), beside the daemon's scene.
+get_filename_component(rigs_dir ${scene_dir}/../rigs ABSOLUTE)
+add_test(NAME daemon/rig_scenes
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/make_rig_scenes.sh ${scene_tool} ${rigs_dir})
+set_tests_properties(daemon/rig_scenes PROPERTIES FIXTURES_SETUP rig_scenes TIMEOUT 900
+                     LABELS daemon)
+
+# Several cameras in one daemon: each as a lone daemon tracks it; one lost, the other unslowed;
+# a rig better than its best camera, with a camera covered, with one out of sync.
+daemon_process_test(cameras cameras_test.cc 300 FIXTURES rig_scenes)
+target_link_libraries(test_daemon_cameras PRIVATE sextantd_lib)
+file(RELATIVE_PATH rigs_from_binary ${PROJECT_BINARY_DIR} ${rigs_dir})
+target_compile_definitions(test_daemon_cameras PRIVATE
+                           SEXTANT_TEST_RIGS_FROM_BINARY="${rigs_from_binary}")

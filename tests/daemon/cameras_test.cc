@@ -1,8 +1,14 @@
 // Several cameras in one sextantd: one map, one participant, a pipeline each. Each camera is
-// tracked as a lone daemon tracks it, and one camera's loss leaves the others running.
+// tracked as a lone daemon tracks it, and one camera's loss leaves the others running. A rig
+// (the rendered three-camera rig of make_rig_scenes.sh) is tracked as one body: better than its
+// best camera, with a camera covered, and with a camera out of sync.
 #include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <regex>
 
+#include "config.h"
 #include "daemon_fixture.h"
+#include "sextant/core/statistics.h"
 #include "sextant/testing/time_scale.h"
 
 namespace sextant {
@@ -230,6 +236,207 @@ TEST_F(CamerasTest, OneCameraLostLeavesTheOtherTrackingAtItsRate) {
   for (const auto& s : steady) EXPECT_NE(s.state, "camera_lost");
   EXPECT_NE(daemon->Log().find("unplugged: state: camera_lost"), std::string::npos)
       << daemon->Log();
+}
+
+// The rendered rigs (tests/daemon/make_rig_scenes.sh): tri, and tri_late with `left` 20 ms late.
+class RigTest : public CamerasTest {
+ protected:
+  void SetUp() override {
+    CamerasTest::SetUp();
+    rigs_ = (testing::BinaryDir() / SEXTANT_TEST_RIGS_FROM_BINARY).lexically_normal();
+    ASSERT_TRUE(std::filesystem::exists(rigs_ / "tri/desk.smap"))
+        << rigs_ << ": made by tests/daemon/make_rig_scenes.sh (ctest's daemon/rig_scenes)";
+  }
+
+  // rig.yaml's cameras: list with absolute paths, paced `pacing`; `lists` replaces a camera's
+  // rgb.txt.
+  static std::string Cameras(const std::filesystem::path& rig, const std::string& pacing,
+                             const std::map<std::string, std::filesystem::path>& lists = {}) {
+    std::ifstream in(rig / "rig.yaml");
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string yaml = text.str();
+    yaml.erase(0, yaml.find("\ncameras:") + 1);  // after the header comment
+    for (const auto& [name, list] : lists) {
+      yaml = std::regex_replace(yaml, std::regex("path: " + name + "/rgb.txt"),
+                                "path: " + list.string());
+    }
+    yaml = std::regex_replace(yaml, std::regex("path: (\\w+)/rgb.txt"),
+                              "path: " + rig.string() + "/$1/rgb.txt");
+    return std::regex_replace(yaml, std::regex("(path: [^,}]+)"), "$1, pacing: " + pacing);
+  }
+
+  // A config of `cameras`, a rig with `rig_extra` (its `rig:` section) or each camera alone.
+  std::filesystem::path Config(int domain, const std::string& cameras, const std::string& rig_extra,
+                               const std::string& file) {
+    const std::filesystem::path path = scratch_.path() / file;
+    std::ofstream(path) << "map: " << (rigs_ / "tri/desk.smap").string() << "\n"
+                        << cameras << (rig_extra.empty() ? "" : "rig:\n" + rig_extra)
+                        << "tf:\n  base_frame: base_link\n"
+                        << "dds:\n  domain: " << domain
+                        << "\n  profiles: " << (source_ / "config/dds/sextant-loopback.xml")
+                        << "\n  wait_for_readers: 1\nstatus:\n  period_ms: 200\n";
+    return path;
+  }
+
+  // Runs sextantd on `config` to the end of its replays; the poses by camera.
+  std::map<std::string, std::vector<dds::ReceivedPose>> RunConfig(
+      int domain, const std::filesystem::path& config, const std::string& wait_for,
+      std::size_t count, std::string* log) {
+    ByCamera received;
+    auto subscriber = SubscribeAll(domain, &received);
+    testing::Process daemon({binary_.string(), "--config", config.string()},
+                            scratch_.path() / (config.stem().string() + ".log"));
+    const std::optional<int> code = daemon.Wait(testing::Scaled(180s));
+    EXPECT_TRUE(code.has_value()) << daemon.Log();
+    EXPECT_EQ(code.value_or(-1), 0) << daemon.Log();
+    EXPECT_TRUE(WaitFor([&] { return received.count(wait_for) >= count; }, 5s))
+        << wait_for << ": " << received.count(wait_for) << " poses\n"
+        << daemon.Log();
+    *log = daemon.Log();
+    std::lock_guard lock(received.mutex);
+    return received.poses;
+  }
+
+  struct Accuracy {
+    std::size_t poses = 0, tracked = 0;
+    double median_deg = 0, median_m = 0;
+  };
+  // Against a TUM truth, by source time.
+  static Accuracy Against(const std::vector<dds::ReceivedPose>& poses,
+                          const std::vector<TimedPose>& truth) {
+    Accuracy a;
+    std::vector<double> degrees, metres;
+    for (const auto& p : poses) {
+      ++a.poses;
+      if (p.pose.state == dds::TrackingState::kLost) continue;
+      ++a.tracked;
+      const auto near =
+          std::min_element(truth.begin(), truth.end(), [&](const auto& x, const auto& y) {
+            return std::abs(x.timestamp - p.pose.source_time_s) <
+                   std::abs(y.timestamp - p.pose.source_time_s);
+          });
+      EXPECT_LT(std::abs(near->timestamp - p.pose.source_time_s), 1e-3) << "no truth at its time";
+      const Rigid3 world_from = near->cam_from_world.Inverse();
+      degrees.push_back(DegreesBetween(p.pose.world_from_cam, world_from));
+      metres.push_back((p.pose.world_from_cam.translation - world_from.translation).norm());
+    }
+    if (!degrees.empty()) {
+      a.median_deg = Median(degrees);
+      a.median_m = Median(metres);
+    }
+    return a;
+  }
+
+  std::filesystem::path rigs_;
+};
+
+// The second "done when", first half: the rig's body is more accurate than the best of
+// its cameras tracked alone, every frame set tracked.
+TEST_F(RigTest, ARigIsMoreAccurateThanItsBestCameraAlone) {
+  const std::filesystem::path rig = rigs_ / "tri/desk/rig";
+  const daemon::DaemonConfig parsed =
+      daemon::LoadConfig(Config(170, Cameras(rig, "max"), "  name: body\n", "parse.yaml"));
+  double best_alone_deg = 1e9, best_alone_m = 1e9;
+  for (std::size_t i = 0; i < parsed.cameras.size(); ++i) {
+    const std::string name = parsed.cameras[i].name;
+    // The camera alone: its own entry of the list, as a list of one.
+    const std::string all = Cameras(rig, "max");
+    const std::size_t from = all.find("  - name: " + name);
+    const std::size_t to = all.find("  - name:", from + 1);
+    const std::string alone =
+        "cameras:\n" + all.substr(from, to == std::string::npos ? to : to - from);
+    std::string log;
+    const auto poses =
+        RunConfig(171 + static_cast<int>(i),
+                  Config(171 + static_cast<int>(i), alone, "", name + ".yaml"), name, 60, &log);
+    const Accuracy a = Against(poses.at(name), ReadTumTrajectory(rig / name / "groundtruth.txt"));
+    RecordProperty(name + "_alone_median_deg", std::to_string(a.median_deg));
+    RecordProperty(name + "_alone_median_mm", std::to_string(a.median_m * 1000));
+    EXPECT_EQ(a.poses, 60u) << name;
+    best_alone_deg = std::min(best_alone_deg, a.median_deg);
+    best_alone_m = std::min(best_alone_m, a.median_m);
+  }
+  std::string log;
+  const auto poses = RunConfig(175, Config(175, Cameras(rig, "max"), "  name: body\n", "rig.yaml"),
+                               "body", 60, &log);
+  const Accuracy body = Against(poses.at("body"), ReadTumTrajectory(rig / "body_groundtruth.txt"));
+  RecordProperty("rig_median_deg", std::to_string(body.median_deg));
+  RecordProperty("rig_median_mm", std::to_string(body.median_m * 1000));
+  RecordProperty("best_camera_alone_median_deg", std::to_string(best_alone_deg));
+  EXPECT_EQ(body.poses, 60u);
+  EXPECT_EQ(body.tracked, 60u);
+  // A rotation error is the body's and each camera's alike: the body against the best camera.
+  EXPECT_LT(body.median_deg, best_alone_deg) << log;
+  // Each camera's pose from the body's, on its own topic, against its own truth.
+  for (const daemon::CameraConfig& camera : parsed.cameras) {
+    const Accuracy a =
+        Against(poses.at(camera.name), ReadTumTrajectory(rig / camera.name / "groundtruth.txt"));
+    EXPECT_EQ(a.tracked, 60u) << camera.name;
+    EXPECT_NEAR(a.median_deg, body.median_deg, 1e-5) << camera.name;  // the truth's 9 decimals
+    EXPECT_LT(a.median_m, best_alone_m * 1.5) << camera.name;
+  }
+  EXPECT_NE(log.find("rig body: 60 frame sets (60 complete)"), std::string::npos) << log;
+}
+
+// A covered lens (black frames): the rig stays tracked on the two others.
+TEST_F(RigTest, ARigWithACameraCoveredStaysTracked) {
+  const std::filesystem::path rig = rigs_ / "tri/desk/rig";
+  const std::filesystem::path black = scratch_.path() / "black.png";
+  cv::imwrite(black.string(), cv::Mat::zeros(480, 640, CV_8UC1));
+  const std::filesystem::path covered = scratch_.path() / "covered.txt";
+  {
+    std::ifstream in(rig / "left/rgb.txt");
+    std::ofstream out(covered);
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      out << line.substr(0, line.find(' ')) << ' ' << black.string() << '\n';
+    }
+  }
+  std::string log;
+  const auto poses = RunConfig(
+      176, Config(176, Cameras(rig, "max", {{"left", covered}}), "  name: body\n", "covered.yaml"),
+      "body", 60, &log);
+  const Accuracy body = Against(poses.at("body"), ReadTumTrajectory(rig / "body_groundtruth.txt"));
+  RecordProperty("covered_rig_median_deg", std::to_string(body.median_deg));
+  RecordProperty("covered_rig_median_mm", std::to_string(body.median_m * 1000));
+  EXPECT_EQ(body.tracked, 60u) << log;
+  EXPECT_LT(body.median_deg, 0.2);
+  EXPECT_LT(body.median_m, 0.003);
+  // The covered camera's pose still follows from the body's.
+  EXPECT_EQ(Against(poses.at("left"), ReadTumTrajectory(rig / "left/groundtruth.txt")).tracked,
+            60u);
+}
+
+// A camera beyond the sync window (20 ms late against 5 ms): it is in none of the others' sets
+// (rule 2: docs/daemon.md, "Rig mode"); the others' sets and its own are each solved at their
+// own time, all accurate.
+TEST_F(RigTest, ACameraOutOfSyncIsSolvedAtItsOwnTime) {
+  const std::filesystem::path rig = rigs_ / "tri_late/desk/rig";
+  const std::filesystem::path config =
+      Config(177, Cameras(rig, "max"), "  name: body\n  sync_window_ms: 5\n", "late.yaml");
+  const daemon::DaemonConfig parsed = daemon::LoadConfig(config);
+  std::string log;
+  const auto poses = RunConfig(177, config, "body", 120, &log);
+  // The body's truth at every set's time: the body's own file at the others' times, the late
+  // camera's truth through its mounting at its own.
+  std::vector<TimedPose> truth = ReadTumTrajectory(rig / "body_groundtruth.txt");
+  for (const daemon::CameraConfig& camera : parsed.cameras) {
+    if (camera.name != "left") continue;
+    for (TimedPose p : ReadTumTrajectory(rig / "left/groundtruth.txt")) {
+      p.cam_from_world = camera.base_from_camera * p.cam_from_world;  // body_from_world
+      truth.push_back(p);
+    }
+  }
+  const Accuracy body = Against(poses.at("body"), truth);
+  RecordProperty("late_rig_median_deg", std::to_string(body.median_deg));
+  EXPECT_EQ(body.poses, 120u) << log;
+  EXPECT_GE(body.tracked, 114u) << log;
+  EXPECT_LT(body.median_deg, 0.2);
+  EXPECT_NE(log.find("rig body: 120 frame sets (0 complete)"), std::string::npos) << log;
+  EXPECT_NE(log.find("camera left missing from 60 sets"), std::string::npos) << log;
+  EXPECT_NE(log.find("camera front missing from 60 sets"), std::string::npos) << log;
 }
 
 }  // namespace

@@ -403,6 +403,36 @@ TEST_F(ConfigTest, ACameraListRefusesAmbiguityWithTheFieldsPlace) {
   EXPECT_NE(empty.find("cameras: expected a list of cameras"), std::string::npos) << empty;
 }
 
+// rig: the cameras as one body, with a base frame; its publisher is the body's, the cameras'
+// only hang below it.
+TEST_F(ConfigTest, ARigNeedsABaseFrameAndANameOfItsOwn) {
+  const std::string cameras =
+      "map: m.smap\ncameras:\n"
+      "  - name: a\n    source: {type: replay, replay: {path: a}}\n"
+      "  - name: b\n    source: {type: replay, replay: {path: b}}\n";
+  const DaemonConfig c = LoadConfig(
+      Write(cameras + "rig:\n  name: body\n  sync_window_ms: 8\ntf:\n  base_frame: base_link\n"));
+  ASSERT_TRUE(c.rig.has_value());
+  EXPECT_EQ(c.rig->name, "body");
+  EXPECT_EQ(FrameSetsFor(c).window_ns, 8'000'000);
+  EXPECT_EQ(FrameSetsFor(c).cameras, 2);
+  EXPECT_EQ(RigPublisherOptions(c).tf.role, dds::TfOptions::Role::kRigBody);
+  EXPECT_EQ(RigPublisherOptions(c).tf.CameraFrame("body"), "base_link");
+  const dds::PublisherOptions a = PublisherOptionsFor(c, c.cameras[0]);
+  EXPECT_EQ(a.tf.role, dds::TfOptions::Role::kRigCamera);
+  EXPECT_FALSE(a.read_initial_pose) << "the rig reads the body's initial pose";
+  const std::string no_base = ErrorOf(cameras + "rig:\n  name: body\n");
+  EXPECT_NE(no_base.find("base_frame"), std::string::npos) << no_base;
+  const std::string clash = ErrorOf(cameras + "rig:\n  name: a\ntf:\n  base_frame: base_link\n");
+  EXPECT_NE(clash.find("rig.name: 'a' is a camera's name too"), std::string::npos) << clash;
+  const std::string window =
+      ErrorOf(cameras + "rig:\n  sync_window_ms: -1\ntf:\n  base_frame: base_link\n");
+  EXPECT_NE(window.find("rig.sync_window_ms must be in [0, 1000]"), std::string::npos) << window;
+  const std::string typo =
+      ErrorOf(cameras + "rig:\n  sync_windw_ms: 3\ntf:\n  base_frame: base_link\n");
+  EXPECT_NE(typo.find("rig.sync_windw_ms: unknown key"), std::string::npos) << typo;
+}
+
 // --replay A --camera-name a --replay B --camera-name b: the command line's cameras, in order.
 TEST_F(ConfigTest, RepeatedSourcesOnTheCommandLineMakeSeveralCameras) {
   DaemonConfig c = LoadConfig(Write("map: m.smap\ntf:\n  camera_frame: cam\n"));

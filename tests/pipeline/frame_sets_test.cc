@@ -112,7 +112,7 @@ TEST(FrameSetsTest, ACameraRunningAheadGivesUpItsOldestFrame) {
 }
 
 TEST(FrameSetsTest, OptionsAreChecked) {
-  FrameSetOptions o = Rig(kMaxRigCameras + 1);
+  FrameSetOptions o = Rig(static_cast<int>(kMaxRigCameras) + 1);
   EXPECT_THROW(o.Check(), InputError);
   o = Rig(2);
   o.window_ns = -1;

@@ -51,6 +51,7 @@ void CheckFrameId(const std::string& frame, const char* field, bool may_be_empty
 }  // namespace
 
 std::string TfOptions::CameraFrame(const std::string& camera) const {
+  if (role == Role::kRigBody) return base_frame;
   return camera_frame.empty() ? camera + "_optical_frame" : camera_frame;
 }
 
@@ -64,6 +65,14 @@ void TfOptions::Check() const {
   }
   if (!odom_frame.empty() && odom_frame == base_frame) {
     throw InputError(fmt::format("tf.base_frame: '{}' is also the odom frame", base_frame));
+  }
+  if (role != Role::kCamera && base_frame.empty()) {
+    throw InputError("tf.base_frame: a rig needs its body's frame (e.g. base_link)");
+  }
+  if (role == Role::kRigBody &&
+      (base_from_camera.translation.norm() > 0 ||
+       !base_from_camera.rotation.isApprox(Eigen::Quaterniond::Identity()))) {
+    throw InputError("tf.camera_in_base: the rig's body is its base frame (the identity)");
   }
   if (std::abs(base_from_camera.rotation.norm() - 1.0) > 1e-6) {
     throw InputError(
@@ -101,7 +110,8 @@ void PublisherOptions::Check() const {
       throw InputError(fmt::format("{}: '{}' is the map frame too", field, frame));
     }
   }
-  if (camera_frame == tf.odom_frame || camera_frame == tf.base_frame) {
+  if (camera_frame == tf.odom_frame ||
+      (camera_frame == tf.base_frame && tf.role != TfOptions::Role::kRigBody)) {
     throw InputError(
         fmt::format("tf.camera_frame: '{}' is also the odom or base frame", camera_frame));
   }
@@ -321,9 +331,11 @@ struct Publisher::Impl {
     status_writer = MakeWriter(MakeTopic(new sextant::msg::dds_::Status_PubSubType(),
                                          TopicName(TopicKind::kStatus, camera)),
                                status_qos);
-    if (options.tf.publish) {
+    if (options.tf.publish && options.tf.role != TfOptions::Role::kRigCamera) {
       tf_writer =
           MakeWriter(MakeTopic(new tf2_msgs::msg::dds_::TFMessage_PubSubType(), kTfTopic), tf_qos);
+    }
+    if (options.tf.publish && options.tf.role != TfOptions::Role::kRigBody) {
       if (!options.tf.base_frame.empty()) {
         tf_static_writer =
             MakeWriter(MakeTopic(new tf2_msgs::msg::dds_::TFMessage_PubSubType(), kTfStaticTopic),
@@ -344,7 +356,8 @@ struct Publisher::Impl {
   }
 
   void CreateReaders() {
-    const bool read_odometry = options.tf.publish && !options.tf.odom_frame.empty();
+    const bool read_odometry = options.tf.publish && !options.tf.odom_frame.empty() &&
+                               options.tf.role != TfOptions::Role::kRigCamera;
     if (!options.read_initial_pose && !read_odometry) return;
     inputs = std::make_unique<InputListener>(options);
     subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT, nullptr);
@@ -369,9 +382,9 @@ struct Publisher::Impl {
     message.transforms().resize(1);
     auto& t = message.transforms()[0];
     ToWireNow(&t.header().stamp());
-    // In the odometry tree the camera hangs below the base; without it, the base below the
-    // camera (a frame has one parent).
-    if (options.tf.odom_frame.empty()) {
+    // In the odometry tree and in a rig the camera hangs below the base; alone without odometry,
+    // the base below the camera (a frame has one parent).
+    if (options.tf.odom_frame.empty() && options.tf.role == TfOptions::Role::kCamera) {
       t.header().frame_id(camera_frame);
       t.child_frame_id(options.tf.base_frame);
       internal::ToWire(options.tf.base_from_camera.Inverse(), &t.transform());

@@ -14,4 +14,12 @@ Matrix6d WorldPoseCovariance(const Rigid3& cam_from_world, const Matrix6d& covar
   return jacobian * covariance * jacobian.transpose();
 }
 
+Matrix6d CameraCovarianceFromBody(const Rigid3& cam_from_body, const Matrix6d& body_covariance) {
+  const Eigen::Matrix3d r = cam_from_body.rotation.toRotationMatrix();
+  Matrix6d jacobian = Matrix6d::Zero();
+  jacobian.block<3, 3>(0, 0) = r;
+  jacobian.block<3, 3>(3, 3) = r;
+  return jacobian * body_covariance * jacobian.transpose();
+}
+
 }  // namespace sextant

@@ -9,7 +9,7 @@
 namespace sextant {
 
 void FrameSetOptions::Check() const {
-  if (cameras < 1 || cameras > kMaxRigCameras) {
+  if (cameras < 1 || cameras > static_cast<int>(kMaxRigCameras)) {
     throw InputError(fmt::format("cameras: {} is not 1..{}", cameras, kMaxRigCameras));
   }
   if (window_ns < 0) throw InputError("sync_window_ms: must be >= 0");
@@ -79,7 +79,7 @@ bool FrameSetAssembler::Form(std::int64_t now_ns, bool flush, FrameSet* set) {
     const Queue& q = queues_[static_cast<std::size_t>(c)];
     if (q.size > 0 && q.front().stamp_ns <= stamp + options_.window_ns) continue;
     complete = false;
-    if (q.size == 0) decided = false;  // its frame may still come
+    if (q.size == 0 && !ended_[static_cast<std::size_t>(c)]) decided = false;  // it may come
   }
   const bool timed_out = !decided && now_ns - opener.arrived_ns >= options_.max_wait_ns;
   if (!decided && !timed_out && !flush) return false;

@@ -276,6 +276,7 @@ void Pipeline::LocateLoop() {
     End(Stage::kLocate, &state.busy_since_ns);
     Forward(frame, to_publish_, Stage::kPublish);
   }
+  locate_->Ended();
   // A stop leaves gaps: when a worker dropped frame n, the lossless order ends there, though
   // another worker may still finish n + 1. Whatever the workers still hand over is dropped, so
   // that every captured frame is published or counted.

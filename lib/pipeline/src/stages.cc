@@ -54,6 +54,14 @@ void MotionModel::Update(double t, const Rigid3* cam_from_world) {
   count_ = count_ < 2 ? count_ + 1 : 2;
 }
 
+void MotionModel::Correct(double t, const Rigid3& cam_from_world) {
+  if (count_ > 0 && t == last_t_) {
+    last_ = cam_from_world;
+    return;
+  }
+  if (count_ == 0 || t > last_t_) Update(t, &cam_from_world);
+}
+
 std::optional<Rigid3> MotionModel::Predict(double t) const {
   if (count_ == 0 || !(t - last_t_ <= options_.max_prediction_gap_s)) return std::nullopt;
   const double step = last_t_ - previous_t_;
@@ -103,11 +111,14 @@ void LocateStage::Process(Frame* frame) noexcept {
   }
   const double t = frame->stamp.source_time_s;
   LocalizationResult& result = frame->result;
+  bool localized = false;  // the localizer holds this frame's correspondences
   if (frame->extraction_failed) {
     result = LocalizationResult{};
     result.failure = "feature extraction failed";
   } else {
     try {
+      TimedPose followed;
+      if (followed_.TakeNewest(&followed)) motion_.Correct(followed.t, followed.cam_from_world);
       std::optional<Rigid3> predicted = motion_.Predict(t);
       double window_px = 0;  // the matcher's own
       Rigid3 prior;
@@ -119,13 +130,25 @@ void LocateStage::Process(Frame* frame) noexcept {
       }
       result = localizer_->LocalizeFeatures(frame->features, camera_,
                                             predicted ? &*predicted : nullptr, window_px);
+      localized = true;
     } catch (...) {
       result = LocalizationResult{};
       result.failure = "localization failed";
     }
   }
   const bool tracked = result.pose.verdict != PoseVerdict::kLost;
-  motion_.Update(t, tracked ? &result.pose.cam_from_world : nullptr);
+  // In a rig the body pose (FollowPose) stands in for a camera that lost its own.
+  if (tracked || correspondences_ == nullptr) {
+    motion_.Update(t, tracked ? &result.pose.cam_from_world : nullptr);
+  }
+  if (correspondences_ != nullptr) {
+    if (localized) {
+      correspondences_->OnLocated(*frame, localizer_->last_observations(),
+                                  localizer_->last_points());
+    } else {
+      correspondences_->OnLocated(*frame, {}, {});
+    }
+  }
   frame->times.locate_end_ns = MonotonicNs();
 }
 

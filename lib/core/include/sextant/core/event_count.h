@@ -11,6 +11,7 @@
 
 #include <atomic>
 #include <climits>
+#include <ctime>
 #include <cstdint>
 
 namespace sextant {
@@ -37,6 +38,22 @@ class EventCount {
       syscall(SYS_futex, EventWord(), FUTEX_WAIT_PRIVATE, seen, nullptr, nullptr, 0);
     }
     waiters_.fetch_sub(1, std::memory_order_release);
+  }
+
+  // The same, for at most `timeout_ns`; false when it passed without a signal.
+  bool WaitFor(std::uint32_t seen, std::int64_t timeout_ns) const {
+    if (events_.load(std::memory_order_acquire) != seen) return true;
+    if (timeout_ns <= 0) return false;
+    waiters_.fetch_add(1, std::memory_order_seq_cst);
+    // One futex wait with the whole timeout: a spurious wake-up returns early, which a caller
+    // that re-checks its deadline (the rig's loop) absorbs.
+    const timespec relative{static_cast<time_t>(timeout_ns / 1'000'000'000),
+                            static_cast<long>(timeout_ns % 1'000'000'000)};
+    if (events_.load(std::memory_order_seq_cst) == seen) {
+      syscall(SYS_futex, EventWord(), FUTEX_WAIT_PRIVATE, seen, &relative, nullptr, 0);
+    }
+    waiters_.fetch_sub(1, std::memory_order_release);
+    return events_.load(std::memory_order_acquire) != seen;
   }
 
   // Wakes every waiter.

@@ -30,6 +30,15 @@ enum class PoseReliability {
 // map -> odom on rt/tf, composed with the odom -> base that odometry publishes on rt/tf, and
 // the static base -> camera, so the tree stays map -> odom -> base -> camera.
 struct TfOptions {
+  // Whose poses the publisher's samples are. A rig's body publishes map -> base (or map -> odom
+  // with odometry) and each of its cameras only the static base -> camera, since its pose
+  // follows from the body's and a frame has one parent.
+  enum class Role : std::uint8_t {
+    kCamera,     // a camera tracked alone: the trees above
+    kRigCamera,  // a camera of a rig: base -> camera on rt/tf_static only (needs base_frame)
+    kRigBody,    // the rig: its frame is base_frame, base_from_camera is the identity
+  };
+  Role role = Role::kCamera;
   bool publish = true;
   std::string camera_frame;  // empty: <camera>_optical_frame (REP 103: z forward, y down)
   std::string odom_frame;    // empty: no odometry (then map -> camera)

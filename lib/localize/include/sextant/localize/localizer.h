@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 #include <opencv2/core/mat.hpp>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -77,6 +78,11 @@ class Localizer {
   // `camera`: a localizer built off the hot path (a map reload) then neither allocates nor frees
   // on its first frames.
   void Reserve(std::size_t max_keypoints, const Camera& camera);
+
+  // The 2D-3D correspondences of the last frame's last pose estimate (the re-matched ones when
+  // a re-match was tried), valid until the next call: what a rig pools across its cameras.
+  std::span<const BearingObservation> last_observations() const { return observations_; }
+  std::span<const Eigen::Vector3d> last_points() const { return points_; }
 
   const KeypointMap& map() const { return *map_; }
   const DescriptorMatcher& matcher() const { return matcher_; }

@@ -13,4 +13,9 @@ namespace sextant {
 // first order: C = -R^T t and R_world = R^T, so dC = -R^T [t]x w - R^T dt and dθ = -R^T w.
 Matrix6d WorldPoseCovariance(const Rigid3& cam_from_world, const Matrix6d& covariance);
 
+// A rig camera's covariance (the estimator's convention, in its frame) from the body's: with
+// cam_from_world = cam_from_body * body_from_world, a body perturbation (exp(w) R, t + dt)
+// is the camera's (exp(R_cb w) R_c, t_c + R_cb dt).
+Matrix6d CameraCovarianceFromBody(const Rigid3& cam_from_body, const Matrix6d& body_covariance);
+
 }  // namespace sextant

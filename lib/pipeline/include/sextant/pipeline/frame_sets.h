@@ -7,9 +7,9 @@
 //  - A set opens with the oldest frame not yet in a set (its stamp is the set's stamp).
 //  - Each camera's oldest waiting frame within `window` of the set's stamp joins it.
 //  - The set is ready when every camera has joined, or has a waiting frame later than the
-//    window (it has no frame for this set: its frames come in order), or when `max_wait` has
-//    passed since the set's first frame arrived (a camera late or gone). A set is solved with
-//    the cameras it has.
+//    window (it has no frame for this set: its frames come in order) or has ended, or when
+//    `max_wait` has passed since the set's first frame arrived (a camera late or gone). A set
+//    is solved with the cameras it has.
 //  - A frame older than the window of the last set given out is too late: it is refused
 //    (counted as late for its camera), since its set is already solved.
 //  - A camera that runs ahead keeps at most `queue` frames; the oldest is then given up.
@@ -18,9 +18,9 @@
 #include <array>
 #include <cstdint>
 
-namespace sextant {
+#include "sextant/localize/generalized_pose.h"  // kMaxRigCameras
 
-inline constexpr int kMaxRigCameras = 8;
+namespace sextant {
 
 struct FrameSetOptions {
   int cameras = 2;                     // 1..kMaxRigCameras
@@ -65,6 +65,8 @@ class FrameSetAssembler {
   bool Take(std::int64_t now_ns, FrameSet* set);
   // Every frame still waiting, as sets, in order (at the end of the streams).
   bool Flush(FrameSet* set);
+  // The camera's stream has ended: no set waits for it any more.
+  void End(int camera) { ended_[static_cast<std::size_t>(camera)] = true; }
 
   const FrameSetCounters& counters() const { return counters_; }
 
@@ -83,6 +85,7 @@ class FrameSetAssembler {
 
   FrameSetOptions options_;
   std::array<Queue, kMaxRigCameras> queues_{};
+  std::array<bool, kMaxRigCameras> ended_{};
   bool any_given_ = false;
   std::int64_t last_stamp_ns_ = 0;  // of the last set given out
   FrameSetCounters counters_;

@@ -50,6 +50,9 @@ class MotionModel {
   explicit MotionModel(const TrackingOptions& options) : options_(options) {}
   // Records a tracked pose at capture time t (seconds), or a lost frame.
   void Update(double t, const Rigid3* cam_from_world);
+  // A better pose for time t from elsewhere (a rig's body pose): replaces the record at t, or
+  // is recorded as a new one when t is later.
+  void Correct(double t, const Rigid3& cam_from_world);
   // The prediction for time t, or nothing (no recent pose).
   std::optional<Rigid3> Predict(double t) const;
   void Reset() { count_ = 0; }
@@ -59,6 +62,18 @@ class MotionModel {
   Rigid3 last_, previous_;
   double last_t_ = 0, previous_t_ = 0;
   int count_ = 0;  // consecutive tracked poses, up to 2
+};
+
+// What a rig takes from each of its cameras' locate stages: a frame's 2D-3D correspondences,
+// handed over on the locate thread while the localizer still holds them. Must not block,
+// allocate or throw.
+class CorrespondenceSink {
+ public:
+  virtual ~CorrespondenceSink() = default;
+  virtual void OnLocated(const Frame& frame, std::span<const BearingObservation> observations,
+                         std::span<const Eigen::Vector3d> points) noexcept = 0;
+  // The locate stage has taken its last frame (the source ended, or the pipeline stops).
+  virtual void OnEnded() noexcept {}
 };
 
 // Matching and pose estimation: the two are one stage because guided matching takes ~0.5 ms and
@@ -92,6 +107,17 @@ class LocateStage {
   void OfferPrior(const Rigid3& cam_from_world) { prior_.Publish(cam_from_world); }
   // Priors taken into a frame so far.
   std::uint64_t priors_used() const { return priors_used_.load(std::memory_order_acquire); }
+  // Before Start: every frame's correspondences also go to `sink` (a rig).
+  void SetCorrespondenceSink(CorrespondenceSink* sink) { correspondences_ = sink; }
+  // The pipeline's: no frame comes after this call.
+  void Ended() noexcept {
+    if (correspondences_ != nullptr) correspondences_->OnEnded();
+  }
+  // One thread but the stage's (a rig's): the camera's pose at source time t from the rig's
+  // body pose; the next frames are predicted from it rather than from the camera's own.
+  void FollowPose(double t, const Rigid3& cam_from_world) {
+    followed_.Publish({t, cam_from_world});
+  }
 
   // How many swaps have happened, and the generation of the localizer now in use (0: the
   // first).
@@ -112,6 +138,12 @@ class LocateStage {
   std::atomic<std::uint64_t> active_generation_{0};
   LatestValue<Rigid3> prior_;
   std::atomic<std::uint64_t> priors_used_{0};
+  CorrespondenceSink* correspondences_ = nullptr;
+  struct TimedPose {
+    double t = 0;
+    Rigid3 cam_from_world;
+  };
+  LatestValue<TimedPose> followed_;
 };
 
 // Where finished frames go (the DDS writers in the daemon, a recorder in tests). Called on the
