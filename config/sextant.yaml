@@ -16,6 +16,13 @@
 #       source: {type: v4l2, v4l2: {device: /dev/video2}}
 #       intrinsics: "500,500,320,240"
 #       camera_frame: back_camera
+#
+# Rig mode: with a `rig:` section (and tf.base_frame) the cameras are localized as one body,
+# published on rt/<rig name>/pose and TF map -> base_frame (docs/daemon.md, "Rig mode"):
+#   rig:
+#     name: rig
+#     sync_window_ms: 5    # frames whose capture times are this close make one frame set
+#     max_wait_ms: 50      # a set waits at most this long for a camera late or gone
 
 # This camera box's name on the DDS network. It prefixes every topic (rt/<name>/pose,
 # rt/<name>/pose_cov, rt/<name>/map_points, <name>/camera_pose, <name>/status) and keys the rich

@@ -385,9 +385,11 @@ class Daemon {
   // Rig mode: every camera's locate stage hands its correspondences to the rig.
   void MakeRig(const KeypointMap& map, const std::vector<LocateStage*>& locates) {
     std::vector<RigCamera> parts;
+    rig_outputs_.push_back(std::make_unique<PublisherOutput>(rig_publisher_.get()));
     for (std::size_t i = 0; i < cameras_.size(); ++i) {
+      rig_outputs_.push_back(std::make_unique<PublisherOutput>(&cameras_[i]->publisher()));
       parts.push_back(
-          {&cameras_[i]->publisher(), locates[i], config_.cameras[i].base_from_camera.Inverse()});
+          {rig_outputs_.back().get(), locates[i], config_.cameras[i].base_from_camera.Inverse()});
     }
     const bool lossless =
         std::all_of(config_.cameras.begin(), config_.cameras.end(), [&](const CameraConfig& c) {
@@ -395,7 +397,7 @@ class Daemon {
         });
     rig_ = std::make_unique<RigTracker>(
         FrameSetsFor(config_), PoseOptionsForMap(LocalizerOptionsFor(config_, map), map),
-        std::move(parts), rig_publisher_.get(),
+        std::move(parts), rig_outputs_.front().get(),
         static_cast<std::size_t>(config_.pipeline.max_keypoints), lossless);
     rig_status_.emplace(config_, config_.rig->name);
     for (std::size_t i = 0; i < cameras_.size(); ++i) {
@@ -466,6 +468,7 @@ class Daemon {
     guard.Step("deleting the pipeline", true);
     swapper_.reset();
     rig_.reset();  // it feeds the locate stages
+    rig_outputs_.clear();
     for (auto& camera : cameras_) camera->DeletePipeline();
     guard.Step("deleting the DDS participant");
     // The participant goes with the last camera: no DDS state left behind.
@@ -606,7 +609,8 @@ class Daemon {
     double map_read_s = 0, index_s = 0;
   } startup_;
   std::vector<std::unique_ptr<CameraTracker>> cameras_;
-  std::unique_ptr<dds::Publisher> rig_publisher_;  // with a rig
+  std::unique_ptr<dds::Publisher> rig_publisher_;              // with a rig
+  std::vector<std::unique_ptr<PublisherOutput>> rig_outputs_;  // the body's, then each camera's
   std::unique_ptr<RigTracker> rig_;
   std::optional<StatusReporter> rig_status_;
   LastFrame rig_last_;

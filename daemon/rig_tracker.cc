@@ -114,7 +114,7 @@ class RigTracker::Camera : public CorrespondenceSink {
 };
 
 RigTracker::RigTracker(FrameSetOptions sets, const PoseEstimationOptions& pose,
-                       std::vector<RigCamera> cameras, dds::Publisher* body, std::size_t capacity,
+                       std::vector<RigCamera> cameras, PoseOutput* body, std::size_t capacity,
                        bool lossless)
     : lossless_(lossless),
       assembler_(Sets(sets, lossless)),
@@ -271,7 +271,7 @@ void RigTracker::Publish(const FrameSet& set) {
   b.latency.match_ms = match_ms;
   b.latency.pose_ms = static_cast<float>(solve_ms_);
   b.latency.total_ms = Ms(MonotonicNs() - capture_monotonic);
-  body_->PublishPose(b);
+  body_->Publish(b);
   Record(b, &body_frame_);
   body_last_.Publish(body_frame_);
 
@@ -294,9 +294,11 @@ void RigTracker::Publish(const FrameSet& set) {
       c.covariance = WorldPoseCovariance(
           cam_from_world,
           CameraCovarianceFromBody(camera->parts.cam_from_body, estimate_.covariance));
-      camera->parts.locate->FollowPose(s.source_time_s, cam_from_world);
+      if (camera->parts.locate != nullptr) {
+        camera->parts.locate->FollowPose(s.source_time_s, cam_from_world);
+      }
     }
-    camera->parts.publisher->PublishPose(c);
+    camera->parts.output->Publish(c);
     Record(c, &camera->record);
     camera->last.Publish(camera->record);
   }

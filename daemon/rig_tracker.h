@@ -17,6 +17,7 @@
 #include "sextant/core/event_count.h"
 #include "sextant/core/latest_value.h"
 #include "sextant/dds/publisher.h"
+#include "sextant/dds/samples.h"
 #include "sextant/localize/generalized_pose.h"
 #include "sextant/pipeline/frame_sets.h"
 #include "sextant/pipeline/spsc_ring.h"
@@ -24,10 +25,32 @@
 
 namespace sextant::daemon {
 
+// Where the rig's poses go: the body's or a camera's DDS topics, a recorder in tests. Called on
+// the rig's thread.
+class PoseOutput {
+ public:
+  virtual ~PoseOutput() = default;
+  virtual void Publish(const dds::PoseSample& sample) noexcept = 0;
+};
+
+// A DDS publisher's pose topics.
+class PublisherOutput : public PoseOutput {
+ public:
+  explicit PublisherOutput(dds::Publisher* publisher) : publisher_(publisher) {}
+  void Publish(const dds::PoseSample& sample) noexcept override {
+    if (!publisher_->PublishPose(sample)) failures_.fetch_add(1, std::memory_order_relaxed);
+  }
+  std::uint64_t failures() const { return failures_.load(std::memory_order_relaxed); }
+
+ private:
+  dds::Publisher* publisher_;
+  std::atomic<std::uint64_t> failures_{0};
+};
+
 struct RigCamera {
-  dds::Publisher* publisher = nullptr;  // the camera's topics
-  LocateStage* locate = nullptr;        // fed the camera's pose from the body's
-  Rigid3 cam_from_body;                 // its mounting (camera_in_base inverted)
+  PoseOutput* output = nullptr;   // the camera's topics
+  LocateStage* locate = nullptr;  // fed the camera's pose from the body's (none: not fed)
+  Rigid3 cam_from_body;           // its mounting (camera_in_base inverted)
 };
 
 class RigTracker {
@@ -38,8 +61,7 @@ class RigTracker {
   // ahead waits for the others (back-pressure into its locate stage) instead of being solved
   // alone; sets.max_wait_ns and sets.queue are then not used.
   RigTracker(FrameSetOptions sets, const PoseEstimationOptions& pose,
-             std::vector<RigCamera> cameras, dds::Publisher* body, std::size_t capacity,
-             bool lossless);
+             std::vector<RigCamera> cameras, PoseOutput* body, std::size_t capacity, bool lossless);
   ~RigTracker();  // Stop()s
   RigTracker(const RigTracker&) = delete;
   RigTracker& operator=(const RigTracker&) = delete;
@@ -79,7 +101,7 @@ class RigTracker {
   FrameSetAssembler assembler_;
   GeneralizedPoseEstimator estimator_;
   std::vector<std::unique_ptr<Camera>> cameras_;
-  dds::Publisher* body_;
+  PoseOutput* body_;
   EventCount arrived_;
   std::atomic<bool> stop_{false};
   // The pooled correspondences of one set, and the estimate.

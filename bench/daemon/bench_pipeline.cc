@@ -8,10 +8,13 @@
 //      latency percentiles and drops;
 // 2 and 3 for each design of extraction: extract workers taking frames in turn
 // (--extract-workers, default 1 and 2) times threads on each frame (--extract-threads).
-// Each run's poses are compared with the scene's ground truth.
+// Each run's poses are compared with the scene's ground truth. Several cameras at once, as
+// sextantd runs them (each its own pipeline, a row each): --cameras N splits the video into N
+// cameras, --with-video LIST --with-truth GT adds another camera (a rig's).
 //
 //   bench_pipeline --scene DIR [--map MAP] [--extract-workers N...] [--extract-threads N...]
 //                  [--max-features N] [--paced-seconds S] [--json OUT] [--plot DIR]
+//                  [--cameras N | --with-video LIST --with-truth GT ...]
 //
 // --plot writes into DIR (PNG, SVG and JSON each): pipeline_fps (frames per second of each
 // lossless run and the OpenCV loop), pipeline_latency (the paced runs' capture-to-publish
@@ -399,12 +402,23 @@ int Run(int argc, char** argv) {
                  "split the video into N consecutive parts, each a camera with its own pipeline, "
                  "all running at once (sextantd with N cameras); one row per camera")
       ->check(CLI::Range(1, 8));
+  std::vector<std::filesystem::path> with_videos, with_truths;
+  app.add_option("--with-video", with_videos,
+                 "another camera running at once, a TUM rgb.txt (e.g. a rig's other camera), "
+                 "with its --with-truth; repeatable");
+  app.add_option("--with-truth", with_truths, "the --with-video's groundtruth.txt, in order");
   app.add_option("--domain", domain, "DDS domain of the writers (loopback only)");
   app.add_flag("--best-effort", best_effort,
                "BEST_EFFORT pose writers (dds.pose_reliability: best_effort); default RELIABLE");
   app.add_option("--json", json_path, "write the results as JSON");
   app.add_option("--plot", plot_dir, "write speed and latency charts (PNG, SVG, JSON) here");
   CLI11_PARSE(app, argc, argv);
+  if (with_videos.size() != with_truths.size() || (!with_videos.empty() && cameras > 1)) {
+    std::fprintf(stderr,
+                 "bench_pipeline: a --with-truth for each --with-video, and not with --cameras\n");
+    return 2;
+  }
+  if (!with_videos.empty()) cameras = 1 + static_cast<int>(with_videos.size());
   if (scene.empty() == video.empty() ||
       (!video.empty() && (truth_path.empty() || map_path.empty()))) {
     std::fprintf(stderr, "bench_pipeline: give --scene, or --video with --truth and --map\n");
@@ -447,7 +461,7 @@ int Run(int argc, char** argv) {
       if (status == ReadStatus::kFrame) frames.push_back(gray.clone());
     }
   }
-  if (cameras > 1) frame_files = ListedFrames(video);
+  if (cameras > 1 && with_videos.empty()) frame_files = ListedFrames(video);
   // --cameras N: the video split into N consecutive parts, each a camera of its own with its
   // own publisher on one participant, all running at once (sextantd with N cameras).
   dds::ParticipantOptions participant;
@@ -467,9 +481,12 @@ int Run(int argc, char** argv) {
     publishers.push_back(dds::Publisher::Create(dds_options, shared));
     CameraVideo part;
     part.publisher = publishers.back().get();
-    if (cameras == 1) {
+    if (k == 0 && (cameras == 1 || !with_videos.empty())) {
       part.video = video;
       part.truth = truth;
+    } else if (!with_videos.empty()) {
+      part.video = with_videos[static_cast<std::size_t>(k - 1)];
+      part.truth = ReadWorldFromCam(with_truths[static_cast<std::size_t>(k - 1)]);
     } else {
       std::filesystem::create_directories(parts_dir);
       part.video = parts_dir / fmt::format("camera{}.txt", k);
@@ -491,7 +508,9 @@ int Run(int argc, char** argv) {
       "bench_pipeline: {} frames {}x{}{}, map {} ({} keypoints), extractor {} ({}, at most {} "
       "keypoints), {} pose writers, {} cores\n",
       frames.size(), camera.width, camera.height,
-      cameras > 1 ? fmt::format(", split into {} cameras running at once", cameras) : "",
+      cameras == 1          ? std::string()
+      : with_videos.empty() ? fmt::format(", split into {} cameras running at once", cameras)
+                            : fmt::format(", with {} more cameras running at once", cameras - 1),
       map_path.string(), map->size(), extractor, map->extractor.settings,
       localizer.extractor.max_features, best_effort ? "best-effort" : "reliable",
       std::thread::hardware_concurrency());

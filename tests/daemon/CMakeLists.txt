@@ -3,6 +3,8 @@ sextant_add_test(daemon config SOURCES config_test.cc DEPS sextantd_lib sextant_
 sextant_add_test(daemon source SOURCES source_test.cc DEPS sextantd_lib sextant_testing)
 # The readiness, reload and watchdog messages (a fake notifier), the status and diagnostics.
 sextant_add_test(daemon service SOURCES service_test.cc DEPS sextantd_lib)
+# The rig's thread in process: a simulated rig's frame sets, nothing allocated per set.
+sextant_add_test(daemon rig_tracker SOURCES rig_tracker_test.cc DEPS sextantd_lib sextant_alloc_counter)
 
 # The built-in scene with a short video and its map (SEXTANT_TEST_SCENE_DIR, tests/CMakeLists.txt),
 # made once per build folder.
