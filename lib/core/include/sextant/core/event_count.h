@@ -11,8 +11,8 @@
 
 #include <atomic>
 #include <climits>
-#include <ctime>
 #include <cstdint>
+#include <ctime>
 
 namespace sextant {
 
