@@ -12,6 +12,8 @@
 
 #include "dds_test_util.h"
 #include "sextant/core/clock.h"
+#include "sextant/core/error.h"
+#include "sextant/dds/participant.h"
 #include "sextant/dds/publisher.h"
 #include "sextant/dds/subscriber.h"
 #include "sextant/dds/topics.h"
@@ -271,6 +273,75 @@ TEST(RosTopicsTest, DiagnosticsAndMapPointsReachRosTools) {
 }
 
 // Like AMCL's amcl_pose: a subscriber that comes late still gets the last pose.
+// A rig on one participant: its body publishes map -> base_link on rt/tf (the pose of the
+// body), each camera only its mounting base_link -> camera on rt/tf_static, never a transform
+// of its own on rt/tf (a frame has one parent).
+TEST(RosTopicsTest, ARigsBodyPublishesMapToBaseAndItsCamerasTheirMountings) {
+  constexpr int kDomain = 119;
+  auto listener = StartPeer(kDomain, {"tf", "rt/tf", "40", "10"});
+  ParticipantOptions participant;
+  participant.domain = kDomain;
+  participant.profiles = testing::LoopbackProfile();
+  const std::shared_ptr<Participant> shared = Participant::Create(participant);
+  PublisherOptions body = Options(kDomain);
+  body.camera = "rig";
+  body.tf.role = TfOptions::Role::kRigBody;
+  body.tf.base_frame = "base_link";
+  PublisherOptions camera = Options(kDomain);
+  camera.camera = "front";
+  camera.tf.role = TfOptions::Role::kRigCamera;
+  camera.tf.base_frame = "base_link";
+  camera.tf.base_from_camera = CameraOnBase();
+  camera.read_initial_pose = false;
+  const auto body_publisher = Publisher::Create(body, shared);
+  const auto camera_publisher = Publisher::Create(camera, shared);
+  std::vector<TransformLine> got;
+  std::vector<PoseSample> sent;
+  std::thread reader([&] {
+    std::string text;
+    while (got.size() < 40 && listener->ReadLine(&text, 5s)) {
+      TransformLine t;
+      if (ParseTransform(text, &t)) got.push_back(t);
+    }
+  });
+  for (std::uint64_t frame = 1; frame <= 200 && got.size() < 40; ++frame) {
+    PoseSample pose = testing::MakePose(frame);
+    pose.stamp_ns = RealtimeNs();
+    pose.state = TrackingState::kTracking;
+    sent.push_back(pose);
+    EXPECT_TRUE(body_publisher->PublishPose(pose));
+    PoseSample from_body = pose;
+    from_body.world_from_cam = pose.world_from_cam * CameraOnBase();
+    EXPECT_TRUE(camera_publisher->PublishPose(from_body));
+    std::this_thread::sleep_for(10ms);
+  }
+  reader.join();
+  listener->Signal(SIGKILL);
+  ASSERT_EQ(got.size(), 40u) << "transforms on rt/tf";
+  for (const TransformLine& t : got) {
+    EXPECT_EQ(t.parent, "fountain");
+    EXPECT_EQ(t.child, "base_link") << "only the body's pose goes on rt/tf";
+    const PoseSample* s = SentWithStamp(sent, t.stamp_ns);
+    ASSERT_NE(s, nullptr);
+    EXPECT_THAT(t.transform, IsNearPose(s->world_from_cam, 1e-12, 1e-12));
+  }
+  auto mounting = StartPeer(kDomain, {"tf", "rt/tf_static", "1", "10"});
+  std::string text;
+  ASSERT_TRUE(mounting->ReadLine(&text, 10s)) << mounting->ReadAllStderr();
+  TransformLine t;
+  ASSERT_TRUE(ParseTransform(text, &t)) << text;
+  EXPECT_EQ(t.parent, "base_link");
+  EXPECT_EQ(t.child, "front_optical_frame");
+  EXPECT_THAT(t.transform, IsNearPose(CameraOnBase(), 1e-12, 1e-12));
+  // The body has no mounting of its own, and both refuse what a rig is not.
+  PublisherOptions no_base = body;
+  no_base.tf.base_frame.clear();
+  EXPECT_THROW(no_base.Check(), InputError);
+  PublisherOptions mounted_body = body;
+  mounted_body.tf.base_from_camera = CameraOnBase();
+  EXPECT_THROW(mounted_body.Check(), InputError);
+}
+
 TEST(RosTopicsTest, PoseCovIsLatchedForALateSubscriber) {
   constexpr int kDomain = 114;
   const auto publisher = Publisher::Create(Options(kDomain));
