@@ -203,10 +203,11 @@ TEST_F(CamerasTest, OneCameraLostLeavesTheOtherTrackingAtItsRate) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - before_time).count();
   RecordProperty("steady_fps_while_both_stream", std::to_string(both_fps));
   RecordProperty("steady_fps_while_the_other_is_lost", std::to_string(fps));
-  // Paced at 30 fps: measured 30.0 in both windows alone on the machine.
+  // Paced at 30 fps: measured 30.0 in both windows alone on the machine; against its own rate
+  // while both streamed, since a shared machine or a sanitizer (5.7 fps under ASan) slows both.
+  ASSERT_GT(both_fps, 0) << daemon->Log();
   EXPECT_GT(fps, 0.8 * both_fps) << "the steady camera slowed down when the other was lost\n"
                                  << daemon->Log();
-  EXPECT_GT(fps, 10) << daemon->Log();
   {
     // And no stall: the longest gap between the steady camera's frames while the other is lost.
     std::lock_guard lock(received.mutex);
@@ -216,7 +217,10 @@ TEST_F(CamerasTest, OneCameraLostLeavesTheOtherTrackingAtItsRate) {
       longest_ns = std::max(longest_ns, poses[i].pose.stamp_ns - poses[i - 1].pose.stamp_ns);
     }
     RecordProperty("steady_longest_gap_ms", std::to_string(static_cast<double>(longest_ns) / 1e6));
-    EXPECT_LT(longest_ns, 500'000'000) << "ns between two of the steady camera's frames";
+    // No stall: at most five of its frame times while both streamed (and half a second).
+    const double bound_s = std::max(0.5, 5 / both_fps);
+    EXPECT_LT(static_cast<double>(longest_ns) * 1e-9, bound_s)
+        << "s between two of the steady camera's frames";
   }
   EXPECT_TRUE(daemon->running());
   daemon->Signal(SIGTERM);
