@@ -164,7 +164,7 @@ TEST_F(CamerasTest, OneCameraLostLeavesTheOtherTrackingAtItsRate) {
   ByCamera received;
   auto subscriber = SubscribeAll(kDomain, &received);
   const std::string lost = "fake:" + (scene_ / "desk/video/rgb.txt").string() +
-                           "?formats=YUYV&unplug_at=75&unplug_ms=600000";
+                           "?formats=YUYV&unplug_at=150&unplug_ms=600000";
   const std::filesystem::path config = WriteConfig(
       kDomain, "unused", false,
       "cameras:\n"
@@ -185,17 +185,25 @@ TEST_F(CamerasTest, OneCameraLostLeavesTheOtherTrackingAtItsRate) {
     std::ofstream(config) << yaml;
   }
   auto daemon = Start(config);
-  // The steady camera's rate while both stream (the other unplugs at its 75th frame, 2.5 s in),
-  // then while the other is lost: a machine shared with other tests slows both alike.
-  ASSERT_TRUE(WaitFor([&] { return received.count("steady") >= 15; }, 30s)) << daemon->Log();
-  const auto both_start = std::chrono::steady_clock::now();
-  const std::size_t both_first = received.count("steady");
-  ASSERT_TRUE(WaitFor([&] { return received.HasState("unplugged", "camera_lost"); }, 30s))
+  // The steady camera's rate while both stream (the other unplugs at its 150th frame, 5 s in),
+  // from when its poses arrived (lossless, a late replay's stamps keep their schedule), then
+  // while the other is lost: a machine shared with other tests, or a sanitizer, slows both
+  // alike.
+  ASSERT_TRUE(WaitFor([&] { return received.HasState("unplugged", "camera_lost"); }, 60s))
       << daemon->Log();
   const auto before_time = std::chrono::steady_clock::now();
   const std::size_t before = received.count("steady");
-  const double both_fps = static_cast<double>(before - both_first) /
-                          std::chrono::duration<double>(before_time - both_start).count();
+  double both_fps = 0;
+  {
+    std::lock_guard lock(received.mutex);
+    const auto& poses = received.poses["steady"];
+    if (poses.size() >= 3) {
+      both_fps = static_cast<double>(poses.size() - 1) /
+                 (static_cast<double>(poses.back().receive_realtime_ns -
+                                      poses.front().receive_realtime_ns) *
+                  1e-9);
+    }
+  }
   std::this_thread::sleep_for(3s);
   const std::size_t after = received.count("steady");
   const double fps =
@@ -214,7 +222,8 @@ TEST_F(CamerasTest, OneCameraLostLeavesTheOtherTrackingAtItsRate) {
     const auto& poses = received.poses["steady"];
     std::int64_t longest_ns = 0;
     for (std::size_t i = before + 1; i < after && i < poses.size(); ++i) {
-      longest_ns = std::max(longest_ns, poses[i].pose.stamp_ns - poses[i - 1].pose.stamp_ns);
+      longest_ns =
+          std::max(longest_ns, poses[i].receive_realtime_ns - poses[i - 1].receive_realtime_ns);
     }
     RecordProperty("steady_longest_gap_ms", std::to_string(static_cast<double>(longest_ns) / 1e6));
     // No stall: at most five of its frame times while both streamed (and half a second).
