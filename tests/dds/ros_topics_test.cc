@@ -295,16 +295,19 @@ TEST(RosTopicsTest, ARigsBodyPublishesMapToBaseAndItsCamerasTheirMountings) {
   camera.read_initial_pose = false;
   const auto body_publisher = Publisher::Create(body, shared);
   const auto camera_publisher = Publisher::Create(camera, shared);
-  std::vector<TransformLine> got;
+  std::vector<TransformLine> got;  // the reader's until it is joined
+  std::atomic<std::size_t> count{0};
   std::vector<PoseSample> sent;
   std::thread reader([&] {
     std::string text;
     while (got.size() < 40 && listener->ReadLine(&text, 5s)) {
       TransformLine t;
       if (ParseTransform(text, &t)) got.push_back(t);
+      count.store(got.size(), std::memory_order_release);
     }
   });
-  for (std::uint64_t frame = 1; frame <= 200 && got.size() < 40; ++frame) {
+  for (std::uint64_t frame = 1; frame <= 200 && count.load(std::memory_order_acquire) < 40;
+       ++frame) {
     PoseSample pose = testing::MakePose(frame);
     pose.stamp_ns = RealtimeNs();
     pose.state = TrackingState::kTracking;
