@@ -19,7 +19,7 @@ function(sextant_test_reads_scene target)
   target_compile_definitions(${target} PRIVATE
                              SEXTANT_TEST_SCENE_FROM_BINARY="${scene_from_binary}")
 endfunction()
-foreach(module core evaluation image sfm features plot map map_builder synth localize capture calibration fake_camera dds pipeline experiment daemon reconstruct cli record view docs)
+foreach(module core evaluation image sfm features plot map map_builder synth localize capture calibration fake_camera security dds pipeline experiment daemon reconstruct cli record view docs)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
