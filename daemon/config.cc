@@ -472,6 +472,34 @@ void ReadTf(const Reader& r, const YAML::Node& t, bool camera_list, DaemonConfig
   r.Checked(t, "tf", [&] { o->tf.Check(); });
 }
 
+// dds.security: what is given here wins over the ROS_SECURITY_* variables.
+void ReadSecurity(const Reader& r, const YAML::Node& s, security::SecurityOptions* out) {
+  const std::string path = "dds.security";
+  r.Keys(s, path, {"enable", "strategy", "keystore", "enclave"});
+  if (s["enable"]) {
+    bool enable = false;
+    r.Get(s, "enable", path, &enable);
+    out->enable = enable;
+  }
+  if (s["strategy"]) {
+    security::Strategy strategy = security::Strategy::kEnforce;
+    r.Choice(s, "strategy", path, &strategy,
+             {{"Enforce", security::Strategy::kEnforce},
+              {"Permissive", security::Strategy::kPermissive}});
+    out->strategy = strategy;
+  }
+  if (s["keystore"]) {
+    std::filesystem::path keystore;
+    r.Get(s, "keystore", path, &keystore);
+    out->keystore = keystore;
+  }
+  if (s["enclave"]) {
+    std::string enclave;
+    r.Get(s, "enclave", path, &enclave);
+    out->enclave = enclave;
+  }
+}
+
 // cameras: a list of entries, each with a name, a source, intrinsics, a camera frame and its
 // mounting; what is not given is the single camera's default.
 void ReadCameras(const Reader& r, const YAML::Node& list, DaemonConfig* c) {
@@ -606,7 +634,7 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
       if (d["frame_id"]) r.Fail(d["frame_id"], "dds.frame_id", "moved to tf.map_frame");
       r.Keys(d, "dds",
              {"domain", "profiles", "allow_lan", "deadline_ms", "pose_reliability", "initial_pose",
-              "diagnostics", "map_points", "wait_for_readers", "wait_for_readers_s"});
+              "diagnostics", "map_points", "wait_for_readers", "wait_for_readers_s", "security"});
       r.Get(d, "domain", "dds", &c.dds.domain);
       r.Get(d, "initial_pose", "dds", &c.dds.read_initial_pose);
       r.Get(d, "diagnostics", "dds", &c.dds.publish_diagnostics);
@@ -620,6 +648,9 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
                 {"best_effort", dds::PoseReliability::kBestEffort}});
       r.Get(d, "wait_for_readers", "dds", &c.dds.wait_for_readers);
       r.Get(d, "wait_for_readers_s", "dds", &c.dds.wait_for_readers_s);
+      if (const YAML::Node s = r.Section(d, "security", "dds"); s) {
+        ReadSecurity(r, s, &c.dds.security);
+      }
     }
     if (const YAML::Node s = r.Section(root, "status", ""); s) {
       r.Keys(s, "status", {"period_ms"});
@@ -632,6 +663,7 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
     // A relative map, replay or profiles path is relative to the config file's folder.
     const std::filesystem::path base = file.parent_path();
     std::vector<std::filesystem::path*> paths = {&c.map, &c.dds.profiles};
+    if (c.dds.security.keystore) paths.push_back(&*c.dds.security.keystore);
     for (CameraConfig& camera : c.cameras) paths.push_back(&camera.replay.path);
     for (std::filesystem::path* p : paths) {
       if (!p->empty() && p->is_relative()) *p = base / *p;
@@ -722,7 +754,15 @@ void ApplyOverrides(const Overrides& o, DaemonConfig* c) {
   if (o.dds_domain) c->dds.domain = *o.dds_domain;
   if (o.log_level) c->log_level = *o.log_level;
   if (o.wait_for_readers) c->dds.wait_for_readers = *o.wait_for_readers;
+  if (o.enclave) c->dds.security.enclave = *o.enclave;
   c->Check();
+}
+
+std::string ResolveSecurity(DaemonConfig* config) {
+  const security::Resolved resolved =
+      security::ResolveEnclave(config->dds.security, "/sextant/sextantd");
+  config->dds.enclave = resolved.files;
+  return resolved.warning;
 }
 
 PipelineOptions PipelineFor(const DaemonConfig& config, const CameraConfig& camera) {

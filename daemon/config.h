@@ -16,6 +16,7 @@
 #include "sextant/localize/localizer.h"
 #include "sextant/pipeline/frame_sets.h"
 #include "sextant/pipeline/pipeline.h"
+#include "sextant/security/enclave.h"
 
 namespace sextant::daemon {
 
@@ -28,6 +29,9 @@ struct DdsConfig : dds::PublisherOptions {
   // tests), waiting at most wait_for_readers_s; 0: start at once.
   int wait_for_readers = 0;
   double wait_for_readers_s = 10;
+  // dds.security: which enclave, as ROS 2 chooses it (the ROS_SECURITY_* variables fill in
+  // what is not set); ResolveSecurity turns it into PublisherOptions::enclave.
+  security::SecurityOptions security;
 };
 
 // The daemon's replays behave like a camera unless told otherwise: late frames are dropped.
@@ -133,9 +137,15 @@ struct Overrides {
   std::optional<int> dds_domain;
   std::optional<std::string> log_level;
   std::optional<int> wait_for_readers;
+  std::optional<std::string> enclave;  // --enclave: dds.security.enclave
 };
 // Throws InputError naming the option.
 void ApplyOverrides(const Overrides& overrides, DaemonConfig* config);
+
+// The enclave sextantd runs with (default /sextant/sextantd), checked, into config->dds.enclave;
+// a warning when permissive and none was found. Throws InputError naming the variable, field
+// or file: sextantd then stops before it joins the network.
+std::string ResolveSecurity(DaemonConfig* config);
 
 // For --check-config: a replay of a video file decodes through the OpenCV codecs plugin, which
 // must load. "" when every camera's source has what it needs; else what is missing.

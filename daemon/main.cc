@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
                                         sextant::kGitDescribe + ")");
   std::string config_file = "/etc/sextant/sextant.yaml";
   sextant::daemon::Overrides o;
-  std::string map, fps, level;
+  std::string map, fps, level, enclave;
   std::vector<std::string> replays, devices, names;
   int domain = -1, wait_for_readers = -1;
   bool check_only = false;
@@ -83,6 +83,10 @@ int main(int argc, char** argv) {
                           ->take_all();
   app.add_option("--wait-for-readers", wait_for_readers,
                  "start tracking once N pose readers have matched (deterministic replays)");
+  app.add_option("--enclave", enclave,
+                 "DDS-Security enclave: its name in the keystore (ROS_SECURITY_KEYSTORE or "
+                 "dds.security.keystore), or without a keystore its folder (e.g. systemd's %d); "
+                 "enforced");
   app.add_option("--log-level", level, "trace, debug, info, warn, error or off");
   app.add_flag("--check-config", check_only, "validate the configuration and exit");
   CLI11_PARSE(app, argc, argv);
@@ -111,6 +115,7 @@ int main(int argc, char** argv) {
   if (domain >= 0) o.dds_domain = domain;
   if (!level.empty()) o.log_level = level;
   if (wait_for_readers >= 0) o.wait_for_readers = wait_for_readers;
+  if (!enclave.empty()) o.enclave = enclave;
 
   sextant::daemon::DaemonConfig config;
   try {
@@ -122,6 +127,20 @@ int main(int argc, char** argv) {
     return 1;
   }
   SetUpLogging(config.log_level);
+  // Before anything joins the network: an enforced enclave that is missing, expired or wrong
+  // stops sextantd here.
+  try {
+    if (const std::string warning = sextant::daemon::ResolveSecurity(&config); !warning.empty()) {
+      spdlog::warn("security: {}", warning);
+    }
+  } catch (const sextant::InputError& e) {
+    spdlog::error("security: {}", e.what());
+    return 1;
+  }
+  if (config.dds.enclave) {
+    spdlog::info("security: DDS-Security on, enclave {}",
+                 config.dds.enclave->certificate.parent_path().string());
+  }
   if (check_only) {
     if (const std::string missing = sextant::daemon::CheckSourceDecoders(config);
         !missing.empty()) {

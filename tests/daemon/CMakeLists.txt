@@ -102,3 +102,8 @@ target_link_libraries(test_daemon_cameras PRIVATE sextantd_lib)
 file(RELATIVE_PATH rigs_from_binary ${PROJECT_BINARY_DIR} ${rigs_dir})
 target_compile_definitions(test_daemon_cameras PRIVATE
                            SEXTANT_TEST_RIGS_FROM_BINARY="${rigs_from_binary}")
+
+# DDS-Security end to end: sextantd and echo from ROS 2's variables, a capture of lo
+# (AF_PACKET: root or CAP_NET_RAW, as in CI), enclaves refused before joining.
+daemon_process_test(security security_test.cc 300 sextant)
+target_link_libraries(test_daemon_security PRIVATE sextant::security)

@@ -102,6 +102,35 @@ TEST_F(ConfigTest, ReadsTheTfTreeAndTheRosInputs) {
   EXPECT_FALSE(c.dds.publish_map_points);
 }
 
+TEST_F(ConfigTest, ReadsTheSecuritySettingsAndTheirErrorsNameTheField) {
+  const DaemonConfig c = LoadConfig(
+      Write("map: m.smap\ndds:\n  security:\n    enable: true\n    strategy: Permissive\n"
+            "    keystore: keys\n    enclave: /robot/tracker\n"));
+  EXPECT_EQ(c.dds.security.enable, true);
+  EXPECT_EQ(c.dds.security.strategy, security::Strategy::kPermissive);
+  EXPECT_EQ(c.dds.security.keystore, scratch_.path() / "keys");  // relative to the config
+  EXPECT_EQ(c.dds.security.enclave, "/robot/tracker");
+  const DaemonConfig unset = LoadConfig(Write("map: m.smap\n"));
+  EXPECT_FALSE(unset.dds.security.enable.has_value());  // the environment decides
+  EXPECT_FALSE(unset.dds.security.enclave.has_value());
+  EXPECT_NE(ErrorOf("map: m.smap\ndds:\n  security:\n    strategy: enforce\n")
+                .find(":4: dds.security.strategy: 'enforce' is not one of: Enforce, Permissive"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf("map: m.smap\ndds:\n  security:\n    keystroe: k\n")
+                .find("dds.security.keystroe: unknown key (expected one of: enable, strategy, "
+                      "keystore, enclave)"),
+            std::string::npos);
+  // --enclave sets the enclave; resolving it with nothing there stops with the folder's name.
+  DaemonConfig config = LoadConfig(Write("map: m.smap\n"));
+  Overrides o;
+  o.enclave = (scratch_.path() / "absent").string();
+  ApplyOverrides(o, &config);
+  EXPECT_NE(testing::InputErrorOf([&] {
+              ResolveSecurity(&config);
+            }).find("absent: no such enclave folder"),
+            std::string::npos);
+}
+
 TEST_F(ConfigTest, TfErrorsNameTheField) {
   const std::string moved = ErrorOf("map: m.smap\ndds:\n  frame_id: world\n");
   EXPECT_NE(moved.find(":3: dds.frame_id: moved to tf.map_frame"), std::string::npos) << moved;

@@ -58,3 +58,10 @@ sextant_add_test(dds transform_history_test
   DEPS sextant::dds sextant_testing)
 target_include_directories(test_dds_transform_history_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/dds/src)
 target_sources(test_dds_transform_history_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/dds/src/transform_history.cc)
+
+# DDS-Security: secured, unsecured, foreign and under-permitted participants, and a capture of
+# lo (AF_PACKET: root or CAP_NET_RAW, as in CI), on domains 200..209.
+sextant_add_test(dds security_test SERIAL
+  SOURCES security_test.cc
+  DEPS sextant_dds_test_util sextant_dds_types sextant::security fastrtps)
+target_include_directories(test_dds_security_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/dds/src)

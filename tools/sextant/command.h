@@ -27,6 +27,7 @@ void RegisterEchoCommand(CLI::App& app, int* exit_code);
 void RegisterViewCommand(CLI::App& app, int* exit_code);
 void RegisterCalibrateCommand(CLI::App& app, int* exit_code);
 void RegisterRecordCommand(CLI::App& app, int* exit_code);
+void RegisterSecurityCommand(CLI::App& app, int* exit_code);
 // `sextant map reconstruct`, under `map`.
 void RegisterReconstructCommand(CLI::App* map, int* exit_code);
 

@@ -14,11 +14,15 @@ struct DdsReaderArguments {
   int domain = 0;
   std::string camera = "all";  // or one camera's name
   std::string profiles;        // Fast DDS XML profiles; empty: loopback only
+  std::string enclave;         // DDS-Security: a name in the keystore, or an enclave folder
 };
 
-// --domain, --camera and --profiles.
+// --domain, --camera, --profiles and --enclave.
 void AddDdsReaderOptions(CLI::App* command, DdsReaderArguments* args);
-// Unchecked: the caller adds what else it reads, then calls Check().
-dds::SubscriberOptions SubscriberOptionsFrom(const DdsReaderArguments& args);
+// Unchecked: the caller adds what else it reads, then calls Check(). Resolves the enclave as
+// ROS 2 does (ROS_SECURITY_* variables, `default_enclave` such as /sextant/echo) and checks it:
+// InputError, before anything joins the network, when enforced and missing or broken.
+dds::SubscriberOptions SubscriberOptionsFrom(const DdsReaderArguments& args,
+                                             const std::string& default_enclave);
 
 }  // namespace sextant::cli

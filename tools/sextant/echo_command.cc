@@ -343,7 +343,8 @@ void CheckArrivals(const EchoArguments& args, bool complete, int received) {
 }
 
 void RunEcho(const EchoArguments& args) {
-  dds::SubscriberOptions options = SubscriberOptionsFrom(args.dds);
+  // The recorder is echo with --mcap: the same reader enclave by default.
+  dds::SubscriberOptions options = SubscriberOptionsFrom(args.dds, "/sextant/echo");
   options.topic = args.topic;
   options.reliable = args.reliable;
   options.ros_context = !args.mcap.empty();

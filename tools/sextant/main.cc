@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   cli::RegisterViewCommand(app, &exit_code);
   cli::RegisterRecordCommand(app, &exit_code);
   cli::RegisterCalibrateCommand(app, &exit_code);
+  cli::RegisterSecurityCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -46,7 +46,7 @@ void RegisterViewCommand(CLI::App& app, int* exit_code) {
       ->capture_default_str();
   OnRun(command, exit_code, [args] {
     args->server.Check();
-    const dds::SubscriberOptions options = SubscriberOptionsFrom(args->dds);
+    const dds::SubscriberOptions options = SubscriberOptionsFrom(args->dds, "/sextant/view");
     options.Check();
 
     std::vector<float> map_xyz;

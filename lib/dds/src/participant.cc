@@ -47,9 +47,10 @@ std::shared_ptr<Participant> Participant::Create(const ParticipantOptions& optio
   options.Check();
   auto impl = std::make_unique<Impl>();
   impl->options = options;
-  impl->participant = internal::CreateParticipant(
-      options.domain,
-      internal::ParticipantQos(options.domain, options.profiles, options.allow_lan, options.name));
+  fdds::DomainParticipantQos qos =
+      internal::ParticipantQos(options.domain, options.profiles, options.allow_lan, options.name);
+  if (options.enclave) internal::AddSecurity(*options.enclave, &qos);
+  impl->participant = internal::CreateParticipant(options.domain, qos);
   return std::shared_ptr<Participant>(new Participant(std::move(impl)));
 }
 

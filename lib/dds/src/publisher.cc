@@ -436,6 +436,7 @@ std::unique_ptr<Publisher> Publisher::Create(const PublisherOptions& options) {
   participant.domain = options.domain;
   participant.profiles = options.profiles;
   participant.allow_lan = options.allow_lan;
+  participant.enclave = options.enclave;
   participant.name = "sextant/" + options.camera;
   return Create(options, Participant::Create(participant));
 }
@@ -445,11 +446,14 @@ std::unique_ptr<Publisher> Publisher::Create(const PublisherOptions& options,
   options.Check();
   const ParticipantOptions& shared = participant->options();
   if (shared.domain != options.domain || shared.profiles != options.profiles ||
-      shared.allow_lan != options.allow_lan) {
-    throw InputError(fmt::format(
-        "camera '{}': its domain, profiles and allow_lan must be the shared participant's "
-        "(domain {})",
-        options.camera, shared.domain));
+      shared.allow_lan != options.allow_lan ||
+      shared.enclave.has_value() != options.enclave.has_value() ||
+      (shared.enclave && shared.enclave->certificate != options.enclave->certificate)) {
+    throw InputError(
+        fmt::format("camera '{}': its domain, profiles, allow_lan and enclave must be the shared "
+                    "participant's "
+                    "(domain {})",
+                    options.camera, shared.domain));
   }
   auto impl = std::make_unique<Impl>();
   impl->options = options;

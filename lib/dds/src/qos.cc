@@ -101,6 +101,25 @@ fdds::DomainParticipantQos ParticipantQos(int domain, const std::filesystem::pat
   return qos;
 }
 
+void AddSecurity(const security::EnclaveFiles& enclave, fdds::DomainParticipantQos* qos) {
+  auto& properties = qos->properties().properties();
+  const auto set = [&](const std::string& name, const std::string& value) {
+    properties.emplace_back(name, value);
+  };
+  const auto file = [](const std::filesystem::path& path) {
+    return "file://" + std::filesystem::absolute(path).string();  // Fast DDS wants file://
+  };
+  set("dds.sec.auth.plugin", "builtin.PKI-DH");
+  set("dds.sec.auth.builtin.PKI-DH.identity_ca", file(enclave.identity_ca));
+  set("dds.sec.auth.builtin.PKI-DH.identity_certificate", file(enclave.certificate));
+  set("dds.sec.auth.builtin.PKI-DH.private_key", file(enclave.private_key));
+  set("dds.sec.access.plugin", "builtin.Access-Permissions");
+  set("dds.sec.access.builtin.Access-Permissions.permissions_ca", file(enclave.permissions_ca));
+  set("dds.sec.access.builtin.Access-Permissions.governance", file(enclave.governance));
+  set("dds.sec.access.builtin.Access-Permissions.permissions", file(enclave.permissions));
+  set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+}
+
 fdds::DomainParticipant* CreateParticipant(int domain, const fdds::DomainParticipantQos& qos,
                                            fdds::DomainParticipantListener* listener) {
   fdds::DomainParticipant* participant =

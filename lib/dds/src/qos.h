@@ -14,6 +14,7 @@
 #include <string_view>
 
 #include "sextant/dds/publisher.h"
+#include "sextant/security/enclave.h"
 
 namespace sextant::dds::internal {
 
@@ -33,6 +34,11 @@ eprosima::fastdds::dds::DomainParticipantQos ParticipantQos(int domain,
                                                             const std::filesystem::path& profiles,
                                                             bool allow_lan,
                                                             const std::string& name);
+
+// DDS-Security's builtin plugins with the enclave's files: PKI-DH authentication,
+// Access-Permissions and AES-GCM-GMAC, as rmw_fastrtps sets them for a ROS 2 enclave.
+void AddSecurity(const security::EnclaveFiles& enclave,
+                 eprosima::fastdds::dds::DomainParticipantQos* qos);
 
 // Throws IoError when Fast DDS refuses.
 eprosima::fastdds::dds::DomainParticipant* CreateParticipant(

@@ -527,9 +527,10 @@ std::unique_ptr<Subscriber> Subscriber::Create(const SubscriberOptions& options,
   impl->on_map_points = std::move(callbacks.map_points);
   const std::string name =
       "sextant/echo/" + (options.camera.empty() ? std::string("all") : options.camera);
-  impl->participant = internal::CreateParticipant(
-      options.domain, internal::ParticipantQos(options.domain, options.profiles, false, name),
-      impl.get());
+  fdds::DomainParticipantQos qos =
+      internal::ParticipantQos(options.domain, options.profiles, false, name);
+  if (options.enclave) internal::AddSecurity(*options.enclave, &qos);
+  impl->participant = internal::CreateParticipant(options.domain, qos, impl.get());
   impl->subscriber = impl->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT, nullptr);
   if (impl->subscriber == nullptr) throw IoError("DDS: cannot create a subscriber");
 

@@ -51,6 +51,31 @@ std::string MapPointsTopic(std::string_view camera) {
   return name;
 }
 
+TopicAccess TrackerTopics(const std::vector<std::string>& cameras) {
+  TopicAccess access;
+  for (const std::string& camera : cameras) {
+    for (TopicKind kind :
+         {TopicKind::kPose, TopicKind::kPoseCov, TopicKind::kCameraPose, TopicKind::kStatus}) {
+      access.publish.push_back(TopicName(kind, camera));
+    }
+    access.publish.push_back(MapPointsTopic(camera));
+  }
+  for (std::string_view shared : {kTfTopic, kTfStaticTopic, kDiagnosticsTopic}) {
+    access.publish.emplace_back(shared);
+  }
+  access.subscribe = {std::string(kInitialPoseTopic), std::string(kTfTopic)};
+  return access;
+}
+
+TopicAccess ReaderTopics(const std::vector<std::string>& cameras) {
+  TopicAccess access;
+  access.subscribe =
+      TrackerTopics(cameras.empty() ? std::vector<std::string>{"*"} : cameras).publish;
+  return access;
+}
+
+TopicAccess InitialPoseTopics() { return {{std::string(kInitialPoseTopic)}, {}}; }
+
 std::optional<ParsedTopic> ParseTopicName(std::string_view topic) {
   for (const TopicPattern& p : kPatterns) {
     if (topic.size() <= p.suffix.size() || !topic.ends_with(p.suffix)) continue;

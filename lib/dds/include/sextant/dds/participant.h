@@ -4,7 +4,10 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
+
+#include "sextant/security/enclave.h"
 
 namespace sextant::dds {
 
@@ -14,7 +17,10 @@ struct ParticipantOptions {
   std::filesystem::path profiles;
   bool allow_lan = false;        // only with built-in settings: all interfaces instead of loopback
   std::string name = "sextant";  // the participant's name in discovery (e.g. Fast DDS Monitor)
-  void Check() const;            // throws InputError naming the field
+  // DDS-Security (PKI-DH, Access-Permissions, AES-GCM-GMAC) with these files; none: unsecured.
+  // security::ResolveEnclave chooses and checks them.
+  std::optional<security::EnclaveFiles> enclave;
+  void Check() const;  // throws InputError naming the field
 };
 
 class Participant {

@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -60,7 +61,8 @@ struct PublisherOptions {
   // same loopback-only UDP settings, built in code.
   std::filesystem::path profiles;
   bool allow_lan = false;  // only with built-in settings: all interfaces instead of loopback
-  int deadline_ms = 200;   // offered deadline of the pose writers (0: none); overrides profiles
+  std::optional<security::EnclaveFiles> enclave;  // as ParticipantOptions::enclave
+  int deadline_ms = 200;  // offered deadline of the pose writers (0: none); overrides profiles
   PoseReliability pose_reliability =
       PoseReliability::kProfile;  // overrides profiles unless kProfile
   TfOptions tf;

@@ -6,10 +6,12 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "sextant/dds/samples.h"
+#include "sextant/security/enclave.h"
 
 namespace sextant::dds {
 
@@ -33,7 +35,8 @@ struct SubscriberOptions {
   // follows from its suffix (/pose, /pose_cov, /camera_pose, /status). Overrides camera.
   std::string topic;
   std::filesystem::path profiles;  // as PublisherOptions::profiles (participant profile only)
-  bool reliable = false;           // RELIABLE pose readers instead of BEST_EFFORT
+  std::optional<security::EnclaveFiles> enclave;  // as ParticipantOptions::enclave
+  bool reliable = false;                          // RELIABLE pose readers instead of BEST_EFFORT
   // With a serialized callback (recordings) and no explicit topic: also read the ROS context
   // of the cameras, rt/tf, rt/tf_static, rt/diagnostics and rt/<camera>/map_points, so that a
   // recording shows the map and the frames. They reach only the serialized callback.

@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace sextant::dds {
 
@@ -30,6 +31,21 @@ inline constexpr std::string_view kDiagnosticsTopic = "rt/diagnostics";  // Diag
 inline constexpr std::string_view kInitialPoseTopic = "rt/initialpose";  // PoseWithCovStamped
 // rt/<camera>/map_points: sensor_msgs PointCloud2 of the map's keypoints.
 std::string MapPointsTopic(std::string_view camera);
+
+// The topics a program writes and reads: what its DDS-Security permissions grant, and no more.
+struct TopicAccess {
+  std::vector<std::string> publish;
+  std::vector<std::string> subscribe;
+};
+// sextantd tracking these cameras (a rig's name counts as one): each one's pose, pose_cov,
+// camera_pose, status and map_points, and rt/tf, rt/tf_static and rt/diagnostics; it reads
+// rt/initialpose and rt/tf (odometry).
+TopicAccess TrackerTopics(const std::vector<std::string>& cameras);
+// `sextant echo`, `view` and `record` of these cameras: everything the tracker writes, read
+// only. No camera: every camera's, by DDS-Security's wildcards (rt/*/pose).
+TopicAccess ReaderTopics(const std::vector<std::string>& cameras);
+// A tool that sets the tracker's pose, as RViz's "2D Pose Estimate": writes rt/initialpose.
+TopicAccess InitialPoseTopics();
 
 struct ParsedTopic {
   TopicKind kind = TopicKind::kCameraPose;
