@@ -120,6 +120,11 @@ endif()
 configure_file(systemd/sextant.service.in ${PROJECT_BINARY_DIR}/systemd/sextant.service @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/systemd/sextant.service
         DESTINATION ${CMAKE_INSTALL_PREFIX}/lib/systemd/system)
+# The drop-in that secures the service (docs/daemon.md): shipped, not active.
+configure_file(systemd/sextant-security.conf.in ${PROJECT_BINARY_DIR}/systemd/sextant-security.conf
+               @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/systemd/sextant-security.conf
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/sextant/systemd)
 install(FILES config/sextant.yaml DESTINATION ${CMAKE_INSTALL_FULL_SYSCONFDIR}/sextant)
 install(FILES config/dds/sextant-loopback.xml config/dds/sextant-lan.xml
               config/dds/cyclone-loopback.xml

@@ -54,8 +54,13 @@ target_compile_definitions(test_daemon_end_to_end PRIVATE
 
 add_test(NAME daemon/systemd_unit
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_unit.sh ${PROJECT_BINARY_DIR}/systemd/sextant.service
-                 $<TARGET_FILE:sextantd> 2.0)
+                 $<TARGET_FILE:sextantd> 1.4)
 set_tests_properties(daemon/systemd_unit PROPERTIES LABELS daemon)
+# Secured with the shipped drop-in (LoadCredential=, --enclave %d): no more exposed.
+add_test(NAME daemon/systemd_unit_secured
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_unit.sh ${PROJECT_BINARY_DIR}/systemd/sextant.service
+                 $<TARGET_FILE:sextantd> 1.4 ${PROJECT_BINARY_DIR}/systemd/sextant-security.conf)
+set_tests_properties(daemon/systemd_unit_secured PROPERTIES LABELS daemon)
 
 # The lean real-time core: sextantd's library closure (issue 17).
 add_test(NAME daemon/library_closure

@@ -2,15 +2,23 @@
 # The systemd unit as installed (configured by CMake), checked by systemd itself:
 # `systemd-analyze verify` (syntax, directives, the ExecStart binary) and
 # `systemd-analyze security --offline=true` (exposure score at most MAX_EXPOSURE).
-#   check_unit.sh UNIT SEXTANTD MAX_EXPOSURE
+# With DROPIN, the unit with that drop-in (sextant.service.d/), as systemd merges them.
+#   check_unit.sh UNIT SEXTANTD MAX_EXPOSURE [DROPIN]
 set -euo pipefail
 unit=$1
 sextantd=$2
 max=$3
+dropin=${4:-}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 # verify needs the ExecStart binary to exist: point it at this build's.
 sed "s|^ExecStart=[^ ]*|ExecStart=$sextantd|" "$unit" > "$work/sextant.service"
+if [[ -n "$dropin" ]]; then
+  mkdir "$work/sextant.service.d"
+  sed "s|^ExecStart=/[^ ]*|ExecStart=$sextantd|" "$dropin" > "$work/sextant.service.d/dropin.conf"
+fi
+# The folder in systemd's unit path, so that it reads the drop-in beside the unit.
+export SYSTEMD_UNIT_PATH="$work:"
 if ! out=$(systemd-analyze verify "$work/sextant.service" 2>&1) || [[ -n "$out" ]]; then
   echo "systemd-analyze verify found problems:"
   echo "$out"

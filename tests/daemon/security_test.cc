@@ -55,9 +55,9 @@ class SecurityDaemonTest : public DaemonTest {
     }
   }
 
-  std::filesystem::path Config(int domain) {
+  std::filesystem::path Config(int domain, const std::string& dds = "") {
     return WriteConfig(domain, kCamera, true,
-                       std::string("tf:\n  map_frame: ") + kMarkerFrame + "\n");
+                       std::string("tf:\n  map_frame: ") + kMarkerFrame + "\n", "", "", dds);
   }
 
   std::unique_ptr<testing::Process> Echo(int domain, const std::string& log,
@@ -116,8 +116,19 @@ TEST_F(SecurityDaemonTest, ASecuredEchoGetsThePosesAndTheWireCarriesNoneInTheCle
 }
 
 TEST_F(SecurityDaemonTest, AnUnsecuredEchoGetsNothingFromASecuredTracker) {
-  Secure(true);
-  auto daemon = Start(Config(209));
+  // sextantd as the secured service runs it: the enclave's six files flat in one folder
+  // (systemd's credentials folder), named by dds.security.enclave with no keystore.
+  const std::filesystem::path credentials = scratch_.path() / "credentials";
+  std::filesystem::create_directories(credentials);
+  for (const auto& entry :
+       std::filesystem::directory_iterator(keystore_ / "enclaves/sextant/sextantd")) {
+    if (entry.path().extension() == ".xml") continue;
+    std::filesystem::copy_file(entry.path(), credentials / entry.path().filename());
+    std::filesystem::permissions(credentials / entry.path().filename(),
+                                 std::filesystem::perms::owner_read);
+  }
+  auto daemon = Start(Config(209, "  security:\n    enclave: " + credentials.string() + "\n"));
+  Secure(true);  // the insider echo: ROS 2's variables
   auto insider = Echo(209, "insider.log");
   Secure(false);
   auto outsider = Echo(209, "outsider.log", {}, "15");

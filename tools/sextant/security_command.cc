@@ -111,6 +111,10 @@ void RegisterSecurityCommand(CLI::App& app, int* exit_code) {
       "check", "check an enclave's files as sextantd does before it starts");
   check->add_option("enclave", args->name, "an enclave folder")->required();
   OnRun(check, exit_code, [args] {
+    std::error_code error;
+    if (!std::filesystem::is_directory(args->name, error)) {
+      ThrowInputError(args->name, "no such enclave folder");
+    }
     security::CheckEnclave(security::EnclaveFilesIn(args->name));
     fmt::print("enclave {}: certificate, key, governance and permissions are valid\n", args->name);
   });
