@@ -59,9 +59,14 @@ sextant_add_test(dds transform_history_test
 target_include_directories(test_dds_transform_history_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/dds/src)
 target_sources(test_dds_transform_history_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/dds/src/transform_history.cc)
 
-# DDS-Security: secured, unsecured, foreign and under-permitted participants, and a capture of
-# lo (AF_PACKET: root or CAP_NET_RAW, as in CI), on domains 200..209.
+# DDS-Security: secured, unsecured, foreign and under-permitted participants, and a secured
+# Cyclone peer with Debian's Cyclone security plugins (in libddsc's libddsc0debian/), on domains
+# 200..204.
 sextant_add_test(dds security_test SERIAL
   SOURCES security_test.cc
   DEPS sextant_dds_test_util sextant_dds_types sextant::security fastrtps)
 target_include_directories(test_dds_security_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/dds/src)
+target_compile_definitions(test_dds_security_test PRIVATE
+  CYCLONE_ROS_PEER="$<TARGET_FILE:cyclone_ros_peer>"
+  CYCLONE_SECURITY_PLUGINS="$<TARGET_FILE_DIR:CycloneDDS::ddsc>/libddsc0debian")
+add_dependencies(test_dds_security_test cyclone_ros_peer)

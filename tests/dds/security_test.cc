@@ -1,4 +1,4 @@
-// DDS-Security with real participants on loopback (domains 200..203): a keystore made by
+// DDS-Security with real participants on loopback (domains 200..204): a keystore made by
 // lib/security, a secured publisher (sextantd's enclave) and readers and writers that are
 // secured, unsecured, from another keystore, or without the permission they try to use. The
 // capture of the wire is in tests/daemon/security_test.cc: in one process Fast DDS hands
@@ -6,11 +6,14 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
 #include <atomic>
 #include <chrono>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <fstream>
 #include <thread>
 
 #include "dds_test_util.h"
@@ -37,7 +40,7 @@ constexpr const char* kCamera = "cam";
 
 security::EnclaveOptions Granting(const TopicAccess& access) {
   security::EnclaveOptions options;
-  options.policy.domains = {200, 201, 202, 203};
+  options.policy.domains = {200, 201, 202, 203, 204};
   options.policy.publish = access.publish;
   options.policy.subscribe = access.subscribe;
   return options;
@@ -254,6 +257,67 @@ TEST_F(SecurityTest, PermissionsWithoutInitialPoseRefuseItsWriter) {
   options.enclave = *operator_;
   Inbox inbox;
   EXPECT_THROW(Subscriber::Create(options, inbox.PoseSink()), sextant::IoError);
+}
+
+// Cyclone's configuration of an enclave: its builtin plugins (Debian ships them beside libddsc)
+// with the enclave's files, as ROS 2's rmw_cyclonedds sets them.
+std::string CycloneSecurityConfig(const EnclaveFiles& enclave, const fs::path& out) {
+  const auto file = [](const fs::path& path) { return "file:" + path.string(); };
+  const auto library = [](const char* name, const char* kind) {
+    return fmt::format(
+        "<Library path=\"{}/libdds_security_{}.so\" initFunction=\"init_{}\" "
+        "finalizeFunction=\"finalize_{}\"/>",
+        CYCLONE_SECURITY_PLUGINS, name, kind, kind);
+  };
+  std::ofstream(out) << fmt::format(
+      "<CycloneDDS xmlns=\"https://cdds.io/config\"><Domain Id=\"any\"><Security>"
+      "<Authentication>{}<IdentityCA>{}</IdentityCA><IdentityCertificate>{}"
+      "</IdentityCertificate><PrivateKey>{}</PrivateKey></Authentication>"
+      "<AccessControl>{}<PermissionsCA>{}</PermissionsCA><Governance>{}</Governance>"
+      "<Permissions>{}</Permissions></AccessControl>"
+      "<Cryptographic>{}</Cryptographic></Security></Domain></CycloneDDS>\n",
+      library("auth", "authentication"), file(enclave.identity_ca), file(enclave.certificate),
+      file(enclave.private_key), library("ac", "access_control"), file(enclave.permissions_ca),
+      file(enclave.governance), file(enclave.permissions), library("crypto", "crypto"));
+  return "CYCLONEDDS_URI=file://" + testing::ConfigFile("cyclone-loopback.xml").string() +
+         ",file://" + out.string();
+}
+
+TEST_F(SecurityTest, ASecuredCycloneReaderGetsTheSecuredPoses) {
+  constexpr int kCount = 10;
+  const std::string uri = CycloneSecurityConfig(*reader_, *scratch_ / "cyclone-security.xml");
+  testing::Child listener(
+      {CYCLONE_ROS_PEER, "204", "pose", "rt/cam/pose", std::to_string(kCount), "30", "reliable"},
+      {uri});
+  std::string line;
+  ASSERT_TRUE(listener.ReadLine(&line, 10s))
+      << "the secured Cyclone listener did not start: " << listener.ReadAllStderr();
+  ASSERT_EQ(line, "ready");
+  auto tracker = Tracker(204, *tracker_);
+  std::atomic<int> lines{0};
+  std::thread reader([&] {
+    std::string text;
+    while (lines < kCount && listener.ReadLine(&text, 30s)) ++lines;
+  });
+  const auto end = std::chrono::steady_clock::now() + 30s;
+  for (std::uint64_t frame = 1; lines < kCount && std::chrono::steady_clock::now() < end; ++frame) {
+    tracker->PublishPose(testing::MakePose(frame));
+    std::this_thread::sleep_for(10ms);
+  }
+  reader.join();
+  EXPECT_EQ(lines, kCount) << listener.ReadAllStderr();
+  EXPECT_EQ(listener.Wait(10s), 0);
+  // The same Cyclone reader unsecured gets none of them in 5 s of poses.
+  testing::Child outsider(
+      {CYCLONE_ROS_PEER, "204", "pose", "rt/cam/pose", "1", "5", "reliable"},
+      {"CYCLONEDDS_URI=file://" + testing::ConfigFile("cyclone-loopback.xml").string()});
+  ASSERT_TRUE(outsider.ReadLine(&line, 10s));
+  const auto outsider_end = std::chrono::steady_clock::now() + 6s;
+  for (std::uint64_t frame = 1; std::chrono::steady_clock::now() < outsider_end; ++frame) {
+    tracker->PublishPose(testing::MakePose(frame));
+    std::this_thread::sleep_for(10ms);
+  }
+  EXPECT_EQ(outsider.Wait(10s), 1) << "an unsecured Cyclone reader got a pose";
 }
 
 }  // namespace

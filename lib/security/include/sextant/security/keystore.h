@@ -19,9 +19,10 @@ namespace sextant::security {
 struct KeystoreOptions {
   std::string ca_name = "sextant CA";  // the CA certificate's common name
   int validity_days = 3650;            // of the CA certificate, 1..36500
-  // Domains the governance covers (DDS-Security's domain_rule): every domain by default.
+  // Domains the governance covers (DDS-Security's domain_rule). 0..230 as SROS2's: Cyclone DDS
+  // refuses a governance naming a domain above 230 (Fast DDS takes up to 232).
   int min_domain = 0;
-  int max_domain = 232;
+  int max_domain = 230;
   void Check() const;  // throws InputError naming the field
 };
 
