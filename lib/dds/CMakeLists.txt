@@ -21,7 +21,8 @@ target_include_directories(sextant_dds_types SYSTEM PUBLIC ${gen})
 target_link_libraries(sextant_dds_types PUBLIC fastrtps fastcdr)
 
 sextant_add_library(dds
-  SOURCES src/samples.cc src/topics.cc src/qos.cc src/participant.cc src/convert.cc src/publisher.cc
+  SOURCES src/samples.cc src/topics.cc src/qos.cc src/discovery.cc src/participant.cc src/convert.cc
+          src/publisher.cc
           src/subscriber.cc src/transform_history.cc
   DEPS sextant::core Eigen3::Eigen
   PRIVATE_DEPS sextant_dds_types fastrtps fastcdr spdlog::spdlog fmt::fmt)

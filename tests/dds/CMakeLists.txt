@@ -10,7 +10,7 @@ target_compile_definitions(sextant_dds_test_util
 sextant_set_warnings(sextant_dds_test_util)
 
 sextant_add_test(dds dds_test SERIAL
-  SOURCES dds_test.cc profiles_test.cc qos_log_test.cc serialized_test.cc
+  SOURCES dds_test.cc profiles_test.cc qos_log_test.cc serialized_test.cc discovery_test.cc
   DEPS sextant_dds_test_util sextant_dds_types fastrtps spdlog::spdlog)
 # profiles_test and qos_log_test reach the QoS helpers in lib/dds/src.
 target_include_directories(test_dds_dds_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/dds/src)

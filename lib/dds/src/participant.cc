@@ -4,6 +4,7 @@
 
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "discovery_qos.h"
 #include "participant_impl.h"
 #include "qos.h"
 #include "sextant/core/error.h"
@@ -21,6 +22,7 @@ void ParticipantOptions::Check() const {
         "allow_lan: applies only to the built-in settings; with a profiles file the file "
         "chooses the transports");
   }
+  ChooseDiscovery(discovery_server, "discovery_server");  // servers on loopback: at Create
   if (name.empty() || name.size() > 255) {
     throw InputError(fmt::format("name: '{}' must have 1..255 characters", name));
   }
@@ -47,9 +49,13 @@ std::shared_ptr<Participant> Participant::Create(const ParticipantOptions& optio
   options.Check();
   auto impl = std::make_unique<Impl>();
   impl->options = options;
-  impl->participant = internal::CreateParticipant(
-      options.domain,
-      internal::ParticipantQos(options.domain, options.profiles, options.allow_lan, options.name));
+  fdds::DomainParticipantQos qos =
+      internal::ParticipantQos(options.domain, options.profiles, options.allow_lan, options.name);
+  const bool loopback_only = options.profiles.empty() && !options.allow_lan;
+  internal::ApplyDiscovery(
+      internal::CheckedDiscovery(options.discovery_server, false, loopback_only), loopback_only,
+      &qos);
+  impl->participant = internal::CreateParticipant(options.domain, qos);
   return std::shared_ptr<Participant>(new Participant(std::move(impl)));
 }
 

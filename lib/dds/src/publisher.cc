@@ -22,6 +22,7 @@
 #include <mutex>
 
 #include "convert.h"
+#include "discovery_qos.h"
 #include "participant_impl.h"
 #include "qos.h"
 #include "sextant/core/error.h"
@@ -102,6 +103,7 @@ void PublisherOptions::Check() const {
         "allow_lan: applies only to the built-in settings; with a profiles file the file "
         "chooses the transports");
   }
+  ChooseDiscovery(discovery_server, "discovery_server");  // servers on loopback: at Create
   const std::string camera_frame = tf.CameraFrame(camera);
   for (const auto& [frame, field] :
        {std::pair{camera_frame, "tf.camera_frame"}, std::pair{tf.odom_frame, "tf.odom_frame"},
@@ -436,6 +438,7 @@ std::unique_ptr<Publisher> Publisher::Create(const PublisherOptions& options) {
   participant.domain = options.domain;
   participant.profiles = options.profiles;
   participant.allow_lan = options.allow_lan;
+  participant.discovery_server = options.discovery_server;
   participant.name = "sextant/" + options.camera;
   return Create(options, Participant::Create(participant));
 }
@@ -445,9 +448,11 @@ std::unique_ptr<Publisher> Publisher::Create(const PublisherOptions& options,
   options.Check();
   const ParticipantOptions& shared = participant->options();
   if (shared.domain != options.domain || shared.profiles != options.profiles ||
-      shared.allow_lan != options.allow_lan) {
+      shared.allow_lan != options.allow_lan ||
+      shared.discovery_server != options.discovery_server) {
     throw InputError(fmt::format(
-        "camera '{}': its domain, profiles and allow_lan must be the shared participant's "
+        "camera '{}': its domain, profiles, allow_lan and discovery_server must be the shared "
+        "participant's "
         "(domain {})",
         options.camera, shared.domain));
   }

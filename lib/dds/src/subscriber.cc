@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "convert.h"
+#include "discovery_qos.h"
 #include "qos.h"
 #include "sextant/core/error.h"
 #include "sextant/dds/publisher.h"
@@ -35,6 +36,7 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 void SubscriberOptions::Check() const {
   internal::CheckDomainAndProfiles(domain, profiles);
+  ChooseDiscovery(discovery_server, "discovery_server");  // servers on loopback: at Create
   if (!camera.empty() && !IsValidCameraName(camera)) {
     throw InputError(fmt::format(
         "camera: '{}' is not a camera name ([A-Za-z][A-Za-z0-9_]*, at most {} characters); "
@@ -527,9 +529,15 @@ std::unique_ptr<Subscriber> Subscriber::Create(const SubscriberOptions& options,
   impl->on_map_points = std::move(callbacks.map_points);
   const std::string name =
       "sextant/echo/" + (options.camera.empty() ? std::string("all") : options.camera);
-  impl->participant = internal::CreateParticipant(
-      options.domain, internal::ParticipantQos(options.domain, options.profiles, false, name),
-      impl.get());
+  fdds::DomainParticipantQos qos =
+      internal::ParticipantQos(options.domain, options.profiles, false, name);
+  // Listing every camera means hearing of writers on topics not read yet: SUPER_CLIENT.
+  internal::ApplyDiscovery(
+      internal::CheckedDiscovery(options.discovery_server,
+                                 options.camera.empty() && options.topic.empty(),
+                                 options.profiles.empty()),
+      options.profiles.empty(), &qos);
+  impl->participant = internal::CreateParticipant(options.domain, qos, impl.get());
   impl->subscriber = impl->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT, nullptr);
   if (impl->subscriber == nullptr) throw IoError("DDS: cannot create a subscriber");
 

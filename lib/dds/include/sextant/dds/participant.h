@@ -12,7 +12,11 @@ struct ParticipantOptions {
   int domain = 0;  // 0..kMaxDomainId
   // The Fast DDS XML profiles file (PublisherOptions::profiles); empty: the built-in settings.
   std::filesystem::path profiles;
-  bool allow_lan = false;        // only with built-in settings: all interfaces instead of loopback
+  bool allow_lan = false;  // only with built-in settings: all interfaces instead of loopback
+  // Fast DDS Discovery Server(s), "host:port[;host:port...]", position = server id
+  // (sextant/dds/discovery.h): a CLIENT of them, multicast discovery off. Empty:
+  // ROS_DISCOVERY_SERVER when set, else multicast discovery.
+  std::string discovery_server;
   std::string name = "sextant";  // the participant's name in discovery (e.g. Fast DDS Monitor)
   void Check() const;            // throws InputError naming the field
 };

@@ -59,8 +59,9 @@ struct PublisherOptions {
   // profiles sextant_participant, sextant_pose_writer and sextant_status_writer. Empty: the
   // same loopback-only UDP settings, built in code.
   std::filesystem::path profiles;
-  bool allow_lan = false;  // only with built-in settings: all interfaces instead of loopback
-  int deadline_ms = 200;   // offered deadline of the pose writers (0: none); overrides profiles
+  bool allow_lan = false;        // only with built-in settings: all interfaces instead of loopback
+  std::string discovery_server;  // as ParticipantOptions::discovery_server
+  int deadline_ms = 200;  // offered deadline of the pose writers (0: none); overrides profiles
   PoseReliability pose_reliability =
       PoseReliability::kProfile;  // overrides profiles unless kProfile
   TfOptions tf;
@@ -78,8 +79,8 @@ class Publisher {
   // <camera>/camera_pose and <camera>/status. Throws InputError (options, profiles file) or
   // IoError (DDS entities that cannot be created).
   static std::unique_ptr<Publisher> Create(const PublisherOptions& options);
-  // The same on a participant that other cameras' publishers share; its domain, profiles and
-  // allow_lan must be those of `options` (InputError otherwise).
+  // The same on a participant that other cameras' publishers share; its domain, profiles,
+  // allow_lan and discovery_server must be those of `options` (InputError otherwise).
   static std::unique_ptr<Publisher> Create(const PublisherOptions& options,
                                            std::shared_ptr<Participant> participant);
   ~Publisher();  // deletes this camera's entities, and the participant when it was the last

@@ -33,7 +33,10 @@ struct SubscriberOptions {
   // follows from its suffix (/pose, /pose_cov, /camera_pose, /status). Overrides camera.
   std::string topic;
   std::filesystem::path profiles;  // as PublisherOptions::profiles (participant profile only)
-  bool reliable = false;           // RELIABLE pose readers instead of BEST_EFFORT
+  // As ParticipantOptions::discovery_server. For all cameras (no camera, no topic) the
+  // participant is a SUPER_CLIENT: a CLIENT hears only of writers on topics it reads.
+  std::string discovery_server;
+  bool reliable = false;  // RELIABLE pose readers instead of BEST_EFFORT
   // With a serialized callback (recordings) and no explicit topic: also read the ROS context
   // of the cameras, rt/tf, rt/tf_static, rt/diagnostics and rt/<camera>/map_points, so that a
   // recording shows the map and the frames. They reach only the serialized callback.
