@@ -151,6 +151,10 @@ dds:
   # publishes on every interface (an explicit choice). Empty: built-in loopback settings.
   profiles: dds/sextant-loopback.xml  # relative: beside this file (/etc/sextant/dds/)
   allow_lan: false         # only without a profiles file
+  # Fast DDS Discovery Server(s) instead of multicast discovery (a fleet, Wi-Fi):
+  # "host:port" or a list of them, position = server id, as ROS_DISCOVERY_SERVER (which is
+  # used when this is empty). With the built-in loopback settings only 127.x servers.
+  discovery_server: ""
   deadline_ms: 200         # offered deadline of the pose writers
   # profile (what the profiles file says; shipped: reliable), reliable, or best_effort:
   # publishing then allocates nothing, but ROS 2's default (reliable) subscribers no longer

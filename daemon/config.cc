@@ -15,6 +15,7 @@
 
 #include "sextant/core/error.h"
 #include "sextant/core/intrinsics.h"
+#include "sextant/dds/discovery.h"
 #include "sextant/dds/topics.h"
 #include "sextant/image/image_files.h"
 #include "sextant/image/opencv_codecs.h"
@@ -320,6 +321,33 @@ void ReadIntrinsics(const Reader& r, const YAML::Node& n, const std::string& fie
   if (fx > 0) Checked(r, n, field, [&] { *out = CameraFromFields(model, fields); });
 }
 
+// dds.discovery_server: "host:port;host:port" or a list of "host:port" (position = server id, ""
+// keeps an id unused), kept as ROS_DISCOVERY_SERVER's text; each entry must give its port.
+void ReadDiscoveryServer(const Reader& r, const YAML::Node& dds, std::string* out) {
+  const YAML::Node node = dds["discovery_server"];
+  if (!node || node.IsNull()) return;
+  const char* field = "dds.discovery_server";
+  if (node.IsSequence()) {
+    out->clear();
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      if (!node[i].IsScalar() || node[i].Scalar().find(';') != std::string::npos) {
+        r.Fail(node[i], fmt::format("{}[{}]", field, i), "expected one \"host:port\"");
+      }
+      *out += (i == 0 ? "" : ";") + node[i].Scalar();
+    }
+  } else if (node.IsScalar()) {
+    *out = node.Scalar();
+  } else {
+    r.Fail(node, field, "expected \"host:port\" or a list of them");
+  }
+  if (out->empty()) return;  // none: ROS_DISCOVERY_SERVER, else multicast
+  try {
+    dds::ParseDiscoveryServers(*out, "", /*require_port=*/true);
+  } catch (const InputError& e) {
+    r.Fail(node, field, std::string(e.what()).substr(2));  // without the empty field's ": "
+  }
+}
+
 // Runs a component's Check(); its message names the component's own field, this adds the
 // config section it is in ("pipeline." + "queue_capacity ...").
 template <typename Check>
@@ -383,6 +411,10 @@ void DaemonConfig::Check() const {
   if (!std::regex_match(dds.frame_id, RosName())) {
     throw InputError(fmt::format("tf.map_frame: '{}' is not a ROS name", dds.frame_id));
   }
+  // The servers (or ROS_DISCOVERY_SERVER's); the built-in settings reach only loopback ones.
+  const dds::DiscoveryChoice discovery =
+      dds::ChooseDiscovery(dds.discovery_server, "dds.discovery_server");
+  if (dds.profiles.empty() && !dds.allow_lan) dds::CheckServersOnLoopback(discovery);
   if (cameras.empty()) throw InputError("cameras: no camera given");
   std::set<std::string> names, frames;
   for (const CameraConfig& camera : cameras) {
@@ -604,15 +636,17 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
     if (const YAML::Node t = r.Section(root, "tf", ""); t) ReadTf(r, t, camera_list, &c);
     if (const YAML::Node d = r.Section(root, "dds", ""); d) {
       if (d["frame_id"]) r.Fail(d["frame_id"], "dds.frame_id", "moved to tf.map_frame");
-      r.Keys(d, "dds",
-             {"domain", "profiles", "allow_lan", "deadline_ms", "pose_reliability", "initial_pose",
-              "diagnostics", "map_points", "wait_for_readers", "wait_for_readers_s"});
+      r.Keys(
+          d, "dds",
+          {"domain", "profiles", "allow_lan", "discovery_server", "deadline_ms", "pose_reliability",
+           "initial_pose", "diagnostics", "map_points", "wait_for_readers", "wait_for_readers_s"});
       r.Get(d, "domain", "dds", &c.dds.domain);
       r.Get(d, "initial_pose", "dds", &c.dds.read_initial_pose);
       r.Get(d, "diagnostics", "dds", &c.dds.publish_diagnostics);
       r.Get(d, "map_points", "dds", &c.dds.publish_map_points);
       r.Get(d, "profiles", "dds", &c.dds.profiles);
       r.Get(d, "allow_lan", "dds", &c.dds.allow_lan);
+      ReadDiscoveryServer(r, d, &c.dds.discovery_server);
       r.Get(d, "deadline_ms", "dds", &c.dds.deadline_ms);
       r.Choice(d, "pose_reliability", "dds", &c.dds.pose_reliability,
                {{"profile", dds::PoseReliability::kProfile},
@@ -720,6 +754,10 @@ void ApplyOverrides(const Overrides& o, DaemonConfig* c) {
     for (CameraConfig& camera : c->cameras) ApplyFps(*o.fps, &camera);
   }
   if (o.dds_domain) c->dds.domain = *o.dds_domain;
+  if (o.discovery_server) {
+    dds::ParseDiscoveryServers(*o.discovery_server, "--discovery-server", /*require_port=*/true);
+    c->dds.discovery_server = *o.discovery_server;
+  }
   if (o.log_level) c->log_level = *o.log_level;
   if (o.wait_for_readers) c->dds.wait_for_readers = *o.wait_for_readers;
   c->Check();

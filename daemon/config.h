@@ -21,8 +21,9 @@ namespace sextant::daemon {
 
 enum class SourceType : std::uint8_t { kV4l2, kReplay };
 
-// The publisher's own options (dds.domain, frame_id, profiles, allow_lan, deadline_ms,
-// pose_reliability; `camera` comes from camera_name) and what only the daemon does with them.
+// The publisher's own options (dds.domain, frame_id, profiles, allow_lan, discovery_server,
+// deadline_ms, pose_reliability; `camera` comes from camera_name) and what only the daemon does
+// with them.
 struct DdsConfig : dds::PublisherOptions {
   // Start the pipeline once this many pose readers have matched (deterministic replays and
   // tests), waiting at most wait_for_readers_s; 0: start at once.
@@ -131,6 +132,7 @@ struct Overrides {
   std::vector<CameraOverride> cameras;
   std::optional<std::string> fps;  // "N" or "max"
   std::optional<int> dds_domain;
+  std::optional<std::string> discovery_server;  // instead of dds.discovery_server
   std::optional<std::string> log_level;
   std::optional<int> wait_for_readers;
 };

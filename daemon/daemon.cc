@@ -253,6 +253,7 @@ class Daemon {
     participant.domain = config_.dds.domain;
     participant.profiles = config_.dds.profiles;
     participant.allow_lan = config_.dds.allow_lan;
+    participant.discovery_server = config_.dds.discovery_server;
     participant.name = "sextant/" + config_.cameras.front().name;
     {
       const std::shared_ptr<dds::Participant> shared = dds::Participant::Create(participant);

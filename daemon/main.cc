@@ -76,6 +76,10 @@ int main(int argc, char** argv) {
   app.add_option("--fps", fps,
                  "replay (or camera) rate: a number, or 'max' for as fast as possible");
   app.add_option("--dds-domain", domain, "DDS domain id, instead of the config's dds.domain");
+  std::string discovery_server;
+  app.add_option("--discovery-server", discovery_server,
+                 "Fast DDS Discovery Server(s) host:port[;host:port...], instead of the config's "
+                 "dds.discovery_server and ROS_DISCOVERY_SERVER");
   CLI::Option* name = app.add_option("--camera-name", names,
                                      "camera name (topic prefix) of the --replay or --device "
                                      "before it, instead of the config's")
@@ -109,6 +113,7 @@ int main(int argc, char** argv) {
   }
   if (!fps.empty()) o.fps = fps;
   if (domain >= 0) o.dds_domain = domain;
+  if (!discovery_server.empty()) o.discovery_server = discovery_server;
   if (!level.empty()) o.log_level = level;
   if (wait_for_readers >= 0) o.wait_for_readers = wait_for_readers;
 

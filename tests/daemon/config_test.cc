@@ -102,6 +102,79 @@ TEST_F(ConfigTest, ReadsTheTfTreeAndTheRosInputs) {
   EXPECT_FALSE(c.dds.publish_map_points);
 }
 
+// dds.discovery_server: one "host:port", a list (position = server id), or empty; the command
+// line wins over the file, the file over ROS_DISCOVERY_SERVER.
+TEST_F(ConfigTest, DiscoveryServer) {
+  unsetenv("ROS_DISCOVERY_SERVER");
+  EXPECT_EQ(LoadConfig(Write("map: m.smap\n")).dds.discovery_server, "");
+  EXPECT_EQ(LoadConfig(Write("map: m.smap\ndds:\n  discovery_server: \"\"\n")).dds.discovery_server,
+            "");
+  EXPECT_EQ(LoadConfig(Write("map: m.smap\ndds:\n  discovery_server: 127.0.0.1:11811\n"))
+                .dds.discovery_server,
+            "127.0.0.1:11811");
+  DaemonConfig c = LoadConfig(Write(
+      "map: m.smap\ndds:\n  discovery_server: [\"127.0.0.1:11811\", \"\", localhost:11813]\n"));
+  EXPECT_EQ(c.dds.discovery_server, "127.0.0.1:11811;;localhost:11813");
+  EXPECT_EQ(PublisherOptionsFor(c, c.cameras[0]).discovery_server, c.dds.discovery_server);
+  Overrides o;
+  o.discovery_server = "127.0.0.2:2000";
+  ApplyOverrides(o, &c);
+  EXPECT_EQ(c.dds.discovery_server, "127.0.0.2:2000");
+  o.discovery_server = "127.0.0.2";
+  const std::string cli = testing::InputErrorOf([&] { ApplyOverrides(o, &c); });
+  EXPECT_NE(cli.find("--discovery-server: server 0 '127.0.0.2': no port"), std::string::npos)
+      << cli;
+  // A LAN server needs allow_lan (or a profiles file) with the built-in settings.
+  EXPECT_EQ(LoadConfig(Write("map: m.smap\ndds:\n  allow_lan: true\n  discovery_server: "
+                             "192.0.2.7:11811\n"))
+                .dds.discovery_server,
+            "192.0.2.7:11811");
+}
+
+TEST_F(ConfigTest, DiscoveryServerErrorsNameTheField) {
+  unsetenv("ROS_DISCOVERY_SERVER");
+  const auto error = [&](const std::string& value) {
+    return ErrorOf("map: m.smap\ndds:\n  domain: 3\n  discovery_server: " + value + "\n");
+  };
+  for (const auto& [value, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"127.0.0.1", ":4: dds.discovery_server: server 0 '127.0.0.1': no port (host:port"},
+           {"\"127.0.0.1:\"", ":4: dds.discovery_server: server 0 '127.0.0.1:': no port after ':'"},
+           {"127.0.0.1:0",
+            ":4: dds.discovery_server: server 0 '127.0.0.1:0': port 0 is not in "
+            "1..65535"},
+           {"127.0.0.1:65536", "port 65536 is not in 1..65535"},
+           {"127.0.0.1:http", "'127.0.0.1:http': the port is not a number 1..65535"},
+           {"\";127.0.0.1:1;:2\"", "server 2 ':2': no host"},
+           {"no-such-host.invalid:11811",
+            ":4: dds.discovery_server: cannot resolve host 'no-such-host.invalid'"},
+           {"\"[::1]:11811\"", "IPv6 is not supported"},
+           {"\";\"", ":4: dds.discovery_server: ';' names no server"},
+           {"{host: a}", ":4: dds.discovery_server: expected \"host:port\" or a list of them"},
+           {"[[a]]", ":4: dds.discovery_server[0]: expected one \"host:port\""},
+           {"192.0.2.7:11811",
+            "dds.discovery_server: server 0 '192.0.2.7' (192.0.2.7) is not on loopback"},
+       }) {
+    const std::string message = error(value);
+    EXPECT_NE(message.find(expected), std::string::npos) << value << ": " << message;
+  }
+}
+
+// ROS_DISCOVERY_SERVER as ROS 2 reads it (a port may be left out: 11811), checked with the
+// config; the config's own value wins.
+TEST_F(ConfigTest, DiscoveryServerFromTheEnvironment) {
+  setenv("ROS_DISCOVERY_SERVER", "127.0.0.1", 1);
+  EXPECT_EQ(LoadConfig(Write("map: m.smap\n")).dds.discovery_server, "");
+  setenv("ROS_DISCOVERY_SERVER", "127.0.0.1:99999", 1);
+  const std::string bad = ErrorOf("map: m.smap\n");
+  EXPECT_NE(bad.find("ROS_DISCOVERY_SERVER: server 0 '127.0.0.1:99999': port 99999"),
+            std::string::npos)
+      << bad;
+  EXPECT_EQ(LoadConfig(Write("map: m.smap\ndds:\n  discovery_server: 127.0.0.1:5\n"))
+                .dds.discovery_server,
+            "127.0.0.1:5");
+  unsetenv("ROS_DISCOVERY_SERVER");
+}
+
 TEST_F(ConfigTest, TfErrorsNameTheField) {
   const std::string moved = ErrorOf("map: m.smap\ndds:\n  frame_id: world\n");
   EXPECT_NE(moved.find(":3: dds.frame_id: moved to tf.map_frame"), std::string::npos) << moved;

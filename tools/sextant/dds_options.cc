@@ -13,6 +13,9 @@ void AddDdsReaderOptions(CLI::App* command, DdsReaderArguments* args) {
       ->capture_default_str();
   command->add_option("--profiles", args->profiles,
                       "Fast DDS XML profiles file (config/dds/); default: loopback only");
+  command->add_option("--discovery-server", args->discovery_server,
+                      "Fast DDS Discovery Server(s) host:port[;host:port...] (position = server "
+                      "id), instead of ROS_DISCOVERY_SERVER; default: multicast discovery");
 }
 
 dds::SubscriberOptions SubscriberOptionsFrom(const DdsReaderArguments& args) {
@@ -20,6 +23,7 @@ dds::SubscriberOptions SubscriberOptionsFrom(const DdsReaderArguments& args) {
   options.domain = args.domain;
   options.camera = args.camera == "all" ? "" : args.camera;
   options.profiles = args.profiles;
+  options.discovery_server = args.discovery_server;
   return options;
 }
 

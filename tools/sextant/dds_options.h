@@ -14,9 +14,11 @@ struct DdsReaderArguments {
   int domain = 0;
   std::string camera = "all";  // or one camera's name
   std::string profiles;        // Fast DDS XML profiles; empty: loopback only
+  // Fast DDS Discovery Server(s) host:port[;...]; empty: ROS_DISCOVERY_SERVER, else multicast
+  std::string discovery_server;
 };
 
-// --domain, --camera and --profiles.
+// --domain, --camera, --profiles and --discovery-server.
 void AddDdsReaderOptions(CLI::App* command, DdsReaderArguments* args);
 // Unchecked: the caller adds what else it reads, then calls Check().
 dds::SubscriberOptions SubscriberOptionsFrom(const DdsReaderArguments& args);
