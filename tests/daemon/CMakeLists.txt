@@ -64,6 +64,15 @@ add_test(NAME daemon/library_closure
 set_tests_properties(daemon/library_closure PROPERTIES LABELS daemon RESOURCE_LOCK build_tree)
 
 daemon_process_test(faults faults_test.cc 300)
+# Discovery Server mode: Debian's fast-discovery-server, sextantd and `sextant echo` as its
+# clients with multicast off (domains 218..221).
+daemon_process_test(discovery_server discovery_server_test.cc 120 sextant)
+# The Discovery Server's example unit: verified, and exposed no more than sextant.service.
+add_test(NAME daemon/discovery_server_unit
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_unit.sh
+                 ${PROJECT_SOURCE_DIR}/systemd/sextant-discovery-server.service
+                 /usr/bin/fast-discovery-server 1.4)
+set_tests_properties(daemon/discovery_server_unit PROPERTIES LABELS daemon)
 
 # Every lens end to end: locate and sextantd on the lens scenes, against the pinhole's figures.
 daemon_process_test(lenses lenses_test.cc 600 sextant FIXTURES lens_scenes)

@@ -1,0 +1,183 @@
+// Discovery Server mode with real processes on loopback (domains 218..221): Debian's
+// fast-discovery-server, sextantd on the scene's replay and `sextant echo`, both CLIENTs of it
+// with multicast discovery off; and the controls that show the test can fail.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <sstream>
+
+#include "daemon_fixture.h"
+
+namespace sextant {
+namespace {
+
+constexpr const char* kServerBinary = "/usr/bin/fast-discovery-server";  // Debian's fastdds-tools
+// What the echo processes get to receive their poses, in the test and in the controls alike.
+constexpr int kEchoTimeoutS = 10;
+
+// A UDP port on loopback nobody uses now (the kernel's pick, released again).
+int FreeUdpPort() {
+  const int s = socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  bind(s, reinterpret_cast<sockaddr*>(&address), sizeof(address));
+  socklen_t size = sizeof(address);
+  getsockname(s, reinterpret_cast<sockaddr*>(&address), &size);
+  close(s);
+  return ntohs(address.sin_port);
+}
+
+class DiscoveryServerTest : public DaemonTest {
+ protected:
+  void SetUp() override {
+    DaemonTest::SetUp();
+    unsetenv("ROS_DISCOVERY_SERVER");
+    unsetenv("ROS_SUPER_CLIENT");
+    ASSERT_TRUE(std::filesystem::exists(kServerBinary))
+        << kServerBinary << " is missing: install fastdds-tools (scripts/packages.txt)";
+  }
+
+  // Starts server 0 on 127.0.0.1:port and waits until it says it runs. testing::Process kills it
+  // (SIGKILL) when the test ends, whatever way it ends.
+  void StartServer(int port) {
+    server_ = std::make_unique<testing::Process>(
+        std::vector<std::string>{kServerBinary, "-i", "0", "-l", "127.0.0.1", "-p",
+                                 std::to_string(port)},
+        scratch_.path() / "server.log");
+    ASSERT_TRUE(server_->started());
+    ASSERT_TRUE(
+        WaitFor([&] { return server_->Log().find("Server is running") != std::string::npos; }, 10s))
+        << server_->Log();
+  }
+
+  // sextantd on the built-in loopback settings (no profiles file), a client of `server`.
+  std::unique_ptr<testing::Process> StartDaemon(int domain, const std::string& server) {
+    const std::filesystem::path config = scratch_.path() / "discovery.yaml";
+    std::ofstream(config) << "camera_name: cam\nmap: " << map_.string() << "\n"
+                          << ReplaySource(scene_ / "desk/video/rgb.txt", true)
+                          << "pipeline:\n  stop_timeout_ms: 30000\n"
+                          << "dds:\n  domain: " << domain << "\n  discovery_server: \"" << server
+                          << "\"\n  wait_for_readers: 1\n  wait_for_readers_s: 60\n";
+    return Start(config);
+  }
+
+  // `sextant echo` with `args` after its own; its JSON lines and errors go to `log`.
+  std::unique_ptr<testing::Process> Echo(int domain, const std::vector<std::string>& args,
+                                         const std::string& log) {
+    std::vector<std::string> argv = {(testing::BinaryDir() / "tools/sextant").string(),
+                                     "echo",
+                                     "--domain",
+                                     std::to_string(domain),
+                                     "--format",
+                                     "jsonl",
+                                     "--timeout",
+                                     std::to_string(kEchoTimeoutS)};
+    argv.insert(argv.end(), args.begin(), args.end());
+    auto echo = std::make_unique<testing::Process>(argv, scratch_.path() / log);
+    EXPECT_TRUE(echo->started());
+    return echo;
+  }
+
+  // The lines of `log` that carry a pose of `camera`.
+  static int PoseLines(const std::string& log, const std::string& camera) {
+    std::istringstream lines(log);
+    int count = 0;
+    for (std::string line; std::getline(lines, line);) {
+      if (line.find("\"camera\":\"" + camera + "\"") != std::string::npos) ++count;
+    }
+    return count;
+  }
+
+  std::unique_ptr<testing::Process> server_;
+};
+
+TEST_F(DiscoveryServerTest, SextantdAndEchoFindEachOtherThroughTheServer) {
+  constexpr int kDomain = 218;
+  const std::string server = "127.0.0.1:" + std::to_string(FreeUdpPort());
+  StartServer(std::stoi(server.substr(server.find(':') + 1)));
+  // A reader with multicast (simple) discovery on the same domain: it must hear nothing of a
+  // daemon that discovers through the server only.
+  dds::SubscriberOptions simple;
+  simple.domain = kDomain;
+  simple.camera = "cam";
+  std::atomic<int> simple_poses{0};
+  auto simple_reader =
+      dds::Subscriber::Create(simple, [&](const dds::ReceivedPose&) { ++simple_poses; });
+
+  auto daemon = StartDaemon(kDomain, server);
+  // Every camera (a SUPER_CLIENT), by --discovery-server.
+  auto all = Echo(kDomain, {"--discovery-server", server, "--camera", "all", "--count", "10"},
+                  "echo_all.jsonl");
+  // One camera (a CLIENT), by ROS_DISCOVERY_SERVER as ROS 2 nodes get it.
+  setenv("ROS_DISCOVERY_SERVER", server.c_str(), 1);
+  auto one = Echo(kDomain, {"--camera", "cam", "--count", "5"}, "echo_env.jsonl");
+  unsetenv("ROS_DISCOVERY_SERVER");
+
+  const std::optional<int> all_code = all->Wait(std::chrono::seconds(kEchoTimeoutS + 10));
+  const std::optional<int> one_code = one->Wait(std::chrono::seconds(kEchoTimeoutS + 10));
+  ASSERT_TRUE(all_code.has_value()) << all->Log();
+  ASSERT_TRUE(one_code.has_value()) << one->Log();
+  EXPECT_EQ(*all_code, 0) << all->Log() << daemon->Log();
+  EXPECT_EQ(*one_code, 0) << one->Log() << daemon->Log();
+  EXPECT_EQ(PoseLines(all->Log(), "cam"), 10) << all->Log();
+  EXPECT_EQ(PoseLines(one->Log(), "cam"), 5) << one->Log();
+  EXPECT_EQ(simple_poses.load(), 0) << "a multicast reader got poses of a server client";
+  daemon->Signal(SIGTERM);
+  const std::optional<int> code = daemon->Wait(10s);
+  ASSERT_TRUE(code.has_value()) << daemon->Log();
+  EXPECT_EQ(*code, 0) << daemon->Log();
+}
+
+// The control: the same daemon and echo, but echo is a client of a server that does not run.
+TEST_F(DiscoveryServerTest, EchoPointedAtAServerThatIsNotRunningReceivesNone) {
+  constexpr int kDomain = 219;
+  const int port = FreeUdpPort();
+  StartServer(port);
+  auto daemon = StartDaemon(kDomain, "127.0.0.1:" + std::to_string(port));
+  int other = FreeUdpPort();
+  while (other == port) other = FreeUdpPort();
+  auto echo = Echo(kDomain,
+                   {"--discovery-server", "127.0.0.1:" + std::to_string(other), "--camera", "cam",
+                    "--count", "1"},
+                   "echo_none.jsonl");
+  const std::optional<int> code = echo->Wait(std::chrono::seconds(kEchoTimeoutS + 10));
+  ASSERT_TRUE(code.has_value()) << echo->Log();
+  EXPECT_EQ(*code, 1) << echo->Log();
+  EXPECT_EQ(PoseLines(echo->Log(), "cam"), 0) << echo->Log();
+  EXPECT_NE(echo->Log().find("0 of 1 samples arrived within"), std::string::npos) << echo->Log();
+  // And a multicast echo hears nothing of the daemon either.
+  auto simple = Echo(kDomain, {"--camera", "cam", "--count", "1"}, "echo_simple.jsonl");
+  const std::optional<int> simple_code = simple->Wait(std::chrono::seconds(kEchoTimeoutS + 10));
+  ASSERT_TRUE(simple_code.has_value()) << simple->Log();
+  EXPECT_EQ(*simple_code, 1) << simple->Log();
+}
+
+// Bad values stop both programs before they join the network, naming the option or variable.
+TEST_F(DiscoveryServerTest, BadServersAreRefusedNamingTheOptionOrVariable) {
+  const std::filesystem::path config = WriteConfig(220, "cam", false);
+  testing::Process daemon({binary_.string(), "--config", config.string(), "--discovery-server",
+                           "127.0.0.1:70000", "--check-config"},
+                          scratch_.path() / "check.log");
+  ASSERT_EQ(daemon.Wait(30s), std::optional<int>(1)) << daemon.Log();
+  EXPECT_NE(daemon.Log().find("--discovery-server: server 0 '127.0.0.1:70000': port 70000"),
+            std::string::npos)
+      << daemon.Log();
+  auto echo = Echo(220, {"--discovery-server", "no-such-host.invalid:11811"}, "bad_host.log");
+  ASSERT_EQ(echo->Wait(30s), std::optional<int>(1)) << echo->Log();
+  EXPECT_NE(echo->Log().find("discovery_server: cannot resolve host 'no-such-host.invalid'"),
+            std::string::npos)
+      << echo->Log();
+  setenv("ROS_DISCOVERY_SERVER", "127.0.0.1:11811;localhost:x", 1);
+  auto env = Echo(220, {}, "bad_env.log");
+  unsetenv("ROS_DISCOVERY_SERVER");
+  ASSERT_EQ(env->Wait(30s), std::optional<int>(1)) << env->Log();
+  EXPECT_NE(env->Log().find("ROS_DISCOVERY_SERVER: server 1 'localhost:x'"), std::string::npos)
+      << env->Log();
+}
+
+}  // namespace
+}  // namespace sextant
