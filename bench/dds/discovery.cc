@@ -1,0 +1,380 @@
+// Discovery with many participants on loopback: simple discovery (Sextant's built-in settings:
+// multicast on lo plus the 127.0.0.1 peer) against a Fast DDS Discovery Server
+// (fast-discovery-server, every participant a CLIENT, multicast off). Each participant is a
+// process of its own, as sextantd and `sextant echo` are, with one writer and one reader of a
+// common topic; a participant is done when its reader has matched every writer and its writer
+// every reader (its own included). Reported per run: the time from the first participant's start
+// to the last one done, and the discovery traffic on lo in that time: the UDP datagrams (and
+// their IP bytes, headers included) sent to the domain's RTPS ports 7400+250*domain..+249 or
+// to the server's port, counted by an AF_PACKET socket on lo (each datagram once: the
+// outgoing copies are skipped). Other DDS users on lo run on other domains and are not counted.
+// Then the steady traffic per second over a few seconds after all are done.
+//
+//   bench_discovery [--participants 50] [--runs 3] [--domain 226] [--steady-s 5] [--json OUT]
+//
+// Needs CAP_NET_RAW (root) for the packet socket and /usr/bin/fast-discovery-server (Debian's
+// fastdds-tools). Domains: --domain for simple discovery, --domain + 1 with the server (226..231
+// are the bench's).
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <linux/if_packet.h>
+#include <net/ethernet.h>
+#include <net/if.h>
+#include <netinet/in.h>
+#include <netinet/ip.h>
+#include <netinet/udp.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "discovery_qos.h"  // lib/dds/src
+#include "qos.h"            // lib/dds/src
+#include "sextantPubSubTypes.h"
+
+namespace {
+
+namespace fdds = eprosima::fastdds::dds;
+using Clock = std::chrono::steady_clock;
+
+std::int64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
+      .count();
+}
+
+// ---- a participant (the child process) -------------------------------------------------------
+
+struct Matches : fdds::DataWriterListener, fdds::DataReaderListener {
+  std::atomic<int> readers{0}, writers{0};
+  void on_publication_matched(fdds::DataWriter*,
+                              const fdds::PublicationMatchedStatus& status) override {
+    readers = status.current_count;
+  }
+  void on_subscription_matched(fdds::DataReader*,
+                               const fdds::SubscriptionMatchedStatus& status) override {
+    writers = status.current_count;
+  }
+};
+
+// Prints "done NS" (steady clock) once matched with `count` participants' endpoints, or
+// "timeout"; then waits for stdin to close and leaves.
+int RunParticipant(int domain, const std::string& servers, int count, int index, double timeout_s) {
+  fdds::DomainParticipantQos qos = sextant::dds::internal::ParticipantQos(
+      domain, "", false, fmt::format("bench/discovery/{}", index));
+  sextant::dds::internal::ApplyDiscovery(sextant::dds::ChooseDiscovery(servers, "--servers"), true,
+                                         &qos);
+  fdds::DomainParticipant* participant = sextant::dds::internal::CreateParticipant(domain, qos);
+  fdds::TypeSupport type(new geometry_msgs::msg::dds_::PoseStamped_PubSubType());
+  type.register_type(participant);
+  fdds::Topic* topic = participant->create_topic("rt/bench/discovery", type.get_type_name(),
+                                                 fdds::TOPIC_QOS_DEFAULT);
+  Matches matches;
+  fdds::Publisher* publisher = participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  fdds::DataWriterQos writer_qos;
+  writer_qos.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
+  publisher->create_datawriter(topic, writer_qos, &matches);
+  fdds::Subscriber* subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  subscriber->create_datareader(topic, sextant::dds::internal::PoseReaderQos(true, 1), &matches);
+  const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
+  while (matches.readers < count || matches.writers < count) {
+    if (Clock::now() > deadline) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  if (matches.readers >= count && matches.writers >= count) {
+    std::printf("done %lld\n", static_cast<long long>(NowNs()));
+  } else {
+    std::printf("timeout %d %d\n", matches.readers.load(), matches.writers.load());
+  }
+  std::fflush(stdout);
+  char byte;
+  while (read(0, &byte, 1) > 0) {
+  }
+  sextant::dds::internal::DeleteParticipant(participant);
+  return 0;
+}
+
+// ---- the counter on lo -----------------------------------------------------------------------
+
+struct Traffic {
+  std::atomic<std::uint64_t> packets{0}, bytes{0}, multicast_packets{0};
+};
+
+class LoopbackCounter {
+ public:
+  LoopbackCounter(int domain, int server_port) : low_(7400 + 250 * domain), server_(server_port) {
+    fd_ = socket(AF_PACKET, SOCK_DGRAM, htons(ETH_P_IP));
+    if (fd_ < 0)
+      throw std::runtime_error("AF_PACKET socket (needs CAP_NET_RAW): " +
+                               std::string(std::strerror(errno)));
+    sockaddr_ll address{};
+    address.sll_family = AF_PACKET;
+    address.sll_protocol = htons(ETH_P_IP);
+    address.sll_ifindex = static_cast<int>(if_nametoindex("lo"));
+    if (bind(fd_, reinterpret_cast<sockaddr*>(&address), sizeof(address)) != 0) {
+      throw std::runtime_error("bind to lo: " + std::string(std::strerror(errno)));
+    }
+    thread_ = std::thread([this] { Run(); });
+  }
+  ~LoopbackCounter() {
+    stop_ = true;
+    thread_.join();
+    close(fd_);
+  }
+  Traffic* current() { return current_.load(); }
+  void CountInto(Traffic* traffic) { current_ = traffic; }
+
+ private:
+  void Run() {
+    std::vector<unsigned char> buffer(65536);
+    while (!stop_) {
+      pollfd p{fd_, POLLIN, 0};
+      if (poll(&p, 1, 50) <= 0) continue;
+      sockaddr_ll from{};
+      socklen_t size = sizeof(from);
+      const ssize_t n =
+          recvfrom(fd_, buffer.data(), buffer.size(), 0, reinterpret_cast<sockaddr*>(&from), &size);
+      if (n < static_cast<ssize_t>(sizeof(iphdr))) continue;
+      if (from.sll_pkttype == PACKET_OUTGOING) continue;  // lo shows each datagram twice
+      const auto* ip = reinterpret_cast<const iphdr*>(buffer.data());
+      if (ip->protocol != IPPROTO_UDP) continue;
+      const std::size_t header = static_cast<std::size_t>(ip->ihl) * 4;
+      if (static_cast<std::size_t>(n) < header + sizeof(udphdr)) continue;
+      const auto* udp = reinterpret_cast<const udphdr*>(buffer.data() + header);
+      const int port = ntohs(udp->dest);
+      if (!((port >= low_ && port < low_ + 250) || (server_ > 0 && port == server_))) continue;
+      Traffic* traffic = current_.load();
+      if (traffic == nullptr) continue;
+      ++traffic->packets;
+      traffic->bytes += ntohs(ip->tot_len);
+      if ((ntohl(ip->daddr) >> 28) == 0xE) ++traffic->multicast_packets;
+    }
+  }
+
+  int low_, server_;
+  int fd_ = -1;
+  std::atomic<bool> stop_{false};
+  std::atomic<Traffic*> current_{nullptr};
+  std::thread thread_;
+};
+
+// ---- the runs --------------------------------------------------------------------------------
+
+struct Child {
+  pid_t pid = -1;
+  int out = -1;  // its stdout
+  int in = -1;   // its stdin; closing it ends the child
+};
+
+Child Spawn(const std::vector<std::string>& args) {
+  int out[2], in[2];
+  if (pipe(out) != 0 || pipe(in) != 0) throw std::runtime_error("pipe");
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    dup2(out[1], 1);
+    dup2(in[0], 0);
+    close(out[0]);
+    close(in[1]);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  close(out[1]);
+  close(in[0]);
+  return Child{pid, out[0], in[1]};
+}
+
+// One line of the child's stdout (blocking, up to timeout_s).
+std::string ReadLine(int fd, double timeout_s) {
+  std::string line;
+  const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
+  while (Clock::now() < deadline) {
+    pollfd p{fd, POLLIN, 0};
+    if (poll(&p, 1, 100) <= 0) continue;
+    char c;
+    if (read(fd, &c, 1) != 1) break;
+    if (c == '\n') return line;
+    line += c;
+  }
+  return line;
+}
+
+int FreeUdpPort() {
+  const int s = socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  bind(s, reinterpret_cast<sockaddr*>(&address), sizeof(address));
+  socklen_t size = sizeof(address);
+  getsockname(s, reinterpret_cast<sockaddr*>(&address), &size);
+  close(s);
+  return ntohs(address.sin_port);
+}
+
+struct Result {
+  std::string mode;
+  int run = 0;
+  int done = 0;  // participants that matched everyone
+  double all_matched_s = -1;
+  double median_matched_s = -1;
+  std::uint64_t packets = 0, bytes = 0, multicast_packets = 0;
+  double steady_packets_per_s = 0, steady_bytes_per_s = 0;
+};
+
+Result RunOnce(const std::string& self, bool with_server, int domain, int participants,
+               double steady_s, int run) {
+  Result result;
+  result.mode = with_server ? "discovery server" : "simple (multicast)";
+  result.run = run;
+  int port = 0;
+  Child server;
+  std::string servers;
+  if (with_server) {
+    port = FreeUdpPort();
+    server = Spawn({"/usr/bin/fast-discovery-server", "-i", "0", "-l", "127.0.0.1", "-p",
+                    std::to_string(port)});
+    for (int i = 0; i < 50; ++i) {
+      if (ReadLine(server.out, 5).find("Server is running") != std::string::npos) break;
+    }
+    servers = fmt::format("127.0.0.1:{}", port);
+  }
+  LoopbackCounter counter(domain, port);
+  Traffic discovery, steady;
+  counter.CountInto(&discovery);
+  const std::int64_t start = NowNs();
+  std::vector<Child> children;
+  for (int i = 0; i < participants; ++i) {
+    std::vector<std::string> args = {self,       "--child",
+                                     "--domain", std::to_string(domain),
+                                     "--count",  std::to_string(participants),
+                                     "--index",  std::to_string(i)};
+    if (with_server) {
+      args.push_back("--servers");
+      args.push_back(servers);
+    }
+    children.push_back(Spawn(args));
+  }
+  std::vector<double> done_s;
+  for (Child& c : children) {
+    const std::string line = ReadLine(c.out, 120);
+    if (line.rfind("done ", 0) == 0) {
+      done_s.push_back(static_cast<double>(std::stoll(line.substr(5)) - start) * 1e-9);
+    } else {
+      std::fprintf(stderr, "participant %d: '%s'\n", static_cast<int>(&c - children.data()),
+                   line.c_str());
+    }
+  }
+  counter.CountInto(&steady);
+  result.packets = discovery.packets;
+  result.bytes = discovery.bytes;
+  result.multicast_packets = discovery.multicast_packets;
+  result.done = static_cast<int>(done_s.size());
+  if (!done_s.empty()) {
+    std::sort(done_s.begin(), done_s.end());
+    result.all_matched_s = done_s.back();
+    result.median_matched_s = done_s[done_s.size() / 2];
+  }
+  std::this_thread::sleep_for(std::chrono::duration<double>(steady_s));
+  counter.CountInto(nullptr);
+  result.steady_packets_per_s = static_cast<double>(steady.packets) / steady_s;
+  result.steady_bytes_per_s = static_cast<double>(steady.bytes) / steady_s;
+  for (Child& c : children) close(c.in);
+  for (Child& c : children) {
+    int status = 0;
+    waitpid(c.pid, &status, 0);
+    close(c.out);
+  }
+  if (with_server) {
+    kill(server.pid, SIGKILL);
+    waitpid(server.pid, nullptr, 0);
+    close(server.out);
+    close(server.in);
+  }
+  return result;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Discovery of many participants on loopback: simple against Discovery Server"};
+  int participants = 50, runs = 3, domain = 226, count = 0, index = 0;
+  double steady_s = 5, timeout_s = 60;
+  bool child = false;
+  std::string json, servers;
+  app.add_option("--participants", participants, "participants (processes)");
+  app.add_option("--runs", runs, "runs of each mode");
+  app.add_option("--domain", domain, "domain of simple discovery; +1 with the server");
+  app.add_option("--steady-s", steady_s, "seconds of steady traffic measured after discovery");
+  app.add_option("--json", json, "write the results here");
+  app.add_flag("--child", child)->group("");
+  app.add_option("--count", count)->group("");
+  app.add_option("--index", index)->group("");
+  app.add_option("--servers", servers)->group("");
+  app.add_option("--timeout-s", timeout_s)->group("");
+  CLI11_PARSE(app, argc, argv);
+  if (child) return RunParticipant(domain, servers, count, index, timeout_s);
+
+  signal(SIGPIPE, SIG_IGN);
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  std::vector<Result> results;
+  for (int run = 0; run < runs; ++run) {
+    for (const bool with_server : {false, true}) {
+      results.push_back(
+          RunOnce(self, with_server, domain + (with_server ? 1 : 0), participants, steady_s, run));
+      const Result& r = results.back();
+      std::fprintf(stderr, "run %d %s: %d/%d done, %.3f s\n", run, r.mode.c_str(), r.done,
+                   participants, r.all_matched_s);
+    }
+  }
+  std::printf("%d participants on lo, one writer + one reader each (Fast DDS 2.9.1)\n",
+              participants);
+  std::printf(
+      "| mode | run | matched | all matched (s) | median (s) | packets | bytes | of them "
+      "multicast | steady packets/s | steady bytes/s |\n|---|---|---|---|---|---|---|---|"
+      "---|---|\n");
+  nlohmann::json out = nlohmann::json::array();
+  for (const Result& r : results) {
+    std::printf("| %s | %d | %d/%d | %.3f | %.3f | %llu | %llu | %llu | %.0f | %.0f |\n",
+                r.mode.c_str(), r.run, r.done, participants, r.all_matched_s, r.median_matched_s,
+                static_cast<unsigned long long>(r.packets),
+                static_cast<unsigned long long>(r.bytes),
+                static_cast<unsigned long long>(r.multicast_packets), r.steady_packets_per_s,
+                r.steady_bytes_per_s);
+    out.push_back({{"mode", r.mode},
+                   {"run", r.run},
+                   {"participants", participants},
+                   {"matched", r.done},
+                   {"all_matched_s", r.all_matched_s},
+                   {"median_matched_s", r.median_matched_s},
+                   {"packets", r.packets},
+                   {"bytes", r.bytes},
+                   {"multicast_packets", r.multicast_packets},
+                   {"steady_packets_per_s", r.steady_packets_per_s},
+                   {"steady_bytes_per_s", r.steady_bytes_per_s}});
+  }
+  if (!json.empty()) std::ofstream(json) << out.dump(2) << "\n";
+  return 0;
+}
