@@ -31,6 +31,14 @@ int FreeUdpPort() {
   return ntohs(address.sin_port);
 }
 
+// argv run through setpriv (util-linux), which execs it (same pid) with SIGKILL as its
+// parent-death signal: it dies with the test even when the test itself is killed (a CTest
+// timeout), instead of holding its ports.
+std::vector<std::string> DiesWithTheTest(std::vector<std::string> argv) {
+  argv.insert(argv.begin(), {"/usr/bin/setpriv", "--pdeathsig", "KILL"});
+  return argv;
+}
+
 class DiscoveryServerTest : public DaemonTest {
  protected:
   void SetUp() override {
@@ -42,11 +50,10 @@ class DiscoveryServerTest : public DaemonTest {
   }
 
   // Starts server 0 on 127.0.0.1:port and waits until it says it runs. testing::Process kills it
-  // (SIGKILL) when the test ends, whatever way it ends.
+  // (SIGKILL) when the test ends, and DiesWithTheTest when the test process is killed.
   void StartServer(int port) {
     server_ = std::make_unique<testing::Process>(
-        std::vector<std::string>{kServerBinary, "-i", "0", "-l", "127.0.0.1", "-p",
-                                 std::to_string(port)},
+        DiesWithTheTest({kServerBinary, "-i", "0", "-l", "127.0.0.1", "-p", std::to_string(port)}),
         scratch_.path() / "server.log");
     ASSERT_TRUE(server_->started());
     ASSERT_TRUE(
@@ -62,7 +69,11 @@ class DiscoveryServerTest : public DaemonTest {
                           << "pipeline:\n  stop_timeout_ms: 30000\n"
                           << "dds:\n  domain: " << domain << "\n  discovery_server: \"" << server
                           << "\"\n  wait_for_readers: 1\n  wait_for_readers_s: 60\n";
-    return Start(config);
+    auto daemon = std::make_unique<testing::Process>(
+        DiesWithTheTest({binary_.string(), "--config", config.string()}),
+        scratch_.path() / "sextantd.log");
+    EXPECT_TRUE(daemon->started());
+    return daemon;
   }
 
   // `sextant echo` with `args` after its own; its JSON lines and errors go to `log`.
@@ -77,7 +88,7 @@ class DiscoveryServerTest : public DaemonTest {
                                      "--timeout",
                                      std::to_string(kEchoTimeoutS)};
     argv.insert(argv.end(), args.begin(), args.end());
-    auto echo = std::make_unique<testing::Process>(argv, scratch_.path() / log);
+    auto echo = std::make_unique<testing::Process>(DiesWithTheTest(argv), scratch_.path() / log);
     EXPECT_TRUE(echo->started());
     return echo;
   }
