@@ -84,12 +84,16 @@ TEST_F(DiscoveryServerOptionsTest, TheOptionWinsOverTheEnvironment) {
   EXPECT_EQ(option.servers[0].port, 5000);
   EXPECT_EQ(option.field, "opt");
   setenv(kSuperClientVariable, "TRUE", 1);
+  EXPECT_TRUE(ChooseDiscovery("127.0.0.1:5000", "opt").super_client);
   EXPECT_TRUE(ChooseDiscovery("", "opt").super_client);
   setenv(kSuperClientVariable, "maybe", 1);
   EXPECT_NE(testing::InputErrorOf([] {
               ChooseDiscovery("", "opt");
             }).find("ROS_SUPER_CLIENT: 'maybe' is none of"),
             std::string::npos);
+  unsetenv(kDiscoveryServerVariable);  // without servers the variable means nothing
+  EXPECT_TRUE(testing::InputErrorOf([] { ChooseDiscovery("", "opt"); }).empty());
+  setenv(kDiscoveryServerVariable, "127.0.0.1", 1);
   setenv(kSuperClientVariable, "0", 1);
   setenv(kDiscoveryServerVariable, "127.0.0.1:1;x:y", 1);
   EXPECT_NE(testing::InputErrorOf([] {

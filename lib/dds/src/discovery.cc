@@ -108,6 +108,18 @@ std::vector<DiscoveryServer> ParseDiscoveryServers(std::string_view list, std::s
 DiscoveryChoice ChooseDiscovery(const std::string& option, std::string_view field,
                                 bool super_client) {
   DiscoveryChoice choice;
+  const char* variable = std::getenv(kDiscoveryServerVariable);
+  if (!option.empty()) {
+    choice.field = std::string(field);
+    choice.servers = ParseDiscoveryServers(option, field, /*require_port=*/true);
+  } else if (variable != nullptr && *variable != '\0') {
+    choice.field = kDiscoveryServerVariable;
+    choice.servers = ParseDiscoveryServers(variable, kDiscoveryServerVariable,
+                                           /*require_port=*/false);
+  } else {
+    return choice;  // simple discovery; ROS_SUPER_CLIENT means nothing then
+  }
+  // Fast DDS 2.9 itself does not read ROS_SUPER_CLIENT (measured: docs/daemon.md).
   const char* super_variable = std::getenv(kSuperClientVariable);
   if (super_variable != nullptr && *super_variable != '\0') {
     const std::string value = Lower(super_variable);
@@ -119,19 +131,6 @@ DiscoveryChoice ChooseDiscovery(const std::string& option, std::string_view fiel
     }
   }
   choice.super_client = choice.super_client || super_client;
-  if (!option.empty()) {
-    choice.field = std::string(field);
-    choice.servers = ParseDiscoveryServers(option, field, /*require_port=*/true);
-    return choice;
-  }
-  const char* variable = std::getenv(kDiscoveryServerVariable);
-  if (variable == nullptr || *variable == '\0') {
-    choice.super_client = false;
-    return choice;
-  }
-  choice.field = kDiscoveryServerVariable;
-  choice.servers = ParseDiscoveryServers(variable, kDiscoveryServerVariable,
-                                         /*require_port=*/false);
   return choice;
 }
 

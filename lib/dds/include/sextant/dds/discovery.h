@@ -41,9 +41,9 @@ struct DiscoveryChoice {
 };
 
 // The option (config or command line, `field` names it; it must give ports) wins; when it is
-// empty, ROS_DISCOVERY_SERVER (and ROS_SUPER_CLIENT: true/1/yes/on, any case) from the
-// environment as ROS 2 reads them. super_client asks for SUPER_CLIENT whatever the variable
-// says. Throws InputError naming the option or the variable.
+// empty, ROS_DISCOVERY_SERVER from the environment as ROS 2 reads it. With servers either way,
+// ROS_SUPER_CLIENT (true/1/yes/on, false/0/no/off, any case) or super_client asks for
+// SUPER_CLIENT. Throws InputError naming the option or the variable.
 DiscoveryChoice ChooseDiscovery(const std::string& option, std::string_view field,
                                 bool super_client = false);
 
