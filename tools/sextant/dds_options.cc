@@ -16,6 +16,9 @@ void AddDdsReaderOptions(CLI::App* command, DdsReaderArguments* args) {
       ->capture_default_str();
   command->add_option("--profiles", args->profiles,
                       "Fast DDS XML profiles file (config/dds/); default: loopback only");
+  command->add_option("--discovery-server", args->discovery_server,
+                      "Fast DDS Discovery Server(s) host:port[;host:port...] (position = server "
+                      "id), instead of ROS_DISCOVERY_SERVER; default: multicast discovery");
   command->add_option("--enclave", args->enclave,
                       "DDS-Security enclave: its name in ROS_SECURITY_KEYSTORE, or without a "
                       "keystore its folder; enforced (default: the ROS_SECURITY_* variables)");
@@ -27,6 +30,7 @@ dds::SubscriberOptions SubscriberOptionsFrom(const DdsReaderArguments& args,
   options.domain = args.domain;
   options.camera = args.camera == "all" ? "" : args.camera;
   options.profiles = args.profiles;
+  options.discovery_server = args.discovery_server;
   security::SecurityOptions security;
   if (!args.enclave.empty()) security.enclave = args.enclave;
   const security::Resolved resolved = security::ResolveEnclave(security, default_enclave);

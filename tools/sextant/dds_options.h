@@ -14,10 +14,12 @@ struct DdsReaderArguments {
   int domain = 0;
   std::string camera = "all";  // or one camera's name
   std::string profiles;        // Fast DDS XML profiles; empty: loopback only
-  std::string enclave;         // DDS-Security: a name in the keystore, or an enclave folder
+  // Fast DDS Discovery Server(s) host:port[;...]; empty: ROS_DISCOVERY_SERVER, else multicast
+  std::string discovery_server;
+  std::string enclave;  // DDS-Security: a name in the keystore, or an enclave folder
 };
 
-// --domain, --camera, --profiles and --enclave.
+// --domain, --camera, --profiles, --discovery-server and --enclave.
 void AddDdsReaderOptions(CLI::App* command, DdsReaderArguments* args);
 // Unchecked: the caller adds what else it reads, then calls Check(). Resolves the enclave as
 // ROS 2 does (ROS_SECURITY_* variables, `default_enclave` such as /sextant/echo) and checks it:

@@ -22,6 +22,7 @@
 #include <mutex>
 
 #include "convert.h"
+#include "discovery_qos.h"
 #include "participant_impl.h"
 #include "qos.h"
 #include "sextant/core/error.h"
@@ -102,6 +103,7 @@ void PublisherOptions::Check() const {
         "allow_lan: applies only to the built-in settings; with a profiles file the file "
         "chooses the transports");
   }
+  ChooseDiscovery(discovery_server, "discovery_server");  // servers on loopback: at Create
   const std::string camera_frame = tf.CameraFrame(camera);
   for (const auto& [frame, field] :
        {std::pair{camera_frame, "tf.camera_frame"}, std::pair{tf.odom_frame, "tf.odom_frame"},
@@ -437,6 +439,7 @@ std::unique_ptr<Publisher> Publisher::Create(const PublisherOptions& options) {
   participant.profiles = options.profiles;
   participant.allow_lan = options.allow_lan;
   participant.enclave = options.enclave;
+  participant.discovery_server = options.discovery_server;
   participant.name = "sextant/" + options.camera;
   return Create(options, Participant::Create(participant));
 }
@@ -447,13 +450,13 @@ std::unique_ptr<Publisher> Publisher::Create(const PublisherOptions& options,
   const ParticipantOptions& shared = participant->options();
   if (shared.domain != options.domain || shared.profiles != options.profiles ||
       shared.allow_lan != options.allow_lan ||
+      shared.discovery_server != options.discovery_server ||
       shared.enclave.has_value() != options.enclave.has_value() ||
       (shared.enclave && shared.enclave->certificate != options.enclave->certificate)) {
-    throw InputError(
-        fmt::format("camera '{}': its domain, profiles, allow_lan and enclave must be the shared "
-                    "participant's "
-                    "(domain {})",
-                    options.camera, shared.domain));
+    throw InputError(fmt::format(
+        "camera '{}': its domain, profiles, allow_lan, discovery_server and enclave must be the "
+        "shared participant's (domain {})",
+        options.camera, shared.domain));
   }
   auto impl = std::make_unique<Impl>();
   impl->options = options;
