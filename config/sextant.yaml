@@ -165,6 +165,14 @@ dds:
   map_points: true         # the map's keypoints (PointCloud2) on rt/<camera_name>/map_points
   wait_for_readers: 0      # start tracking once this many pose readers matched (replays)
   wait_for_readers_s: 10   # ... waiting at most this long
+  # DDS-Security (docs/daemon.md, "Securing a box"): off unless set here, by --enclave, or by
+  # ROS 2's variables (ROS_SECURITY_ENABLE, _STRATEGY, _KEYSTORE, _ENCLAVE_OVERRIDE), which
+  # fill in the keys not given here.
+  # security:
+  #   enable: true
+  #   strategy: Enforce            # Permissive: no enclave found, run unsecured with a warning
+  #   keystore: /etc/sextant/keystore
+  #   enclave: /sextant/sextantd   # a name in the keystore; with no keystore, a folder
 
 status:
   period_ms: 1000          # <name>/status and the systemd STATUS line
