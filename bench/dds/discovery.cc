@@ -18,16 +18,8 @@
 // Needs CAP_NET_RAW (root) for the packet socket and /usr/bin/fast-discovery-server (Debian's
 // fastdds-tools). Domains: --domain for simple discovery, --domain + 1 with the server (226..231
 // are the bench's).
-#include <arpa/inet.h>
 #include <fcntl.h>
 #include <fmt/format.h>
-#include <linux/if_packet.h>
-#include <net/ethernet.h>
-#include <net/if.h>
-#include <netinet/in.h>
-#include <netinet/ip.h>
-#include <netinet/udp.h>
-#include <poll.h>
 #include <signal.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
@@ -53,6 +45,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "sextant/testing/loopback.h"
 
 #include "discovery_qos.h"  // lib/dds/src
 #include "qos.h"            // lib/dds/src
@@ -152,62 +146,28 @@ struct Traffic {
   std::atomic<std::uint64_t> packets{0}, bytes{0}, multicast_packets{0};
 };
 
+// Counts into the Traffic it is pointed at (none: counts nothing).
 class LoopbackCounter {
  public:
-  LoopbackCounter(int domain, int server_port) : low_(7400 + 250 * domain), server_(server_port) {
-    fd_ = socket(AF_PACKET, SOCK_DGRAM, htons(ETH_P_IP));
-    if (fd_ < 0)
-      throw std::runtime_error("AF_PACKET socket (needs CAP_NET_RAW): " +
-                               std::string(std::strerror(errno)));
-    sockaddr_ll address{};
-    address.sll_family = AF_PACKET;
-    address.sll_protocol = htons(ETH_P_IP);
-    address.sll_ifindex = static_cast<int>(if_nametoindex("lo"));
-    if (bind(fd_, reinterpret_cast<sockaddr*>(&address), sizeof(address)) != 0) {
-      throw std::runtime_error("bind to lo: " + std::string(std::strerror(errno)));
+  LoopbackCounter(int domain, int server_port)
+      : capture_(domain, server_port, [this](const sextant::testing::Datagram& d) {
+          Traffic* traffic = current_.load();
+          if (traffic == nullptr) return;
+          ++traffic->packets;
+          traffic->bytes += d.ip_bytes;
+          if ((d.destination >> 28) == 0xE) ++traffic->multicast_packets;
+        }) {
+    if (!capture_.open()) {
+      throw std::runtime_error("AF_PACKET socket on lo (needs CAP_NET_RAW): " +
+                               std::string(std::strerror(capture_.error())));
     }
-    thread_ = std::thread([this] { Run(); });
-  }
-  ~LoopbackCounter() {
-    stop_ = true;
-    thread_.join();
-    close(fd_);
   }
   Traffic* current() { return current_.load(); }
   void CountInto(Traffic* traffic) { current_ = traffic; }
 
  private:
-  void Run() {
-    std::vector<unsigned char> buffer(65536);
-    while (!stop_) {
-      pollfd p{fd_, POLLIN, 0};
-      if (poll(&p, 1, 50) <= 0) continue;
-      sockaddr_ll from{};
-      socklen_t size = sizeof(from);
-      const ssize_t n =
-          recvfrom(fd_, buffer.data(), buffer.size(), 0, reinterpret_cast<sockaddr*>(&from), &size);
-      if (n < static_cast<ssize_t>(sizeof(iphdr))) continue;
-      if (from.sll_pkttype == PACKET_OUTGOING) continue;  // lo shows each datagram twice
-      const auto* ip = reinterpret_cast<const iphdr*>(buffer.data());
-      if (ip->protocol != IPPROTO_UDP) continue;
-      const std::size_t header = static_cast<std::size_t>(ip->ihl) * 4;
-      if (static_cast<std::size_t>(n) < header + sizeof(udphdr)) continue;
-      const auto* udp = reinterpret_cast<const udphdr*>(buffer.data() + header);
-      const int port = ntohs(udp->dest);
-      if (!((port >= low_ && port < low_ + 250) || (server_ > 0 && port == server_))) continue;
-      Traffic* traffic = current_.load();
-      if (traffic == nullptr) continue;
-      ++traffic->packets;
-      traffic->bytes += ntohs(ip->tot_len);
-      if ((ntohl(ip->daddr) >> 28) == 0xE) ++traffic->multicast_packets;
-    }
-  }
-
-  int low_, server_;
-  int fd_ = -1;
-  std::atomic<bool> stop_{false};
   std::atomic<Traffic*> current_{nullptr};
-  std::thread thread_;
+  sextant::testing::LoopbackCapture capture_;  // last: stops before current_ goes
 };
 
 // ---- the runs --------------------------------------------------------------------------------
@@ -253,18 +213,6 @@ std::string ReadLine(int fd, double timeout_s) {
   return line;
 }
 
-int FreeUdpPort() {
-  const int s = socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  bind(s, reinterpret_cast<sockaddr*>(&address), sizeof(address));
-  socklen_t size = sizeof(address);
-  getsockname(s, reinterpret_cast<sockaddr*>(&address), &size);
-  close(s);
-  return ntohs(address.sin_port);
-}
-
 struct Result {
   std::string mode;
   int run = 0;
@@ -286,7 +234,7 @@ Result RunOnce(const std::string& self, bool with_server, bool fleet, int domain
   Child server;
   std::string servers;
   if (with_server) {
-    port = FreeUdpPort();
+    port = sextant::testing::FreeLoopbackPort(SOCK_DGRAM);
     server = Spawn({"/usr/bin/fast-discovery-server", "-i", "0", "-l", "127.0.0.1", "-p",
                     std::to_string(port)});
     for (int i = 0; i < 50; ++i) {

@@ -1,15 +1,13 @@
 // Discovery Server mode with real processes on loopback (domains 218..221): Debian's
 // fast-discovery-server, sextantd on the scene's replay and `sextant echo`, both CLIENTs of it
 // with multicast discovery off; and the controls that show the test can fail.
-#include <arpa/inet.h>
-#include <netinet/in.h>
 #include <sys/socket.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <sstream>
 
 #include "daemon_fixture.h"
+#include "sextant/testing/loopback.h"
 
 namespace sextant {
 namespace {
@@ -17,19 +15,6 @@ namespace {
 constexpr const char* kServerBinary = "/usr/bin/fast-discovery-server";  // Debian's fastdds-tools
 // What the echo processes get to receive their poses, in the test and in the controls alike.
 constexpr int kEchoTimeoutS = 10;
-
-// A UDP port on loopback nobody uses now (the kernel's pick, released again).
-int FreeUdpPort() {
-  const int s = socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  bind(s, reinterpret_cast<sockaddr*>(&address), sizeof(address));
-  socklen_t size = sizeof(address);
-  getsockname(s, reinterpret_cast<sockaddr*>(&address), &size);
-  close(s);
-  return ntohs(address.sin_port);
-}
 
 // argv run through setpriv (util-linux), which execs it (same pid) with SIGKILL as its
 // parent-death signal: it dies with the test even when the test itself is killed (a CTest
@@ -108,7 +93,7 @@ class DiscoveryServerTest : public DaemonTest {
 
 TEST_F(DiscoveryServerTest, SextantdAndEchoFindEachOtherThroughTheServer) {
   constexpr int kDomain = 218;
-  const std::string server = "127.0.0.1:" + std::to_string(FreeUdpPort());
+  const std::string server = "127.0.0.1:" + std::to_string(testing::FreeLoopbackPort(SOCK_DGRAM));
   StartServer(std::stoi(server.substr(server.find(':') + 1)));
   // A reader with multicast (simple) discovery on the same domain: it must hear nothing of a
   // daemon that discovers through the server only.
@@ -146,11 +131,11 @@ TEST_F(DiscoveryServerTest, SextantdAndEchoFindEachOtherThroughTheServer) {
 // The control: the same daemon and echo, but echo is a client of a server that does not run.
 TEST_F(DiscoveryServerTest, EchoPointedAtAServerThatIsNotRunningReceivesNone) {
   constexpr int kDomain = 219;
-  const int port = FreeUdpPort();
+  const int port = testing::FreeLoopbackPort(SOCK_DGRAM);
   StartServer(port);
   auto daemon = StartDaemon(kDomain, "127.0.0.1:" + std::to_string(port));
-  int other = FreeUdpPort();
-  while (other == port) other = FreeUdpPort();
+  int other = testing::FreeLoopbackPort(SOCK_DGRAM);
+  while (other == port) other = testing::FreeLoopbackPort(SOCK_DGRAM);
   auto echo = Echo(kDomain,
                    {"--discovery-server", "127.0.0.1:" + std::to_string(other), "--camera", "cam",
                     "--count", "1"},

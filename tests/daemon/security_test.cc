@@ -8,7 +8,7 @@
 #include "sextant/dds/topics.h"
 #include "sextant/security/enclave.h"
 #include "sextant/security/keystore.h"
-#include "sextant/testing/loopback_capture.h"
+#include "sextant/testing/loopback.h"
 
 namespace sextant {
 namespace {
@@ -81,7 +81,8 @@ class SecurityDaemonTest : public DaemonTest {
 
   // Runs sextantd and echo on `domain` under a capture of lo; the payloads holding the marker.
   std::size_t RunAndCapture(int domain, bool secured) {
-    testing::LoopbackCapture capture(domain);
+    testing::PayloadLog log;
+    testing::LoopbackCapture capture(domain, 0, log.Sink());
     EXPECT_TRUE(capture.open()) << "cannot capture on lo (AF_PACKET needs root or "
                                    "CAP_NET_RAW): "
                                 << std::strerror(capture.error());
@@ -98,8 +99,8 @@ class SecurityDaemonTest : public DaemonTest {
     if (secured) {
       EXPECT_THAT(daemon->Log(), HasSubstr("security: DDS-Security on, enclave "));
     }
-    EXPECT_GT(capture.payloads().size(), 30u);
-    return capture.CountHolding(kMarkerFrame);
+    EXPECT_GT(log.size(), 30u);
+    return log.CountHolding(kMarkerFrame);
   }
 
   std::filesystem::path keystore_;
@@ -111,7 +112,7 @@ TEST_F(SecurityDaemonTest, ASecuredEchoGetsThePosesAndTheWireCarriesNoneInTheCle
   std::printf("packets on lo holding the poses' frame_id: unsecured %zu, secured %zu\n", plain,
               secured);
   // The control: without security the capture sees every pose, so it can see them at all.
-  EXPECT_GE(plain, 30u);
+  EXPECT_GE(plain, 10u);  // one per pose sample, unless several share a datagram
   EXPECT_EQ(secured, 0u);
 }
 
@@ -140,7 +141,8 @@ TEST_F(SecurityDaemonTest, AnUnsecuredEchoGetsNothingFromASecuredTracker) {
 }
 
 TEST_F(SecurityDaemonTest, AMissingExpiredOrWrongEnclaveStopsBeforeJoiningTheNetwork) {
-  testing::LoopbackCapture capture(208);
+  testing::PayloadLog log;
+  testing::LoopbackCapture capture(208, 0, log.Sink());
   ASSERT_TRUE(capture.open()) << std::strerror(capture.error());
   // Missing: another enclave's name, enforced.
   Secure(true, "/nobody");
@@ -172,7 +174,7 @@ TEST_F(SecurityDaemonTest, AMissingExpiredOrWrongEnclaveStopsBeforeJoiningTheNet
   EXPECT_EQ(echo->Wait(30s).value_or(-1), 1) << echo->Log();
   EXPECT_THAT(echo->Log(), HasSubstr("mixed/key.pem: does not match cert.pem"));
   capture.Stop();
-  EXPECT_EQ(capture.payloads().size(), 0u) << "a refused program sent packets on the domain";
+  EXPECT_EQ(log.size(), 0u) << "a refused program sent packets on the domain";
 }
 
 }  // namespace

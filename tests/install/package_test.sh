@@ -89,6 +89,7 @@ for file in usr/bin/sextant-colmap-triangulate usr/bin/sextant-colmap-register-q
   etc/sextant/dds/sextant-loopback.xml etc/sextant/dds/sextant-lan.xml \
   etc/sextant/dds/cyclone-loopback.xml usr/share/sextant/idl/sextant.idl \
   usr/share/sextant/view/index.html usr/share/sextant/view/view.js \
+  usr/share/sextant/systemd/sextant-security.conf \
   usr/share/doc/sextant/copyright usr/share/doc/sextant/changelog.gz \
   usr/share/doc/sextant/daemon.md usr/share/man/man1/sextant.1.gz \
   usr/share/man/man8/sextantd.8.gz usr/share/man/man1/sextant-colmap-triangulate.1.gz \
@@ -100,6 +101,11 @@ man -l "$root/usr/share/man/man1/sextant.1.gz" 2> /dev/null | grep -q "sextant m
   fail "sextant(1) has no section for 'sextant map build'"
 man -l "$root/usr/share/man/man8/sextantd.8.gz" 2> /dev/null | grep -q -- "--check-config" ||
   fail "sextantd(8) does not show --check-config"
+man -l "$root/usr/share/man/man1/sextant.1.gz" 2> /dev/null | grep -q "sextant security create-enclave" ||
+  fail "sextant(1) has no section for 'sextant security create-enclave'"
+# The security drop-in names the installed sextantd and enforces an enclave.
+grep -q "^ExecStart=/usr/sbin/sextantd .*--enclave %d" "$root/usr/share/sextant/systemd/sextant-security.conf" ||
+  fail "sextant-security.conf does not run /usr/sbin/sextantd --enclave %d"
 # The docs the unit points to exist where it says.
 doc=$(sed -n 's#^Documentation=file://##p' "$root/usr/lib/systemd/system/sextant.service")
 [[ -f "$root$doc" ]] || fail "the unit's Documentation $doc is not in the package"

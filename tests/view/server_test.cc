@@ -1,32 +1,17 @@
 // The view server's options, its port, and the files it serves over plain HTTP (a raw socket
 // client: what any browser sends).
-#include <arpa/inet.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
 #include <sys/socket.h>
-#include <unistd.h>
 
 #include <string>
 
 #include "sextant/core/error.h"
 #include "sextant/testing/errors.h"
+#include "sextant/testing/loopback.h"
 #include "sextant/view/view_server.h"
 
 namespace sextant::view {
 namespace {
-
-// A port nobody listens on now (the kernel's pick, released again).
-int FreePort() {
-  const int s = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  bind(s, reinterpret_cast<sockaddr*>(&address), sizeof(address));
-  socklen_t size = sizeof(address);
-  getsockname(s, reinterpret_cast<sockaddr*>(&address), &size);
-  close(s);
-  return ntohs(address.sin_port);
-}
 
 // The response to one request: whole (websocketpp closes after every HTTP response), or only
 // its head (an accepted WebSocket stays open).
@@ -88,7 +73,7 @@ TEST(ViewServerOptions, RefusesABindThatIsNoAddress) {
 
 TEST(ViewServer, APortInUseIsAClearError) {
   ViewServerOptions options;
-  options.port = FreePort();
+  options.port = sextant::testing::FreeLoopbackPort(SOCK_STREAM);
   auto first = ViewServer::Start(options);
   EXPECT_EQ(first->port(), options.port);
   try {
@@ -104,7 +89,7 @@ TEST(ViewServer, APortInUseIsAClearError) {
 
 TEST(ViewServer, ServesThePageAndThreeJs) {
   ViewServerOptions options;
-  options.port = FreePort();
+  options.port = sextant::testing::FreeLoopbackPort(SOCK_STREAM);
   auto server = ViewServer::Start(options);
   const std::string page = Get(options.port, "/");
   EXPECT_EQ(StatusLine(page), "HTTP/1.1 200 OK");
@@ -121,7 +106,7 @@ TEST(ViewServer, ServesThePageAndThreeJs) {
 
 TEST(ViewServer, UnknownPathsAndTraversalAre404) {
   ViewServerOptions options;
-  options.port = FreePort();
+  options.port = sextant::testing::FreeLoopbackPort(SOCK_STREAM);
   auto server = ViewServer::Start(options);
   for (const char* path :
        {"/nope", "/../../../../etc/passwd", "/three/../../../../etc/passwd", "/%2e%2e/etc/passwd",
@@ -137,7 +122,7 @@ TEST(ViewServer, UnknownPathsAndTraversalAre404) {
 
 TEST(ViewServer, AWebSocketWithoutTheFoxgloveSubprotocolIsRefused) {
   ViewServerOptions options;
-  options.port = FreePort();
+  options.port = sextant::testing::FreeLoopbackPort(SOCK_STREAM);
   auto server = ViewServer::Start(options);
   const std::string upgrade =
       "GET / HTTP/1.1\r\nHost: localhost\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
