@@ -22,6 +22,6 @@ target_link_libraries(sextant_dds_types PUBLIC fastrtps fastcdr)
 
 sextant_add_library(dds
   SOURCES src/samples.cc src/topics.cc src/qos.cc src/participant.cc src/convert.cc src/publisher.cc
-          src/subscriber.cc src/transform_history.cc
+          src/subscriber.cc src/transform_history.cc src/input_checks.cc
   DEPS sextant::core Eigen3::Eigen
   PRIVATE_DEPS sextant_dds_types fastrtps fastcdr spdlog::spdlog fmt::fmt)

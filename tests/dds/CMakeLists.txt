@@ -1,5 +1,6 @@
 # DDS tests: real participants on loopback only (the shipped loopback profile or the built-in
 # settings), each test on its own domain in 100..130 (the lead's tests use 140..200).
+# input_checks_test uses 210..212.
 find_package(fastrtps REQUIRED)
 find_package(CycloneDDS REQUIRED)
 
@@ -58,3 +59,9 @@ sextant_add_test(dds transform_history_test
   DEPS sextant::dds sextant_testing)
 target_include_directories(test_dds_transform_history_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/dds/src)
 target_sources(test_dds_transform_history_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/dds/src/transform_history.cc)
+
+# The checks of rt/initialpose and odometry, against a raw Fast DDS writer (domains 210..212).
+sextant_add_test(dds input_checks_test SERIAL
+  SOURCES input_checks_test.cc
+  DEPS sextant_dds_test_util sextant_dds_types fastrtps spdlog::spdlog)
+target_include_directories(test_dds_input_checks_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/dds/src)

@@ -22,6 +22,7 @@
 #include <mutex>
 
 #include "convert.h"
+#include "input_checks.h"
 #include "participant_impl.h"
 #include "qos.h"
 #include "sextant/core/error.h"
@@ -87,6 +88,7 @@ void TfOptions::Check() const {
 void PublisherOptions::Check() const {
   internal::CheckDomainAndProfiles(domain, profiles);
   tf.Check();
+  inputs.Check();
   if (!IsValidCameraName(camera)) {
     throw InputError(fmt::format(
         "camera: '{}' is not a camera name ([A-Za-z][A-Za-z0-9_]*, at most {} characters, not "
@@ -182,45 +184,125 @@ class InputListener : public fdds::DataReaderListener {
   LatestValue<InitialPose>& initial_pose() { return initial_pose_; }
   LatestValue<internal::TransformHistory>& odometry() { return odometry_; }
   std::uint64_t odometry_received() const {
-    return odometry_received_.load(std::memory_order_relaxed);
+    return odometry_counts_.Get(internal::OdometryVerdict::kAccepted);
+  }
+
+  void SetMapBounds(const Eigen::Vector3d& min, const Eigen::Vector3d& max) {
+    std::lock_guard lock(mutex_);
+    initial_pose_check_.SetMapBounds(min, max);
+  }
+
+  InputCounters Counters() const {
+    using P = internal::InitialPoseVerdict;
+    using O = internal::OdometryVerdict;
+    const auto& p = initial_pose_counts_;
+    const auto& o = odometry_counts_;
+    InputCounters c;
+    c.initial_pose_accepted = p.Get(P::kAccepted);
+    c.initial_pose_not_finite = p.Get(P::kNotFinite);
+    c.initial_pose_bad_quaternion = p.Get(P::kBadQuaternion);
+    c.initial_pose_bad_covariance = p.Get(P::kBadCovariance);
+    c.initial_pose_wrong_frame = p.Get(P::kWrongFrame);
+    c.initial_pose_outside_map = p.Get(P::kOutsideMap);
+    c.initial_pose_future_stamp = p.Get(P::kFutureStamp);
+    c.initial_pose_too_soon = p.Get(P::kTooSoon);
+    c.odometry_accepted = o.Get(O::kAccepted);
+    c.odometry_not_finite = o.Get(O::kNotFinite);
+    c.odometry_bad_quaternion = o.Get(O::kBadQuaternion);
+    c.odometry_future_stamp = o.Get(O::kFutureStamp);
+    c.odometry_old_stamp = o.Get(O::kOldStamp);
+    c.odometry_out_of_order = o.Get(O::kOutOfOrder);
+    c.odometry_jump = o.Get(O::kJump);
+    return c;
   }
 
  private:
+  static std::int64_t ClockNs(clockid_t clock) {
+    timespec now{};
+    clock_gettime(clock, &now);
+    return static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
+  }
+
+  static internal::WirePose ToWirePose(const builtin_interfaces::msg::dds_::Time_& stamp, double x,
+                                       double y, double z,
+                                       const geometry_msgs::msg::dds_::Quaternion_& q) {
+    internal::WirePose w;
+    w.stamp_ns = internal::FromWire(stamp);
+    w.position = {x, y, z};
+    w.xyzw = {q.x(), q.y(), q.z(), q.w()};
+    return w;
+  }
+
+  // At most one line per kRefusalLogPeriodNs, with how many were refused since the last one: a
+  // flood costs counters, not a log line per sample. The first refusal is logged at once.
+  void LogRefusal(const char* input, const char* reason, std::int64_t monotonic_now_ns) {
+    ++refused_unlogged_;
+    if (monotonic_now_ns < next_refusal_log_ns_) return;
+    spdlog::warn(
+        "DDS: refused {} input sample(s) since the last such line (latest: {}, {}); the "
+        "diagnostics count them per reason",
+        refused_unlogged_, input, reason);
+    refused_unlogged_ = 0;
+    next_refusal_log_ns_ = monotonic_now_ns + kRefusalLogPeriodNs;
+  }
+
   void OnInitialPose() {
-    const std::string& frame = initial_pose_msg_.header().frame_id();
-    if (frame != options_.frame_id) {
-      spdlog::warn("DDS: an initial pose in frame '{}' was ignored: poses are in '{}'", frame,
-                   options_.frame_id);
+    using internal::InitialPoseVerdict;
+    const std::int64_t monotonic_now = ClockNs(CLOCK_MONOTONIC);
+    const auto& msg = initial_pose_msg_;
+    InitialPoseVerdict verdict = InitialPoseVerdict::kWrongFrame;
+    Rigid3 given;
+    if (msg.header().frame_id() == options_.frame_id) {
+      const auto& p = msg.pose().pose().position();
+      verdict = initial_pose_check_.Check(
+          ToWirePose(msg.header().stamp(), p.x(), p.y(), p.z(), msg.pose().pose().orientation()),
+          internal::FromWire(msg.pose().covariance()), ClockNs(CLOCK_REALTIME), monotonic_now,
+          &given);
+    }
+    initial_pose_counts_.Add(verdict);
+    if (verdict != InitialPoseVerdict::kAccepted) {
+      LogRefusal("initial pose", internal::VerdictName(verdict), monotonic_now);
       return;
     }
     InitialPose pose;
-    pose.stamp_ns = internal::FromWire(initial_pose_msg_.header().stamp());
-    const Rigid3 given = internal::FromWire(initial_pose_msg_.pose().pose());
+    pose.stamp_ns = internal::FromWire(msg.header().stamp());
     // RViz gives the robot's pose (its base) when there is one; the camera sits on it.
     pose.world_from_cam =
         options_.tf.base_frame.empty() ? given : given * options_.tf.base_from_camera;
     pose.world_from_cam.rotation.normalize();
-    pose.covariance = internal::FromWire(initial_pose_msg_.pose().covariance());
+    pose.covariance = internal::FromWire(msg.pose().covariance());
     const Eigen::Vector3d c = pose.world_from_cam.translation;
+    // Accepted poses come at most once per initial_pose_min_interval_s: one line each.
     spdlog::info("DDS: initial pose received: camera at ({:.3f}, {:.3f}, {:.3f}) in '{}'", c.x(),
-                 c.y(), c.z(), frame);
+                 c.y(), c.z(), options_.frame_id);
     initial_pose_.Publish(pose);
   }
 
   void OnTransforms() {
+    using internal::OdometryVerdict;
     bool added = false;
     for (const auto& t : tf_msg_.transforms()) {
       if (t.header().frame_id() != options_.tf.odom_frame ||
           t.child_frame_id() != options_.tf.base_frame) {
         continue;  // our own map -> odom, and everybody else's frames
       }
-      history_.Add(internal::FromWire(t.header().stamp()), internal::FromWire(t.transform()));
-      odometry_received_.fetch_add(1, std::memory_order_relaxed);
+      const auto& v = t.transform().translation();
+      Rigid3 odom_from_base;
+      const OdometryVerdict verdict = odometry_check_.Check(
+          ToWirePose(t.header().stamp(), v.x(), v.y(), v.z(), t.transform().rotation()),
+          ClockNs(CLOCK_REALTIME), &odom_from_base);
+      odometry_counts_.Add(verdict);
+      if (verdict != OdometryVerdict::kAccepted) {
+        LogRefusal("odometry", internal::VerdictName(verdict), ClockNs(CLOCK_MONOTONIC));
+        continue;
+      }
+      history_.Add(internal::FromWire(t.header().stamp()), odom_from_base);
       added = true;
     }
     if (added) odometry_.Publish(history_);
   }
 
+  static constexpr std::int64_t kRefusalLogPeriodNs = 5'000'000'000;
   const PublisherOptions& options_;
   std::mutex mutex_;
   geometry_msgs::msg::dds_::PoseWithCovarianceStamped_ initial_pose_msg_;
@@ -228,7 +310,12 @@ class InputListener : public fdds::DataReaderListener {
   internal::TransformHistory history_;  // written here, copied out through odometry_
   LatestValue<InitialPose> initial_pose_;
   LatestValue<internal::TransformHistory> odometry_;
-  std::atomic<std::uint64_t> odometry_received_{0};
+  internal::InitialPoseCheck initial_pose_check_{options_.inputs};
+  internal::OdometryCheck odometry_check_{options_.inputs};
+  internal::VerdictCounts<internal::InitialPoseVerdict> initial_pose_counts_;
+  internal::VerdictCounts<internal::OdometryVerdict> odometry_counts_;
+  std::uint64_t refused_unlogged_ = 0;
+  std::int64_t next_refusal_log_ns_ = 0;  // monotonic
 };
 
 }  // namespace
@@ -533,6 +620,14 @@ bool Publisher::PublishMapPoints(const std::vector<Eigen::Vector3d>& points) noe
 bool Publisher::TakeInitialPose(InitialPose* pose) {
   return impl_->inputs != nullptr && impl_->options.read_initial_pose &&
          impl_->inputs->initial_pose().TakeNewest(pose);
+}
+
+void Publisher::SetMapBounds(const Eigen::Vector3d& min, const Eigen::Vector3d& max) {
+  if (impl_->inputs) impl_->inputs->SetMapBounds(min, max);
+}
+
+InputCounters Publisher::input_counters() const {
+  return impl_->inputs ? impl_->inputs->Counters() : InputCounters{};
 }
 
 std::uint64_t Publisher::odometry_received() const {

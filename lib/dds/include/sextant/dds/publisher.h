@@ -2,9 +2,11 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sextant/dds/participant.h"
@@ -51,6 +53,60 @@ struct TfOptions {
   std::string CameraFrame(const std::string& camera) const;
 };
 
+// Bounds on what a publisher reads from the network: rt/initialpose and the odometry (odom ->
+// base) on rt/tf. A sample outside them is refused and counted (InputCounters); docs/daemon.md,
+// "Network inputs", lists every check. Times are against CLOCK_REALTIME, as ROS stamps are.
+struct InputCheckOptions {
+  // A stamp later than now by more than this is refused (both inputs; a zero stamp, as
+  // `ros2 topic pub` sends, is in the past and passes for an initial pose). Seconds, >= 0.
+  double max_future_s = 0.5;
+  // An initial pose that passes every check but comes less than this after the last accepted
+  // one is refused (too_soon): a flood of valid poses moves the tracker at most this often.
+  // Seconds, >= 0 (0: every valid pose is taken).
+  double initial_pose_min_interval_s = 0.5;
+  // An initial pose farther than this outside the axis-aligned box of the map's points
+  // (Publisher::SetMapBounds) is refused. Metres, > 0.
+  double map_margin_m = 5.0;
+  // Odometry stamped earlier than now by more than this is refused. Seconds, > 0.
+  double max_odom_past_s = 5.0;
+  // Odometry that moves from the last accepted sample faster than these is a jump and is
+  // refused. The time between the two is taken as at least kMinJumpIntervalS, so that two
+  // samples with (almost) the same stamp may still differ a little. m/s and rad/s, > 0.
+  double max_odom_speed_mps = 5.0;
+  double max_odom_turn_rate_rps = 6.0;
+  static constexpr double kMinJumpIntervalS = 0.05;
+  void Check() const;  // throws InputError naming the field (dds.inputs.<name>)
+};
+
+// What the readers took and refused, per reason, since the publisher was made. The names in
+// Named() are the keys of the daemon's diagnostics.
+struct InputCounters {
+  // rt/initialpose
+  std::uint64_t initial_pose_accepted = 0;
+  std::uint64_t initial_pose_not_finite = 0;      // NaN or inf in the pose or covariance
+  std::uint64_t initial_pose_bad_quaternion = 0;  // | |q| - 1 | > kMaxQuaternionError
+  std::uint64_t initial_pose_bad_covariance = 0;  // negative diagonal, not symmetric, not PSD
+  std::uint64_t initial_pose_wrong_frame = 0;     // header.frame_id is not the map's
+  std::uint64_t initial_pose_outside_map = 0;     // beyond the map's box and map_margin_m
+  std::uint64_t initial_pose_future_stamp = 0;    // beyond max_future_s
+  std::uint64_t initial_pose_too_soon = 0;        // within initial_pose_min_interval_s
+  // odom -> base on rt/tf (other transforms are not Sextant's and are not counted)
+  std::uint64_t odometry_accepted = 0;
+  std::uint64_t odometry_not_finite = 0;
+  std::uint64_t odometry_bad_quaternion = 0;
+  std::uint64_t odometry_future_stamp = 0;
+  std::uint64_t odometry_old_stamp = 0;     // older than max_odom_past_s
+  std::uint64_t odometry_out_of_order = 0;  // older than the last accepted sample
+  std::uint64_t odometry_jump = 0;          // faster than the speed or turn-rate bound
+  std::uint64_t initial_pose_refused() const;
+  std::uint64_t odometry_refused() const;
+  // ("initial_pose_accepted", n), ... in the order above; allocates (not for the frame path).
+  std::vector<std::pair<std::string, std::uint64_t>> Named() const;
+};
+
+// A quaternion whose norm is farther from 1 than this is refused; a nearer one is normalised.
+inline constexpr double kMaxQuaternionError = 1e-2;
+
 struct PublisherOptions {
   int domain = 0;                  // 0..kMaxDomainId
   std::string camera = "sextant";  // ROS name token (IsValidCameraName); prefixes every topic
@@ -69,6 +125,7 @@ struct PublisherOptions {
   bool read_initial_pose = true;
   bool publish_diagnostics = true;  // the rt/diagnostics writer
   bool publish_map_points = true;   // the rt/<camera>/map_points writer
+  InputCheckOptions inputs;         // the checks of rt/initialpose and the odometry
   void Check() const;               // throws InputError naming the field
 };
 
@@ -98,10 +155,16 @@ class Publisher {
   // rt/<camera>/map_points (reliable, transient local: a late RViz still gets it). Call when a
   // map comes into use; allocates.
   bool PublishMapPoints(const std::vector<Eigen::Vector3d>& points) noexcept;
-  // The newest initial pose received since the last call (any one thread), as the camera's
-  // pose in frame_id; false when none came. A pose in another frame is logged and dropped.
+  // The newest initial pose accepted since the last call (any one thread), as the camera's
+  // pose in frame_id; false when none came. Refused poses (InputCheckOptions) never show here.
   bool TakeInitialPose(InitialPose* pose);
-  // Odometry transforms (odom -> base) received, and frames whose map -> odom was skipped for
+  // The box of the map's points, which initial poses must lie within (grown by
+  // inputs.map_margin_m). Until the first call, no initial pose is refused for its position.
+  // Call when a map comes into use (takes the readers' lock; not for the frame path).
+  void SetMapBounds(const Eigen::Vector3d& min, const Eigen::Vector3d& max);
+  // What the readers accepted and refused so far (relaxed atomics; any thread).
+  InputCounters input_counters() const;
+  // Odometry transforms (odom -> base) accepted, and frames whose map -> odom was skipped for
   // want of odometry at their time.
   std::uint64_t odometry_received() const;
   std::uint64_t tf_skipped() const;
