@@ -161,6 +161,13 @@ dds:
   map_points: true         # the map's keypoints (PointCloud2) on rt/<camera_name>/map_points
   wait_for_readers: 0      # start tracking once this many pose readers matched (replays)
   wait_for_readers_s: 10   # ... waiting at most this long
+  inputs:                  # checks of what is read from the network (docs/daemon.md, "Network inputs")
+    max_future_s: 0.5                 # refuse initial poses and odometry stamped later than now + this
+    initial_pose_min_interval_s: 0.5  # refuse valid initial poses closer together than this
+    map_margin_m: 5.0                 # refuse initial poses this far outside the map's box
+    max_odom_past_s: 5.0              # refuse odometry stamped earlier than now - this
+    max_odom_speed_mps: 5.0           # refuse odometry moving faster than this (a jump) ...
+    max_odom_turn_rate_rps: 6.0       # ... or turning faster than this
 
 status:
   period_ms: 1000          # <name>/status and the systemd STATUS line

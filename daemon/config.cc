@@ -606,7 +606,7 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
       if (d["frame_id"]) r.Fail(d["frame_id"], "dds.frame_id", "moved to tf.map_frame");
       r.Keys(d, "dds",
              {"domain", "profiles", "allow_lan", "deadline_ms", "pose_reliability", "initial_pose",
-              "diagnostics", "map_points", "wait_for_readers", "wait_for_readers_s"});
+              "diagnostics", "map_points", "wait_for_readers", "wait_for_readers_s", "inputs"});
       r.Get(d, "domain", "dds", &c.dds.domain);
       r.Get(d, "initial_pose", "dds", &c.dds.read_initial_pose);
       r.Get(d, "diagnostics", "dds", &c.dds.publish_diagnostics);
@@ -620,6 +620,19 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
                 {"best_effort", dds::PoseReliability::kBestEffort}});
       r.Get(d, "wait_for_readers", "dds", &c.dds.wait_for_readers);
       r.Get(d, "wait_for_readers_s", "dds", &c.dds.wait_for_readers_s);
+      if (const YAML::Node in = r.Section(d, "inputs", "dds"); in) {
+        dds::InputCheckOptions& o = c.dds.inputs;
+        r.Keys(in, "dds.inputs",
+               {"max_future_s", "initial_pose_min_interval_s", "map_margin_m", "max_odom_past_s",
+                "max_odom_speed_mps", "max_odom_turn_rate_rps"});
+        r.Get(in, "max_future_s", "dds.inputs", &o.max_future_s);
+        r.Get(in, "initial_pose_min_interval_s", "dds.inputs", &o.initial_pose_min_interval_s);
+        r.Get(in, "map_margin_m", "dds.inputs", &o.map_margin_m);
+        r.Get(in, "max_odom_past_s", "dds.inputs", &o.max_odom_past_s);
+        r.Get(in, "max_odom_speed_mps", "dds.inputs", &o.max_odom_speed_mps);
+        r.Get(in, "max_odom_turn_rate_rps", "dds.inputs", &o.max_odom_turn_rate_rps);
+        r.Checked(in, "dds.inputs", [&] { o.Check(); });
+      }
     }
     if (const YAML::Node s = r.Section(root, "status", ""); s) {
       r.Keys(s, "status", {"period_ms"});

@@ -214,6 +214,9 @@ class CameraTracker {
     in.last = last_;
     if (pipeline_) in.counters = pipeline_->Counters();
     in.message = message_;
+    if (config_.dds.read_initial_pose || !config_.dds.tf.odom_frame.empty()) {
+      in.inputs = publisher_->input_counters();
+    }
     if (!config_.dds.tf.odom_frame.empty()) {
       in.odometry_received = publisher_->odometry_received();
       in.tf_skipped = publisher_->tf_skipped();
@@ -409,12 +412,25 @@ class Daemon {
   // The map in use, for RViz and the view under the moving camera (latched): on each camera's
   // topic, or the rig's.
   void PublishMapPoints(const KeypointMap& map) {
+    SetMapBounds(map);
     for (auto& camera : cameras_) camera->PublishMapPoints(map);
     if (rig_publisher_ && config_.dds.publish_map_points &&
         rig_publisher_->PublishMapPoints(map.positions)) {
       spdlog::info("published the map's {} keypoints on {}", map.size(),
                    dds::MapPointsTopic(config_.rig->name));
     }
+  }
+
+  // Initial poses must lie near the map in use (dds.inputs.map_margin_m around its points' box).
+  void SetMapBounds(const KeypointMap& map) {
+    if (map.positions.empty()) return;
+    Eigen::Vector3d min = map.positions.front(), max = min;
+    for (const Eigen::Vector3d& p : map.positions) {
+      min = min.cwiseMin(p);
+      max = max.cwiseMax(p);
+    }
+    for (auto& camera : cameras_) camera->publisher().SetMapBounds(min, max);
+    if (rig_publisher_) rig_publisher_->SetMapBounds(min, max);
   }
 
   // Tracking starts once every camera has enough pose readers matched (deterministic replays),
@@ -535,6 +551,7 @@ class Daemon {
     if (rig_) rig_->body_last().TakeNewest(&rig_last_);
     in.last = rig_last_;
     in.source = fmt::format("rig of {} cameras", cameras_.size());
+    in.inputs = rig_publisher_->input_counters();
     if (rig_) {
       const FrameSetCounters c = rig_->counters();
       std::string missing;

@@ -118,6 +118,11 @@ dds::DiagnosticsSample StatusReporter::Diagnostics(const std::string& state,
     d.values.emplace_back("odometry_received", std::to_string(*in.odometry_received));
   }
   if (in.tf_skipped) d.values.emplace_back("tf_skipped", std::to_string(*in.tf_skipped));
+  if (in.inputs) {
+    for (const auto& [name, count] : in.inputs->Named()) {
+      d.values.emplace_back(name, std::to_string(count));
+    }
+  }
   return d;
 }
 

@@ -11,6 +11,7 @@
 #include "config.h"
 #include "dds_sink.h"
 #include "sextant/capture/frame_source.h"
+#include "sextant/dds/publisher.h"
 #include "sextant/dds/samples.h"
 #include "sextant/pipeline/pipeline.h"
 
@@ -29,6 +30,8 @@ struct StatusInputs {
   double uptime_s = 0;
   // With a tf odometry frame configured: odometry samples received and tf updates skipped.
   std::optional<std::uint64_t> odometry_received, tf_skipped;
+  // What the DDS readers accepted and refused (rt/initialpose, odometry), when it reads any.
+  std::optional<dds::InputCounters> inputs;
 };
 
 // The state: "stalled", "camera_lost", "starting" (no pose yet), else the last pose's verdict
