@@ -120,6 +120,33 @@ TEST_F(ConfigTest, TfErrorsNameTheField) {
   EXPECT_NE(typo.find(":3: tf.camera_in_bsae: unknown key"), std::string::npos) << typo;
 }
 
+TEST_F(ConfigTest, ReadsTheNetworkInputChecks) {
+  const DaemonConfig c = LoadConfig(
+      Write("map: m.smap\ndds:\n  inputs:\n    max_future_s: 0.2\n"
+            "    initial_pose_min_interval_s: 2\n    map_margin_m: 1.5\n    max_odom_past_s: 3\n"
+            "    max_odom_speed_mps: 2\n    max_odom_turn_rate_rps: 1\n"));
+  EXPECT_DOUBLE_EQ(c.dds.inputs.max_future_s, 0.2);
+  EXPECT_DOUBLE_EQ(c.dds.inputs.initial_pose_min_interval_s, 2);
+  EXPECT_DOUBLE_EQ(c.dds.inputs.map_margin_m, 1.5);
+  EXPECT_DOUBLE_EQ(c.dds.inputs.max_odom_past_s, 3);
+  EXPECT_DOUBLE_EQ(c.dds.inputs.max_odom_speed_mps, 2);
+  EXPECT_DOUBLE_EQ(c.dds.inputs.max_odom_turn_rate_rps, 1);
+}
+
+TEST_F(ConfigTest, NetworkInputCheckErrorsNameTheField) {
+  const std::string speed = ErrorOf("map: m.smap\ndds:\n  inputs:\n    max_odom_speed_mps: -1\n");
+  EXPECT_NE(speed.find(":4: dds.inputs: dds.inputs.max_odom_speed_mps: -1 must be > 0 m/s"),
+            std::string::npos)
+      << speed;
+  const std::string margin = ErrorOf("map: m.smap\ndds:\n  inputs:\n    map_margin_m: 0\n");
+  EXPECT_NE(margin.find("dds.inputs.map_margin_m: 0 must be > 0 metres"), std::string::npos)
+      << margin;
+  const std::string type = ErrorOf("map: m.smap\ndds:\n  inputs:\n    max_future_s: soon\n");
+  EXPECT_NE(type.find("dds.inputs.max_future_s"), std::string::npos) << type;
+  const std::string typo = ErrorOf("map: m.smap\ndds:\n  inputs:\n    max_futur_s: 1\n");
+  EXPECT_NE(typo.find(":4: dds.inputs.max_futur_s: unknown key"), std::string::npos) << typo;
+}
+
 TEST_F(ConfigTest, ErrorsNameFileLineAndField) {
   const std::string typo = ErrorOf("map: m.smap\npipeline:\n  queue_capacty: 3\n");
   EXPECT_NE(typo.find("sextant.yaml:3: pipeline.queue_capacty: unknown key"), std::string::npos)
