@@ -366,7 +366,7 @@ int main(int argc, char** argv) {
     }
     fmt::print(
         "\n(applied: initial poses sextantd offered to tracking; accepted/refused: its "
-        "rt/diagnostics counters at the end of the run, since start)\n");
+        "rt/diagnostics counters after the flood, counted since sextantd started)\n");
     fmt::print("{}\n", out.dump(2));
     if (!json.empty()) std::ofstream(json) << out.dump(2) << "\n";
   } catch (const std::exception& e) {

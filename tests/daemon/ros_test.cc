@@ -216,4 +216,42 @@ TEST_F(RosDaemonTest, AnInitialPoseLocalizesOnARepeatedMap) {
 }
 
 }  // namespace
+// Bad initial poses from a Cyclone peer (another frame, 1 km outside the map) are refused and
+// counted in sextantd's diagnostics, and a good one after them is accepted and applied.
+TEST_F(RosDaemonTest, RefusedInitialPosesAreCountedInTheDiagnostics) {
+  constexpr int kDomain = 213;
+  const std::string domain = std::to_string(kDomain);
+  auto diagnostics = StartPeer("diagnostics.log", {domain, "diagnostics", "100000", "120"});
+  Subscribe(kDomain, "inputs");
+  auto daemon = Start(WriteConfig(kDomain, "inputs", true));
+  ASSERT_TRUE(WaitFor([&] { return received_.pose_count() >= 5; }, 60s)) << daemon->Log();
+  const Rigid3 truth = ReadWorldFromCam(scene_ / "desk/video/groundtruth.txt").front();
+  const auto send = [&](const std::string& name, const std::string& frame, double x) {
+    auto rviz = StartPeer(name, {domain, "initialpose", frame, "10", std::to_string(x),
+                                 std::to_string(truth.translation.y()),
+                                 std::to_string(truth.translation.z()), "0", "0", "0", "1"});
+    ASSERT_EQ(rviz->Wait(20s).value_or(-1), 0) << rviz->Log();
+  };
+  send("odom.log", "odom", truth.translation.x());
+  send("far.log", "map", 1000.0);
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        const std::string log = diagnostics->Log();
+        return log.find("initial_pose_wrong_frame=1") != std::string::npos &&
+               log.find("initial_pose_outside_map=1") != std::string::npos;
+      },
+      20s))
+      << diagnostics->Log();
+  EXPECT_EQ(daemon->Log().find("initial pose received"), std::string::npos) << daemon->Log();
+  send("good.log", "map", truth.translation.x());
+  EXPECT_TRUE(WaitFor(
+      [&] { return diagnostics->Log().find("initial_pose_accepted=1") != std::string::npos; }, 20s))
+      << diagnostics->Log();
+  diagnostics->Signal(SIGKILL);
+  daemon->Signal(SIGTERM);
+  EXPECT_EQ(daemon->Wait(10s).value_or(-1), 0) << daemon->Log();
+  EXPECT_NE(daemon->Log().find("initial pose received"), std::string::npos) << daemon->Log();
+  EXPECT_NE(daemon->Log().find("refused 1 input sample(s)"), std::string::npos) << daemon->Log();
+}
+
 }  // namespace sextant
