@@ -185,6 +185,18 @@ TEST(StatusReporterTest, DiagnosticsLevelsMessagesAndValues) {
   d = reporter.Diagnostics("ok", in);
   EXPECT_THAT(std::vector(d.values.end() - 2, d.values.end()),
               ElementsAre(Pair("odometry_received", "42"), Pair("tf_skipped", "3")));
+  // The input counters, each under its name, after them.
+  in.inputs = dds::InputCounters{};
+  in.inputs->initial_pose_accepted = 2;
+  in.inputs->initial_pose_not_finite = 7;
+  in.inputs->odometry_jump = 5;
+  d = reporter.Diagnostics("ok", in);
+  EXPECT_EQ(value("initial_pose_accepted"), "2");
+  EXPECT_EQ(value("initial_pose_not_finite"), "7");
+  EXPECT_EQ(value("initial_pose_outside_map"), "0");
+  EXPECT_EQ(value("odometry_jump"), "5");
+  EXPECT_EQ(value("odometry_received"), "42");
+  in.inputs.reset();
   // Only the frames published count: the ring's other slots are not latencies yet.
   d = reporter.Diagnostics("ok", Tracking(3));
   EXPECT_EQ(value("latency_p99_ms"), "10.0");
