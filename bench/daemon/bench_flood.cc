@@ -90,6 +90,14 @@ class Process {
     kill(pid_, SIGTERM);
     return Wait(timeout);
   }
+  bool Running() {
+    if (exited_) return false;
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) == 0) return true;
+    exited_ = true;
+    code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return false;
+  }
   int Wait(std::chrono::seconds timeout) {
     const auto deadline = Clock::now() + timeout;
     int status = 0;
@@ -224,7 +232,9 @@ Run Measure(const Setup& s, const std::string& name, const std::string& flood) {
       std::lock_guard lock(received.mutex);
       if (!received.poses.empty()) break;
     }
-    if (Clock::now() > first_deadline) throw IoError("sextantd published no pose: " + log.string());
+    if (Clock::now() > first_deadline || !daemon.Running()) {
+      throw IoError("sextantd published no pose: " + log.string());
+    }
     std::this_thread::sleep_for(20ms);
   }
   std::this_thread::sleep_for(std::chrono::duration<double>(s.warmup));
@@ -322,6 +332,7 @@ int main(int argc, char** argv) {
     for (const fs::path& p : {s.sextantd, s.flooder}) {
       if (!fs::exists(p)) throw IoError(p.string() + ": not built");
     }
+    s.scene = fs::absolute(s.scene);  // the config lives elsewhere
     s.first_pose = FirstTruePose(s.scene / "desk/video/groundtruth.txt");
     char dir[] = "/tmp/bench_flood.XXXXXX";
     if (mkdtemp(dir) == nullptr) throw IoError("cannot make a folder in /tmp");

@@ -10,13 +10,18 @@
 #include <cmath>
 #include <ctime>
 #include <fastdds/dds/core/status/PublicationMatchedStatus.hpp>
+#include <fastdds/dds/core/status/SubscriptionMatchedStatus.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <thread>
 
 #include "dds_test_util.h"
@@ -31,6 +36,7 @@ namespace {
 
 using namespace std::chrono_literals;
 namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
 using InitialPoseMsg = geometry_msgs::msg::dds_::PoseWithCovarianceStamped_;
 using TfMsg = tf2_msgs::msg::dds_::TFMessage_;
 
@@ -309,13 +315,54 @@ TEST_F(OdometryTest, EveryBadKindIsRefusedAndCountedAndGoodOnesUsed) {
   other.transforms()[0].transform().rotation().w(1.0);
   ASSERT_TRUE(writer_->Write(&other));
 
-  // 0.1 m in 0.1 s is a robot's pace.
-  SendAndWait(t0 + 100'000'000, 0.1);
+  // 0.1 m in 0.15 s is a robot's pace.
+  SendAndWait(t0 + 150'000'000, 0.1);
   const InputCounters c = publisher_->input_counters();
   EXPECT_EQ(Seen(), seen + 1);
   EXPECT_EQ(c.odometry_accepted, 2u);
   EXPECT_EQ(c.odometry_refused(), 7u);
   EXPECT_EQ(publisher_->odometry_received(), 2u) << "only accepted odometry is used";
+
+  // A frame at the jump's time: map -> odom comes from the odometry interpolated between 0 and
+  // 0.1 m (2/3 of the way), not from the 10 m jump.
+  fdds::DomainParticipant* participant = internal::CreateParticipant(
+      212, internal::ParticipantQos(212, {}, false, "input_checks_tf_reader"));
+  fdds::TypeSupport type(new tf2_msgs::msg::dds_::TFMessage_PubSubType());
+  type.register_type(participant);
+  fdds::Topic* topic = participant->create_topic(std::string(kTfTopic), type.get_type_name(),
+                                                 fdds::TOPIC_QOS_DEFAULT);
+  fdds::DataReader* reader = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT)
+                                 ->create_datareader(topic, internal::PoseReaderQos(true, 32));
+  ASSERT_NE(reader, nullptr);
+  ASSERT_TRUE(testing::WaitFor(
+      [&] {
+        fdds::SubscriptionMatchedStatus status;
+        reader->get_subscription_matched_status(status);
+        return status.current_count >= 2;  // the publisher's tf writer and the test's
+      },
+      10s));
+  PoseSample pose;
+  pose.stamp_ns = t0 + 100'000'000;
+  pose.state = TrackingState::kTracking;
+  std::optional<Eigen::Vector3d> map_to_odom;
+  ASSERT_TRUE(testing::WaitFor(
+      [&] {
+        publisher_->PublishPose(pose);
+        TfMsg m;
+        fdds::SampleInfo info;
+        while (reader->take_next_sample(&m, &info) == ReturnCode_t::RETCODE_OK) {
+          for (const auto& t : m.transforms()) {
+            if (info.valid_data && t.child_frame_id() == "odom") {
+              const auto& v = t.transform().translation();
+              map_to_odom = Eigen::Vector3d(v.x(), v.y(), v.z());
+            }
+          }
+        }
+        return map_to_odom.has_value();
+      },
+      10s));
+  EXPECT_NEAR(map_to_odom->x(), -0.1 * 2.0 / 3.0, 1e-9);
+  internal::DeleteParticipant(participant);
 }
 
 TEST(InputCheckOptionsTest, CheckNamesTheField) {
