@@ -4,10 +4,13 @@
 //   1. baseline: no flood;
 //   2. bad: flood_initial_pose (another process) sends 1 kHz of samples sextantd must refuse;
 //   3. valid: the same rate of valid initial poses at the video's first true pose.
-// Each run is a fresh sextantd, all in one invocation. It also reads sextantd's rt/diagnostics
-// (the input counters) and counts the initial poses it applied (its log).
+// Each run is a fresh sextantd, all in one invocation; --repeats N runs the three in turn N
+// times and prints the median of each (a shared machine's load drifts). It also reads
+// sextantd's rt/diagnostics (the input counters), its CPU time (/proc) and counts the initial
+// poses it applied (its log).
 //
-//   bench_flood --scene DIR [--seconds S] [--rate HZ] [--domain 210..217] [--json OUT]
+//   bench_flood --scene DIR [--seconds S] [--repeats N] [--rate HZ] [--domain 210..217]
+//               [--json OUT]
 //
 // DIR is a folder made by tests/daemon/make_scene.sh (desk/video/ and desk.smap), for example
 // build/release/test-scenes/daemon after ctest.
@@ -116,6 +119,25 @@ class Process {
 
  private:
   pid_t pid_ = -1;
+
+ public:
+  // CPU seconds the process has used (user + system), from /proc.
+  double CpuSeconds() const {
+    std::ifstream in(fmt::format("/proc/{}/stat", pid_));
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::size_t close = text.rfind(')');
+    if (close == std::string::npos) return 0;
+    std::istringstream fields(text.substr(close + 2));
+    std::string field;
+    double utime = 0, stime = 0;
+    for (int i = 3; i <= 15 && fields >> field; ++i) {  // fields 14 and 15: utime, stime
+      if (i == 14) utime = std::stod(field);
+      if (i == 15) stime = std::stod(field);
+    }
+    return (utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
+  }
+
+ private:
   bool exited_ = false;
   int code_ = -1;
 };
@@ -181,6 +203,7 @@ struct Run {
   std::string flood;  // "", "bad", "valid"
   std::size_t poses = 0, lost = 0;
   double fps = 0, p50 = 0, p99 = 0, max = 0;
+  double cpu = 0;            // sextantd's CPU seconds per second over the measured stretch
   std::string flood_report;  // the flooder's "sent N in S s"
   std::size_t initial_poses_applied = 0;
   std::map<std::string, std::string> diagnostics;
@@ -261,8 +284,10 @@ Run Measure(const Setup& s, const std::string& name, const std::string& flood) {
     std::this_thread::sleep_for(500ms);
   }
   const Clock::time_point start = Clock::now();
+  const double cpu_start = daemon.CpuSeconds();
   std::this_thread::sleep_for(std::chrono::duration<double>(s.seconds));
   const Clock::time_point end = Clock::now();
+  run.cpu = (daemon.CpuSeconds() - cpu_start) / std::chrono::duration<double>(end - start).count();
   if (flooder) {
     flooder->Wait(10s);
     run.flood_report = ReadFile(flood_log);
@@ -324,6 +349,8 @@ int main(int argc, char** argv) {
   app.add_option("--rate", s.rate, "flood rate, samples per second")->check(CLI::PositiveNumber);
   app.add_option("--domain", s.domain, "DDS domain")->check(CLI::Range(210, 217));
   app.add_option("--json", json, "write the results here");
+  int repeats = 1;
+  app.add_option("--repeats", repeats, "rounds of the three runs")->check(CLI::PositiveNumber);
   CLI11_PARSE(app, argc, argv);
   try {
     const fs::path self = fs::canonical("/proc/self/exe").parent_path();
@@ -337,15 +364,20 @@ int main(int argc, char** argv) {
     char dir[] = "/tmp/bench_flood.XXXXXX";
     if (mkdtemp(dir) == nullptr) throw IoError("cannot make a folder in /tmp");
     s.work = dir;
+    // The three kinds in turn, `repeats` times: a machine whose load drifts shifts all three.
     std::vector<Run> runs;
-    runs.push_back(Measure(s, "baseline: no flood", ""));
-    runs.push_back(Measure(s, fmt::format("{:.0f} Hz bad initial poses", s.rate), "bad"));
-    runs.push_back(Measure(s, fmt::format("{:.0f} Hz valid initial poses", s.rate), "valid"));
+    for (int i = 0; i < repeats; ++i) {
+      const std::string round = repeats > 1 ? fmt::format(" #{}", i + 1) : "";
+      runs.push_back(Measure(s, "baseline: no flood" + round, ""));
+      runs.push_back(Measure(s, fmt::format("{:.0f} Hz bad poses{}", s.rate, round), "bad"));
+      runs.push_back(Measure(s, fmt::format("{:.0f} Hz valid poses{}", s.rate, round), "valid"));
+    }
 
     fmt::print("sextantd, paced replay at 30 fps, {:.0f} s measured per run (logs in {})\n\n",
                s.seconds, s.work.string());
-    fmt::print("{:<30} {:>6} {:>6} {:>5} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9}\n", "run", "poses",
-               "fps", "lost", "p50 ms", "p99 ms", "max ms", "applied", "accepted", "refused");
+    fmt::print("{:<30} {:>6} {:>6} {:>5} {:>8} {:>8} {:>8} {:>6} {:>8} {:>9} {:>9}\n", "run",
+               "poses", "fps", "lost", "p50 ms", "p99 ms", "max ms", "cpu", "applied", "accepted",
+               "refused");
     nlohmann::json out = nlohmann::json::array();
     for (const Run& r : runs) {
       const auto value = [&](const std::string& key) {
@@ -359,9 +391,10 @@ int main(int argc, char** argv) {
         counters[key] = std::stoull(v);
         if (key != "initial_pose_accepted") refused += std::stoull(v);
       }
-      fmt::print("{:<30} {:>6} {:>6.1f} {:>5} {:>8.1f} {:>8.1f} {:>8.1f} {:>8} {:>9} {:>9}\n",
-                 r.name, r.poses, r.fps, r.lost, r.p50, r.p99, r.max, r.initial_poses_applied,
-                 value("initial_pose_accepted"), refused);
+      fmt::print(
+          "{:<30} {:>6} {:>6.1f} {:>5} {:>8.1f} {:>8.1f} {:>8.1f} {:>6.2f} {:>8} {:>9} {:>9}\n",
+          r.name, r.poses, r.fps, r.lost, r.p50, r.p99, r.max, r.cpu, r.initial_poses_applied,
+          value("initial_pose_accepted"), refused);
       if (!r.flood_report.empty()) fmt::print("    flooder: {}\n", r.flood_report);
       out.push_back({{"run", r.name},
                      {"flood", r.flood},
@@ -371,12 +404,30 @@ int main(int argc, char** argv) {
                      {"latency_p50_ms", r.p50},
                      {"latency_p99_ms", r.p99},
                      {"latency_max_ms", r.max},
+                     {"sextantd_cpu_s_per_s", r.cpu},
                      {"initial_poses_applied", r.initial_poses_applied},
                      {"flooder", r.flood_report},
                      {"diagnostics_counters", counters}});
     }
+    // Per kind, the median over the rounds.
+    if (repeats > 1) {
+      fmt::print("\nmedian of {} rounds:\n{:<30} {:>8} {:>8} {:>6}\n", repeats, "flood", "p50 ms",
+                 "p99 ms", "cpu");
+      for (const std::string kind : {"", "bad", "valid"}) {
+        std::vector<double> p50, p99, cpu;
+        for (const Run& r : runs) {
+          if (r.flood != kind) continue;
+          p50.push_back(r.p50);
+          p99.push_back(r.p99);
+          cpu.push_back(r.cpu);
+        }
+        fmt::print("{:<30} {:>8.1f} {:>8.1f} {:>6.2f}\n", kind.empty() ? "none (baseline)" : kind,
+                   Median(p50), Median(p99), Median(cpu));
+      }
+    }
     fmt::print(
-        "\n(applied: initial poses sextantd offered to tracking; accepted/refused: its "
+        "\n(cpu: sextantd's CPU seconds per second; applied: initial poses sextantd offered to "
+        "tracking; accepted/refused: its "
         "rt/diagnostics counters after the flood, counted since sextantd started)\n");
     fmt::print("{}\n", out.dump(2));
     if (!json.empty()) std::ofstream(json) << out.dump(2) << "\n";
