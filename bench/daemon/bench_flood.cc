@@ -203,6 +203,7 @@ struct Run {
   std::string flood;  // "", "bad", "valid"
   std::size_t poses = 0, lost = 0;
   double fps = 0, p50 = 0, p99 = 0, max = 0;
+  double flooder_cpu = 0;    // the flooder's, the same way
   double cpu = 0;            // sextantd's CPU seconds per second over the measured stretch
   std::string flood_report;  // the flooder's "sent N in S s"
   std::size_t initial_poses_applied = 0;
@@ -285,9 +286,12 @@ Run Measure(const Setup& s, const std::string& name, const std::string& flood) {
   }
   const Clock::time_point start = Clock::now();
   const double cpu_start = daemon.CpuSeconds();
+  const double flooder_cpu_start = flooder ? flooder->CpuSeconds() : 0;
   std::this_thread::sleep_for(std::chrono::duration<double>(s.seconds));
   const Clock::time_point end = Clock::now();
-  run.cpu = (daemon.CpuSeconds() - cpu_start) / std::chrono::duration<double>(end - start).count();
+  const double measured_s = std::chrono::duration<double>(end - start).count();
+  run.cpu = (daemon.CpuSeconds() - cpu_start) / measured_s;
+  if (flooder) run.flooder_cpu = (flooder->CpuSeconds() - flooder_cpu_start) / measured_s;
   if (flooder) {
     flooder->Wait(10s);
     run.flood_report = ReadFile(flood_log);
@@ -395,7 +399,9 @@ int main(int argc, char** argv) {
           "{:<30} {:>6} {:>6.1f} {:>5} {:>8.1f} {:>8.1f} {:>8.1f} {:>6.2f} {:>8} {:>9} {:>9}\n",
           r.name, r.poses, r.fps, r.lost, r.p50, r.p99, r.max, r.cpu, r.initial_poses_applied,
           value("initial_pose_accepted"), refused);
-      if (!r.flood_report.empty()) fmt::print("    flooder: {}\n", r.flood_report);
+      if (!r.flood_report.empty()) {
+        fmt::print("    flooder: {}, {:.2f} CPU s/s\n", r.flood_report, r.flooder_cpu);
+      }
       out.push_back({{"run", r.name},
                      {"flood", r.flood},
                      {"poses", r.poses},
@@ -405,6 +411,7 @@ int main(int argc, char** argv) {
                      {"latency_p99_ms", r.p99},
                      {"latency_max_ms", r.max},
                      {"sextantd_cpu_s_per_s", r.cpu},
+                     {"flooder_cpu_s_per_s", r.flooder_cpu},
                      {"initial_poses_applied", r.initial_poses_applied},
                      {"flooder", r.flood_report},
                      {"diagnostics_counters", counters}});
