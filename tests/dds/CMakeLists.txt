@@ -1,5 +1,6 @@
 # DDS tests: real participants on loopback only (the shipped loopback profile or the built-in
 # settings), each test on its own domain in 100..130 (the lead's tests use 140..200).
+# input_checks_test uses 210..212.
 find_package(fastrtps REQUIRED)
 find_package(CycloneDDS REQUIRED)
 
@@ -70,3 +71,9 @@ target_compile_definitions(test_dds_security_test PRIVATE
   CYCLONE_ROS_PEER="$<TARGET_FILE:cyclone_ros_peer>"
   CYCLONE_SECURITY_PLUGINS="$<TARGET_FILE_DIR:CycloneDDS::ddsc>/libddsc0debian")
 add_dependencies(test_dds_security_test cyclone_ros_peer)
+
+# The checks of rt/initialpose and odometry, against a raw Fast DDS writer (domains 210..212).
+sextant_add_test(dds input_checks_test SERIAL
+  SOURCES input_checks_test.cc
+  DEPS sextant_dds_test_util sextant_dds_types fastrtps spdlog::spdlog)
+target_include_directories(test_dds_input_checks_test PRIVATE ${PROJECT_SOURCE_DIR}/lib/dds/src)
