@@ -435,3 +435,48 @@ TEST(CliTest, RecordErrorsNameTheDeviceOrOptionAndLeaveNothing) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(CliTest, SecurityMakesAKeystoreAndEnclavesForEachProgramAndRefusesBadOnes) {
+  sextant::testing::ScratchDir dir;
+  const std::string keystore = (dir / "keys").string();
+  ASSERT_EQ(Sextant("security create-keystore " + keystore).exit_code, 0);
+  const CommandResult tracker = Sextant("security create-enclave " + keystore +
+                                        " /robot/sextantd --camera front --camera back "
+                                        "--domain 3 --domain 4");
+  ASSERT_EQ(tracker.exit_code, 0) << tracker.output;
+  EXPECT_NE(tracker.output.find("publish: rt/front/pose rt/front/pose_cov front/camera_pose "
+                                "front/status rt/front/map_points rt/back/pose"),
+            std::string::npos)
+      << tracker.output;
+  EXPECT_NE(tracker.output.find("subscribe: rt/initialpose rt/tf"), std::string::npos);
+  EXPECT_NE(tracker.output.find("domains: 3 4"), std::string::npos);
+  const CommandResult rviz =
+      Sextant("security create-enclave " + keystore + " /robot/rviz --program operator");
+  ASSERT_EQ(rviz.exit_code, 0) << rviz.output;
+  EXPECT_NE(rviz.output.find("publish: rt/initialpose\n"), std::string::npos) << rviz.output;
+  EXPECT_EQ(rviz.output.find("subscribe:"), std::string::npos) << rviz.output;
+  const CommandResult check = Sextant("security check " + keystore + "/enclaves/robot/sextantd");
+  EXPECT_EQ(check.exit_code, 0) << check.output;
+
+  // Refused, each with its reason, and nothing made.
+  for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+           {"create-keystore " + keystore, "exists and is not an empty folder"},
+           {"create-enclave " + keystore + " /robot/thing", "--program: needed"},
+           {"create-enclave " + keystore + " /robot/x --program radar",
+            "--program: 'radar' is not one of"},
+           {"create-enclave " + keystore + " robot/echo", "is not a ROS enclave name"},
+           {"create-enclave " + keystore + " /robot/sextantd", "this enclave exists already"},
+           {"create-enclave " + (dir / "nothing").string() + " /echo", "missing: not a keystore"},
+           {"check " + keystore + "/enclaves/robot/nobody", "no such enclave folder"},
+       }) {
+    const CommandResult r = Sextant("security " + args);
+    EXPECT_EQ(r.exit_code, 1) << args << ": " << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << args << ": " << r.output;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "keys/enclaves/robot/x"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "nothing"));
+}
+
+}  // namespace
