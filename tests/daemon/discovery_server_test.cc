@@ -13,8 +13,11 @@ namespace sextant {
 namespace {
 
 constexpr const char* kServerBinary = "/usr/bin/fast-discovery-server";  // Debian's fastdds-tools
-// What the echo processes get to receive their poses, in the test and in the controls alike.
+// What the controls' echo processes get to receive a pose that must not come; the echoes that
+// must receive theirs get longer (they exit as soon as they have them): under ASan sextantd's
+// poses reached them at 0.7 Hz.
 constexpr int kEchoTimeoutS = 10;
+constexpr int kReceiveTimeoutS = 90;
 
 // argv run through setpriv (util-linux), which execs it (same pid) with SIGKILL as its
 // parent-death signal: it dies with the test even when the test itself is killed (a CTest
@@ -63,7 +66,7 @@ class DiscoveryServerTest : public DaemonTest {
 
   // `sextant echo` with `args` after its own; its JSON lines and errors go to `log`.
   std::unique_ptr<testing::Process> Echo(int domain, const std::vector<std::string>& args,
-                                         const std::string& log) {
+                                         const std::string& log, int timeout_s = kEchoTimeoutS) {
     std::vector<std::string> argv = {(testing::BinaryDir() / "tools/sextant").string(),
                                      "echo",
                                      "--domain",
@@ -71,7 +74,7 @@ class DiscoveryServerTest : public DaemonTest {
                                      "--format",
                                      "jsonl",
                                      "--timeout",
-                                     std::to_string(kEchoTimeoutS)};
+                                     std::to_string(timeout_s)};
     argv.insert(argv.end(), args.begin(), args.end());
     auto echo = std::make_unique<testing::Process>(DiesWithTheTest(argv), scratch_.path() / log);
     EXPECT_TRUE(echo->started());
@@ -107,14 +110,14 @@ TEST_F(DiscoveryServerTest, SextantdAndEchoFindEachOtherThroughTheServer) {
   auto daemon = StartDaemon(kDomain, server);
   // Every camera (a SUPER_CLIENT), by --discovery-server.
   auto all = Echo(kDomain, {"--discovery-server", server, "--camera", "all", "--count", "10"},
-                  "echo_all.jsonl");
+                  "echo_all.jsonl", kReceiveTimeoutS);
   // One camera (a CLIENT), by ROS_DISCOVERY_SERVER as ROS 2 nodes get it.
   setenv("ROS_DISCOVERY_SERVER", server.c_str(), 1);
-  auto one = Echo(kDomain, {"--camera", "cam", "--count", "5"}, "echo_env.jsonl");
+  auto one = Echo(kDomain, {"--camera", "cam", "--count", "5"}, "echo_env.jsonl", kReceiveTimeoutS);
   unsetenv("ROS_DISCOVERY_SERVER");
 
-  const std::optional<int> all_code = all->Wait(std::chrono::seconds(kEchoTimeoutS + 10));
-  const std::optional<int> one_code = one->Wait(std::chrono::seconds(kEchoTimeoutS + 10));
+  const std::optional<int> all_code = all->Wait(std::chrono::seconds(kReceiveTimeoutS + 10));
+  const std::optional<int> one_code = one->Wait(std::chrono::seconds(kReceiveTimeoutS + 10));
   ASSERT_TRUE(all_code.has_value()) << all->Log();
   ASSERT_TRUE(one_code.has_value()) << one->Log();
   EXPECT_EQ(*all_code, 0) << all->Log() << daemon->Log();

@@ -19,6 +19,10 @@ constexpr const char* kCamera = "sec";
 // Every pose's header.frame_id: a string no other packet holds, so that a pose in the clear
 // shows in the capture.
 constexpr const char* kMarkerFrame = "plaintextmarkerframe";
+// The poses each echo that must get them waits for, and how long it may take: under ASan
+// sextantd's poses reach an echo at about 1 Hz.
+constexpr int kPoses = 10;
+constexpr const char* kReceiveTimeoutS = "120";
 
 class SecurityDaemonTest : public DaemonTest {
  protected:
@@ -62,7 +66,7 @@ class SecurityDaemonTest : public DaemonTest {
 
   std::unique_ptr<testing::Process> Echo(int domain, const std::string& log,
                                          std::vector<std::string> extra = {},
-                                         const std::string& timeout_s = "60") {
+                                         const std::string& timeout_s = kReceiveTimeoutS) {
     std::vector<std::string> args = {(testing::BinaryDir() / "tools/sextant").string(),
                                      "echo",
                                      "--domain",
@@ -72,7 +76,7 @@ class SecurityDaemonTest : public DaemonTest {
                                      "--format",
                                      "none",
                                      "--count",
-                                     "30",
+                                     std::to_string(kPoses),
                                      "--timeout",
                                      timeout_s};
     args.insert(args.end(), extra.begin(), extra.end());
@@ -89,17 +93,17 @@ class SecurityDaemonTest : public DaemonTest {
     Secure(secured);
     auto daemon = Start(Config(domain));
     auto echo = Echo(domain, "echo.log");
-    const std::optional<int> code = echo->Wait(90s);
+    const std::optional<int> code = echo->Wait(150s);
     Secure(false);
     daemon->Signal(SIGTERM);
     EXPECT_EQ(daemon->Wait(30s).value_or(-1), 0) << daemon->Log();
     capture.Stop();
-    EXPECT_EQ(code.value_or(-1), 0) << "echo should get its 30 poses:\n"
+    EXPECT_EQ(code.value_or(-1), 0) << "echo should get its poses:\n"
                                     << echo->Log() << daemon->Log();
     if (secured) {
       EXPECT_THAT(daemon->Log(), HasSubstr("security: DDS-Security on, enclave "));
     }
-    EXPECT_GT(log.size(), 30u);
+    EXPECT_GT(log.size(), static_cast<std::size_t>(kPoses));
     return log.CountHolding(kMarkerFrame);
   }
 
@@ -112,7 +116,7 @@ TEST_F(SecurityDaemonTest, ASecuredEchoGetsThePosesAndTheWireCarriesNoneInTheCle
   std::printf("packets on lo holding the poses' frame_id: unsecured %zu, secured %zu\n", plain,
               secured);
   // The control: without security the capture sees every pose, so it can see them at all.
-  EXPECT_GE(plain, 10u);  // one per pose sample, unless several share a datagram
+  EXPECT_GE(plain, kPoses / 2u);  // one per pose sample, unless several share a datagram
   EXPECT_EQ(secured, 0u);
 }
 
@@ -133,9 +137,9 @@ TEST_F(SecurityDaemonTest, AnUnsecuredEchoGetsNothingFromASecuredTracker) {
   auto insider = Echo(209, "insider.log");
   Secure(false);
   auto outsider = Echo(209, "outsider.log", {}, "15");
-  EXPECT_EQ(insider->Wait(90s).value_or(-1), 0) << insider->Log() << daemon->Log();
+  EXPECT_EQ(insider->Wait(150s).value_or(-1), 0) << insider->Log() << daemon->Log();
   EXPECT_EQ(outsider->Wait(60s).value_or(-1), 1) << outsider->Log();
-  EXPECT_THAT(outsider->Log(), HasSubstr("echo: 0 of 30 samples arrived within 15 s"));
+  EXPECT_THAT(outsider->Log(), HasSubstr("echo: 0 of 10 samples arrived within 15 s"));
   daemon->Signal(SIGTERM);
   EXPECT_EQ(daemon->Wait(30s).value_or(-1), 0) << daemon->Log();
 }
