@@ -2,6 +2,7 @@
 // tracked as a lone daemon tracks it, and one camera's loss leaves the others running. A rig
 // (the rendered three-camera rig of make_rig_scenes.sh) is tracked as one body: better than its
 // best camera, with a camera covered, and with a camera out of sync.
+#include <algorithm>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <regex>
@@ -204,7 +205,10 @@ TEST_F(CamerasTest, OneCameraLostLeavesTheOtherTrackingAtItsRate) {
                   1e-9);
     }
   }
-  std::this_thread::sleep_for(3s);
+  // At least 3 s and about 20 of its frames: under ASan on a loaded machine it ran at 3 fps,
+  // where one frame more or less in a 3 s window is 14 %.
+  ASSERT_GT(both_fps, 0) << daemon->Log();
+  std::this_thread::sleep_for(std::chrono::duration<double>(std::clamp(20 / both_fps, 3.0, 20.0)));
   const std::size_t after = received.count("steady");
   const double fps =
       static_cast<double>(after - before) /
@@ -213,7 +217,6 @@ TEST_F(CamerasTest, OneCameraLostLeavesTheOtherTrackingAtItsRate) {
   RecordProperty("steady_fps_while_the_other_is_lost", std::to_string(fps));
   // Paced at 30 fps: measured 30.0 in both windows alone on the machine; against its own rate
   // while both streamed, since a shared machine or a sanitizer (5.7 fps under ASan) slows both.
-  ASSERT_GT(both_fps, 0) << daemon->Log();
   EXPECT_GT(fps, 0.8 * both_fps) << "the steady camera slowed down when the other was lost\n"
                                  << daemon->Log();
   {

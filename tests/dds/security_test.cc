@@ -27,6 +27,11 @@
 #include "sextant/testing/data.h"
 #include "sextantPubSubTypes.h"
 
+// Under ASan: full stacks for the allocations, so that the suppression of Fast DDS's PKI-DH leak
+// on a failed handshake (tests/lsan.supp) sees its frames through libcrypto, which has no frame
+// pointers. ASAN_OPTIONS from the environment still wins for what it sets.
+extern "C" const char* __asan_default_options() { return "fast_unwind_on_malloc=0"; }
+
 namespace sextant::dds {
 namespace {
 
