@@ -25,7 +25,9 @@
 #include <thread>
 #include <vector>
 
-#include "qos.h"  // lib/dds/src
+#include "convert.h"  // lib/dds/src: the stamps as the publisher writes them
+#include "qos.h"      // lib/dds/src
+#include "sextant/core/clock.h"
 #include "sextant/dds/topics.h"
 #include "sextantPubSubTypes.h"
 
@@ -34,22 +36,11 @@ namespace {
 namespace fdds = eprosima::fastdds::dds;
 using Message = geometry_msgs::msg::dds_::PoseWithCovarianceStamped_;
 
-std::int64_t NowNs(clockid_t clock) {
-  timespec now{};
-  clock_gettime(clock, &now);
-  return static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
-}
-
-void SetStamp(std::int64_t ns, builtin_interfaces::msg::dds_::Time_* stamp) {
-  stamp->sec(static_cast<std::int32_t>(ns / 1'000'000'000));
-  stamp->nanosec(static_cast<std::uint32_t>(ns % 1'000'000'000));
-}
-
 // The i-th sample: a valid pose near `pose`, or the (i mod 6)-th bad kind.
 void Fill(bool valid, std::uint64_t i, const std::vector<double>& pose, const std::string& frame,
           Message* m) {
   m->header().frame_id(frame);
-  SetStamp(NowNs(CLOCK_REALTIME), &m->header().stamp());
+  sextant::dds::internal::ToWire(sextant::RealtimeNs(), &m->header().stamp());
   auto& p = m->pose().pose();
   const double wiggle = 0.01 * static_cast<double>(i % 100) / 100.0;
   p.position().x(pose[0] + wiggle);
@@ -81,7 +72,8 @@ void Fill(bool valid, std::uint64_t i, const std::vector<double>& pose, const st
       p.position().x(1000.0);
       break;
     default:
-      SetStamp(NowNs(CLOCK_REALTIME) + 3600'000'000'000, &m->header().stamp());
+      sextant::dds::internal::ToWire(sextant::RealtimeNs() + 3600'000'000'000,
+                                     &m->header().stamp());
       break;
   }
 }
@@ -137,7 +129,7 @@ int main(int argc, char** argv) {
 
   const bool valid = kind == "valid";
   const auto period_ns = static_cast<std::int64_t>(1e9 / rate);
-  const std::int64_t start = NowNs(CLOCK_MONOTONIC);
+  const std::int64_t start = sextant::MonotonicNs();
   const auto total = static_cast<std::uint64_t>(rate * seconds);
   Message m;
   std::uint64_t sent = 0;
@@ -149,7 +141,7 @@ int main(int argc, char** argv) {
     Fill(valid, i, pose, frame, &m);
     if (writer->write(&m)) ++sent;
   }
-  const double elapsed = static_cast<double>(NowNs(CLOCK_MONOTONIC) - start) * 1e-9;
+  const double elapsed = static_cast<double>(sextant::MonotonicNs() - start) * 1e-9;
   std::printf("sent %llu in %.3f s\n", static_cast<unsigned long long>(sent), elapsed);
   std::fflush(stdout);
   internal::DeleteParticipant(participant);

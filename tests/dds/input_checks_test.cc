@@ -24,8 +24,10 @@
 #include <optional>
 #include <thread>
 
+#include "convert.h"  // lib/dds/src: the stamps as the publisher writes them
 #include "dds_test_util.h"
 #include "qos.h"  // lib/dds/src
+#include "sextant/core/clock.h"
 #include "sextant/core/error.h"
 #include "sextant/dds/publisher.h"
 #include "sextant/dds/topics.h"
@@ -42,17 +44,6 @@ using TfMsg = tf2_msgs::msg::dds_::TFMessage_;
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-std::int64_t NowNs() {
-  timespec now{};
-  clock_gettime(CLOCK_REALTIME, &now);
-  return static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
-}
-
-void SetStamp(std::int64_t ns, builtin_interfaces::msg::dds_::Time_* stamp) {
-  stamp->sec(static_cast<std::int32_t>(ns / 1'000'000'000));
-  stamp->nanosec(static_cast<std::uint32_t>(ns % 1'000'000'000));
-}
 
 // A raw participant with one reliable writer of `topic`, the way another node would send.
 class RawWriter {
@@ -95,7 +86,7 @@ class RawWriter {
 InitialPoseMsg GoodInitialPose() {
   InitialPoseMsg m;
   m.header().frame_id("map");
-  SetStamp(NowNs(), &m.header().stamp());
+  internal::ToWire(RealtimeNs(), &m.header().stamp());
   m.pose().pose().position().x(0.5);
   m.pose().pose().orientation().w(1.0);
   auto& c = m.pose().covariance();
@@ -186,7 +177,9 @@ TEST_F(InitialPoseTest, EveryBadKindIsRefusedAndCountedAndAGoodOneAccepted) {
       {"100 m outside the map", [](InitialPoseMsg* m) { m->pose().pose().position().x(100); },
        &InputCounters::initial_pose_outside_map},
       {"stamped 10 s ahead",
-       [](InitialPoseMsg* m) { SetStamp(NowNs() + 10'000'000'000, &m->header().stamp()); },
+       [](InitialPoseMsg* m) {
+         internal::ToWire(RealtimeNs() + 10'000'000'000, &m->header().stamp());
+       },
        &InputCounters::initial_pose_future_stamp},
   };
   InitialPose taken;
@@ -206,7 +199,7 @@ TEST_F(InitialPoseTest, EveryBadKindIsRefusedAndCountedAndAGoodOneAccepted) {
   // Inside the margin (5 m by default), a stamp of zero and a slightly long quaternion pass.
   InitialPoseMsg good = GoodInitialPose();
   good.pose().pose().position().x(5.5);
-  SetStamp(0, &good.header().stamp());
+  internal::ToWire(0, &good.header().stamp());
   good.pose().pose().orientation().w(1.005);
   SendAndWait(good);
   EXPECT_EQ(publisher_->input_counters().initial_pose_accepted, 1u);
@@ -273,7 +266,7 @@ class OdometryTest : public ::testing::Test {
     auto& t = m.transforms()[0];
     t.header().frame_id("odom");
     t.child_frame_id(child);
-    SetStamp(stamp_ns, &t.header().stamp());
+    internal::ToWire(stamp_ns, &t.header().stamp());
     t.transform().translation().x(x);
     t.transform().rotation().z(qz);
     t.transform().rotation().w(qw);
@@ -287,7 +280,7 @@ class OdometryTest : public ::testing::Test {
 };
 
 TEST_F(OdometryTest, EveryBadKindIsRefusedAndCountedAndGoodOnesUsed) {
-  const std::int64_t t0 = NowNs();
+  const std::int64_t t0 = RealtimeNs();
   SendAndWait(t0, 0.0);
   EXPECT_EQ(publisher_->input_counters().odometry_accepted, 1u);
 
