@@ -73,8 +73,10 @@ intrinsics:
   p1: 0
   p2: 0
 
-# The feature extractor. "map": the one the map was built with (`sextant map info` shows it);
-# the other keys then only matter for max_features. Naming one (opencv-sift, sextant-sift) makes
+# The feature extractor. "map": the one the map was built with (`sextant map info` shows it),
+# at its first octave but never on the doubled image: a map built with `sextant map build
+# --first-octave -1` is tracked at 0. The other keys then only matter for max_features and, when given,
+# first_octave. Naming one (opencv-sift, sextant-sift) makes
 # the daemon refuse maps of another extractor. sextant-sift is ~8x faster than opencv-sift at
 # 640x480 (docs/features.md): build real-time maps with `sextant map build --extractor
 # sextant-sift`.
@@ -86,7 +88,8 @@ extractor:
   edge_threshold: 10
   sigma: 1.6
   normalization: sift      # sift or rootsift
-  first_octave: 0          # sextant-sift: 0 starts at full resolution, -1 doubles the image first
+  # first_octave: 0        # sextant-sift: 0 full resolution, 1 halves (1280x720 and larger),
+                           # -1 doubles the image (4x the time); default: the map's, at least 0
 
 matcher:
   index: auto              # auto, exact or kdtree (global matching, when tracking is lost)
@@ -95,6 +98,8 @@ matcher:
   guided_window_px: 20     # while tracking: search radius around each predicted projection
   guided_max_keypoints: 10000  # while tracking a larger map: only the keypoints of the nearest
                                # training views (0: every keypoint, every frame)
+  guided_scale_factor: 2   # while tracking: compare keypoints within this factor of the size
+                           # the prediction gives them (0: every size)
   kd_trees: 4
   kd_checks: 32
 

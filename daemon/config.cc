@@ -202,7 +202,8 @@ void ReadSource(const Reader& r, const YAML::Node& s, const std::string& path, C
   }
 }
 
-void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l, bool* from_map) {
+void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l, bool* from_map,
+                   bool* first_octave_given) {
   if (const YAML::Node e = r.Section(root, "extractor", ""); e) {
     r.Keys(e, "extractor",
            {"implementation", "max_features", "num_octave_layers", "contrast_threshold",
@@ -217,6 +218,7 @@ void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l,
     r.Get(e, "edge_threshold", "extractor", &l->extractor.edge_threshold);
     r.Get(e, "sigma", "extractor", &l->extractor.sigma);
     r.Get(e, "first_octave", "extractor", &l->extractor.sextant_sift.first_octave);
+    *first_octave_given = static_cast<bool>(e["first_octave"]);
     r.Choice(e, "normalization", "extractor", &l->extractor.normalization,
              {{"sift", DescriptorNormalization::kSift},
               {"rootsift", DescriptorNormalization::kRootSift}});
@@ -224,8 +226,8 @@ void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l,
   }
   if (const YAML::Node m = r.Section(root, "matcher", ""); m) {
     r.Keys(m, "matcher",
-           {"index", "ratio", "mutual", "guided_window_px", "guided_max_keypoints", "kd_trees",
-            "kd_checks"});
+           {"index", "ratio", "mutual", "guided_window_px", "guided_max_keypoints",
+            "guided_scale_factor", "kd_trees", "kd_checks"});
     r.Choice(m, "index", "matcher", &l->matcher.index,
              {{"auto", MatcherIndex::kAuto},
               {"exact", MatcherIndex::kExact},
@@ -233,6 +235,7 @@ void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l,
     r.Get(m, "ratio", "matcher", &l->matcher.ratio);
     r.Get(m, "mutual", "matcher", &l->matcher.mutual);
     r.Get(m, "guided_window_px", "matcher", &l->matcher.guided_window_px);
+    r.Get(m, "guided_scale_factor", "matcher", &l->matcher.guided_scale_factor);
     r.Get(m, "kd_trees", "matcher", &l->matcher.kd_trees);
     r.Get(m, "kd_checks", "matcher", &l->matcher.kd_checks);
     int guided_max = static_cast<int>(l->matcher.guided_max_keypoints);
@@ -617,7 +620,7 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
       r.Get(g, "max_wait_ms", "rig", &c.rig->max_wait_ms);
       r.Checked(g, "rig", [&] { c.rig->Check(); });
     }
-    ReadLocalizer(r, root, &c.localizer, &c.extractor_from_map);
+    ReadLocalizer(r, root, &c.localizer, &c.extractor_from_map, &c.first_octave_given);
     if (const YAML::Node t = r.Section(root, "tracking", ""); t) {
       r.Keys(t, "tracking",
              {"constant_velocity", "max_prediction_gap_s", "initial_pose_window_px"});

@@ -77,6 +77,10 @@ struct DaemonConfig {
   // extractor.implementation "map" (the default): extract what the map was built with
   // (ExtractorOptionsFromInfo); otherwise localizer.extractor, which the map must match.
   bool extractor_from_map = true;
+  // extractor.first_octave given: the frames are extracted from it. Otherwise, from the map's
+  // extractor but never on the doubled image (TrackerExtractorOptions): a map built at -1
+  // serves the tracker at 0.
+  bool first_octave_given = false;
   LocalizerOptions localizer;
   TrackingOptions tracking;
   // As configured; PipelineFor resolves it for each camera.

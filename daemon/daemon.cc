@@ -42,8 +42,12 @@ double SecondsBetween(Clock::time_point from, Clock::time_point to) {
 LocalizerOptions LocalizerOptionsFor(const DaemonConfig& config, const KeypointMap& map) {
   LocalizerOptions options = config.localizer;
   if (config.extractor_from_map) {
-    options.extractor = ExtractorOptionsFromInfo(map.extractor);
+    options.extractor = TrackerExtractorOptions(map.extractor);
     options.extractor.max_features = config.localizer.extractor.max_features;
+    if (config.first_octave_given) {
+      options.extractor.sextant_sift.first_octave =
+          config.localizer.extractor.sextant_sift.first_octave;
+    }
   }
   return options;
 }

@@ -440,8 +440,9 @@ int Run(int argc, char** argv) {
   auto map = std::make_shared<const KeypointMap>(ReadMap(map_path));
   const Camera camera = map->images.front().camera;
   LocalizerOptions localizer;
-  // What the map was built with (its settings: contrast, first octave), as sextantd does.
-  localizer.extractor = ExtractorOptionsFromInfo(map->extractor);
+  // What the map was built with (its settings: contrast), at first octave 0 or above, as
+  // sextantd does.
+  localizer.extractor = TrackerExtractorOptions(map->extractor);
   if (max_features >= 0) localizer.extractor.max_features = max_features;
   extractor = localizer.extractor.implementation;
 

@@ -58,7 +58,7 @@ using Clock = std::chrono::steady_clock;
 Result RunSextant(const std::shared_ptr<const KeypointMap>& map, const std::vector<cv::Mat>& frames,
                   const Camera& camera) {
   LocalizerOptions options;
-  options.extractor = ExtractorOptionsFromInfo(map->extractor);
+  options.extractor = TrackerExtractorOptions(map->extractor);  // as sextantd extracts
   Localizer localizer(map, options);
   Result result;
   bool have_pose = false;
@@ -77,7 +77,7 @@ Result RunSextant(const std::shared_ptr<const KeypointMap>& map, const std::vect
 }
 
 Result RunSextantSift(const KeypointMap& map, const std::vector<cv::Mat>& frames) {
-  const auto extractor = CreateFeatureExtractor(ExtractorOptionsFromInfo(map.extractor));
+  const auto extractor = CreateFeatureExtractor(TrackerExtractorOptions(map.extractor));
   Features features;
   Result result;
   for (const cv::Mat& gray : frames) {

@@ -66,7 +66,7 @@ TEST_F(ConfigTest, ReadsValuesAndResolvesRelativePaths) {
       "    path: video/rgb.txt\n    pacing: max\n    loop: true\n    drop_late: false\npipeline:\n"
       "  drop_policy: lossless\ndds:\n  domain: 42\n  profiles: ''\n  pose_reliability: "
       "best_effort\n"
-      "matcher:\n  ratio: 0.7\n"));
+      "matcher:\n  ratio: 0.7\n  guided_scale_factor: 3\n"));
   EXPECT_EQ(c.cameras[0].name, "cam2");
   EXPECT_EQ(c.map, scratch_.path() / "maps/desk.smap");
   EXPECT_EQ(c.cameras[0].source, SourceType::kReplay);
@@ -80,6 +80,13 @@ TEST_F(ConfigTest, ReadsValuesAndResolvesRelativePaths) {
   EXPECT_EQ(c.dds.pose_reliability, dds::PoseReliability::kBestEffort);
   EXPECT_DOUBLE_EQ(c.localizer.matcher.ratio, 0.7);
   EXPECT_EQ(c.localizer.matcher.guided_max_keypoints, MatcherOptions{}.guided_max_keypoints);
+  EXPECT_DOUBLE_EQ(c.localizer.matcher.guided_scale_factor, 3);
+  EXPECT_FALSE(c.first_octave_given);  // the map's octave, at least 0
+  const DaemonConfig given =
+      LoadConfig(Write("map: m.smap\nextractor:\n  implementation: map\n  first_octave: 1\n"));
+  EXPECT_TRUE(given.extractor_from_map);
+  EXPECT_TRUE(given.first_octave_given);
+  EXPECT_EQ(given.localizer.extractor.sextant_sift.first_octave, 1);
 }
 
 TEST_F(ConfigTest, ReadsTheTfTreeAndTheRosInputs) {
@@ -294,6 +301,9 @@ TEST_F(ConfigTest, ErrorsNameFileLineAndField) {
   const std::string component = ErrorOf("map: m.smap\nmatcher:\n  ratio: 1.5\n");
   EXPECT_NE(component.find(":3: matcher: "), std::string::npos) << component;
   EXPECT_NE(component.find("ratio"), std::string::npos) << component;
+
+  const std::string factor = ErrorOf("map: m.smap\nmatcher:\n  guided_scale_factor: 0.5\n");
+  EXPECT_NE(factor.find("guided_scale_factor"), std::string::npos) << factor;
 
   const std::string local = ErrorOf("map: m.smap\nmatcher:\n  guided_max_keypoints: -5\n");
   EXPECT_NE(local.find(":3: matcher.guided_max_keypoints: must be >= 0, got -5"), std::string::npos)

@@ -56,6 +56,39 @@ TEST(ExtractorTest, InfoRecordsTheSettingsThatChangeDescriptors) {
   EXPECT_EQ(CreateFeatureExtractor(capped)->Info(), a);
 }
 
+TEST(ExtractorTest, OnlySextantSiftsFirstOctaveMayDifferBetweenAMapAndItsQueries) {
+  ExtractorOptions doubled;
+  doubled.implementation = kSextantSiftName;
+  doubled.sextant_sift.first_octave = -1;
+  ExtractorOptions full = doubled, halved = doubled, other_contrast = doubled, root = doubled;
+  full.sextant_sift.first_octave = 0;
+  halved.sextant_sift.first_octave = 1;
+  other_contrast.contrast_threshold = 0.02;
+  root.normalization = DescriptorNormalization::kRootSift;
+  const auto info = [](const ExtractorOptions& o) { return CreateFeatureExtractor(o)->Info(); };
+  const ExtractorInfo map = info(doubled);
+  EXPECT_TRUE(DescriptorsComparable(map, map));
+  EXPECT_TRUE(DescriptorsComparable(map, info(full)));
+  EXPECT_TRUE(DescriptorsComparable(info(full), map));
+  EXPECT_TRUE(DescriptorsComparable(map, info(halved)));
+  EXPECT_FALSE(DescriptorsComparable(map, info(other_contrast)));
+  EXPECT_FALSE(DescriptorsComparable(map, info(root)));
+  EXPECT_FALSE(DescriptorsComparable(map, info(ExtractorOptions{})));  // opencv-sift
+  ExtractorInfo other_version = map;
+  other_version.version += "1";
+  EXPECT_FALSE(DescriptorsComparable(map, other_version));
+  // opencv-sift has no first octave to differ in: its identities must be equal.
+  ExtractorOptions opencv;
+  EXPECT_TRUE(DescriptorsComparable(info(opencv), info(opencv)));
+
+  // The tracker never doubles the image; it keeps the map's other settings and a halving octave.
+  const ExtractorOptions tracked = TrackerExtractorOptions(map);
+  EXPECT_EQ(tracked.sextant_sift.first_octave, 0);
+  EXPECT_EQ(tracked.contrast_threshold, doubled.contrast_threshold);
+  EXPECT_EQ(TrackerExtractorOptions(info(halved)).sextant_sift.first_octave, 1);
+  EXPECT_EQ(TrackerExtractorOptions(info(full)).sextant_sift.first_octave, 0);
+}
+
 TEST(ExtractorTest, RootSiftHasUnitNormAtByteScale) {
   std::uint8_t sift[kDescriptorSize] = {}, root[kDescriptorSize];
   for (int d = 0; d < kDescriptorSize; ++d) sift[d] = static_cast<std::uint8_t>((d * 37) % 120);

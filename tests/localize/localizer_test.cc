@@ -115,6 +115,44 @@ TEST_F(LocalizerOnQuarter, AWrongPredictionFallsBackToGlobalMatching) {
   EXPECT_LT(ComparePoses(r.pose.cam_from_world, query.cam_from_world).rotation_deg, 0.1);
 }
 
+// `sextant map build`'s default: sextant-sift on the doubled image. Offline queries double theirs
+// too; the tracker extracts at full resolution against the same map.
+TEST_F(LocalizerOnQuarter, AMapOnTheDoubledImageServesQueriesAtEitherOctave) {
+  Reconstruction rec = ReadColmap(scene / "colmap" / "train_split" / "sparse_bin");
+  EstimateNormals({}, &rec);
+  MapBuilderOptions options;
+  options.show_progress = false;
+  ExtractorOptions doubled;
+  doubled.implementation = kSextantSiftName;
+  doubled.contrast_threshold = 0.02;
+  doubled.sextant_sift.first_octave = -1;
+  auto doubled_map = std::make_shared<const KeypointMap>(
+      BuildKeypointMap(rec, scene / "images", options, doubled).map);
+  const KeypointMap& map_view = *doubled_map;
+  const PosedCamera query = ReadPosedCameras(scene / "cameras_w2c.txt")[6];
+  const cv::Mat image = ReadGrayImage(scene / "images" / query.name);
+  LocalizerOptions offline;
+  offline.extractor = ExtractorOptionsFromInfo(map_view.extractor);
+  LocalizerOptions tracker;
+  tracker.extractor = TrackerExtractorOptions(map_view.extractor);
+  ASSERT_EQ(tracker.extractor.sextant_sift.first_octave, 0);
+  Localizer at_map_octave(doubled_map, offline), at_full_resolution(doubled_map, tracker);
+  const LocalizationResult a = at_map_octave.Localize(image, query.camera);
+  const LocalizationResult b = at_full_resolution.Localize(image, query.camera);
+  ASSERT_EQ(a.pose.verdict, PoseVerdict::kOk) << a.failure;
+  ASSERT_EQ(b.pose.verdict, PoseVerdict::kOk) << b.failure;
+  EXPECT_LT(ComparePoses(a.pose.cam_from_world, query.cam_from_world).rotation_deg, 0.05);
+  EXPECT_LT(ComparePoses(b.pose.cam_from_world, query.cam_from_world).rotation_deg, 0.05);
+  // The doubled image finds the map's fine keypoints that full resolution cannot.
+  EXPECT_GT(a.keypoints, 2 * b.keypoints);
+  EXPECT_GT(a.pose.num_inliers, b.pose.num_inliers);
+
+  // Another contrast is another extractor, first octave or not.
+  LocalizerOptions other = tracker;
+  other.extractor.contrast_threshold = 0.04;
+  EXPECT_THROW(Localizer(doubled_map, other), InputError);
+}
+
 TEST(LocalizerTest, AMapOfAnotherExtractorIsRefused) {
   auto map = std::make_shared<KeypointMap>();
   map->extractor = {"opencv-sift", "4.6.0", "layers=3;descriptor=rootsift"};

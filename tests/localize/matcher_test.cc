@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "sextant/core/error.h"
@@ -219,6 +220,54 @@ TEST(MatcherTest, GuidedMatchingInALargeMapProjectsOnlyTheNearestViewsKeypoints)
   }
 }
 
+TEST(MatcherTest, GuidedMatchingComparesOnlyKeypointsOfThePredictedSize) {
+  const KeypointMap map = TwoRooms(200);  // observed at 4 px, 5 m away
+  const Camera camera = map.images[0].camera;
+  const Rigid3 view = map.images[0].cam_from_world;
+  MatcherOptions by_size, every_size;
+  every_size.guided_scale_factor = 0;
+  DescriptorMatcher sized(map, by_size), unsized(map, every_size);
+  sized.Reserve(1024, camera);
+  std::vector<Match2D3D> matches;
+  matches.reserve(1024);
+  Features query = Seen(map, view, camera);
+  sized.MatchGuided(query, camera, view, &matches);
+  const std::size_t at_their_size = matches.size();
+  EXPECT_GT(at_their_size, 180u);
+  // The same keypoints at 3 px and 7 px: within a factor of 2 of the predicted 4 px.
+  for (Keypoint& k : query.keypoints) k.scale = 3;
+  sized.MatchGuided(query, camera, view, &matches);
+  EXPECT_EQ(matches.size(), at_their_size);
+  for (Keypoint& k : query.keypoints) k.scale = 7;
+  sized.MatchGuided(query, camera, view, &matches);
+  EXPECT_EQ(matches.size(), at_their_size);
+  // Five times as large: no observed row is of that size, and none is compared,
+  // allocation-free. The keypoint that no view observed (size unknown) is still compared.
+  const std::uint32_t unobserved = 2 * 200;
+  const auto only_unobserved = [&] {
+    return std::all_of(matches.begin(), matches.end(),
+                       [&](const Match2D3D& m) { return m.keypoint == unobserved; });
+  };
+  for (Keypoint& k : query.keypoints) k.scale = 20;
+  const testing::ThreadAllocations allocations;
+  sized.MatchGuided(query, camera, view, &matches);
+  EXPECT_EQ(allocations.count(), 0u);
+  EXPECT_LE(matches.size(), 1u);
+  EXPECT_TRUE(only_unobserved());
+  unsized.MatchGuided(query, camera, view, &matches);
+  EXPECT_EQ(matches.size(), at_their_size);
+  // Seen from twice as far, the 4 px training keypoints predict 2 px: 4 px is still in, 10 not.
+  const Rigid3 farther{view.rotation, view.translation + Eigen::Vector3d(0, 0, 5)};
+  Features far_query = Seen(map, farther, camera);
+  ASSERT_GT(far_query.size(), 100u);
+  sized.MatchGuided(far_query, camera, farther, &matches);
+  EXPECT_GT(matches.size(), far_query.size() * 9 / 10);
+  for (Keypoint& k : far_query.keypoints) k.scale = 10;
+  sized.MatchGuided(far_query, camera, farther, &matches);
+  EXPECT_LE(matches.size(), 1u);
+  EXPECT_TRUE(only_unobserved());
+}
+
 TEST(MatcherTest, TheMapsStoredForestIsSearchedWhenItFitsTheOptions) {
   std::mt19937 rng(4);
   const auto rows = RandomKeypoints(1000, rng);
@@ -247,6 +296,11 @@ TEST(MatcherTest, OptionsAreChecked) {
   MatcherOptions o;
   o.ratio = 0;
   EXPECT_THROW(o.Check(), InputError);
+  o = {};
+  o.guided_scale_factor = 0.5;
+  EXPECT_THROW(o.Check(), InputError);
+  o.guided_scale_factor = 0;
+  EXPECT_NO_THROW(o.Check());
 }
 
 }  // namespace

@@ -21,6 +21,7 @@ TEST(MapBuildDefaults, TheRealTimeExtractorWithItsOwnContrast) {
   const ExtractorOptions e = DefaultMapExtractorOptions();
   EXPECT_EQ(e.implementation, kDefaultMapExtractor);
   EXPECT_EQ(e.contrast_threshold, kDefaultMapSextantSiftContrast);
+  EXPECT_EQ(e.sextant_sift.first_octave, kDefaultMapFirstOctave);
   EXPECT_NO_THROW(e.Check());
   // The extractor registry knows the default by that name.
   EXPECT_EQ(CreateFeatureExtractor(e)->Info().name, kDefaultMapExtractor);

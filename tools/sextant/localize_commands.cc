@@ -62,6 +62,7 @@ nlohmann::json PoseJson(const Rigid3& pose) {
 struct LocateArguments {
   std::string map, images, intrinsics, out, json;
   bool rootsift = false, no_rematch = false;
+  std::optional<int> first_octave;
 };
 
 void AddLocateOptions(CLI::App* locate, LocateArguments* args) {
@@ -76,11 +77,17 @@ void AddLocateOptions(CLI::App* locate, LocateArguments* args) {
   locate->add_flag("--rootsift", args->rootsift, "the map holds RootSIFT descriptors");
   locate->add_flag("--no-rematch", args->no_rematch,
                    "no re-matching with the found pose (to measure what it brings)");
+  locate
+      ->add_option("--first-octave", args->first_octave,
+                   "sextant-sift: the query's first octave (default: the map's; 0 extracts as "
+                   "sextantd does against a map built at -1)")
+      ->check(CLI::Range(-1, 1));
 }
 
 LocalizerOptions LocateOptions(const KeypointMap& map, const LocateArguments& args) {
   LocalizerOptions options;
   options.extractor = ExtractorOptionsFromInfo(map.extractor);  // what the map was built with
+  if (args.first_octave) options.extractor.sextant_sift.first_octave = *args.first_octave;
   if (args.rootsift) options.extractor.normalization = DescriptorNormalization::kRootSift;
   options.rematch = !args.no_rematch;
   return options;

@@ -44,7 +44,8 @@ std::vector<std::string> ParseNameList(const std::string& value) {
 
 struct BuildArguments {
   std::string sfm, images, out, ply, report, exclude, normals = "pca", duplicates, aggregate;
-  bool paper = false, rootsift = false, no_culling = false, no_progress = false;
+  bool paper = false, rootsift = false, no_culling = false, no_progress = false,
+       refine_points = false;
   MapBuilderOptions builder;
   ExtractorOptions extractor = DefaultMapExtractorOptions();
   // The options whose presence matters: given ones win over --paper's values and the defaults.
@@ -89,6 +90,8 @@ void AddBuildOptions(CLI::App* build, BuildArguments* args) {
                    "renormalized-mean, medoid")
       ->check(CLI::IsMember({"mean", "renormalized-mean", "medoid", "all"}));
   build->add_flag("--rootsift", args->rootsift, "RootSIFT descriptors");
+  build->add_flag("--refine-points", args->refine_points,
+                  "re-triangulate each kept point from the extractor's own keypoints of it");
   build
       ->add_option("--extractor", extractor->implementation,
                    "sextant-sift (default: ~8x faster than OpenCV's at 640x480, for real-time "
@@ -96,8 +99,9 @@ void AddBuildOptions(CLI::App* build, BuildArguments* args) {
       ->check(CLI::IsMember(std::vector<std::string>{kOpenCvSiftName, kSextantSiftName}));
   build
       ->add_option("--first-octave", extractor->sextant_sift.first_octave,
-                   "sextant-sift: 0 starts at full resolution (default), -1 doubles the image, "
-                   "1 halves it (1280x720 and larger frames in real time)")
+                   "sextant-sift: 0 starts at full resolution (default), -1 doubles the image "
+                   "(locate then doubles its queries; sextantd still tracks at 0), 1 halves it "
+                   "(1280x720 and larger frames in real time)")
       ->check(CLI::Range(-1, 1));
   args->contrast =
       build
@@ -140,6 +144,7 @@ MapBuilderOptions BuilderOptionsFrom(const BuildArguments& args) {
     }
   }
   o.back_face_culling = !args.no_culling;
+  if (args.refine_points) o.refine_points = true;
   o.show_progress = !args.no_progress;
   o.collect_report = !args.report.empty();
   if (!args.exclude.empty()) o.exclude_images = ParseNameList(args.exclude);

@@ -125,6 +125,36 @@ ExtractorOptions ExtractorOptionsFromInfo(const ExtractorInfo& info) {
   return options;
 }
 
+namespace {
+
+// The settings without sextant-sift's first octave.
+std::string SettingsBesideFirstOctave(const std::string& settings) {
+  std::string kept;
+  std::size_t start = 0;
+  while (start <= settings.size()) {
+    std::size_t end = settings.find(';', start);
+    if (end == std::string::npos) end = settings.size();
+    const std::string item = settings.substr(start, end - start);
+    if (item.rfind("first_octave=", 0) != 0) kept += item + ";";
+    start = end + 1;
+  }
+  return kept;
+}
+
+}  // namespace
+
+bool DescriptorsComparable(const ExtractorInfo& map, const ExtractorInfo& query) {
+  if (map == query) return true;
+  return map.name == kSextantSiftName && query.name == map.name && query.version == map.version &&
+         SettingsBesideFirstOctave(map.settings) == SettingsBesideFirstOctave(query.settings);
+}
+
+ExtractorOptions TrackerExtractorOptions(const ExtractorInfo& map) {
+  ExtractorOptions options = ExtractorOptionsFromInfo(map);
+  options.sextant_sift.first_octave = std::max(options.sextant_sift.first_octave, 0);
+  return options;
+}
+
 std::unique_ptr<FeatureExtractor> CreateFeatureExtractor(const ExtractorOptions& options) {
   options.Check();
   if (options.implementation == kSextantSiftName) {

@@ -45,7 +45,7 @@ Localizer::Localizer(std::shared_ptr<const KeypointMap> map, const LocalizerOpti
       matcher_(*map_, options.matcher),
       estimator_(PoseOptionsForMap(options, *map_), 1 << 14) {
   const ExtractorInfo mine = extractor_->Info();
-  if (!(map_->extractor == mine)) {
+  if (!DescriptorsComparable(map_->extractor, mine)) {
     throw InputError(fmt::format("the map was built with {} but this localizer extracts {}",
                                  map_->extractor.ToString(), mine.ToString()));
   }

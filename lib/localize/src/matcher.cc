@@ -27,6 +27,10 @@ void MatcherOptions::Check() const {
   if (!(rematch_ratio > 0 && rematch_ratio <= 1)) {
     fail(fmt::format("rematch_ratio must be in (0, 1], got {}", rematch_ratio));
   }
+  if (!(guided_scale_factor == 0 || (guided_scale_factor >= 1 && guided_scale_factor <= 100))) {
+    fail(fmt::format("guided_scale_factor must be 0 (off) or in [1, 100], got {}",
+                     guided_scale_factor));
+  }
   if (guided_max_keypoints > (std::size_t{1} << 26)) {
     fail(fmt::format("guided_max_keypoints must be at most {}, got {}", std::size_t{1} << 26,
                      guided_max_keypoints));
@@ -58,6 +62,27 @@ DescriptorMatcher::DescriptorMatcher(const KeypointMap& map, const MatcherOption
   }
   local_map_ = std::make_unique<LocalMap>(map, options_.guided_max_keypoints);
   if (local_map_->active()) local_keypoints_.reserve(options_.guided_max_keypoints);
+  // Each row's size in the world, where the rows are the observations' own (every view's
+  // descriptor, aggregation "all"): one row per observation, in the same order.
+  row_world_size_.assign(map.num_descriptors(), 0.0f);
+  if (options_.guided_scale_factor > 0 && map.observation_offsets.size() == map.size() + 1) {
+    for (std::size_t i = 0; i < map.size(); ++i) {
+      const std::uint32_t rows = map.descriptor_offsets[i + 1] - map.descriptor_offsets[i];
+      const std::uint32_t views = map.observation_offsets[i + 1] - map.observation_offsets[i];
+      if (rows != views) continue;
+      for (std::uint32_t k = 0; k < rows; ++k) {
+        const KeypointObservation& o = map.observations[map.observation_offsets[i] + k];
+        if (o.image_index >= map.images.size() || !(o.scale > 0)) continue;
+        const TrainingImage& view = map.images[o.image_index];
+        // Distances rather than depths, so that fisheye views beyond 90 degrees count too.
+        const double depth = (view.cam_from_world * map.positions[i]).norm();
+        if (depth > 0 && view.camera.fx > 0) {
+          row_world_size_[map.descriptor_offsets[i] + k] =
+              static_cast<float>(o.scale * depth / view.camera.fx);
+        }
+      }
+    }
+  }
 }
 
 DescriptorMatcher::~DescriptorMatcher() = default;
@@ -167,18 +192,42 @@ void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
 
   const float ratio2 = static_cast<float>(ratio * ratio);
   const CameraDomain& domain = domain_.Of(camera);
+  // The query's smallest keypoint: a map row predicted smaller than this over the factor cannot
+  // be among them.
+  const float factor = static_cast<float>(options_.guided_scale_factor);
+  float smallest = std::numeric_limits<float>::infinity();
+  if (factor > 0) {
+    for (const Keypoint& k : query.keypoints) smallest = std::min(smallest, k.scale);
+  }
+  const float focal = static_cast<float>(camera.fx);
   auto consider = [&](std::uint32_t i) {
+    const Eigen::Vector3d in_camera = predicted * map_.positions[i];
     Eigen::Vector2d uv;
-    if (!camera.Project(predicted * map_.positions[i], domain, &uv)) return;
+    if (!camera.Project(in_camera, domain, &uv)) return;
     if (uv.x() < -window || uv.y() < -window || uv.x() > camera.width + window ||
         uv.y() > camera.height + window) {
       return;
+    }
+    // Predicted size = world size x size_per_world; rows of unknown size (0) always compare.
+    const float size_per_world = focal / static_cast<float>(std::max(in_camera.norm(), 1e-9));
+    const std::uint32_t first = map_.descriptor_offsets[i], last = map_.descriptor_offsets[i + 1];
+    if (factor > 0) {
+      bool any = false;
+      for (std::uint32_t d = first; d < last && !any; ++d) {
+        any = !(row_world_size_[d] > 0) || row_world_size_[d] * size_per_world * factor >= smallest;
+      }
+      if (!any) return;
     }
     std::int32_t best = std::numeric_limits<std::int32_t>::max(), second = best;
     std::uint32_t best_query = 0;
     query_grid_.ForEachWithin(uv.x(), uv.y(), window, [&](std::uint32_t q, double) {
       const std::uint8_t* a = query.descriptors.data() + q * kDescriptorSize;
-      for (std::uint32_t d = map_.descriptor_offsets[i]; d < map_.descriptor_offsets[i + 1]; ++d) {
+      const float size = query.keypoints[q].scale;
+      for (std::uint32_t d = first; d < last; ++d) {
+        if (factor > 0 && row_world_size_[d] > 0) {
+          const float predicted_size = row_world_size_[d] * size_per_world;
+          if (size > factor * predicted_size || predicted_size > factor * size) continue;
+        }
         const std::int32_t d2 = SquaredDistance(a, map_.descriptors.data() + d * kDescriptorSize);
         if (d2 < best) {
           if (q != best_query) second = best;

@@ -10,6 +10,7 @@
 #include <set>
 
 #include "descriptor_aggregation.h"
+#include "point_refinement.h"
 #include "sextant/core/error.h"
 #include "sextant/core/parallel.h"
 #include "sextant/image/gray_decoder.h"
@@ -42,6 +43,8 @@ nlohmann::json OptionsJson(const MapBuilderOptions& o, double th_d_floor, const 
       {"duplicates", o.duplicates == DuplicateRule::kLiteral ? "literal" : "merge-same-position"},
       {"occlusion_test", o.occlusion_test},
       {"aggregation", DescriptorAggregationName(o.aggregation)},
+      {"refine_points", o.refine_points},
+      {"refine_min_angle_deg", o.refine_min_angle_deg},
       {"exclude_images", o.exclude_images},
       {"normals", NormalSourceName(rec.normal_source)},
       {"source", rec.source},
@@ -237,7 +240,12 @@ void AssembleMap(const Reconstruction& rec, const TrainingSet& training,
     std::vector<KeypointObservation> observations;
     ChooseConsistentCandidates(counts.views_of[i], &rows, &observations);
     const std::vector<std::uint8_t> descriptor = AggregateDescriptors(rows, options.aggregation);
-    map->positions.push_back(points.positions[i]);
+    map->positions.push_back(
+        options.refine_points
+            ? RefineToObservations(points.positions[i], observations, map->images,
+                                   {.min_triangulation_angle_deg = options.refine_min_angle_deg,
+                                    .max_error_px = options.th_d})
+            : points.positions[i]);
     map->normals.push_back(points.normals.empty() ? Eigen::Vector3f::Zero().eval()
                                                   : points.normals[i].cast<float>().eval());
     map->num_visible.push_back(n_i1);

@@ -58,6 +58,7 @@ ExtractorOptions DefaultMapExtractorOptions() {
   ExtractorOptions o;
   o.implementation = kDefaultMapExtractor;
   o.contrast_threshold = DefaultMapContrastThreshold(o.implementation);
+  o.sextant_sift.first_octave = kDefaultMapFirstOctave;
   return o;
 }
 

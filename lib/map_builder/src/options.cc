@@ -39,6 +39,9 @@ void MapBuilderOptions::Check() const {
     if (!(r > 0 && r < 1000)) fail("report_radii must be in (0, 1000) px");
   }
   if (num_threads < 0) fail("num_threads must be >= 0");
+  if (!(refine_min_angle_deg >= 0 && refine_min_angle_deg < 90)) {
+    fail(fmt::format("refine_min_angle_deg must be in [0, 90), got {}", refine_min_angle_deg));
+  }
 }
 
 MapBuilderOptions MapBuilderOptions::Paper() {

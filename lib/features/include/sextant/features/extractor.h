@@ -49,6 +49,17 @@ std::unique_ptr<FeatureExtractor> CreateFeatureExtractor(const ExtractorOptions&
 // the setting when the identity cannot be reproduced (an unknown extractor or key).
 ExtractorOptions ExtractorOptionsFromInfo(const ExtractorInfo& info);
 
+// Whether descriptors of `query` compare with those of a map built by `map`: the same
+// extractor, version and settings, except that sextant-sift's first octave may differ. The
+// octaves both pyramids have describe a keypoint alike; a map built on the doubled image (-1)
+// also holds the finer keypoints, which only a query that doubles its image finds
+// (docs/features.md, "A map for both").
+bool DescriptorsComparable(const ExtractorInfo& map, const ExtractorInfo& query);
+
+// What a real-time tracker extracts against a map built by `map`: the same extractor, but never
+// on the doubled image (a first octave of at least 0), which costs four times as much per frame.
+ExtractorOptions TrackerExtractorOptions(const ExtractorInfo& map);
+
 // RootSIFT from a SIFT descriptor, both as bytes (scaled so that the L2 norm is about 512, like
 // OpenCV's SIFT bytes).
 void RootSiftFromSift(const std::uint8_t* sift, std::uint8_t* root_sift);

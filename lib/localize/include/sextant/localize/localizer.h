@@ -21,7 +21,9 @@
 namespace sextant {
 
 struct LocalizerOptions {
-  ExtractorOptions extractor;  // must describe the extractor the map was built with
+  // The map's extractor (ExtractorOptionsFromInfo), or one whose descriptors compare with it
+  // (DescriptorsComparable: a tracker at first octave 0 against a map built at -1).
+  ExtractorOptions extractor;
   MatcherOptions matcher;
   PoseEstimationOptions pose;
   // After a pose is found, re-match near the map's projections by that pose
@@ -59,8 +61,8 @@ struct LocalizationResult {
 
 class Localizer {
  public:
-  // Throws InputError when the map's extractor differs from options.extractor's: descriptors
-  // of different extractors are not comparable.
+  // Throws InputError when the map's extractor differs from options.extractor's beyond
+  // DescriptorsComparable: descriptors of different extractors do not compare.
   Localizer(std::shared_ptr<const KeypointMap> map, const LocalizerOptions& options);
 
   // With a predicted pose (the last one, or a constant-velocity prediction), matching is guided

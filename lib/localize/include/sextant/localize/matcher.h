@@ -40,6 +40,12 @@ struct MatcherOptions {
   // Guided matching in a map larger than this projects only this many keypoints: those seen by
   // the training views nearest to the predicted pose (0: always every keypoint).
   std::size_t guided_max_keypoints = 10000;
+  // Guided matching and re-matching compare a map descriptor with a query keypoint only when the
+  // keypoint's size is within this factor of the size the predicted pose gives the training
+  // view's keypoint (its size there times its distance there over its distance now). The fine
+  // keypoints of a map built on the doubled image then cost nothing to a tracker at full
+  // resolution, which cannot see them (docs/localization.md). 0: every descriptor is compared.
+  double guided_scale_factor = 2.0;
 
   void Check() const;  // throws InputError naming the field
 };
@@ -98,6 +104,11 @@ class DescriptorMatcher {
   std::vector<std::uint32_t> claim_keypoint_;
   std::unique_ptr<LocalMap> local_map_;
   std::vector<std::uint32_t> local_keypoints_;
+  // Per descriptor row: its training keypoint's size times its depth in that view over the
+  // view's focal length (the size in world units); 0 where unknown (rows that are not one
+  // view's, as a mean). The predicted size in a query is this times its focal length over its
+  // depth.
+  std::vector<float> row_world_size_;
   std::size_t guided_projected_ = 0;
   CameraDomainCache domain_;
 };

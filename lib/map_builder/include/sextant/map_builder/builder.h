@@ -55,6 +55,11 @@ struct MapBuilderOptions {
   // kitchen video the held-out registration went from 84 to 100 of 100 (docs/map-builder.md),
   // while the stills did not change.
   DescriptorAggregation aggregation = DescriptorAggregation::kAll;
+  // Beyond the paper: each kept point is re-triangulated from the extractor's own keypoints of
+  // it (the ones its descriptors come from), when they see it from at least
+  // refine_min_angle_deg apart and all fit within th_d (docs/map-builder.md).
+  bool refine_points = false;
+  double refine_min_angle_deg = 1.5;
   // Training images left out (names as in the model); their observations leave the tracks, and
   // points that fewer than two remaining images observed, or that none sees, are dropped.
   std::vector<std::string> exclude_images;

@@ -17,6 +17,11 @@ namespace sextant {
 // every shared scene (docs/map-builder.md).
 inline constexpr const char* kDefaultMapExtractor = kSextantSiftName;
 inline constexpr double kDefaultMapSextantSiftContrast = 0.02;
+// ... at full resolution. `--first-octave -1` builds on the doubled image: the map then holds the
+// fine keypoints too, which `sextant locate` finds in stills at the same octave (more accurate
+// on stills and thin training sets), while sextantd still extracts its frames at 0
+// (TrackerExtractorOptions), at a cost in locate time measured in docs/map-builder.md.
+inline constexpr int kDefaultMapFirstOctave = 0;
 
 // The contrast threshold a map build uses with `implementation` when none is given: the one
 // above for the default extractor, the extractor's own default otherwise.
