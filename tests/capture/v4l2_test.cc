@@ -211,17 +211,25 @@ TEST(V4l2StreamTest, PacedAtTheNegotiatedRate) {
   FrameStamp stamp, first;
   const auto before = std::chrono::steady_clock::now();
   ASSERT_EQ(ReadFrame(camera.source.get(), &gray, &first), ReadStatus::kFrame);
+  std::uint64_t last = first.sequence;
   for (int i = 1; i < 30; ++i) {
     ASSERT_EQ(ReadFrame(camera.source.get(), &gray, &stamp), ReadStatus::kFrame);
-    EXPECT_EQ(stamp.sequence, static_cast<std::uint64_t>(i));
-    // The driver's stamps (microseconds): 10 ms apart.
+    // A reader slowed down (qemu, a loaded machine) loses frames as with a real camera, so the
+    // sequence may skip; the driver's stamps (microseconds) stay 10 ms per sequence number.
+    EXPECT_GT(stamp.sequence, last);
+    last = stamp.sequence;
     EXPECT_NEAR(static_cast<double>(stamp.capture_monotonic_ns - first.capture_monotonic_ns),
-                i * 10e6, 1e3);
+                static_cast<double>(stamp.sequence - first.sequence) * 10e6, 1e3);
   }
+  // Frames come no faster than the rate, and not much slower. The first frame may have waited in
+  // one of the ring's 4 buffers before the clock started; the reader is at most those buffers
+  // behind the camera at the end, plus scheduling slack.
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - before).count();
-  EXPECT_GT(seconds, 0.27);
-  EXPECT_LT(seconds, 0.45);
+  const double camera_seconds = static_cast<double>(last - first.sequence) * 0.01;
+  EXPECT_GE(last - first.sequence, 29u);
+  EXPECT_GT(seconds, camera_seconds - 0.04);
+  EXPECT_LT(seconds, camera_seconds + 0.15);
 }
 
 TEST(V4l2StreamTest, ALateReaderLosesFramesLikeARealCamera) {
