@@ -21,6 +21,7 @@
 #include "sextant/dds/participant.h"
 #include "sextant/dds/publisher.h"
 #include "sextant/dds/topics.h"
+#include "sextant/features/extractor.h"
 #include "sextant/localize/frame_camera.h"
 #include "source.h"
 #include "stall_hook.h"
@@ -381,7 +382,9 @@ class Daemon {
           cameras_[i]->MakePipeline(map, std::move(result.localizers[i]), result.cameras[i]));
     }
     if (config_.rig) MakeRig(map, locates);
-    swapper_ = std::make_unique<MapSwapper>(result, std::move(locates));
+    swapper_ = std::make_unique<MapSwapper>(
+        result, CreateFeatureExtractor(LocalizerOptionsFor(config_, map).extractor)->Info(),
+        std::move(locates));
     phase_ = Phase::kWaitingForReaders;
     readers_deadline_ =
         Clock::now() + std::chrono::duration_cast<Clock::duration>(

@@ -3,19 +3,23 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "sextant/features/extractor.h"
+
 namespace sextant::daemon {
-MapSwapper::MapSwapper(const MapLoader::Result& first, std::vector<LocateStage*> locates)
+MapSwapper::MapSwapper(const MapLoader::Result& first, ExtractorInfo extracting,
+                       std::vector<LocateStage*> locates)
     : locates_(std::move(locates)),
-      extractor_(first.loaded.map->extractor),
+      extracting_(std::move(extracting)),
       cameras_(first.cameras),
       map_id_(first.loaded.id) {}
 
 std::string MapSwapper::Offer(MapLoader::Result result) {
   std::string refusal = result.error;
-  if (refusal.empty() && !(result.loaded.map->extractor == extractor_)) {
-    // The extract stage keeps its extractor: descriptors of another one do not compare.
+  if (refusal.empty() && !DescriptorsComparable(result.loaded.map->extractor, extracting_)) {
+    // The extract stages keep their extractor: descriptors of another one do not compare. A
+    // map rebuilt on the doubled image (or back) does.
     refusal = fmt::format("the map was built with {} but sextantd extracts {}; restart it",
-                          result.loaded.map->extractor.ToString(), extractor_.ToString());
+                          result.loaded.map->extractor.ToString(), extracting_.ToString());
   }
   if (refusal.empty() && !(result.cameras == cameras_)) {
     refusal = "the map's training camera differs from the one in use; restart sextantd";

@@ -4,6 +4,7 @@
 #include <set>
 
 #include "daemon_fixture.h"
+#include "sextant/map/map_file.h"
 #include "sextant/testing/data.h"
 #include "sextant/testing/time_scale.h"
 
@@ -133,19 +134,35 @@ TEST_F(DaemonTest, SigtermStopsCleanlyWithinASecond) {
   }
 }
 
-// SIGHUP mid-stream: a good map is swapped in, a corrupt and a truncated one are refused, and
-// no frame is lost either way.
+// The desk's map with its extractor's settings edited: another first octave or contrast.
+void RewriteSetting(const std::filesystem::path& path, const std::string& from,
+                    const std::string& to) {
+  KeypointMap map = ReadMap(path);
+  const std::size_t at = map.extractor.settings.find(from);
+  ASSERT_NE(at, std::string::npos) << map.extractor.settings;
+  map.extractor.settings.replace(at, from.size(), to);
+  WriteMap(map, path);
+}
+
+// SIGHUP mid-stream: a map that compares with what the daemon extracts is swapped in (one built
+// on the doubled image, which the tracker queries at octave 0); one of another contrast, a
+// corrupt and a truncated one are refused, and no frame is lost either way.
 TEST_F(DaemonTest, SighupReloadsTheMapWithoutLosingFrames) {
   Subscribe(143, "reloader");
+  const std::string good = testing::ReadFile(map_);
   auto daemon = Start(WriteConfig(143, "reloader", false));
   ASSERT_TRUE(WaitFor([&] { return received_.pose_count() >= 10; }, 30s)) << daemon->Log();
-  daemon->Signal(SIGHUP);  // the same map again: accepted
+  RewriteSetting(map_, "first_octave=0;", "first_octave=-1;");
+  daemon->Signal(SIGHUP);
   ASSERT_TRUE(WaitFor([&] { return received_.HasStatus("ok", "map reloaded"); }, 5s))
       << daemon->Log();
-  const std::string good = testing::ReadFile(map_);
+  RewriteSetting(map_, "contrast=0.02;", "contrast=0.03;");
+  daemon->Signal(SIGHUP);
+  ASSERT_TRUE(WaitFor([&] { return received_.HasStatus("ok", "restart it"); }, 5s))
+      << daemon->Log();
   std::ofstream(map_, std::ios::binary | std::ios::trunc) << good.substr(0, good.size() / 2);
   daemon->Signal(SIGHUP);
-  ASSERT_TRUE(WaitFor([&] { return received_.HasStatus("ok", "refused"); }, 5s)) << daemon->Log();
+  ASSERT_TRUE(WaitFor([&] { return received_.HasStatus("ok", "truncated"); }, 5s)) << daemon->Log();
   std::ofstream(map_, std::ios::binary | std::ios::trunc) << "not a map at all";
   daemon->Signal(SIGHUP);
   const std::optional<int> code = daemon->Wait(60s);
