@@ -95,7 +95,8 @@ matcher:
   index: auto              # auto, exact or kdtree (global matching, when tracking is lost)
   ratio: 0.8               # Lowe's ratio test
   mutual: false
-  guided_window_px: 20     # while tracking: search radius around each predicted projection
+  guided_window_px: 30     # while tracking: search radius around each predicted projection
+  guided_ratio: 0.9        # while tracking: the ratio test among the window's candidates
   guided_max_keypoints: 10000  # while tracking a larger map: only the keypoints of the nearest
                                # training views (0: every keypoint, every frame)
   guided_scale_factor: 2   # while tracking: compare keypoints within this factor of the size
@@ -114,11 +115,15 @@ pose:
   min_inliers_weak: 12     # verdict weak: this many; fewer is lost
   max_rms_ok_px: 2.0       # at least; raised to rms_ok_per_map_error x the map's own error
   rms_ok_per_map_error: 1.5 # level (`sextant map info`: keypoints against their observations)
+  guided_min_inlier_ratio: 0.25 # while tracking: RANSAC gives up on guided matches with fewer
+                           # inliers than this share (585 hypotheses), then the whole map
 
 tracking:
   constant_velocity: true  # predict the next pose from the last two (else: the last pose)
   max_prediction_gap_s: 0.5
   initial_pose_window_px: 80  # guided search radius around an initial pose (rt/initialpose)
+  recovery_window_px: 60   # after lost frames: guided search radius around the track's
+                           # extrapolation, then the whole map on the same frame (0: whole map)
 
 pipeline:
   drop_policy: auto        # newest_wins (real time: a late stage skips to the newest frame,

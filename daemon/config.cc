@@ -226,7 +226,7 @@ void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l,
   }
   if (const YAML::Node m = r.Section(root, "matcher", ""); m) {
     r.Keys(m, "matcher",
-           {"index", "ratio", "mutual", "guided_window_px", "guided_max_keypoints",
+           {"index", "ratio", "mutual", "guided_window_px", "guided_ratio", "guided_max_keypoints",
             "guided_scale_factor", "kd_trees", "kd_checks"});
     r.Choice(m, "index", "matcher", &l->matcher.index,
              {{"auto", MatcherIndex::kAuto},
@@ -235,6 +235,7 @@ void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l,
     r.Get(m, "ratio", "matcher", &l->matcher.ratio);
     r.Get(m, "mutual", "matcher", &l->matcher.mutual);
     r.Get(m, "guided_window_px", "matcher", &l->matcher.guided_window_px);
+    r.Get(m, "guided_ratio", "matcher", &l->matcher.guided_ratio);
     r.Get(m, "guided_scale_factor", "matcher", &l->matcher.guided_scale_factor);
     r.Get(m, "kd_trees", "matcher", &l->matcher.kd_trees);
     r.Get(m, "kd_checks", "matcher", &l->matcher.kd_checks);
@@ -251,7 +252,7 @@ void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l,
     r.Keys(p, "pose",
            {"max_error_px", "confidence", "min_iterations", "max_iterations", "robust_scale_px",
             "refinement_iterations", "min_inliers_ok", "min_inliers_weak", "max_rms_ok_px",
-            "rms_ok_per_map_error"});
+            "rms_ok_per_map_error", "guided_min_inlier_ratio"});
     r.Get(p, "max_error_px", "pose", &l->pose.max_error_px);
     r.Get(p, "confidence", "pose", &l->pose.confidence);
     r.Get(p, "min_iterations", "pose", &l->pose.min_iterations);
@@ -262,6 +263,7 @@ void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l,
     r.Get(p, "min_inliers_weak", "pose", &l->pose.min_inliers_weak);
     r.Get(p, "max_rms_ok_px", "pose", &l->pose.max_rms_ok_px);
     r.Get(p, "rms_ok_per_map_error", "pose", &l->pose.rms_ok_per_map_error);
+    r.Get(p, "guided_min_inlier_ratio", "pose", &l->pose.guided_min_inlier_ratio);
     r.Checked(p, "pose", [&] { l->pose.Check(); });
   }
 }
@@ -623,10 +625,12 @@ DaemonConfig ParseConfig(const std::string& text, const std::filesystem::path& f
     ReadLocalizer(r, root, &c.localizer, &c.extractor_from_map, &c.first_octave_given);
     if (const YAML::Node t = r.Section(root, "tracking", ""); t) {
       r.Keys(t, "tracking",
-             {"constant_velocity", "max_prediction_gap_s", "initial_pose_window_px"});
+             {"constant_velocity", "max_prediction_gap_s", "initial_pose_window_px",
+              "recovery_window_px"});
       r.Get(t, "constant_velocity", "tracking", &c.tracking.constant_velocity);
       r.Get(t, "max_prediction_gap_s", "tracking", &c.tracking.max_prediction_gap_s);
       r.Get(t, "initial_pose_window_px", "tracking", &c.tracking.initial_pose_window_px);
+      r.Get(t, "recovery_window_px", "tracking", &c.tracking.recovery_window_px);
       r.Checked(t, "tracking", [&] { c.tracking.Check(); });
     }
     if (const YAML::Node p = r.Section(root, "pipeline", ""); p) {

@@ -45,6 +45,7 @@
 #include "sextant/core/statistics.h"
 #include "sextant/dds/participant.h"
 #include "sextant/evaluation/tum_trajectory.h"
+#include "sextant/experiment/run_plots.h"
 #include "sextant/map/map_file.h"
 #include "sextant/pipeline/pipeline.h"
 #include "sextant/plot/chart.h"
@@ -74,6 +75,8 @@ struct RunResult {
   // for locate (order restored), locate, waiting for publish.
   std::vector<double> wait_extract_ms, extract_ms, wait_locate_ms, locate_ms, wait_publish_ms;
   std::vector<double> matching_ms, pose_ms, keypoints, matches;  // inside locate
+  std::vector<RunFrame> timeline;  // each pose out at its video time: the tracking gaps
+  double longest_gap_s() const { return LongestTrackingGap(timeline).seconds; }
   double fps() const { return seconds > 0 ? static_cast<double>(published) / seconds : 0; }
 };
 
@@ -98,7 +101,8 @@ class RecordingSink : public PoseSink {
            frame.result.pose.cam_from_world,
            static_cast<double>(frame.times.publish_ns - frame.stamp.capture_monotonic_ns) * 1e-6,
            testing::AllocationCount(), frame.stamp.capture_monotonic_ns, frame.times,
-           frame.result.timings, frame.result.keypoints, frame.result.matches});
+           frame.result.timings, frame.result.keypoints, frame.result.matches,
+           frame.stamp.source_time_s});
     }
   }
   struct Record {
@@ -111,6 +115,7 @@ class RecordingSink : public PoseSink {
     StageTimes times;
     LocalizationTimings locate;
     int keypoints, matches;
+    double video_s;
   };
   const std::vector<Record>& records() const { return records_; }
 
@@ -166,6 +171,7 @@ RunResult ResultOf(const CameraRun& c, double seconds) {
     run.pose_ms.push_back(r.locate.pose_ms);
     run.keypoints.push_back(r.keypoints);
     run.matches.push_back(r.matches);
+    run.timeline.push_back({.time = r.video_s, .posed = r.tracked});
     if (!r.tracked) continue;
     ++run.tracked;
     Score(r.cam_from_world.Inverse(), r.sequence, *c.truth, &run);
@@ -258,6 +264,7 @@ RunResult RunOpenCvBaseline(const std::vector<cv::Mat>& frames, const KeypointMa
     ++run.published;
     run.latency_ms.push_back(
         std::chrono::duration<double, std::milli>(Clock::now() - frame_start).count());
+    run.timeline.push_back({.time = static_cast<double>(f) / 30, .posed = frame.tracked});
     if (!frame.tracked) continue;
     ++run.tracked;
     Score(bench::OpenCvBaseline::CamFromWorld(frame).Inverse(), f, truth, &run);
@@ -344,6 +351,7 @@ nlohmann::json Json(const RunResult& r, double baseline_fps) {
           {"frames", r.frames},
           {"published", r.published},
           {"tracked", r.tracked},
+          {"longest_gap_s", r.longest_gap_s()},
           {"dropped", r.dropped},
           {"dropped_at_stop", r.dropped_at_stop},
           {"seconds", r.seconds},
@@ -540,9 +548,9 @@ int Run(int argc, char** argv) {
   if (cameras > 1) std::filesystem::remove_all(parts_dir);
 
   fmt::print(
-      "\n| run | frames | poses | tracked | dropped (in flight at stop) | fps | x OpenCV | latency "
-      "p50 / p99 / max ms "
-      "| median err mm / deg | allocations / frame |\n|---|---|---|---|---|---|---|---|---|---|\n");
+      "\n| run | frames | poses | tracked | longest gap s | dropped (in flight at stop) | fps | x "
+      "OpenCV | latency p50 / p99 / max ms | median err mm / deg | allocations / frame "
+      "|\n|---|---|---|---|---|---|---|---|---|---|---|\n");
   nlohmann::json out = {{"frames", frames.size()},
                         {"max_features", localizer.extractor.max_features},
                         {"extractor_settings", map->extractor.settings},
@@ -555,12 +563,12 @@ int Run(int argc, char** argv) {
   for (const RunResult& run : runs) {
     const RunResult* r = &run;
     fmt::print(
-        "| {} | {} | {} | {} | {} ({}) | {:.1f} | {:.2f} | {:.1f} / {:.1f} / {:.1f} | {:.2f} / "
-        "{:.3f} | {} |\n",
-        r->name, r->frames, r->published, r->tracked, r->dropped, r->dropped_at_stop, r->fps(),
-        r->fps() / baseline.fps(), Percentile(r->latency_ms, 50), Percentile(r->latency_ms, 99),
-        Percentile(r->latency_ms, 100), Percentile(r->position_err_m, 50) * 1000,
-        Percentile(r->rotation_err_deg, 50),
+        "| {} | {} | {} | {} | {:.2f} | {} ({}) | {:.1f} | {:.2f} | {:.1f} / {:.1f} / {:.1f} | "
+        "{:.2f} / {:.3f} | {} |\n",
+        r->name, r->frames, r->published, r->tracked, r->longest_gap_s(), r->dropped,
+        r->dropped_at_stop, r->fps(), r->fps() / baseline.fps(), Percentile(r->latency_ms, 50),
+        Percentile(r->latency_ms, 99), Percentile(r->latency_ms, 100),
+        Percentile(r->position_err_m, 50) * 1000, Percentile(r->rotation_err_deg, 50),
         r->allocations_per_frame < 0 ? std::string("-")
                                      : fmt::format("{:.1f}", r->allocations_per_frame));
     out["runs"].push_back(Json(*r, baseline.fps()));

@@ -235,6 +235,12 @@ TEST(CliTest, EvalCountsFramesAndSurvivesGapsAndEmptyRuns) {
   EXPECT_EQ(e["queried"], 90);
   EXPECT_EQ(e["without_truth"].size(), 15u);
   EXPECT_LT(e["median_centre_m"].get<double>(), 1e-3);
+  // The last 30 frames lost: from the last pose (59/30 s) to the last frame (89/30 s).
+  EXPECT_NE(r.output.find("longest gap without a pose: 1.000 s (30 frame(s) lost"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NEAR(e["longest_gap"]["seconds"].get<double>(), 1.0, 1e-6);
+  EXPECT_EQ(e["longest_gap"]["lost"], 30);
   // Without --frames the truth's samples are no frame count: only the poses are counted.
   r = Sextant("eval --poses " + (dir / "poses.txt").string() + " --truth " +
               (dir / "groundtruth.txt").string());

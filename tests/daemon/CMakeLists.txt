@@ -24,6 +24,15 @@ add_test(NAME daemon/lens_scenes
 set_tests_properties(daemon/lens_scenes PROPERTIES FIXTURES_SETUP lens_scenes TIMEOUT 900
                      LABELS daemon)
 
+# A hand-held video of fast turns (up to about 275 deg/s) with motion blur, and its map, beside
+# the daemon's scene.
+get_filename_component(fast_turns_dir ${scene_dir}/../fast_turns ABSOLUTE)
+add_test(NAME daemon/fast_turn_scene
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/make_scene.sh ${scene_tool} ${fast_turns_dir}
+                 --train-views 16 --query-views 0 --video-seconds 8 --supersample 2 --motion-blur)
+set_tests_properties(daemon/fast_turn_scene PROPERTIES FIXTURES_SETUP fast_turn_scene
+                     TIMEOUT 900 LABELS daemon)
+
 # daemon_process_test(NAME SOURCE TIMEOUT DEPENDS... [NEEDS_DATA filter...] [FIXTURES name...]):
 # tests that run the real sextantd on the scene made by daemon/scene (and the FIXTURES'), one
 # case at a time (TIMEOUT seconds each).
@@ -85,6 +94,13 @@ target_link_libraries(test_daemon_lenses PRIVATE sextant::sfm)
 file(RELATIVE_PATH lenses_from_binary ${PROJECT_BINARY_DIR} ${lenses_dir})
 target_compile_definitions(test_daemon_lenses PRIVATE
                            SEXTANT_TEST_LENSES_FROM_BINARY="${lenses_from_binary}")
+
+# Fast turns with motion blur, paced, with the shipped config: 99 % tracked, no gap over 0.5 s.
+daemon_process_test(fast_turns fast_turns_test.cc 300 FIXTURES fast_turn_scene)
+target_link_libraries(test_daemon_fast_turns PRIVATE sextant::experiment)
+file(RELATIVE_PATH fast_turns_from_binary ${PROJECT_BINARY_DIR} ${fast_turns_dir})
+target_compile_definitions(test_daemon_fast_turns PRIVATE
+                           SEXTANT_TEST_FAST_TURNS_FROM_BINARY="${fast_turns_from_binary}")
 
 # As a ROS 2 node sees it: tf, diagnostics, map points and an initial pose, from a Cyclone peer.
 daemon_process_test(ros ros_test.cc 300 cyclone_ros_peer)

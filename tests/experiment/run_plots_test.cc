@@ -77,6 +77,32 @@ TEST(RunPlotsTest, ErrorsOverTimeLeaveGapsAtTheLostFrames) {
   EXPECT_DOUBLE_EQ(rotation.at("series").at(0).at("x").at(19).get<double>(), 1.9);
 }
 
+TEST(TrackingGapTest, TheLongestStretchWithoutAPose) {
+  std::vector<RunFrame> frames = CircleRun(20);  // 0.1 s apart, frames 5 and 6 lost
+  TrackingGap gap = LongestTrackingGap(frames);
+  EXPECT_NEAR(gap.seconds, 0.3, 1e-9);  // from frame 4 to frame 7
+  EXPECT_NEAR(gap.from, 0.4, 1e-9);
+  EXPECT_EQ(gap.lost, 2u);
+  // Lost at the start and at the end: counted from the first frame, to the last.
+  for (int i : {0, 1, 2, 3}) frames[static_cast<std::size_t>(i)].posed = false;
+  gap = LongestTrackingGap(frames);
+  EXPECT_NEAR(gap.seconds, 0.4, 1e-9);
+  EXPECT_EQ(gap.lost, 4u);
+  for (int i = 14; i < 20; ++i) frames[static_cast<std::size_t>(i)].posed = false;
+  gap = LongestTrackingGap(frames);
+  EXPECT_NEAR(gap.seconds, 0.6, 1e-9);  // frame 13 to 19
+  EXPECT_NEAR(gap.to, 1.9, 1e-9);
+  EXPECT_EQ(gap.lost, 6u);
+  // Every frame posed: the frame period. None: the whole run.
+  for (RunFrame& f : frames) f.posed = true;
+  EXPECT_NEAR(LongestTrackingGap(frames).seconds, 0.1, 1e-9);
+  EXPECT_EQ(LongestTrackingGap(frames).lost, 0u);
+  for (RunFrame& f : frames) f.posed = false;
+  EXPECT_NEAR(LongestTrackingGap(frames).seconds, 1.9, 1e-9);
+  EXPECT_EQ(LongestTrackingGap(frames).lost, 20u);
+  EXPECT_EQ(LongestTrackingGap({}).seconds, 0);
+}
+
 TEST(RunPlotsTest, ARunWithoutTruthIsAnErrorAndWritesNothing) {
   testing::ScratchDir dir;
   std::vector<RunFrame> frames = CircleRun(10);

@@ -132,6 +132,23 @@ TEST(AbsolutePoseTest, AllOutliersIsLost) {
   EXPECT_EQ(e.verdict, PoseVerdict::kLost);
 }
 
+// The guided attempt's cap: on matches that are all wrong (a prediction off after a jump) RANSAC
+// gives up after the hypotheses a quarter of inliers would need, instead of max_iterations; on
+// matches that are mostly right it finds the pose as before.
+TEST(AbsolutePoseTest, AMinimumInlierRatioCapsTheHypotheses) {
+  const Problem wrong = MakeProblem(300, 1.0, 0, 9);
+  AbsolutePoseEstimator estimator({}, 300);
+  PoseEstimate e;
+  EXPECT_FALSE(estimator.Estimate(wrong.observations, wrong.points, &e));
+  EXPECT_EQ(e.iterations, PoseEstimationOptions{}.max_iterations);
+  EXPECT_FALSE(estimator.Estimate(wrong.observations, wrong.points, &e, nullptr, 0.25));
+  EXPECT_EQ(e.iterations, 585);  // log(1 - 0.9999) / log(1 - 0.25^3)
+  const Problem good = MakeProblem(300, 0.6, 0.5, 4);
+  ASSERT_TRUE(estimator.Estimate(good.observations, good.points, &e, nullptr, 0.25));
+  EXPECT_THAT(e.cam_from_world, testing::IsNearPose(good.truth, 1e-2, 1e-2));
+  EXPECT_LE(e.iterations, 585);
+}
+
 TEST(AbsolutePoseTest, TooFewCorrespondencesIsLostNotAnError) {
   const Problem p = MakeProblem(3, 0, 0, 1);
   AbsolutePoseEstimator estimator({}, 3);
@@ -200,6 +217,9 @@ TEST(AbsolutePoseTest, AFisheyeBeyond180DegreesIsSolvedOnBearings) {
 TEST(AbsolutePoseTest, OptionsAreChecked) {
   PoseEstimationOptions o;
   o.confidence = 1;
+  EXPECT_THROW(o.Check(), InputError);
+  o = {};
+  o.guided_min_inlier_ratio = 1;
   EXPECT_THROW(o.Check(), InputError);
   o = {};
   o.min_inliers_ok = 5;

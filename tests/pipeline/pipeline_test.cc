@@ -399,12 +399,9 @@ TEST(LocateStage, SwapsFreeNothingAndANewerOfferReplacesAPendingOne) {
 }
 
 // A repeated structure: the same points twice, 20 m apart. Global matching finds two equal
-// candidates for every keypoint and the ratio test rejects them all; an initial pose near the
-// truth (RViz's "2D Pose Estimate") makes matching guided, near one copy only.
-TEST(LocateStage, AnInitialPoseLocalizesWhatGlobalMatchingCannot) {
-  World world;
-  auto doubled = std::make_shared<KeypointMap>(*world.map);
-  const KeypointMap& one = *world.map;
+// candidates for every keypoint and the ratio test rejects them all.
+std::shared_ptr<KeypointMap> Doubled(const KeypointMap& one) {
+  auto doubled = std::make_shared<KeypointMap>(one);
   for (std::size_t i = 0; i < one.size(); ++i) {
     doubled->positions.push_back(one.positions[i] + Eigen::Vector3d(20, 0, 0));
     doubled->normals.push_back(one.normals[i]);
@@ -418,7 +415,14 @@ TEST(LocateStage, AnInitialPoseLocalizesWhatGlobalMatchingCannot) {
   for (std::size_t i = 0; i <= doubled->size(); ++i) {
     doubled->descriptor_offsets.push_back(static_cast<std::uint32_t>(i));
   }
-  LocateStage stage(world.MakeLocalizer(doubled), WorldCamera(), TrackingOptions{});
+  return doubled;
+}
+
+// An initial pose near the truth (RViz's "2D Pose Estimate") makes matching guided, near one
+// copy only.
+TEST(LocateStage, AnInitialPoseLocalizesWhatGlobalMatchingCannot) {
+  World world;
+  LocateStage stage(world.MakeLocalizer(Doubled(*world.map)), WorldCamera(), TrackingOptions{});
   WorldExtractor extractor(world.map, kFps);  // sees the first copy
   FramePool pool(1, 640, 480, 2048);
   Frame* frame = pool.Acquire();
@@ -449,6 +453,47 @@ TEST(LocateStage, AnInitialPoseLocalizesWhatGlobalMatchingCannot) {
   }
   EXPECT_EQ(stage.priors_used(), 1u) << "a prior is used once";
   pool.Release(frame);
+}
+
+// Lost frames keep the track (a fast turn that blurred two frames): the next frame is matched
+// near the track's extrapolation across the gap, which finds it even where global matching
+// cannot (the repeated structure); with tracking.recovery_window_px 0 it is matched globally,
+// and stays lost.
+TEST(LocateStage, AfterLostFramesTheTracksExtrapolationFindsTheNextOne) {
+  World world;
+  for (const double recovery_px : {60.0, 0.0}) {
+    SCOPED_TRACE(recovery_px);
+    TrackingOptions tracking;
+    tracking.recovery_window_px = recovery_px;
+    LocateStage stage(world.MakeLocalizer(Doubled(*world.map)), WorldCamera(), tracking);
+    WorldExtractor extractor(world.map, kFps);
+    FramePool pool(1, 640, 480, 2048);
+    Frame* frame = pool.Acquire();
+    auto locate = [&](int number, bool blurred) {
+      testing::StampFrameNumber(&frame->gray, static_cast<std::uint32_t>(number));
+      frame->stamp.source_time_s = number / kFps;
+      extractor.Extract(frame->gray, &frame->features);
+      if (blurred) frame->features.Clear();  // no keypoint survived the blur
+      stage.Process(frame);
+      return frame->result;
+    };
+    stage.OfferPrior(WorldPose(0));
+    for (int number = 0; number < 4; ++number) {
+      ASSERT_EQ(locate(number, false).pose.verdict, PoseVerdict::kOk) << "frame " << number;
+    }
+    EXPECT_EQ(locate(4, true).pose.verdict, PoseVerdict::kLost);
+    EXPECT_EQ(locate(5, true).pose.verdict, PoseVerdict::kLost);
+    const LocalizationResult after = locate(6, false);
+    if (recovery_px > 0) {
+      ASSERT_EQ(after.pose.verdict, PoseVerdict::kOk);
+      EXPECT_EQ(after.mode, MatchingMode::kGuided);
+      EXPECT_LT(PoseError(after.pose.cam_from_world, WorldPose(6 / kFps)), 1e-6);
+    } else {
+      EXPECT_EQ(after.pose.verdict, PoseVerdict::kLost);
+      EXPECT_EQ(after.mode, MatchingMode::kGlobal);
+    }
+    pool.Release(frame);
+  }
 }
 
 // The hot path: once tracking, no thread of the pipeline allocates (source, extraction stand-in,
@@ -526,10 +571,15 @@ TEST(MotionModel, ConstantVelocityPredictsASmoothPath) {
   const Rigid3 truth = WorldPose(3 * dt);
   const Rigid3 last = WorldPose(2 * dt);
   EXPECT_LT(PoseError(*predicted, truth), 0.2 * PoseError(last, truth));
+  // A lost frame keeps the track: the extrapolation across the gap beats the last pose.
   model.Update(4 * dt, nullptr);
-  EXPECT_FALSE(model.Predict(5 * dt).has_value());
+  EXPECT_EQ(model.lost(), 1);
+  const std::optional<Rigid3> across = model.Predict(5 * dt);
+  ASSERT_TRUE(across.has_value());
+  EXPECT_LT(PoseError(*across, WorldPose(5 * dt)), 0.5 * PoseError(last, WorldPose(5 * dt)));
   const Rigid3 pose = WorldPose(6 * dt);
   model.Update(6 * dt, &pose);
+  EXPECT_EQ(model.lost(), 0);
   EXPECT_FALSE(model.Predict(6 * dt + 1.0).has_value()) << "no prediction across a long gap";
 }
 

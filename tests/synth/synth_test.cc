@@ -85,6 +85,9 @@ TEST(Options, NameTheBadField) {
   o = {};
   o.camera.fx = -1;
   EXPECT_THROW(o.Check(), InputError);
+  o = {};
+  o.turn_speed = 0;
+  EXPECT_THROW(o.Check(), InputError);
   SceneOptions s;
   s.num_blocks = -1;
   EXPECT_THROW(s.Check(), InputError);
@@ -246,6 +249,25 @@ TEST(Trajectory, IsSmoothWithOccasionalFastTurns) {
   }
   EXPECT_GT(max_step_deg, 3.0);  // a fast turn: over 90 degrees per second
   EXPECT_GT(slow, frames * 3 / 4);
+}
+
+// The peak angular rate of the walk, sampled at 1 kHz (degrees per second).
+double PeakTurnRate(const HandheldTrajectory& trajectory, double seconds) {
+  double peak = 0;
+  for (double t = 0.001; t < seconds; t += 0.001) {
+    const Rigid3 a = trajectory.At(t - 0.001), b = trajectory.At(t);
+    peak = std::max(peak, a.rotation.angularDistance(b.rotation) * 180 / std::numbers::pi / 0.001);
+  }
+  return peak;
+}
+
+TEST(Trajectory, TurnSpeedMakesTheSameTurnsFaster) {
+  const double normal = PeakTurnRate(HandheldTrajectory(1, 20), 20);
+  const double fast = PeakTurnRate(HandheldTrajectory(1, 20, 2), 20);
+  EXPECT_GT(normal, 150);
+  EXPECT_LT(normal, 320);
+  // The drift and the shake stay as they were: the turns alone are twice as fast.
+  EXPECT_NEAR(fast / normal, 2, 0.25);
 }
 
 TEST(Capture, SameOptionsSameBytesAnotherSeedAnotherScene) {

@@ -378,6 +378,13 @@ void RunEval(const EvalArguments& args) {
   fmt::print("\n");
   PrintSummary("sextant", run.ours, run);
   if (run.baseline) PrintSummary(args.baseline_name, *run.baseline, run);
+  // A tracker's gaps, against the frames it was given.
+  std::optional<TrackingGap> gap;
+  if (run.frames_known) {
+    gap = LongestTrackingGap(RunFramesOf(run));
+    fmt::print("longest gap without a pose: {:.3f} s ({} frame(s) lost, from {:.3f} to {:.3f})\n",
+               gap->seconds, gap->lost, gap->from, gap->to);
+  }
   if (!args.plot.empty()) {
     const std::vector<FrameEntry> frames = RunFrameList(run);
     const bool has_time = !frames.empty() && frames.front().has_time;
@@ -386,7 +393,12 @@ void RunEval(const EvalArguments& args) {
     spdlog::info("plots (trajectory, rotation_error, centre_error) in {}", args.plot);
   }
   if (!args.json.empty()) {
-    const std::string text = EvalJson(run, args.baseline_name).dump(2) + "\n";
+    nlohmann::json j = EvalJson(run, args.baseline_name);
+    if (gap) {
+      j["longest_gap"] = {
+          {"seconds", gap->seconds}, {"lost", gap->lost}, {"from", gap->from}, {"to", gap->to}};
+    }
+    const std::string text = j.dump(2) + "\n";
     WriteFileAtomically(args.json, [&](std::ostream& out) { out << text; });
   }
 }

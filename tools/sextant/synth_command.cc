@@ -110,6 +110,9 @@ void AddSynthOptions(CLI::App* synth, SynthArguments* args) {
   synth->add_option("--fps", options->fps, "video frame rate (default 30)");
   synth->add_option("--noise", options->noise_sigma, "video sensor noise, grey levels (default 0)");
   synth->add_flag("--motion-blur", options->motion_blur, "motion blur in the video");
+  synth->add_option("--turn-speed", options->turn_speed,
+                    "the video's fast turns this many times faster (default 1: up to about 275 "
+                    "deg/s; 2: 550)");
   synth->add_flag("--walls", options->scene.walls, "walls behind the table");
   synth->add_flag("--room", options->scene.room, "four walls around the table (a closed room)");
   synth->add_option("--rig", args->rig,

@@ -25,6 +25,21 @@ std::vector<int> ByTime(const std::vector<FrameEntry>& frames, const std::vector
 
 }  // namespace
 
+TrackingGap LongestTrackingGap(const std::vector<RunFrame>& frames) {
+  TrackingGap longest;
+  std::size_t start = 0;  // the last posed frame, or the first frame
+  for (std::size_t i = 1; i < frames.size(); ++i) {
+    if (!frames[i].posed && i + 1 < frames.size()) continue;
+    std::size_t lost = 0;
+    for (std::size_t j = start; j <= i; ++j) lost += frames[j].posed ? 0 : 1;
+    const TrackingGap gap{frames[i].time - frames[start].time, frames[start].time, frames[i].time,
+                          lost};
+    if (gap.seconds > longest.seconds) longest = gap;
+    start = i;
+  }
+  return longest;
+}
+
 std::vector<RunFrame> RunFramesOf(const RunEvaluation& run) {
   const std::vector<FrameEntry> frames = RunFrameList(run);
   const std::vector<PoseEntry>& poses = run.ours.poses;

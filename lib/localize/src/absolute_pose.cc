@@ -31,6 +31,9 @@ void PoseEstimationOptions::Check() const {
   if (!(rms_ok_per_map_error >= 0 && rms_ok_per_map_error < 100)) {
     fail(fmt::format("rms_ok_per_map_error must be in [0, 100), got {}", rms_ok_per_map_error));
   }
+  if (!(guided_min_inlier_ratio >= 0 && guided_min_inlier_ratio < 1)) {
+    fail(fmt::format("guided_min_inlier_ratio must be in [0, 1), got {}", guided_min_inlier_ratio));
+  }
 }
 
 std::string_view PoseVerdictName(PoseVerdict verdict) {
@@ -102,16 +105,25 @@ Rigid3 AbsolutePoseEstimator::Refine(std::span<const BearingObservation> x,
 
 bool AbsolutePoseEstimator::Estimate(std::span<const BearingObservation> x,
                                      std::span<const Eigen::Vector3d> X, PoseEstimate* estimate,
-                                     std::vector<std::uint8_t>* inliers) {
+                                     std::vector<std::uint8_t>* inliers, double min_inlier_ratio) {
   *estimate = PoseEstimate{};
   const std::size_t n = x.size();
   if (inliers) inliers->assign(n, 0);
   if (n < 4 || X.size() != n) return false;
 
+  PoseEstimationOptions options = options_;
+  if (min_inlier_ratio > 0) {
+    // Hypotheses for one all-inlier 3-point sample at that ratio, with the confidence.
+    const double all_inlier_sample = std::pow(min_inlier_ratio, 3);
+    const double needed = std::ceil(std::log(1 - options.confidence) /
+                                    std::log1p(-std::min(all_inlier_sample, 0.999)));
+    options.max_iterations = std::clamp(static_cast<int>(std::min(needed, 1e9)),
+                                        options.min_iterations, options.max_iterations);
+  }
   const CameraProblem problem{x, X};
   std::array<Eigen::Vector3d, 3> bearings, sample_points;
   const robust_pose::RansacResult ransac = robust_pose::LoRansac<4>(
-      problem, options_, &rng_state_, &indices_,
+      problem, options, &rng_state_, &indices_,
       [&](const std::array<std::size_t, 3>& sample, std::array<Rigid3, 4>* candidates) {
         for (std::size_t k = 0; k < 3; ++k) {
           bearings[k] = x[sample[k]].ray;

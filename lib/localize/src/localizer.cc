@@ -80,14 +80,14 @@ LocalizationResult Localizer::LocalizeFeatures(const Features& features, const C
   if (predicted != nullptr) {
     const auto start = std::chrono::steady_clock::now();
     if (guided_window_px > 0) {
-      matcher_.MatchGuided(features, camera, *predicted, guided_window_px, options_.matcher.ratio,
-                           &matches_);
+      matcher_.MatchGuided(features, camera, *predicted, guided_window_px,
+                           options_.matcher.guided_ratio, &matches_);
     } else {
       matcher_.MatchGuided(features, camera, *predicted, &matches_);
     }
     result.timings.matching_ms = MillisecondsSince(start);
     result.mode = MatchingMode::kGuided;
-    Solve(features, camera, &result);
+    Solve(features, camera, &result, options_.pose.guided_min_inlier_ratio);
     if (result.pose.verdict != PoseVerdict::kLost) {
       Rematch(features, camera, &result);
       return result;
@@ -125,7 +125,8 @@ void Localizer::Rematch(const Features& features, const Camera& camera,
   }
 }
 
-void Localizer::Solve(const Features& features, const Camera& camera, LocalizationResult* result) {
+void Localizer::Solve(const Features& features, const Camera& camera, LocalizationResult* result,
+                      double min_inlier_ratio) {
   const auto start = std::chrono::steady_clock::now();
   result->matches = static_cast<int>(matches_.size());
   result->failure = "";
@@ -144,7 +145,8 @@ void Localizer::Solve(const Features& features, const Camera& camera, Localizati
   if (observations_.size() < 4) {
     result->pose = PoseEstimate{};
     result->failure = "fewer than 4 matches";
-  } else if (!estimator_.Estimate(observations_, points_, &result->pose)) {
+  } else if (!estimator_.Estimate(observations_, points_, &result->pose, nullptr,
+                                  min_inlier_ratio)) {
     result->failure = "no pose with enough inliers";
   }
   result->timings.pose_ms += MillisecondsSince(start);

@@ -21,6 +21,9 @@ void MatcherOptions::Check() const {
   if (!(guided_window_px >= 1 && guided_window_px <= 1000)) {
     fail(fmt::format("guided_window_px must be in [1, 1000], got {}", guided_window_px));
   }
+  if (!(guided_ratio > 0 && guided_ratio <= 1)) {
+    fail(fmt::format("guided_ratio must be in (0, 1], got {}", guided_ratio));
+  }
   if (!(rematch_window_px >= 1 && rematch_window_px <= 1000)) {
     fail(fmt::format("rematch_window_px must be in [1, 1000], got {}", rematch_window_px));
   }
@@ -178,7 +181,7 @@ void DescriptorMatcher::Reserve(std::size_t max_query, const Camera& camera) {
 
 void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
                                     const Rigid3& predicted, std::vector<Match2D3D>* matches) {
-  MatchGuided(query, camera, predicted, options_.guided_window_px, options_.ratio, matches);
+  MatchGuided(query, camera, predicted, options_.guided_window_px, options_.guided_ratio, matches);
 }
 
 void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,

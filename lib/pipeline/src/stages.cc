@@ -40,13 +40,17 @@ void TrackingOptions::Check() const {
   if (!(initial_pose_window_px >= 1 && initial_pose_window_px <= 1000)) {
     throw InputError("initial_pose_window_px must be in [1, 1000]");
   }
+  if (!(recovery_window_px == 0 || (recovery_window_px >= 1 && recovery_window_px <= 1000))) {
+    throw InputError("recovery_window_px must be 0 (off) or in [1, 1000]");
+  }
 }
 
 void MotionModel::Update(double t, const Rigid3* cam_from_world) {
   if (cam_from_world == nullptr) {
-    count_ = 0;
+    if (count_ > 0) ++lost_;
     return;
   }
+  lost_ = 0;
   previous_ = last_;
   previous_t_ = last_t_;
   last_ = *cam_from_world;
@@ -121,6 +125,13 @@ void LocateStage::Process(Frame* frame) noexcept {
       if (followed_.TakeNewest(&followed)) motion_.Correct(followed.t, followed.cam_from_world);
       std::optional<Rigid3> predicted = motion_.Predict(t);
       double window_px = 0;  // the matcher's own
+      if (predicted && motion_.lost() > 0) {
+        if (tracking_.recovery_window_px > 0) {
+          window_px = tracking_.recovery_window_px;
+        } else {
+          predicted.reset();
+        }
+      }
       Rigid3 prior;
       if (prior_.TakeNewest(&prior)) {
         predicted = prior;

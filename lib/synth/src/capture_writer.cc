@@ -30,6 +30,7 @@ void CaptureOptions::Check() const {
     throw InputError("video_seconds must be in [0, 3600]");
   }
   if (fps < 1 || fps > 240) throw InputError("fps must be in [1, 240]");
+  if (!(turn_speed >= 0.25 && turn_speed <= 8)) throw InputError("turn_speed must be in [0.25, 8]");
   RenderOptions render;
   render.supersample = supersample;
   render.noise_sigma = noise_sigma;
@@ -250,7 +251,8 @@ void WriteVideo(const Scene& scene, const Camera& camera, const CaptureOptions& 
 // The hand-held video under out/video.
 void WriteHandheldVideo(const Scene& scene, const Camera& camera, const CaptureOptions& options,
                         int frames, const std::filesystem::path& out) {
-  const HandheldTrajectory trajectory(options.scene.seed, options.video_seconds);
+  const HandheldTrajectory trajectory(options.scene.seed, options.video_seconds,
+                                      options.turn_speed);
   VideoTrack track;
   track.cam_from_world = [&](double t) { return trajectory.At(t); };
   track.noise_seed = options.scene.seed;

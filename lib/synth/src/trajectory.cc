@@ -96,13 +96,13 @@ std::vector<Rigid3> QueryPoses(int count, std::uint64_t seed) {
                      {0.5, 0.3, 30, 70, 0.7, 1.05, {0.1, 0.07, 0.06}, 0.12});
 }
 
-HandheldTrajectory::HandheldTrajectory(std::uint64_t seed, double duration) {
+HandheldTrajectory::HandheldTrajectory(std::uint64_t seed, double duration, double turn_speed) {
   Rng rng(HashMix(seed, 0x71de0));
   for (double& p : phase_) p = rng.Uniform(0, 2 * kPi);
   azimuth0_ = rng.Uniform(0, 2 * kPi);
   direction_ = rng.Bernoulli(0.5) ? 1.0 : -1.0;
   for (double t = rng.Uniform(1.0, 2.5);;) {
-    const double d = rng.Uniform(0.4, 0.6);
+    const double d = rng.Uniform(0.4, 0.6) / turn_speed;
     if (t + d > duration) break;
     const double sign = rng.Bernoulli(0.5) ? 1 : -1;
     const double pan = sign * rng.Uniform(20, 35) * kDeg;

@@ -28,6 +28,16 @@ struct RunFrame {
 // its truth the one within 20 ms; by name otherwise. Centres are aligned when the run was.
 std::vector<RunFrame> RunFramesOf(const RunEvaluation& run);
 
+// The longest stretch of a run without a pose, the figure a tracker's users feel: the time
+// between two consecutive posed frames, or from the first frame to the first pose, or from the
+// last pose to the last frame. A run that posed every frame has its frame period.
+struct TrackingGap {
+  double seconds = 0;
+  double from = 0, to = 0;  // the frames' times at either end
+  std::size_t lost = 0;     // frames without a pose in between
+};
+TrackingGap LongestTrackingGap(const std::vector<RunFrame>& frames);
+
 // Writes trajectory, rotation_error and centre_error as PNG, SVG and JSON into `dir` (made if
 // missing). "Above" is the plane of the truth's two main directions (PCA of its centres), since
 // a world frame need not have a known up. `time_label` names the x axis of the error charts.

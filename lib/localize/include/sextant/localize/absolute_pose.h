@@ -51,6 +51,12 @@ struct PoseEstimationOptions {
   // the map's error level (KeypointMap::observation_rms_px). A map triangulated from given poses
   // reprojects 1-2 px off its own keypoints, and a correct pose cannot fit it better. 0: off.
   double rms_ok_per_map_error = 1.5;
+  // Applied by the Localizer to the guided attempt: RANSAC draws only the hypotheses that find a
+  // pose whose inliers are at least this share of the matches (585 at 0.25). Guided matches from
+  // a good prediction are mostly inliers; from a wrong one (a jump, a fast turn) they are mostly
+  // wrong, and 10,000 hypotheses on them cost tens of milliseconds before global matching on the
+  // same frame finds the pose. 0: no cap beyond max_iterations.
+  double guided_min_inlier_ratio = 0.25;
 
   void Check() const;  // throws InputError naming the field
 };
@@ -79,10 +85,11 @@ class AbsolutePoseEstimator {
 
   // `observations`: the 2D points; `points`: their world points. Returns false (verdict lost)
   // when no pose with enough support exists. `inliers` (optional) receives one flag per
-  // correspondence.
+  // correspondence. `min_inlier_ratio` > 0 caps the hypotheses at those that find a pose with
+  // that share of inliers (options().guided_min_inlier_ratio is the guided attempt's).
   bool Estimate(std::span<const BearingObservation> observations,
                 std::span<const Eigen::Vector3d> points, PoseEstimate* estimate,
-                std::vector<std::uint8_t>* inliers = nullptr);
+                std::vector<std::uint8_t>* inliers = nullptr, double min_inlier_ratio = 0);
 
   // Levenberg-Marquardt on the given correspondences from `pose` (all of them, Cauchy loss of
   // scale robust_scale_px). Exposed for tests and for refinement after guided re-matching.

@@ -92,7 +92,9 @@ class Localizer {
   const PoseEstimationOptions& pose_options() const { return estimator_.options(); }
 
  private:
-  void Solve(const Features& features, const Camera& camera, LocalizationResult* result);
+  // `min_inlier_ratio`: AbsolutePoseEstimator::Estimate's (the guided attempt's cap).
+  void Solve(const Features& features, const Camera& camera, LocalizationResult* result,
+             double min_inlier_ratio = 0);
   void Rematch(const Features& features, const Camera& camera, LocalizationResult* result);
 
   std::shared_ptr<const KeypointMap> map_;

@@ -31,7 +31,12 @@ struct MatcherOptions {
   int kd_checks = 32;   // descriptor rows compared per query by the KD-tree search
   // Guided matching: a map keypoint is compared only with the query keypoints within this many
   // pixels of its projection by the predicted pose.
-  double guided_window_px = 20;
+  double guided_window_px = 30;
+  // The ratio test of guided matching, against the other map keypoints whose projections fall
+  // near the same query keypoint: the window already rules most wrong ones out, so it can be
+  // looser than the whole map's. It keeps the matches of a blurred frame, whose descriptors are
+  // farther from the map's sharp ones (docs/localization.md).
+  double guided_ratio = 0.9;
   // Re-matching after a pose is found (Localizer): the map is projected with that pose and each
   // keypoint compared with the query keypoints this close, with this ratio; a pose found from a
   // fraction of the matches then refines on all that agree with it.

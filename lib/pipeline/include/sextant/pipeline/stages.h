@@ -41,6 +41,12 @@ struct TrackingOptions {
   // Guided search radius around the projections of an initial pose (OfferPrior): a user's
   // pose is coarser than the last tracked one (3 cm at 0.5 m is already ~30 px at 640x480).
   double initial_pose_window_px = 80;
+  // After lost frames (within max_prediction_gap_s of the last tracked pose): the guided search
+  // radius around the track's extrapolation, before global matching on the same frame. A fast
+  // turn that blurred a frame or two leaves the prediction tens of pixels off, and a frame that
+  // is still partly blurred finds more matches near its projections than against the whole map.
+  // 0: straight to global matching after a lost frame.
+  double recovery_window_px = 60;
   void Check() const;
 };
 
@@ -48,20 +54,24 @@ struct TrackingOptions {
 class MotionModel {
  public:
   explicit MotionModel(const TrackingOptions& options) : options_(options) {}
-  // Records a tracked pose at capture time t (seconds), or a lost frame.
+  // Records a tracked pose at capture time t (seconds), or a lost frame. A lost frame keeps the
+  // track: the next prediction extrapolates it across the gap.
   void Update(double t, const Rigid3* cam_from_world);
   // A better pose for time t from elsewhere (a rig's body pose): replaces the record at t, or
   // is recorded as a new one when t is later.
   void Correct(double t, const Rigid3& cam_from_world);
   // The prediction for time t, or nothing (no recent pose).
   std::optional<Rigid3> Predict(double t) const;
-  void Reset() { count_ = 0; }
+  // Frames lost since the last tracked pose (0 while tracking).
+  int lost() const { return lost_; }
+  void Reset() { count_ = lost_ = 0; }
 
  private:
   TrackingOptions options_;
   Rigid3 last_, previous_;
   double last_t_ = 0, previous_t_ = 0;
-  int count_ = 0;  // consecutive tracked poses, up to 2
+  int count_ = 0;  // tracked poses on record, up to 2
+  int lost_ = 0;
 };
 
 // What a rig takes from each of its cameras' locate stages: a frame's 2D-3D correspondences,

@@ -40,10 +40,12 @@ std::vector<Rigid3> QueryPoses(int count, std::uint64_t seed);
 
 // A smooth hand-held walk part of the way around the table: slow drift in azimuth, height and
 // distance, a wandering look-at point, hand shake (a few small sinusoids) and, every few
-// seconds, a fast turn away and back (a raised-cosine pan of 20-35 degrees over 0.5 s).
+// seconds, a fast turn away and back (a raised-cosine pan of 20-35 degrees over 0.4-0.6 s, at
+// most about 275 deg/s). `turn_speed` shortens every turn by that factor: 2 peaks near 550 deg/s,
+// the fastest a hand swings a camera.
 class HandheldTrajectory {
  public:
-  HandheldTrajectory(std::uint64_t seed, double duration);
+  HandheldTrajectory(std::uint64_t seed, double duration, double turn_speed = 1);
   Rigid3 At(double t) const;  // cam_from_world at time t (seconds)
 
  private:
@@ -123,6 +125,7 @@ struct CaptureOptions {
   int supersample = 3;
   double noise_sigma = 0;    // video only, grey levels
   bool motion_blur = false;  // video only: sub-pixel samples spread over half a frame time
+  double turn_speed = 1;     // video only: the hand-held walk's turns this many times faster
   double cloud_spacing = 0.004;
   SparseModelOptions sparse;
   // With cameras: the video is the rig's (rig/ instead of video/, along RigTrajectory), and
