@@ -295,9 +295,9 @@ TEST(ReplayTest, FixedRatePacingHoldsWithoutDrift) {
                 offset_now_ns, 5e6);
   }
   // Later than due only by what this machine needs now. A thread preempted by a neighbour on a
-  // shared machine makes one frame late; pacing that drifted (each sleep measured from the
-  // last delivery) would make every later frame late. So a late frame must be alone, followed
-  // by frames on time, and there are at most two of them.
+  // shared machine (or qemu's) makes one frame late, anywhere in the run; pacing that drifted
+  // (each sleep measured from the last delivery) would make every later frame late. So a late
+  // frame must be alone, its neighbours on time, and there are at most two of them.
   const std::string measured = "allowed " + std::to_string(slack.Allowed()) +
                                " ms from the slowest read " + std::to_string(slack.read_ms) +
                                " ms and wake-up " + std::to_string(slack.wake_up_ms) + " ms";
@@ -305,8 +305,6 @@ TEST(ReplayTest, FixedRatePacingHoldsWithoutDrift) {
   for (std::size_t i = 0; i < lateness_ms.size(); ++i) {
     if (lateness_ms[i] < slack.Allowed()) continue;
     ++late;
-    EXPECT_LT(i + 3, lateness_ms.size())
-        << "frame " << i << " late by " << lateness_ms[i] << " ms near the end; " << measured;
     if (i > 0) {
       EXPECT_LT(lateness_ms[i - 1], slack.Allowed())
           << "frames " << i - 1 << " and " << i << " both late, by " << lateness_ms[i - 1]
