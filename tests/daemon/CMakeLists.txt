@@ -116,6 +116,8 @@ if(SEXTANT_SANITIZE OR SEXTANT_TSAN)
   # Sanitized builds are slower; the wall-clock bounds of a clean stop are the release suite's.
   target_compile_definitions(test_daemon_end_to_end PRIVATE SEXTANT_SANITIZED)
   target_compile_definitions(test_daemon_signals PRIVATE SEXTANT_SANITIZED)
+  # 5-10x slower extraction: the fast turns replayed losslessly, every frame located.
+  target_compile_definitions(test_daemon_fast_turns PRIVATE SEXTANT_SANITIZED)
 endif()
 
 # Rendered rigs (synth --rig), beside the daemon's scene.
