@@ -111,26 +111,18 @@ bool AbsolutePoseEstimator::Estimate(std::span<const BearingObservation> x,
   if (inliers) inliers->assign(n, 0);
   if (n < 4 || X.size() != n) return false;
 
-  PoseEstimationOptions options = options_;
-  if (min_inlier_ratio > 0) {
-    // Hypotheses for one all-inlier 3-point sample at that ratio, with the confidence.
-    const double all_inlier_sample = std::pow(min_inlier_ratio, 3);
-    const double needed = std::ceil(std::log(1 - options.confidence) /
-                                    std::log1p(-std::min(all_inlier_sample, 0.999)));
-    options.max_iterations = std::clamp(static_cast<int>(std::min(needed, 1e9)),
-                                        options.min_iterations, options.max_iterations);
-  }
   const CameraProblem problem{x, X};
   std::array<Eigen::Vector3d, 3> bearings, sample_points;
   const robust_pose::RansacResult ransac = robust_pose::LoRansac<4>(
-      problem, options, &rng_state_, &indices_,
+      problem, options_, &rng_state_, &indices_,
       [&](const std::array<std::size_t, 3>& sample, std::array<Rigid3, 4>* candidates) {
         for (std::size_t k = 0; k < 3; ++k) {
           bearings[k] = x[sample[k]].ray;
           sample_points[k] = X[sample[k]];
         }
         return SolveP3P(bearings, sample_points, candidates);
-      });
+      },
+      min_inlier_ratio);
   estimate->iterations = ransac.iterations;
   if (ransac.inliers < 4) return false;
 

@@ -170,7 +170,8 @@ struct RansacResult {
 // caller's buffer, reserved to problem.size().
 template <std::size_t kMaxSolutions, class Problem, class Solve>
 RansacResult LoRansac(const Problem& problem, const PoseEstimationOptions& options,
-                      std::uint64_t* rng, std::vector<std::uint32_t>* indices, Solve&& solve) {
+                      std::uint64_t* rng, std::vector<std::uint32_t>* indices, Solve&& solve,
+                      double min_inlier_ratio = 0) {
   const std::size_t n = problem.size();
   const double threshold2 = options.max_error_px * options.max_error_px;
   std::array<Rigid3, kMaxSolutions> candidates;
@@ -185,8 +186,11 @@ RansacResult LoRansac(const Problem& problem, const PoseEstimationOptions& optio
     return static_cast<int>(std::min<double>(
         options.max_iterations, std::ceil(log_failure / std::log1p(-all_inlier_sample))));
   };
-  const int cap = iterations_for(
-      std::min(1.0, static_cast<double>(options.min_inliers_weak) / static_cast<double>(n)));
+  // Enough hypotheses to find a pose with min_inliers_weak inliers, or with min_inlier_ratio of
+  // them when that is more (a guided attempt gives up sooner: AbsolutePoseEstimator::Estimate).
+  const int cap = iterations_for(std::min(
+      1.0, std::max(min_inlier_ratio,
+                    static_cast<double>(options.min_inliers_weak) / static_cast<double>(n))));
   int needed = cap;
   int iteration = 0;
   for (; iteration < std::max(needed, options.min_iterations); ++iteration) {
