@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <fmt/format.h>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -14,6 +15,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include <fstream>
+#include <iostream>
 #include <thread>
 
 #include "dds_test_util.h"
@@ -288,30 +290,53 @@ std::string CycloneSecurityConfig(const EnclaveFiles& enclave, const fs::path& o
          ",file://" + out.string();
 }
 
-TEST_F(SecurityTest, ASecuredCycloneReaderGetsTheSecuredPoses) {
-  constexpr int kCount = 10;
-  const std::string uri = CycloneSecurityConfig(*reader_, *scratch_ / "cyclone-security.xml");
+// Poses published to a secured Cyclone listener (a fresh participant) until it has `count` or
+// its 30 s run out; the poses it printed (fewer than `count` if it did not exit cleanly).
+int SecuredCyclonePosesReceived(const std::string& uri, Publisher& tracker, int count,
+                                std::string* stderr_text) {
   testing::Child listener(
-      {CYCLONE_ROS_PEER, "204", "pose", "rt/cam/pose", std::to_string(kCount), "30", "reliable"},
+      {CYCLONE_ROS_PEER, "204", "pose", "rt/cam/pose", std::to_string(count), "30", "reliable"},
       {uri});
   std::string line;
-  ASSERT_TRUE(listener.ReadLine(&line, 10s))
-      << "the secured Cyclone listener did not start: " << listener.ReadAllStderr();
-  ASSERT_EQ(line, "ready");
-  auto tracker = Tracker(204, *tracker_);
+  if (!listener.ReadLine(&line, 10s) || line != "ready") {
+    *stderr_text = "the secured Cyclone listener did not start: " + listener.ReadAllStderr();
+    return 0;
+  }
   std::atomic<int> lines{0};
   std::thread reader([&] {
     std::string text;
-    while (lines < kCount && listener.ReadLine(&text, 30s)) ++lines;
+    while (lines < count && listener.ReadLine(&text, 30s)) ++lines;
   });
   const auto end = std::chrono::steady_clock::now() + 30s;
-  for (std::uint64_t frame = 1; lines < kCount && std::chrono::steady_clock::now() < end; ++frame) {
-    tracker->PublishPose(testing::MakePose(frame));
+  for (std::uint64_t frame = 1; lines < count && std::chrono::steady_clock::now() < end; ++frame) {
+    tracker.PublishPose(testing::MakePose(frame));
     std::this_thread::sleep_for(10ms);
   }
   reader.join();
-  EXPECT_EQ(lines, kCount) << listener.ReadAllStderr();
-  EXPECT_EQ(listener.Wait(10s), 0);
+  const int exit_code = listener.Wait(10s);
+  *stderr_text =
+      fmt::format("the listener exited with {}: {}", exit_code, listener.ReadAllStderr());
+  return exit_code == 0 ? lines.load() : std::min(lines.load(), count - 1);
+}
+
+TEST_F(SecurityTest, ASecuredCycloneReaderGetsTheSecuredPoses) {
+  constexpr int kCount = 10;
+  const std::string uri = CycloneSecurityConfig(*reader_, *scratch_ / "cyclone-security.xml");
+  auto tracker = Tracker(204, *tracker_);
+  std::string stderr_text;
+  int received = SecuredCyclonePosesReceived(uri, *tracker, kCount, &stderr_text);
+  // Debian's Cyclone 0.10 and Fast DDS 2.9 can stall a first PKI-DH handshake between them for
+  // good: a CI run saw nothing in 30 s under qemu, where the whole test takes 8-11 s under qemu
+  // even with four copies at once. A fresh participant is what a user would start; it must then
+  // get every pose. A reader that got some poses but not all is not retried.
+  if (received == 0) {
+    std::cerr << "the first secured Cyclone listener got no pose in 30 s; a fresh one tries once "
+                 "more ("
+              << stderr_text << ")\n";
+    received = SecuredCyclonePosesReceived(uri, *tracker, kCount, &stderr_text);
+  }
+  EXPECT_EQ(received, kCount) << stderr_text;
+  std::string line;
   // The same Cyclone reader unsecured gets none of them in 5 s of poses.
   testing::Child outsider(
       {CYCLONE_ROS_PEER, "204", "pose", "rt/cam/pose", "1", "5", "reliable"},
