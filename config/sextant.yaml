@@ -101,6 +101,8 @@ matcher:
                                # training views (0: every keypoint, every frame)
   guided_scale_factor: 2   # while tracking: compare keypoints within this factor of the size
                            # the prediction gives them (0: every size)
+  guided_views_per_keypoint: 3  # while tracking: each map keypoint's descriptors from its 3
+                                # training views nearest the predicted viewpoint (0: every view)
   kd_trees: 4
   kd_checks: 32
 

@@ -227,7 +227,7 @@ void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l,
   if (const YAML::Node m = r.Section(root, "matcher", ""); m) {
     r.Keys(m, "matcher",
            {"index", "ratio", "mutual", "guided_window_px", "guided_ratio", "guided_max_keypoints",
-            "guided_scale_factor", "kd_trees", "kd_checks"});
+            "guided_scale_factor", "guided_views_per_keypoint", "kd_trees", "kd_checks"});
     r.Choice(m, "index", "matcher", &l->matcher.index,
              {{"auto", MatcherIndex::kAuto},
               {"exact", MatcherIndex::kExact},
@@ -237,6 +237,7 @@ void ReadLocalizer(const Reader& r, const YAML::Node& root, LocalizerOptions* l,
     r.Get(m, "guided_window_px", "matcher", &l->matcher.guided_window_px);
     r.Get(m, "guided_ratio", "matcher", &l->matcher.guided_ratio);
     r.Get(m, "guided_scale_factor", "matcher", &l->matcher.guided_scale_factor);
+    r.Get(m, "guided_views_per_keypoint", "matcher", &l->matcher.guided_views_per_keypoint);
     r.Get(m, "kd_trees", "matcher", &l->matcher.kd_trees);
     r.Get(m, "kd_checks", "matcher", &l->matcher.kd_checks);
     int guided_max = static_cast<int>(l->matcher.guided_max_keypoints);

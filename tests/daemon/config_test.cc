@@ -67,6 +67,7 @@ TEST_F(ConfigTest, ReadsValuesAndResolvesRelativePaths) {
       "  drop_policy: lossless\ndds:\n  domain: 42\n  profiles: ''\n  pose_reliability: "
       "best_effort\n"
       "matcher:\n  ratio: 0.7\n  guided_scale_factor: 3\n  guided_ratio: 0.85\n"
+      "  guided_views_per_keypoint: 5\n"
       "pose:\n  guided_min_inlier_ratio: 0.3\ntracking:\n  recovery_window_px: 45\n"));
   EXPECT_EQ(c.cameras[0].name, "cam2");
   EXPECT_EQ(c.map, scratch_.path() / "maps/desk.smap");
@@ -83,6 +84,7 @@ TEST_F(ConfigTest, ReadsValuesAndResolvesRelativePaths) {
   EXPECT_EQ(c.localizer.matcher.guided_max_keypoints, MatcherOptions{}.guided_max_keypoints);
   EXPECT_DOUBLE_EQ(c.localizer.matcher.guided_scale_factor, 3);
   EXPECT_DOUBLE_EQ(c.localizer.matcher.guided_ratio, 0.85);
+  EXPECT_EQ(c.localizer.matcher.guided_views_per_keypoint, 5);
   EXPECT_DOUBLE_EQ(c.localizer.pose.guided_min_inlier_ratio, 0.3);
   EXPECT_DOUBLE_EQ(c.tracking.recovery_window_px, 45);
   EXPECT_FALSE(c.first_octave_given);  // the map's octave, at least 0
@@ -308,6 +310,8 @@ TEST_F(ConfigTest, ErrorsNameFileLineAndField) {
 
   const std::string factor = ErrorOf("map: m.smap\nmatcher:\n  guided_scale_factor: 0.5\n");
   EXPECT_NE(factor.find("guided_scale_factor"), std::string::npos) << factor;
+  const std::string views = ErrorOf("map: m.smap\nmatcher:\n  guided_views_per_keypoint: -2\n");
+  EXPECT_NE(views.find("guided_views_per_keypoint"), std::string::npos) << views;
 
   const std::string recovery = ErrorOf("map: m.smap\ntracking:\n  recovery_window_px: 0.5\n");
   EXPECT_NE(recovery.find("recovery_window_px"), std::string::npos) << recovery;

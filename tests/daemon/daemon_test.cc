@@ -145,14 +145,15 @@ void RewriteSetting(const std::filesystem::path& path, const std::string& from,
 }
 
 // SIGHUP mid-stream: a map that compares with what the daemon extracts is swapped in (one built
-// on the doubled image, which the tracker queries at octave 0); one of another contrast, a
-// corrupt and a truncated one are refused, and no frame is lost either way.
+// at full resolution in place of the default's doubled image: the tracker queries both at
+// octave 0); one of another contrast, a corrupt and a truncated one are refused, and no frame is
+// lost either way.
 TEST_F(DaemonTest, SighupReloadsTheMapWithoutLosingFrames) {
   Subscribe(143, "reloader");
   const std::string good = testing::ReadFile(map_);
   auto daemon = Start(WriteConfig(143, "reloader", false));
   ASSERT_TRUE(WaitFor([&] { return received_.pose_count() >= 10; }, 30s)) << daemon->Log();
-  RewriteSetting(map_, "first_octave=0;", "first_octave=-1;");
+  RewriteSetting(map_, "first_octave=-1;", "first_octave=0;");
   daemon->Signal(SIGHUP);
   ASSERT_TRUE(WaitFor([&] { return received_.HasStatus("ok", "map reloaded"); }, 5s))
       << daemon->Log();

@@ -197,7 +197,9 @@ class SimdTargets : public ::testing::Test {
     Features features;
   };
   static std::vector<Run> ExtractOnEveryTarget(const cv::Mat& gray) {
-    ExtractorOptions options = ExtractorOptionsFromInfo(map_->extractor);
+    // What sextantd extracts against the map (at first octave 0 against a doubled map): the
+    // per-frame path whose SIMD dispatch differs from box to box.
+    ExtractorOptions options = TrackerExtractorOptions(map_->extractor);
     std::vector<Run> runs;
     std::vector<std::int64_t> targets = hwy::SupportedAndGeneratedTargets();
     // Widest first: the one dispatch picks.

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "sextant/core/error.h"
@@ -268,6 +269,54 @@ TEST(MatcherTest, GuidedMatchingComparesOnlyKeypointsOfThePredictedSize) {
   EXPECT_TRUE(only_unobserved());
 }
 
+// One keypoint 5 m ahead, with a descriptor row from each of four training views 0, 1, 2 and
+// 3 m to its side (0, 11, 22 and 31 degrees off): the rows are 10, 12, 30 and 31 in every byte.
+KeypointMap OneKeypointFourViews() {
+  const Camera camera{CameraModel::kPinhole, 640, 480, 500, 500, 319.5, 239.5};
+  KeypointMap map;
+  map.positions.emplace_back(0, 0, 5);
+  map.normals.emplace_back(0, 0, -1);
+  map.num_visible.push_back(4);
+  map.num_detected.push_back(4);
+  map.descriptor_offsets = {0};
+  map.observation_offsets = {0};
+  const std::uint8_t values[] = {10, 12, 30, 31};
+  for (std::uint32_t v = 0; v < 4; ++v) {
+    const Rigid3 view{Eigen::Quaterniond::Identity(), Eigen::Vector3d(-1.0 * v, 0, 0)};
+    map.images.push_back({fmt::format("view{}", v), camera, view});
+    const Eigen::Vector2d uv = camera.ImageFromCam(view * map.positions[0]);
+    map.observations.push_back({v, static_cast<float>(uv.x()), static_cast<float>(uv.y()), 4, 0});
+    const std::vector<std::uint8_t> row = Row(values[v]);
+    map.descriptors.insert(map.descriptors.end(), row.begin(), row.end());
+  }
+  map.descriptor_offsets.push_back(4);
+  map.observation_offsets.push_back(4);
+  return map;
+}
+
+TEST(MatcherTest, GuidedMatchingComparesTheRowsOfTheViewsNearestThePrediction) {
+  const KeypointMap map = OneKeypointFourViews();
+  const Camera camera = map.images[0].camera;
+  const Rigid3 predicted = map.images[3].cam_from_world;  // where view 3 stood
+  // The query keypoint at the keypoint's projection, with view 0's descriptor.
+  Features query = Seen(map, predicted, camera);
+  ASSERT_EQ(query.size(), 1u);
+  const std::vector<std::uint8_t> like_view0 = Row(10);
+  std::copy(like_view0.begin(), like_view0.end(), query.descriptors.begin());
+  const float per_step = std::sqrt(static_cast<float>(kDescriptorSize));  // one step in every byte
+  for (const auto& [views, distance] : std::vector<std::pair<int, float>>{
+           {0, 0.0f}, {1, 21 * per_step}, {2, 20 * per_step}, {3, 2 * per_step}, {4, 0.0f}}) {
+    SCOPED_TRACE(views);
+    MatcherOptions options;
+    options.guided_views_per_keypoint = views;
+    DescriptorMatcher matcher(map, options);
+    std::vector<Match2D3D> matches;
+    matcher.MatchGuided(query, camera, predicted, &matches);
+    ASSERT_EQ(matches.size(), 1u);
+    EXPECT_FLOAT_EQ(matches[0].distance, distance);
+  }
+}
+
 TEST(MatcherTest, TheMapsStoredForestIsSearchedWhenItFitsTheOptions) {
   std::mt19937 rng(4);
   const auto rows = RandomKeypoints(1000, rng);
@@ -300,6 +349,12 @@ TEST(MatcherTest, OptionsAreChecked) {
   o.guided_scale_factor = 0.5;
   EXPECT_THROW(o.Check(), InputError);
   o.guided_scale_factor = 0;
+  EXPECT_NO_THROW(o.Check());
+  o.guided_views_per_keypoint = -1;
+  EXPECT_THROW(o.Check(), InputError);
+  o.guided_views_per_keypoint = MatcherOptions::kMaxGuidedViewsPerKeypoint + 1;
+  EXPECT_THROW(o.Check(), InputError);
+  o.guided_views_per_keypoint = 0;
   EXPECT_NO_THROW(o.Check());
 }
 

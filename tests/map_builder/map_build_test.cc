@@ -30,6 +30,12 @@ TEST(MapBuildDefaults, TheRealTimeExtractorWithItsOwnContrast) {
   EXPECT_EQ(job.extractor.implementation, kDefaultMapExtractor);
   EXPECT_EQ(job.extractor.contrast_threshold, kDefaultMapSextantSiftContrast);
   EXPECT_EQ(job.normals, "pca");
+  EXPECT_TRUE(job.first_octave_from_images);
+  // Doubled up to 2000 px, full resolution above.
+  EXPECT_EQ(kDefaultMapFirstOctave, -1);
+  EXPECT_EQ(DefaultMapFirstOctave(640), -1);
+  EXPECT_EQ(DefaultMapFirstOctave(kDefaultMapMaxDoubledSide), -1);
+  EXPECT_EQ(DefaultMapFirstOctave(3072), 0);
   // Another extractor keeps its own default threshold.
   EXPECT_EQ(DefaultMapContrastThreshold("opencv-sift"), ExtractorOptions{}.contrast_threshold);
   EXPECT_EQ(DefaultMapContrastThreshold(kDefaultMapExtractor), kDefaultMapSextantSiftContrast);

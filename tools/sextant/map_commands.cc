@@ -50,7 +50,7 @@ struct BuildArguments {
   ExtractorOptions extractor = DefaultMapExtractorOptions();
   // The options whose presence matters: given ones win over --paper's values and the defaults.
   CLI::Option *th_v = nullptr, *th_d = nullptr, *ratio = nullptr, *duplicates_option = nullptr,
-              *contrast = nullptr;
+              *contrast = nullptr, *first_octave = nullptr;
 };
 
 void AddBuildOptions(CLI::App* build, BuildArguments* args) {
@@ -97,12 +97,13 @@ void AddBuildOptions(CLI::App* build, BuildArguments* args) {
                    "sextant-sift (default: ~8x faster than OpenCV's at 640x480, for real-time "
                    "tracking; docs/features.md) or opencv-sift")
       ->check(CLI::IsMember(std::vector<std::string>{kOpenCvSiftName, kSextantSiftName}));
-  build
-      ->add_option("--first-octave", extractor->sextant_sift.first_octave,
-                   "sextant-sift: 0 starts at full resolution (default), -1 doubles the image "
-                   "(locate then doubles its queries; sextantd still tracks at 0), 1 halves it "
-                   "(1280x720 and larger frames in real time)")
-      ->check(CLI::Range(-1, 1));
+  args->first_octave =
+      build
+          ->add_option("--first-octave", extractor->sextant_sift.first_octave,
+                       "sextant-sift: -1 doubles the image (default for training images up to "
+                       "2000 px; locate then doubles its queries, sextantd still tracks at 0), "
+                       "0 starts at full resolution (default above 2000 px), 1 halves it")
+          ->check(CLI::Range(-1, 1));
   args->contrast =
       build
           ->add_option("--contrast-threshold", extractor->contrast_threshold,
@@ -161,7 +162,7 @@ void RegisterBuild(CLI::App* map, int* exit_code) {
       e.contrast_threshold = DefaultMapContrastThreshold(e.implementation);
     if (args->rootsift) e.normalization = DescriptorNormalization::kRootSift;
     BuildMapFile({args->sfm, args->images, args->out, args->ply, args->report, args->normals,
-                  BuilderOptionsFrom(*args), e});
+                  BuilderOptionsFrom(*args), e, args->first_octave->count() == 0});
   });
 }
 

@@ -34,6 +34,10 @@ void MatcherOptions::Check() const {
     fail(fmt::format("guided_scale_factor must be 0 (off) or in [1, 100], got {}",
                      guided_scale_factor));
   }
+  if (guided_views_per_keypoint < 0 || guided_views_per_keypoint > kMaxGuidedViewsPerKeypoint) {
+    fail(fmt::format("guided_views_per_keypoint must be 0 (every view) or in [1, {}], got {}",
+                     kMaxGuidedViewsPerKeypoint, guided_views_per_keypoint));
+  }
   if (guided_max_keypoints > (std::size_t{1} << 26)) {
     fail(fmt::format("guided_max_keypoints must be at most {}, got {}", std::size_t{1} << 26,
                      guided_max_keypoints));
@@ -68,7 +72,8 @@ DescriptorMatcher::DescriptorMatcher(const KeypointMap& map, const MatcherOption
   // Each row's size in the world, where the rows are the observations' own (every view's
   // descriptor, aggregation "all"): one row per observation, in the same order.
   row_world_size_.assign(map.num_descriptors(), 0.0f);
-  if (options_.guided_scale_factor > 0 && map.observation_offsets.size() == map.size() + 1) {
+  row_direction_.assign(map.num_descriptors(), Eigen::Vector3f::Zero());
+  if (map.observation_offsets.size() == map.size() + 1) {
     for (std::size_t i = 0; i < map.size(); ++i) {
       const std::uint32_t rows = map.descriptor_offsets[i + 1] - map.descriptor_offsets[i];
       const std::uint32_t views = map.observation_offsets[i + 1] - map.observation_offsets[i];
@@ -77,12 +82,14 @@ DescriptorMatcher::DescriptorMatcher(const KeypointMap& map, const MatcherOption
         const KeypointObservation& o = map.observations[map.observation_offsets[i] + k];
         if (o.image_index >= map.images.size() || !(o.scale > 0)) continue;
         const TrainingImage& view = map.images[o.image_index];
+        const std::uint32_t row = map.descriptor_offsets[i] + k;
         // Distances rather than depths, so that fisheye views beyond 90 degrees count too.
         const double depth = (view.cam_from_world * map.positions[i]).norm();
-        if (depth > 0 && view.camera.fx > 0) {
-          row_world_size_[map.descriptor_offsets[i] + k] =
-              static_cast<float>(o.scale * depth / view.camera.fx);
+        if (depth > 0 && view.camera.fx > 0 && options_.guided_scale_factor > 0) {
+          row_world_size_[row] = static_cast<float>(o.scale * depth / view.camera.fx);
         }
+        const Eigen::Vector3d to_view = view.cam_from_world.Centre() - map.positions[i];
+        if (to_view.norm() > 0) row_direction_[row] = to_view.normalized().cast<float>();
       }
     }
   }
@@ -203,6 +210,10 @@ void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
     for (const Keypoint& k : query.keypoints) smallest = std::min(smallest, k.scale);
   }
   const float focal = static_cast<float>(camera.fx);
+  const Eigen::Vector3d centre = predicted.Centre();
+  const int views = options_.guided_views_per_keypoint;
+  std::uint32_t picked[MatcherOptions::kMaxGuidedViewsPerKeypoint];
+  float picked_cosine[MatcherOptions::kMaxGuidedViewsPerKeypoint];
   auto consider = [&](std::uint32_t i) {
     const Eigen::Vector3d in_camera = predicted * map_.positions[i];
     Eigen::Vector2d uv;
@@ -214,10 +225,31 @@ void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
     // Predicted size = world size x size_per_world; rows of unknown size (0) always compare.
     const float size_per_world = focal / static_cast<float>(std::max(in_camera.norm(), 1e-9));
     const std::uint32_t first = map_.descriptor_offsets[i], last = map_.descriptor_offsets[i + 1];
+    // The rows to compare: every row, or those of the views nearest the predicted viewpoint
+    // (rows of unknown direction count as nearest).
+    const bool every_row = views == 0 || last - first <= static_cast<std::uint32_t>(views);
+    std::uint32_t rows = every_row ? last - first : 0;
+    if (!every_row) {
+      const Eigen::Vector3f towards = (centre - map_.positions[i]).normalized().cast<float>();
+      for (std::uint32_t d = first; d < last; ++d) {
+        const Eigen::Vector3f& direction = row_direction_[d];
+        const float cosine = direction.isZero() ? 2.0f : direction.dot(towards);
+        if (rows == static_cast<std::uint32_t>(views) && cosine <= picked_cosine[rows - 1])
+          continue;
+        std::uint32_t at = rows < static_cast<std::uint32_t>(views) ? rows++ : rows - 1;
+        for (; at > 0 && picked_cosine[at - 1] < cosine; --at) {
+          picked_cosine[at] = picked_cosine[at - 1];
+          picked[at] = picked[at - 1];
+        }
+        picked_cosine[at] = cosine;
+        picked[at] = d;
+      }
+    }
     if (factor > 0) {
       bool any = false;
-      for (std::uint32_t d = first; d < last && !any; ++d) {
-        any = !(row_world_size_[d] > 0) || row_world_size_[d] * size_per_world * factor >= smallest;
+      for (std::uint32_t r = 0; r < rows && !any; ++r) {
+        const float world_size = row_world_size_[every_row ? first + r : picked[r]];
+        any = !(world_size > 0) || world_size * size_per_world * factor >= smallest;
       }
       if (!any) return;
     }
@@ -226,7 +258,8 @@ void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
     query_grid_.ForEachWithin(uv.x(), uv.y(), window, [&](std::uint32_t q, double) {
       const std::uint8_t* a = query.descriptors.data() + q * kDescriptorSize;
       const float size = query.keypoints[q].scale;
-      for (std::uint32_t d = first; d < last; ++d) {
+      for (std::uint32_t r = 0; r < rows; ++r) {
+        const std::uint32_t d = every_row ? first + r : picked[r];
         if (factor > 0 && row_world_size_[d] > 0) {
           const float predicted_size = row_world_size_[d] * size_per_world;
           if (size > factor * predicted_size || predicted_size > factor * size) continue;

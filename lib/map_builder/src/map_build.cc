@@ -62,6 +62,10 @@ ExtractorOptions DefaultMapExtractorOptions() {
   return o;
 }
 
+int DefaultMapFirstOctave(int longest_side) {
+  return longest_side > kDefaultMapMaxDoubledSide ? 0 : kDefaultMapFirstOctave;
+}
+
 void MapBuildJob::Check() const {
   if (normals != "pca" && normals != "view" && normals != "none") {
     throw InputError("map build: normals must be pca, view or none, got '" + normals + "'");
@@ -81,7 +85,18 @@ void BuildMapFile(const MapBuildJob& job) {
   }
   spdlog::info("{}: {} images, {} points, normals: {}", rec.source, rec.images.size(),
                rec.points.size(), NormalSourceName(rec.normal_source));
-  const MapBuildResult result = BuildKeypointMap(rec, job.images, job.builder, job.extractor);
+  ExtractorOptions extractor = job.extractor;
+  if (job.first_octave_from_images && extractor.implementation == kSextantSiftName) {
+    int longest = 0;
+    for (const auto& [id, camera] : rec.cameras) {
+      longest = std::max({longest, camera.width, camera.height});
+    }
+    extractor.sextant_sift.first_octave = DefaultMapFirstOctave(longest);
+    spdlog::info("first octave {} for training images of up to {} px{}",
+                 extractor.sextant_sift.first_octave, longest,
+                 extractor.sextant_sift.first_octave < 0 ? " (doubled)" : "");
+  }
+  const MapBuildResult result = BuildKeypointMap(rec, job.images, job.builder, extractor);
   WriteMap(result.map, job.out);
   LogBuild(job, result);
   if (!job.report.empty()) {

@@ -51,6 +51,13 @@ struct MatcherOptions {
   // keypoints of a map built on the doubled image then cost nothing to a tracker at full
   // resolution, which cannot see them (docs/localization.md). 0: every descriptor is compared.
   double guided_scale_factor = 2.0;
+  // Guided matching and re-matching compare a map keypoint that keeps every view's descriptor
+  // with the descriptors of only this many of its training views: those whose viewing direction
+  // is nearest the predicted one. SIFT describes a point alike only within a few tens of degrees
+  // of viewpoint, so the far views' rows seldom win, and each costs a comparison with every
+  // query keypoint in the window (docs/localization.md). 0: every view's.
+  int guided_views_per_keypoint = 3;
+  static constexpr int kMaxGuidedViewsPerKeypoint = 32;
 
   void Check() const;  // throws InputError naming the field
 };
@@ -114,6 +121,9 @@ class DescriptorMatcher {
   // view's, as a mean). The predicted size in a query is this times its focal length over its
   // depth.
   std::vector<float> row_world_size_;
+  // Per descriptor row: the unit direction from its keypoint to its training view's centre; zero
+  // where unknown (such rows are always compared).
+  std::vector<Eigen::Vector3f> row_direction_;
   std::size_t guided_projected_ = 0;
   CameraDomainCache domain_;
 };

@@ -17,11 +17,19 @@ namespace sextant {
 // every shared scene (docs/map-builder.md).
 inline constexpr const char* kDefaultMapExtractor = kSextantSiftName;
 inline constexpr double kDefaultMapSextantSiftContrast = 0.02;
-// ... at full resolution. `--first-octave -1` builds on the doubled image: the map then holds the
-// fine keypoints too, which `sextant locate` finds in stills at the same octave (more accurate
-// on stills and thin training sets), while sextantd still extracts its frames at 0
-// (TrackerExtractorOptions), at a cost in locate time measured in docs/map-builder.md.
-inline constexpr int kDefaultMapFirstOctave = 0;
+// ... on the doubled image, as OpenCV and COLMAP extract: the map then holds the fine keypoints
+// too, which `sextant locate` finds in stills at the same octave (more accurate on stills, and
+// two to three times the keypoints where training views are few), while sextantd still extracts
+// its frames at 0 (TrackerExtractorOptions) and compares only the map rows of its size
+// (docs/map-builder.md, "Measured").
+inline constexpr int kDefaultMapFirstOctave = -1;
+// ... except for training images whose longer side is above this: doubling a 3072x2048 image
+// found the same keypoints and the same accuracy at 3x the time and 3.5x the memory (2.5 GB
+// with two threads), so such images start at full resolution.
+inline constexpr int kDefaultMapMaxDoubledSide = 2000;
+// The first octave of a map built with defaults from training images whose longer side is
+// `longest_side` pixels.
+int DefaultMapFirstOctave(int longest_side);
 
 // The contrast threshold a map build uses with `implementation` when none is given: the one
 // above for the default extractor, the extractor's own default otherwise.
@@ -38,6 +46,9 @@ struct MapBuildJob {
   std::string normals = "pca";   // for points without: pca, view, none
   MapBuilderOptions builder;
   ExtractorOptions extractor = DefaultMapExtractorOptions();
+  // The extractor's first octave follows the training images' size (DefaultMapFirstOctave);
+  // false when the user chose it.
+  bool first_octave_from_images = true;
 
   void Check() const;  // throws InputError naming the bad field
 };
