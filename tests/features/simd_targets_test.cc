@@ -48,6 +48,12 @@ struct Tolerance {
   double differing_share = 0.05;  // paired keypoints whose descriptors differ at all
 };
 constexpr Tolerance kTolerance;
+// On the doubled image (the default map's octave, which `sextant locate` and the map builder
+// run) the blurs are four times as large and the last bits spread further. Seen on 2026-12-25
+// on the kitchen frame, AVX3 against SSE4 and SSSE3: 0.0027 px, 0.44 deg (one keypoint whose
+// orientation peak is nearly flat) and 4 in one byte, 127 descriptors of 2326; the FMA
+// targets agree to the bit.
+constexpr Tolerance kDoubledTolerance{0.005, 0.01, 1.0, 6, 0.1};
 
 struct Comparison {
   std::size_t keypoints_a = 0, keypoints_b = 0, paired = 0, differing = 0;
@@ -115,15 +121,16 @@ Comparison Compare(const Features& a, const Features& b) {
   return c;
 }
 
-void ExpectWithinTolerance(const Comparison& c, const std::string& what) {
+void ExpectWithinTolerance(const Comparison& c, const std::string& what,
+                           const Tolerance& tolerance) {
   const double n = static_cast<double>(std::max(c.keypoints_a, c.keypoints_b));
   EXPECT_GT(c.keypoints_a, 100u) << what;
-  EXPECT_LE(n - static_cast<double>(c.paired), kTolerance.unpaired_share * n) << c.Row(what);
-  EXPECT_LE(c.max_position, kTolerance.position_px) << c.Row(what);
-  EXPECT_LE(c.max_orientation, kTolerance.orientation_deg) << c.Row(what);
-  EXPECT_LE(c.max_byte, kTolerance.descriptor_byte) << c.Row(what);
+  EXPECT_LE(n - static_cast<double>(c.paired), tolerance.unpaired_share * n) << c.Row(what);
+  EXPECT_LE(c.max_position, tolerance.position_px) << c.Row(what);
+  EXPECT_LE(c.max_orientation, tolerance.orientation_deg) << c.Row(what);
+  EXPECT_LE(c.max_byte, tolerance.descriptor_byte) << c.Row(what);
   EXPECT_LE(static_cast<double>(c.differing),
-            kTolerance.differing_share * static_cast<double>(c.paired))
+            tolerance.differing_share * static_cast<double>(c.paired))
       << c.Row(what);
 }
 
@@ -196,10 +203,8 @@ class SimdTargets : public ::testing::Test {
     std::string target;
     Features features;
   };
-  static std::vector<Run> ExtractOnEveryTarget(const cv::Mat& gray) {
-    // What sextantd extracts against the map (at first octave 0 against a doubled map): the
-    // per-frame path whose SIMD dispatch differs from box to box.
-    ExtractorOptions options = TrackerExtractorOptions(map_->extractor);
+  static std::vector<Run> ExtractOnEveryTarget(const cv::Mat& gray,
+                                               const ExtractorOptions& options) {
     std::vector<Run> runs;
     std::vector<std::int64_t> targets = hwy::SupportedAndGeneratedTargets();
     // Widest first: the one dispatch picks.
@@ -214,16 +219,29 @@ class SimdTargets : public ::testing::Test {
     return runs;
   }
 
-  void CheckFrame(const std::string& name, const cv::Mat& gray) {
+  // Each frame twice: as sextantd extracts it against the map (first octave 0 against the
+  // doubled map), the per-frame path, and at the map's own octave (doubled), as `sextant locate`
+  // and the map builder do.
+  void CheckFrame(const std::string& frame, const cv::Mat& gray) {
+    const ExtractorOptions tracker = TrackerExtractorOptions(map_->extractor);
+    ExtractorOptions doubled = ExtractorOptionsFromInfo(map_->extractor);
+    doubled.sextant_sift.first_octave = -1;
+    ASSERT_NE(tracker.sextant_sift.first_octave, -1);
+    CheckFrameWith(frame, gray, tracker, kTolerance);
+    CheckFrameWith(frame + "-doubled", gray, doubled, kDoubledTolerance);
+  }
+
+  void CheckFrameWith(const std::string& name, const cv::Mat& gray,
+                      const ExtractorOptions& extractor, const Tolerance& tolerance) {
     ASSERT_FALSE(gray.empty()) << name;
-    const std::vector<Run> runs = ExtractOnEveryTarget(gray);
+    const std::vector<Run> runs = ExtractOnEveryTarget(gray, extractor);
     ASSERT_FALSE(runs.empty());
     std::cout << name << " on " << Arch() << ", " << runs.size() << " target(s):\n";
     for (std::size_t i = 1; i < runs.size(); ++i) {
       const Comparison c = Compare(runs[0].features, runs[i].features);
       const std::string what = name + " " + runs[0].target + " vs " + runs[i].target;
       std::cout << "  " << c.Row(what) << '\n';
-      ExpectWithinTolerance(c, what);
+      ExpectWithinTolerance(c, what, tolerance);
     }
 
     // Matching: the exact and the KD-tree search of the same query descriptors.
@@ -252,7 +270,7 @@ class SimdTargets : public ::testing::Test {
         const std::string what = name + " " + Arch() + " " + run.target + " vs " + origin;
         const Comparison c = Compare(reference, run.features);
         std::cout << "  " << c.Row(what) << '\n';
-        ExpectWithinTolerance(c, what);
+        ExpectWithinTolerance(c, what, tolerance);
       }
       // The other machine's descriptors, matched here: the same matches, to the bit.
       for (const auto& [index, file] : {std::pair{MatcherIndex::kExact, ".exact.matches"},
