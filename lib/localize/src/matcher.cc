@@ -89,7 +89,9 @@ DescriptorMatcher::DescriptorMatcher(const KeypointMap& map, const MatcherOption
           row_world_size_[row] = static_cast<float>(o.scale * depth / view.camera.fx);
         }
         const Eigen::Vector3d to_view = view.cam_from_world.Centre() - map.positions[i];
-        if (to_view.norm() > 0) row_direction_[row] = to_view.normalized().cast<float>();
+        if (options_.guided_views_per_keypoint > 0 && to_view.norm() > 0) {
+          row_direction_[row] = to_view.normalized().cast<float>();
+        }
       }
     }
   }
@@ -229,6 +231,7 @@ void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
     // (rows of unknown direction count as nearest).
     const bool every_row = views == 0 || last - first <= static_cast<std::uint32_t>(views);
     std::uint32_t rows = every_row ? last - first : 0;
+    auto row_at = [&](std::uint32_t r) { return every_row ? first + r : picked[r]; };
     if (!every_row) {
       const Eigen::Vector3f towards = (centre - map_.positions[i]).normalized().cast<float>();
       for (std::uint32_t d = first; d < last; ++d) {
@@ -248,7 +251,7 @@ void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
     if (factor > 0) {
       bool any = false;
       for (std::uint32_t r = 0; r < rows && !any; ++r) {
-        const float world_size = row_world_size_[every_row ? first + r : picked[r]];
+        const float world_size = row_world_size_[row_at(r)];
         any = !(world_size > 0) || world_size * size_per_world * factor >= smallest;
       }
       if (!any) return;
@@ -259,7 +262,7 @@ void DescriptorMatcher::MatchGuided(const Features& query, const Camera& camera,
       const std::uint8_t* a = query.descriptors.data() + q * kDescriptorSize;
       const float size = query.keypoints[q].scale;
       for (std::uint32_t r = 0; r < rows; ++r) {
-        const std::uint32_t d = every_row ? first + r : picked[r];
+        const std::uint32_t d = row_at(r);
         if (factor > 0 && row_world_size_[d] > 0) {
           const float predicted_size = row_world_size_[d] * size_per_world;
           if (size > factor * predicted_size || predicted_size > factor * size) continue;
